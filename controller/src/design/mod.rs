@@ -1,0 +1,11 @@
+//! Design-time linear algebra, run once at start-up with faer: the hover linearisation
+//! (eqs. 45-49), the continuous Riccati and Lyapunov solvers, and the gains of every controller.
+//! Nothing here runs in the 1 kHz loop; [`Design`] hands fixed-size nalgebra matrices to it.
+
+pub mod lqr;
+pub mod linear;
+pub mod lyapunov;
+pub mod matrix;
+pub mod riccati;
+
+pub use lqr::{Design, DesignError};

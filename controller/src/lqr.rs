@@ -1,0 +1,42 @@
+//! The LQR inner loop with reference tracking: `U = sat(u_h + Kg r - K1 x)` (sections 4.1-4.2).
+
+use crate::bank::{Algorithm, ControlLaw};
+use crate::design::Design;
+use nalgebra::{Matrix4, SMatrix};
+use quad_wire::{Input, Reference, State};
+
+/// Stateless LQR tracking law.
+#[derive(Clone, Debug)]
+pub struct Lqr {
+    k1: SMatrix<f64, 4, 12>,
+    kg: Matrix4<f64>,
+    u_hover: f64,
+    u_max: f64,
+}
+
+impl Lqr {
+    /// From a design.
+    pub fn new(d: &Design) -> Self {
+        Self { k1: d.k1, kg: d.kg, u_hover: d.u_hover, u_max: d.vehicle.u_max() }
+    }
+}
+
+/// Adds the hover squared voltage (eq. 48) and saturates to `[0, v_max^2]`; a non-finite
+/// deviation falls back to hover so that a NaN never reaches a rotor.
+pub(crate) fn to_rotors(u: &Input, u_hover: f64, u_max: f64) -> Input {
+    u.map(|ui| if ui.is_finite() { (u_hover + ui).clamp(0.0, u_max) } else { u_hover })
+}
+
+impl ControlLaw for Lqr {
+    fn algorithm(&self) -> Algorithm {
+        Algorithm::Lqr
+    }
+
+    fn command(&mut self, x: &State, r: &Reference) -> Input {
+        to_rotors(&(self.kg * r - self.k1 * x), self.u_hover, self.u_max)
+    }
+
+    fn track(&mut self, _x: &State, _r: &Reference, _applied: &Input) {}
+
+    fn reset(&mut self) {}
+}

@@ -1,0 +1,50 @@
+//! `quad-wire` owns what every process of the co-simulation must agree on: the Draganfly X-pro
+//! constants of the paper (eqs. 14-17, 19), the layout of the 12-element state vector (eq. 11),
+//! the units of the input (squared rotor voltages, V^2), and the fixed 1 kHz tick.
+//!
+//! It depends on nothing but `nalgebra` (for the fixed-size vector aliases) so that the plant,
+//! the controllers and the fault injector can share it without pulling each other in.
+
+pub mod state;
+pub mod vehicle;
+
+pub use state::{Input, Output, Reference, State, INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES};
+pub use vehicle::Vehicle;
+
+/// The fixed simulation and control step: 1 ms (1 kHz).
+pub const DT: f64 = 1e-3;
+
+/// Ticks per second at the fixed step.
+pub const TICKS_PER_SECOND: u64 = 1000;
+
+/// Number of rotors.
+pub const ROTORS: usize = 4;
+
+/// Checks that a rotor-fault fraction is inside the paper's range `(0, 1]` (eq. 20).
+///
+/// ```
+/// assert!(quad_wire::check_delta(0.4).is_ok());
+/// assert!(quad_wire::check_delta(0.0).is_err());
+/// assert!(quad_wire::check_delta(f64::NAN).is_err());
+/// ```
+pub fn check_delta(delta: f64) -> Result<f64, String> {
+    if delta.is_finite() && delta > 0.0 && delta <= 1.0 {
+        Ok(delta)
+    } else {
+        Err(format!("rotor fault delta must be in (0, 1] (eq. 20), got {delta}"))
+    }
+}
+
+/// Checks a 1-based rotor number and returns its 0-based index.
+///
+/// ```
+/// assert_eq!(quad_wire::check_rotor(1), Ok(0));
+/// assert!(quad_wire::check_rotor(5).is_err());
+/// ```
+pub fn check_rotor(rotor: usize) -> Result<usize, String> {
+    if (1..=ROTORS).contains(&rotor) {
+        Ok(rotor - 1)
+    } else {
+        Err(format!("rotor must be 1, 2, 3 or 4, got {rotor}"))
+    }
+}
