@@ -4,9 +4,8 @@
 use crate::design::Design;
 use crate::lqr::Lqr;
 use crate::lqri::LqrI;
+pub use quad_wire::Algorithm;
 use quad_wire::{Input, Reference, State};
-use std::fmt;
-use std::str::FromStr;
 
 /// One control algorithm at 1 kHz.
 ///
@@ -28,59 +27,6 @@ pub trait ControlLaw {
     fn reset(&mut self);
 }
 
-/// The algorithms a controller process can run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(u8)]
-pub enum Algorithm {
-    /// LQR inner loop with the tracking gain Kg (section 4.1).
-    Lqr = 1,
-    /// LQR with integral action (section 4.3), the paper's baseline.
-    Lqri = 2,
-}
-
-impl Algorithm {
-    /// Every algorithm, in a stable order.
-    pub const ALL: [Algorithm; 2] = [Algorithm::Lqr, Algorithm::Lqri];
-
-    /// The name used on command lines and in logs.
-    pub fn name(self) -> &'static str {
-        match self {
-            Algorithm::Lqr => "lqr",
-            Algorithm::Lqri => "lqri",
-        }
-    }
-
-    /// The wire code (`repr(u8)`), 0 is never used.
-    pub fn code(self) -> u8 {
-        self as u8
-    }
-
-    /// The algorithm for a wire code.
-    pub fn from_code(code: u8) -> Option<Self> {
-        Self::ALL.into_iter().find(|a| a.code() == code)
-    }
-
-    fn expected() -> String {
-        Self::ALL.map(Algorithm::name).join(", ")
-    }
-}
-
-impl fmt::Display for Algorithm {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(self.name())
-    }
-}
-
-impl FromStr for Algorithm {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        Self::ALL
-            .into_iter()
-            .find(|a| a.name() == s)
-            .ok_or_else(|| format!("unknown controller '{s}' (expected one of: {})", Self::expected()))
-    }
-}
-
 /// Every algorithm, designed once; one is active, the others track the applied command.
 #[derive(Clone, Debug)]
 pub struct ControllerBank {
@@ -92,7 +38,11 @@ pub struct ControllerBank {
 impl ControllerBank {
     /// Builds every algorithm from one design.
     pub fn new(design: &Design, active: Algorithm) -> Self {
-        Self { active, lqr: Lqr::new(design), lqri: LqrI::new(design) }
+        Self {
+            active,
+            lqr: Lqr::new(design),
+            lqri: LqrI::new(design),
+        }
     }
 
     /// The algorithm whose command is applied.

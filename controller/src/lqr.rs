@@ -17,14 +17,25 @@ pub struct Lqr {
 impl Lqr {
     /// From a design.
     pub fn new(d: &Design) -> Self {
-        Self { k1: d.k1, kg: d.kg, u_hover: d.u_hover, u_max: d.vehicle.u_max() }
+        Self {
+            k1: d.k1,
+            kg: d.kg,
+            u_hover: d.u_hover,
+            u_max: d.vehicle.u_max(),
+        }
     }
 }
 
 /// Adds the hover squared voltage (eq. 48) and saturates to `[0, v_max^2]`; a non-finite
 /// deviation falls back to hover so that a NaN never reaches a rotor.
 pub(crate) fn to_rotors(u: &Input, u_hover: f64, u_max: f64) -> Input {
-    u.map(|ui| if ui.is_finite() { (u_hover + ui).clamp(0.0, u_max) } else { u_hover })
+    u.map(|ui| {
+        if ui.is_finite() {
+            (u_hover + ui).clamp(0.0, u_max)
+        } else {
+            u_hover
+        }
+    })
 }
 
 impl ControlLaw for Lqr {

@@ -7,7 +7,11 @@ use quad_wire::Vehicle;
 
 /// Controllers for the L1 fault-tolerant quadrotor (LQR, LQR+I).
 #[derive(Parser)]
-#[command(version, about, after_help = "Example:\n  controller design --json | jq .K1")]
+#[command(
+    version,
+    about,
+    after_help = "Example:\n  controller design --json | jq .K1"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -25,9 +29,9 @@ enum Command {
 }
 
 fn main() {
-    if let Err(e) = run(Cli::parse()) {
-        eprintln!("controller: {e:#}");
-        std::process::exit(1);
+    let cli = quad_wire::cli::parse_or_exit::<Cli>("controller");
+    if let Err(e) = run(cli) {
+        quad_wire::cli::fail("controller", &format!("{e:#}"));
     }
 }
 
@@ -46,7 +50,11 @@ fn run(cli: Cli) -> Result<()> {
 }
 
 fn print_summary(d: &Design) {
-    println!("v_hover = {:.4} V (u_hover = {:.4} V^2)", d.vehicle.hover_voltage(), d.u_hover);
+    println!(
+        "v_hover = {:.4} V (u_hover = {:.4} V^2)",
+        d.vehicle.hover_voltage(),
+        d.u_hover
+    );
     println!("K1 (u1 = -K1 x, rows = rotors, columns = U V W P Q R X Y Z phi theta psi):");
     for i in 0..4 {
         let row: Vec<String> = (0..12).map(|j| format!("{:8.3}", d.k1[(i, j)])).collect();

@@ -26,7 +26,13 @@ pub fn allocation(v: &Vehicle) -> Matrix4<f64> {
 /// (section 2.1). A NaN command is treated as 0 V: a rotor cannot be driven by a NaN.
 pub fn saturate(v: &Vehicle, u: &Input) -> Input {
     let u_max = v.u_max();
-    u.map(|ui| if ui.is_nan() { 0.0 } else { ui.clamp(0.0, u_max) })
+    u.map(|ui| {
+        if ui.is_nan() {
+            0.0
+        } else {
+            ui.clamp(0.0, u_max)
+        }
+    })
 }
 
 /// The full actuator model `Gamma = Lambda Delta sat(U)` (eq. 21).

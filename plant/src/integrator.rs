@@ -16,7 +16,10 @@ pub struct StepConfig {
 
 impl Default for StepConfig {
     fn default() -> Self {
-        Self { dt: DT, substeps: 1 }
+        Self {
+            dt: DT,
+            substeps: 1,
+        }
     }
 }
 

@@ -40,7 +40,6 @@ pub fn derivative(v: &Vehicle, x: &State, gamma: &Wrench) -> State {
     let psi_dot = (sf / ct) * q + (cf / ct) * r;
 
     State::from_column_slice(&[
-        u_dot, v_dot, w_dot, p_dot, q_dot, r_dot, x_dot, y_dot, z_dot, phi_dot, theta_dot,
-        psi_dot,
+        u_dot, v_dot, w_dot, p_dot, q_dot, r_dot, x_dot, y_dot, z_dot, phi_dot, theta_dot, psi_dot,
     ])
 }

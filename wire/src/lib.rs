@@ -5,10 +5,16 @@
 //! It depends on nothing but `nalgebra` (for the fixed-size vector aliases) so that the plant,
 //! the controllers and the fault injector can share it without pulling each other in.
 
+pub mod algorithm;
+#[cfg(feature = "cli")]
+pub mod cli;
+pub mod record;
 pub mod state;
 pub mod vehicle;
 
-pub use state::{Input, Output, Reference, State, INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES};
+pub use algorithm::Algorithm;
+pub use record::TickRecord;
+pub use state::{INPUT_NAMES, Input, OUTPUT_NAMES, Output, Reference, STATE_NAMES, State};
 pub use vehicle::Vehicle;
 
 /// The fixed simulation and control step: 1 ms (1 kHz).
@@ -31,7 +37,9 @@ pub fn check_delta(delta: f64) -> Result<f64, String> {
     if delta.is_finite() && delta > 0.0 && delta <= 1.0 {
         Ok(delta)
     } else {
-        Err(format!("rotor fault delta must be in (0, 1] (eq. 20), got {delta}"))
+        Err(format!(
+            "rotor fault delta must be in (0, 1] (eq. 20), got {delta}"
+        ))
     }
 }
 

@@ -16,8 +16,9 @@ pub type Output = SVector<f64, 4>;
 pub type Reference = SVector<f64, 4>;
 
 /// Names of the state elements, in order, as used in CSV headers.
-pub const STATE_NAMES: [&str; 12] =
-    ["U", "V", "W", "P", "Q", "R", "X", "Y", "Z", "phi", "theta", "psi"];
+pub const STATE_NAMES: [&str; 12] = [
+    "U", "V", "W", "P", "Q", "R", "X", "Y", "Z", "phi", "theta", "psi",
+];
 
 /// Names of the input elements.
 pub const INPUT_NAMES: [&str; 4] = ["U1", "U2", "U3", "U4"];

@@ -54,6 +54,13 @@ impl HoverModel {
         for (row, &col) in ix::OUTPUT.iter().enumerate() {
             c[(row, col)] = 1.0;
         }
-        Self { a, b_m, lambda, b, c, u_hover: v.hover_squared_voltage() }
+        Self {
+            a,
+            b_m,
+            lambda,
+            b,
+            c,
+            u_hover: v.hover_squared_voltage(),
+        }
     }
 }

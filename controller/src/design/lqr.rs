@@ -23,7 +23,11 @@ pub struct Weights {
 
 impl Default for Weights {
     fn default() -> Self {
-        Self { q_state: 100.0, r_input: 1.0, q_integral: 1000.0 }
+        Self {
+            q_state: 100.0,
+            r_input: 1.0,
+            q_integral: 1000.0,
+        }
     }
 }
 
@@ -87,7 +91,9 @@ impl Design {
     /// Designs all fixed gains with the given weights.
     pub fn with_weights(vehicle: &Vehicle, weights: Weights) -> Result<Self, DesignError> {
         if !(weights.q_state > 0.0 && weights.r_input > 0.0 && weights.q_integral > 0.0) {
-            return Err(DesignError(format!("LQR weights must be positive, got {weights:?}")));
+            return Err(DesignError(format!(
+                "LQR weights must be positive, got {weights:?}"
+            )));
         }
         let model = HoverModel::new(vehicle);
         let (a, b, c) = (&model.a, &model.b, &model.c);

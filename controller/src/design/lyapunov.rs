@@ -71,5 +71,8 @@ pub fn solve(a: &Mat<f64>, q: &Mat<f64>) -> Result<Lyapunov, String> {
     }
     let relative_residual =
         fro(&residual(a, &p, q)) / (2.0 * fro(a) * fro(&p) + fro(q)).max(f64::MIN_POSITIVE);
-    Ok(Lyapunov { p, relative_residual })
+    Ok(Lyapunov {
+        p,
+        relative_residual,
+    })
 }

@@ -23,7 +23,9 @@ pub fn fro(m: &Mat<f64>) -> f64 {
 
 /// The rows of a matrix as nested vectors, for JSON output.
 pub fn rows(m: &Mat<f64>) -> Vec<Vec<f64>> {
-    (0..m.nrows()).map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect()).collect()
+    (0..m.nrows())
+        .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+        .collect()
 }
 
 /// `(M + M^T) / 2`.
@@ -42,6 +44,8 @@ pub fn put(dst: &mut Mat<f64>, r: usize, c: usize, block: &Mat<f64>) {
 
 /// Largest real part of the eigenvalues: negative means Hurwitz.
 pub fn spectral_abscissa(m: &Mat<f64>) -> Result<f64, String> {
-    let ev = m.eigenvalues().map_err(|e| format!("eigenvalue solver failed: {e:?}"))?;
+    let ev = m
+        .eigenvalues()
+        .map_err(|e| format!("eigenvalue solver failed: {e:?}"))?;
     Ok(ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max))
 }

@@ -2,8 +2,8 @@
 //! (eqs. 45-49), the continuous Riccati and Lyapunov solvers, and the gains of every controller.
 //! Nothing here runs in the 1 kHz loop; [`Design`] hands fixed-size nalgebra matrices to it.
 
-pub mod lqr;
 pub mod linear;
+pub mod lqr;
 pub mod lyapunov;
 pub mod matrix;
 pub mod riccati;

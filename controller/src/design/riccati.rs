@@ -72,13 +72,17 @@ pub fn solve(a: &Mat<f64>, b: &Mat<f64>, q: &Mat<f64>, r: &Mat<f64>) -> Result<R
         iterations += 1;
         let zinv = z.partial_piv_lu().inverse();
         let c = (fro(&zinv) / fro(&z)).sqrt();
-        let next = Mat::from_fn(2 * n, 2 * n, |i, j| 0.5 * (c * z[(i, j)] + zinv[(i, j)] / c));
+        let next = Mat::from_fn(2 * n, 2 * n, |i, j| {
+            0.5 * (c * z[(i, j)] + zinv[(i, j)] / c)
+        });
         let change = fro(&(&next - &z)) / fro(&next);
         z = next;
         if !change.is_finite() {
-            return Err("Riccati: the Hamiltonian has eigenvalues on the imaginary axis \
+            return Err(
+                "Riccati: the Hamiltonian has eigenvalues on the imaginary axis \
                         (is (A, B) stabilisable and (Q, A) detectable?)"
-                .into());
+                    .into(),
+            );
         }
         if change < 1e-13 || iterations >= 100 {
             break;
@@ -86,8 +90,12 @@ pub fn solve(a: &Mat<f64>, b: &Mat<f64>, q: &Mat<f64>, r: &Mat<f64>) -> Result<R
     }
 
     // [W12; W22 + I] X = -[W11 + I; W21]
-    let lhs = Mat::from_fn(2 * n, n, |i, j| z[(i, n + j)] + if i == n + j { 1.0 } else { 0.0 });
-    let rhs = Mat::from_fn(2 * n, n, |i, j| -(z[(i, j)] + if i == j { 1.0 } else { 0.0 }));
+    let lhs = Mat::from_fn(2 * n, n, |i, j| {
+        z[(i, n + j)] + if i == n + j { 1.0 } else { 0.0 }
+    });
+    let rhs = Mat::from_fn(2 * n, n, |i, j| {
+        -(z[(i, j)] + if i == j { 1.0 } else { 0.0 })
+    });
     let mut x = symmetrise(&lhs.col_piv_qr().solve_lstsq(&rhs));
 
     // Newton-Kleinman refinement.
@@ -107,5 +115,10 @@ pub fn solve(a: &Mat<f64>, b: &Mat<f64>, q: &Mat<f64>, r: &Mat<f64>) -> Result<R
     if !relative_residual.is_finite() {
         return Err("Riccati: no finite stabilising solution".into());
     }
-    Ok(Riccati { x, k, relative_residual, sign_iterations: iterations })
+    Ok(Riccati {
+        x,
+        k,
+        relative_residual,
+        sign_iterations: iterations,
+    })
 }

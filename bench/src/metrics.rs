@@ -1,0 +1,165 @@
+//! From a trajectory to the quantities the paper argues with: peak deviations, integrated
+//! absolute error, rise time, overshoot, and a stability verdict.
+
+use quad_wire::state::ix;
+use quad_wire::{DT, TickRecord};
+use serde::Serialize;
+
+/// Limits of the stability verdict. A run is *stable* when every state stays finite, the
+/// position error stays under `max_position_error`, roll and pitch stay under `max_tilt`, and
+/// over the last `settle_window` seconds every position error is within `settle_position` and
+/// the yaw error within `settle_yaw`.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct StabilityCriteria {
+    pub max_position_error: f64,
+    pub max_tilt: f64,
+    pub settle_window: f64,
+    pub settle_position: f64,
+    pub settle_yaw: f64,
+}
+
+impl Default for StabilityCriteria {
+    fn default() -> Self {
+        Self {
+            max_position_error: 10.0,
+            max_tilt: 1.2,
+            settle_window: 1.0,
+            settle_position: 0.05,
+            settle_yaw: 0.05,
+        }
+    }
+}
+
+/// The verdict on one run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub enum Verdict {
+    /// Finite, bounded and settled.
+    Stable,
+    /// A state became NaN or infinite at the given time.
+    NonFinite { t: f64 },
+    /// The position error or tilt left its bound at the given time.
+    Diverged { t: f64 },
+    /// Bounded but not back near the reference by the end.
+    NotSettled { final_error: f64 },
+}
+
+impl Verdict {
+    pub fn is_stable(&self) -> bool {
+        matches!(self, Verdict::Stable)
+    }
+}
+
+/// Judges a trajectory.
+pub fn verdict(records: &[TickRecord], c: &StabilityCriteria) -> Verdict {
+    let settle_from = records
+        .len()
+        .saturating_sub((c.settle_window / DT).round() as usize);
+    let mut worst_settle: f64 = 0.0;
+    let mut settled = true;
+    for (k, rec) in records.iter().enumerate() {
+        let t = rec.t();
+        if !rec.x.iter().all(|v| v.is_finite()) {
+            return Verdict::NonFinite { t };
+        }
+        let e = errors(rec);
+        let pos = e[0].abs().max(e[1].abs()).max(e[2].abs());
+        if pos > c.max_position_error
+            || rec.x[ix::PHI].abs() > c.max_tilt
+            || rec.x[ix::THETA].abs() > c.max_tilt
+        {
+            return Verdict::Diverged { t };
+        }
+        if k >= settle_from {
+            worst_settle = worst_settle.max(pos);
+            if pos > c.settle_position || e[3].abs() > c.settle_yaw {
+                settled = false;
+            }
+        }
+    }
+    if settled && !records.is_empty() {
+        Verdict::Stable
+    } else {
+        Verdict::NotSettled {
+            final_error: worst_settle,
+        }
+    }
+}
+
+/// Output error `y - r` of one record, `[X Y Z psi]`.
+pub fn errors(rec: &TickRecord) -> [f64; 4] {
+    let mut e = [0.0; 4];
+    for (i, &s) in ix::OUTPUT.iter().enumerate() {
+        e[i] = rec.x[s] - rec.reference[i];
+    }
+    e
+}
+
+/// Summary of the output over a run (or from a tick on).
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct OutputSummary {
+    /// Peak |y - r| per output `[X Y Z psi]` (m, m, m, rad).
+    pub peak_error: [f64; 4],
+    /// Integrated absolute error per output (m s, rad s).
+    pub iae: [f64; 4],
+    /// Peak |phi|, |theta| (rad).
+    pub peak_tilt: [f64; 2],
+    /// Peak commanded voltage per rotor (V).
+    pub peak_voltage: [f64; 4],
+    /// Fraction of ticks with some rotor command saturated at `v_max^2`.
+    pub saturated_fraction: f64,
+}
+
+/// Summarises records from `from_tick` on.
+pub fn summarise(records: &[TickRecord], from_tick: u64, u_max: f64) -> OutputSummary {
+    let mut s = OutputSummary::default();
+    let mut n = 0usize;
+    let mut saturated = 0usize;
+    for rec in records.iter().filter(|r| r.tick >= from_tick) {
+        n += 1;
+        let e = errors(rec);
+        for i in 0..4 {
+            s.peak_error[i] = s.peak_error[i].max(e[i].abs());
+            s.iae[i] += e[i].abs() * DT;
+            s.peak_voltage[i] = s.peak_voltage[i].max(rec.u[i].max(0.0).sqrt());
+        }
+        s.peak_tilt[0] = s.peak_tilt[0].max(rec.x[ix::PHI].abs());
+        s.peak_tilt[1] = s.peak_tilt[1].max(rec.x[ix::THETA].abs());
+        if rec.u.iter().any(|&u| u >= u_max * (1.0 - 1e-12)) {
+            saturated += 1;
+        }
+    }
+    if n > 0 {
+        s.saturated_fraction = saturated as f64 / n as f64;
+    }
+    s
+}
+
+/// Step-response figures of one output channel for a step of size `target` at tick 0.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct StepResponse {
+    /// 10 % to 90 % rise time, s (NaN if never reached).
+    pub rise_time: f64,
+    /// Overshoot beyond the target, in percent of the step.
+    pub overshoot_percent: f64,
+}
+
+/// Rise time and overshoot of state `index` towards `target` (a step from 0 at tick 0).
+pub fn step_response(records: &[TickRecord], index: usize, target: f64) -> StepResponse {
+    let mut t10 = f64::NAN;
+    let mut t90 = f64::NAN;
+    let mut peak: f64 = 0.0;
+    for rec in records {
+        let y = rec.x[index] / target;
+        if t10.is_nan() && y >= 0.1 {
+            t10 = rec.t();
+        }
+        if t90.is_nan() && y >= 0.9 {
+            t90 = rec.t();
+        }
+        peak = peak.max(y);
+    }
+    StepResponse {
+        rise_time: t90 - t10,
+        overshoot_percent: (peak - 1.0).max(0.0) * 100.0,
+    }
+}

@@ -1,0 +1,128 @@
+//! The bench and controller command lines: outputs as documented, and bad input refused with a
+//! one-line error and a non-zero exit, never a panic.
+
+use std::process::{Command, Output};
+
+fn bench(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+fn assert_refused(out: &Output, needle: &str) {
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "expected failure, stderr: {err}");
+    assert!(!err.contains("panicked"), "panicked: {err}");
+    assert!(
+        err.contains(needle),
+        "stderr does not name '{needle}': {err}"
+    );
+    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
+}
+
+#[test]
+fn run_writes_a_csv_row_per_tick() {
+    let dir = std::env::temp_dir().join(format!("bench-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("run.csv");
+    let out = bench(&[
+        "run",
+        "--controller",
+        "lqri",
+        "--scenario",
+        "hover-fault",
+        "--rotor",
+        "1",
+        "--delta",
+        "0.4",
+        "--duration",
+        "2",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    assert!(
+        header.starts_with(
+            "t,U,V,W,P,Q,R,X,Y,Z,phi,theta,psi,U1,U2,U3,U4,delta1,delta2,delta3,delta4"
+        )
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 2000);
+    let cols: Vec<&str> = rows[1500].split(',').collect();
+    assert_eq!(cols[0], "1.5");
+    assert_eq!(cols[17], "0.4", "delta1 after the fault");
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn threshold_json_has_the_bracket() {
+    let out = bench(&[
+        "threshold",
+        "--controller",
+        "lqri",
+        "--rotor",
+        "1",
+        "--resolution",
+        "0.02",
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let (s, u) = (
+        j["stable"].as_f64().unwrap(),
+        j["unstable"].as_f64().unwrap(),
+    );
+    assert!(
+        u < s && s - u <= 0.02 && (0.30..0.37).contains(&s),
+        "{s} {u}"
+    );
+}
+
+#[test]
+fn bad_input_is_refused_clearly() {
+    assert_refused(&bench(&["run", "--delta", "1.5"]), "delta");
+    assert_refused(&bench(&["run", "--delta", "0"]), "delta");
+    assert_refused(&bench(&["run", "--delta", "NaN"]), "delta");
+    assert_refused(&bench(&["run", "--rotor", "7"]), "rotor");
+    assert_refused(
+        &bench(&["run", "--controller", "pid"]),
+        "unknown controller 'pid'",
+    );
+    assert_refused(
+        &bench(&["run", "--scenario", "loop-the-loop"]),
+        "loop-the-loop",
+    );
+    assert_refused(
+        &bench(&["run", "--csv", "/nonexistent-dir/x.csv"]),
+        "/nonexistent-dir/x.csv",
+    );
+    assert_refused(&bench(&["threshold", "--rotor", "0"]), "rotor");
+}
+
+#[test]
+fn controller_design_json_has_the_gains() {
+    let exe = std::path::Path::new(env!("CARGO_BIN_EXE_bench")).with_file_name("controller");
+    let Ok(out) = Command::new(&exe).args(["design", "--json"]).output() else {
+        panic!("{} not built: run `cargo test --workspace`", exe.display());
+    };
+    assert!(out.status.success());
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in ["K1", "Kp", "Ki", "Kg", "v_hover"] {
+        assert!(!j[key].is_null(), "missing {key}");
+    }
+    assert_eq!(j["K1"].as_array().unwrap().len(), 4);
+    assert_eq!(j["K1"][0].as_array().unwrap().len(), 12);
+    assert!((j["K1"][0][10].as_f64().unwrap() - 56.5).abs() < 0.05);
+}

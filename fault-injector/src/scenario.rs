@@ -1,0 +1,237 @@
+//! Scenarios: an initial state, a duration, and timed fault and reference events, addressed by
+//! tick number so that every consumer applies them at the same tick boundary.
+
+use quad_wire::{Reference, State, TICKS_PER_SECOND, check_delta, check_rotor};
+
+/// Converts a time in seconds to the tick at which it takes effect (nearest tick).
+pub fn tick_of(seconds: f64) -> Result<u64, String> {
+    if seconds.is_finite() && seconds >= 0.0 && seconds < 1e9 {
+        Ok((seconds * TICKS_PER_SECOND as f64).round() as u64)
+    } else {
+        Err(format!(
+            "time must be a finite number of seconds >= 0, got {seconds}"
+        ))
+    }
+}
+
+/// From `tick` on, rotor `rotor` (0-based) keeps the fraction `delta` of its thrust and torque.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FaultEvent {
+    pub tick: u64,
+    pub rotor: usize,
+    pub delta: f64,
+}
+
+/// From `tick` on, the reference for `y = [X Y Z psi]` is `r`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ReferenceEvent {
+    pub tick: u64,
+    pub r: Reference,
+}
+
+/// A complete, reproducible test case.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scenario {
+    /// Short name for logs.
+    pub name: String,
+    /// State at tick 0.
+    pub x0: State,
+    /// Number of ticks to run.
+    pub duration_ticks: u64,
+    /// Fault events, sorted by tick.
+    pub faults: Vec<FaultEvent>,
+    /// Reference events, sorted by tick. Before the first one the reference is zero (hover at
+    /// the origin).
+    pub references: Vec<ReferenceEvent>,
+}
+
+/// Names of the built-in scenarios.
+pub const PRESETS: [&str; 4] = ["hover", "hover-fault", "step", "intermittent"];
+
+impl Scenario {
+    /// An empty scenario: hover at the origin for `duration` seconds.
+    pub fn hover(duration: f64) -> Result<Self, String> {
+        let duration_ticks = tick_of(duration)?;
+        if duration_ticks == 0 {
+            return Err(format!(
+                "duration must be at least one tick (1 ms), got {duration} s"
+            ));
+        }
+        Ok(Self {
+            name: "hover".into(),
+            x0: State::zeros(),
+            duration_ticks,
+            faults: Vec::new(),
+            references: Vec::new(),
+        })
+    }
+
+    /// Paper section 5.1 (eq. 63): from hover, rotor `rotor` (1-based) drops to `delta` at `at`
+    /// seconds and stays there.
+    pub fn hover_fault(rotor: usize, delta: f64, at: f64, duration: f64) -> Result<Self, String> {
+        let mut s = Self::hover(duration)?;
+        s.name = "hover-fault".into();
+        s.add_fault(tick_of(at)?, rotor, delta)?;
+        Ok(s)
+    }
+
+    /// Paper Fig. 6: a 1 m step demand in X and Y at t = 0, no fault.
+    pub fn step(duration: f64) -> Result<Self, String> {
+        let mut s = Self::hover(duration)?;
+        s.name = "step".into();
+        s.add_reference(0, Reference::new(1.0, 1.0, 0.0, 0.0));
+        Ok(s)
+    }
+
+    /// Paper section 5.2 (eq. 64): the 1 m XY step with rotor `rotor` at `delta` for
+    /// `from <= t < to`.
+    pub fn intermittent(
+        rotor: usize,
+        delta: f64,
+        from: f64,
+        to: f64,
+        duration: f64,
+    ) -> Result<Self, String> {
+        let mut s = Self::step(duration)?;
+        s.name = "intermittent".into();
+        let (t1, t2) = (tick_of(from)?, tick_of(to)?);
+        if t2 <= t1 {
+            return Err(format!(
+                "intermittent fault must end after it starts: from {from} s, to {to} s"
+            ));
+        }
+        s.add_fault(t1, rotor, delta)?;
+        s.add_fault(t2, rotor, 1.0)?;
+        Ok(s)
+    }
+
+    /// Adds a fault event (rotor 1-based), keeping events sorted by tick.
+    pub fn add_fault(&mut self, tick: u64, rotor: usize, delta: f64) -> Result<(), String> {
+        let rotor = check_rotor(rotor)?;
+        let delta = check_delta(delta)?;
+        let at = self.faults.partition_point(|e| e.tick <= tick);
+        self.faults.insert(at, FaultEvent { tick, rotor, delta });
+        Ok(())
+    }
+
+    /// Adds a reference event, keeping events sorted by tick.
+    pub fn add_reference(&mut self, tick: u64, r: Reference) {
+        let at = self.references.partition_point(|e| e.tick <= tick);
+        self.references.insert(at, ReferenceEvent { tick, r });
+    }
+
+    /// The tick of the first fault, if any.
+    pub fn first_fault_tick(&self) -> Option<u64> {
+        self.faults.first().map(|e| e.tick)
+    }
+}
+
+/// Walks a scenario's events tick by tick: [`advance`](Self::advance) applies every event due at
+/// or before the tick. Allocation-free; O(1) amortised per tick.
+#[derive(Clone, Debug)]
+pub struct ScheduleCursor<'a> {
+    scenario: &'a Scenario,
+    next_fault: usize,
+    next_reference: usize,
+    delta: [f64; 4],
+    reference: Reference,
+}
+
+impl<'a> ScheduleCursor<'a> {
+    /// Starts before tick 0: no fault, zero reference.
+    pub fn new(scenario: &'a Scenario) -> Self {
+        Self {
+            scenario,
+            next_fault: 0,
+            next_reference: 0,
+            delta: [1.0; 4],
+            reference: Reference::zeros(),
+        }
+    }
+
+    /// Applies the events due at `tick` (ticks must not decrease). Returns whether the fault
+    /// state changed.
+    pub fn advance(&mut self, tick: u64) -> bool {
+        let mut changed = false;
+        while let Some(e) = self
+            .scenario
+            .faults
+            .get(self.next_fault)
+            .filter(|e| e.tick <= tick)
+        {
+            self.delta[e.rotor] = e.delta;
+            self.next_fault += 1;
+            changed = true;
+        }
+        while let Some(e) = self
+            .scenario
+            .references
+            .get(self.next_reference)
+            .filter(|e| e.tick <= tick)
+        {
+            self.reference = e.r;
+            self.next_reference += 1;
+        }
+        changed
+    }
+
+    /// The rotor faults in force.
+    pub fn delta(&self) -> [f64; 4] {
+        self.delta
+    }
+
+    /// The reference in force.
+    pub fn reference(&self) -> Reference {
+        self.reference
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn intermittent_fault_comes_and_goes() {
+        let s = Scenario::intermittent(2, 0.5, 1.0, 3.0, 10.0).unwrap();
+        let mut c = ScheduleCursor::new(&s);
+        c.advance(999);
+        assert_eq!(c.delta(), [1.0; 4]);
+        assert_eq!(c.reference(), Reference::new(1.0, 1.0, 0.0, 0.0));
+        assert!(c.advance(1000));
+        assert_eq!(c.delta(), [1.0, 0.5, 1.0, 1.0]);
+        c.advance(2999);
+        assert_eq!(c.delta()[1], 0.5);
+        c.advance(3000);
+        assert_eq!(c.delta(), [1.0; 4]);
+    }
+
+    #[test]
+    fn bad_inputs_are_named() {
+        assert!(
+            Scenario::hover_fault(0, 0.5, 1.0, 5.0)
+                .unwrap_err()
+                .contains("rotor")
+        );
+        assert!(
+            Scenario::hover_fault(1, 0.0, 1.0, 5.0)
+                .unwrap_err()
+                .contains("delta")
+        );
+        assert!(
+            Scenario::hover_fault(1, f64::NAN, 1.0, 5.0)
+                .unwrap_err()
+                .contains("delta")
+        );
+        assert!(
+            Scenario::hover_fault(1, 0.5, -1.0, 5.0)
+                .unwrap_err()
+                .contains("time")
+        );
+        assert!(Scenario::hover(0.0).unwrap_err().contains("duration"));
+        assert!(
+            Scenario::intermittent(1, 0.5, 3.0, 1.0, 5.0)
+                .unwrap_err()
+                .contains("end after")
+        );
+    }
+}
