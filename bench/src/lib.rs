@@ -13,6 +13,8 @@
 //! assert_eq!(records.len(), 5000);
 //! ```
 
+pub mod compute;
 pub mod metrics;
+pub mod report;
 pub mod runner;
 pub mod threshold;

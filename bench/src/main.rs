@@ -5,6 +5,8 @@ use bench::metrics::{StabilityCriteria, summarise, verdict};
 use bench::runner::{RunConfig, run};
 use bench::threshold::{ThresholdSearch, search};
 use clap::{Parser, Subcommand, ValueEnum};
+use controller::cli::L1Args;
+use controller::design::Weights;
 use controller::{Algorithm, Design};
 use fault_injector::Scenario;
 use quad_wire::{TickRecord, Vehicle};
@@ -85,7 +87,7 @@ enum Command {
         after_help = "Example:\n  bench run --controller lqri --scenario hover-fault --rotor 1 --delta 0.4 --csv run.csv"
     )]
     Run {
-        /// Control algorithm (lqr, lqri).
+        /// Control algorithm (lqr, lqri, l1).
         #[arg(long, default_value = "lqri")]
         controller: Algorithm,
         #[command(flatten)]
@@ -96,6 +98,8 @@ enum Command {
         /// Print the summary as JSON.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        l1: L1Args,
     },
     /// Bisect for the deepest stable fault of one rotor from hover (paper 5.1).
     #[command(after_help = "Example:\n  bench threshold --controller lqri --rotor 1 --json")]
@@ -110,9 +114,14 @@ enum Command {
         /// Run length per trial, s.
         #[arg(long, default_value_t = 20.0)]
         duration: f64,
+        /// Delay every command by this many ticks (robustness probe).
+        #[arg(long, default_value_t = 0)]
+        delay_ticks: usize,
         /// Print JSON.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        l1: L1Args,
     },
     /// Time in-process runs of a scenario (median and percentiles of wall time).
     #[command(after_help = "Example:\n  bench speed --controller lqri --runs 50")]
@@ -124,6 +133,34 @@ enum Command {
         /// Number of timed runs.
         #[arg(long, default_value_t = 30)]
         runs: usize,
+        #[command(flatten)]
+        l1: L1Args,
+    },
+    /// Time the hot path per call: the L1 adaptation step, each algorithm's command, the plant
+    /// step, beside the cost of reading the clock (HdrHistogram percentiles, ns).
+    #[command(after_help = "Example:\n  bench compute --ticks 200000")]
+    Compute {
+        /// Ticks to time.
+        #[arg(long, default_value_t = 100_000)]
+        ticks: u64,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        l1: L1Args,
+    },
+    /// Reproduce the paper's section-5 comparisons in-process: claim-by-claim tables for the
+    /// step, hover-fault and intermittent cases on every rotor, and the fault thresholds.
+    #[command(after_help = "Example:\n  bench compare --sweep --json compare.json")]
+    Compare {
+        /// Also sweep the L1 threshold over k, Gamma and the eta_2m / discretisation choices.
+        #[arg(long)]
+        sweep: bool,
+        /// Write every number as JSON to this file.
+        #[arg(long)]
+        json: Option<PathBuf>,
+        #[command(flatten)]
+        l1: L1Args,
     },
 }
 
@@ -134,8 +171,12 @@ fn main() {
     }
 }
 
-fn design() -> Result<Design> {
-    Ok(Design::new(&Vehicle::DRAGANFLY_X_PRO)?)
+fn design(l1: &L1Args) -> Result<Design> {
+    Ok(Design::with_params(
+        &Vehicle::DRAGANFLY_X_PRO,
+        Weights::default(),
+        l1.params(),
+    )?)
 }
 
 fn dispatch(cli: Cli) -> Result<()> {
@@ -145,6 +186,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             scenario,
             csv,
             json,
+            l1,
         } => {
             let scenario = scenario.build().map_err(anyhow::Error::msg)?;
             // Open the CSV before running so an unwritable path fails fast.
@@ -156,7 +198,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 }
                 None => None,
             };
-            let d = design()?;
+            let d = design(&l1)?;
             let started = Instant::now();
             let records = run(&d, &scenario, &RunConfig::new(controller));
             let elapsed = started.elapsed();
@@ -200,7 +242,9 @@ fn dispatch(cli: Cli) -> Result<()> {
             rotor,
             resolution,
             duration,
+            delay_ticks,
             json,
+            l1,
         } => {
             quad_wire::check_rotor(rotor).map_err(anyhow::Error::msg)?;
             if !(resolution > 0.0 && resolution < 0.5) {
@@ -212,8 +256,12 @@ fn dispatch(cli: Cli) -> Result<()> {
                 duration,
                 ..Default::default()
             };
-            let d = design()?;
-            let t = search(&d, &RunConfig::new(controller), &s).map_err(anyhow::Error::msg)?;
+            let d = design(&l1)?;
+            let cfg = RunConfig {
+                delay_ticks,
+                ..RunConfig::new(controller)
+            };
+            let t = search(&d, &cfg, &s).map_err(anyhow::Error::msg)?;
             if json {
                 let j = json!({
                     "controller": controller.name(), "rotor": rotor, "resolution": resolution,
@@ -239,12 +287,13 @@ fn dispatch(cli: Cli) -> Result<()> {
             controller,
             scenario,
             runs,
+            l1,
         } => {
             if runs == 0 {
                 bail!("--runs must be at least 1");
             }
             let scenario = scenario.build().map_err(anyhow::Error::msg)?;
-            let d = design()?;
+            let d = design(&l1)?;
             let cfg = RunConfig::new(controller);
             let mut us = Vec::with_capacity(runs);
             let mut sink = 0.0;
@@ -267,6 +316,43 @@ fn dispatch(cli: Cli) -> Result<()> {
                 scenario.duration_ticks as f64 / pct(0.5),
                 sink
             );
+        }
+        Command::Compute { ticks, json, l1 } => {
+            if ticks == 0 {
+                bail!("--ticks must be at least 1");
+            }
+            let d = design(&l1)?;
+            let timings = bench::compute::time_hot_path(&d, ticks).map_err(anyhow::Error::msg)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&timings)?);
+            } else {
+                println!(
+                    "{:<52} {:>8} {:>8} {:>8} {:>8} {:>10}",
+                    "ns per call", "p50", "p90", "p99", "p99.9", "max"
+                );
+                for t in &timings {
+                    println!(
+                        "{:<52} {:>8} {:>8} {:>8} {:>8} {:>10}",
+                        t.what, t.p50_ns, t.p90_ns, t.p99_ns, t.p999_ns, t.max_ns
+                    );
+                }
+            }
+        }
+        Command::Compare { sweep, json, l1 } => {
+            let out = match &json {
+                Some(p) => Some(
+                    File::create(p)
+                        .with_context(|| format!("cannot write JSON file {}", p.display()))?,
+                ),
+                None => None,
+            };
+            let d = design(&l1)?;
+            let report = bench::report::compare(&d, sweep).map_err(anyhow::Error::msg)?;
+            print!("{}", report.markdown());
+            if let (Some(f), Some(p)) = (out, &json) {
+                serde_json::to_writer_pretty(BufWriter::new(f), &report)
+                    .with_context(|| format!("writing {}", p.display()))?;
+            }
         }
     }
     Ok(())

@@ -18,6 +18,10 @@ pub struct RunConfig {
     pub swaps: Vec<(u64, Algorithm)>,
     /// Plant integration.
     pub step: StepConfig,
+    /// Transport delay of the command in ticks (0: tick k's command acts over tick k, as in the
+    /// co-simulation). With n > 0 the plant applies the command computed n ticks earlier
+    /// (hover before that): a robustness probe for late commands.
+    pub delay_ticks: usize,
 }
 
 impl RunConfig {
@@ -27,6 +31,7 @@ impl RunConfig {
             algorithm,
             swaps: Vec::new(),
             step: StepConfig::default(),
+            delay_ticks: 0,
         }
     }
 }
@@ -44,6 +49,8 @@ pub fn run_with(
     let mut schedule = ScheduleCursor::new(scenario);
     let mut swaps = cfg.swaps.iter().peekable();
     let mut x = scenario.x0;
+    // Ring of the last `delay_ticks` commands (allocated once, before the loop).
+    let mut delayed = vec![quad_wire::Input::repeat(design.u_hover); cfg.delay_ticks];
     for tick in 0..scenario.duration_ticks {
         schedule.advance(tick);
         while let Some(&&(_, a)) = swaps.peek().filter(|(t, _)| *t <= tick) {
@@ -51,7 +58,11 @@ pub fn run_with(
             swaps.next();
         }
         let (delta, r) = (schedule.delta(), schedule.reference());
-        let u = bank.command(&x, &r);
+        let mut u = bank.command(&x, &r);
+        if !delayed.is_empty() {
+            let slot = tick as usize % delayed.len();
+            std::mem::swap(&mut u, &mut delayed[slot]);
+        }
         sink(&TickRecord {
             tick,
             x,

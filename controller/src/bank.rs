@@ -2,6 +2,7 @@
 //! the others track it (bumpless transfer).
 
 use crate::design::Design;
+use crate::l1::L1;
 use crate::lqr::Lqr;
 use crate::lqri::LqrI;
 pub use quad_wire::Algorithm;
@@ -33,6 +34,7 @@ pub struct ControllerBank {
     active: Algorithm,
     lqr: Lqr,
     lqri: LqrI,
+    l1: L1,
 }
 
 impl ControllerBank {
@@ -42,6 +44,7 @@ impl ControllerBank {
             active,
             lqr: Lqr::new(design),
             lqri: LqrI::new(design),
+            l1: L1::new(design),
         }
     }
 
@@ -59,6 +62,7 @@ impl ControllerBank {
         match a {
             Algorithm::Lqr => &mut self.lqr,
             Algorithm::Lqri => &mut self.lqri,
+            Algorithm::L1 => &mut self.l1,
         }
     }
 

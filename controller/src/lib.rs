@@ -17,7 +17,9 @@
 //! ```
 
 pub mod bank;
+pub mod cli;
 pub mod design;
+pub mod l1;
 pub mod lqr;
 pub mod lqri;
 

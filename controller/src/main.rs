@@ -5,7 +5,7 @@ use clap::{Parser, Subcommand};
 use controller::design::Design;
 use quad_wire::Vehicle;
 
-/// Controllers for the L1 fault-tolerant quadrotor (LQR, LQR+I).
+/// Controllers for the L1 fault-tolerant quadrotor (LQR, LQR+I, L1).
 #[derive(Parser)]
 #[command(
     version,
@@ -22,9 +22,11 @@ enum Command {
     /// Compute every gain from the vehicle model and print it.
     #[command(after_help = "Example:\n  controller design --json")]
     Design {
-        /// Print JSON (K1, Kg, Kp, Ki, v_hover, ...) instead of a summary.
+        /// Print JSON (K1, Kg, Kp, Ki, v_hover, the L1 design, ...) instead of a summary.
         #[arg(long)]
         json: bool,
+        #[command(flatten)]
+        l1: controller::cli::L1Args,
     },
 }
 
@@ -37,8 +39,9 @@ fn main() {
 
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Design { json } => {
-            let design = Design::new(&Vehicle::DRAGANFLY_X_PRO)?;
+        Command::Design { json, l1 } => {
+            let design =
+                Design::with_params(&Vehicle::DRAGANFLY_X_PRO, Default::default(), l1.params())?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&design.to_json())?);
             } else {

@@ -12,17 +12,20 @@ pub enum Algorithm {
     Lqr = 1,
     /// LQR with integral action (section 4.3), the paper's baseline.
     Lqri = 2,
+    /// L1 adaptive output feedback around the LQR inner loop (sections 3, 4.2).
+    L1 = 3,
 }
 
 impl Algorithm {
     /// Every algorithm, in a stable order.
-    pub const ALL: [Algorithm; 2] = [Algorithm::Lqr, Algorithm::Lqri];
+    pub const ALL: [Algorithm; 3] = [Algorithm::Lqr, Algorithm::Lqri, Algorithm::L1];
 
     /// The name used on command lines and in logs.
     pub fn name(self) -> &'static str {
         match self {
             Algorithm::Lqr => "lqr",
             Algorithm::Lqri => "lqri",
+            Algorithm::L1 => "l1",
         }
     }
 

@@ -1,6 +1,7 @@
 //! The fixed-gain designs of section 4: the LQR inner loop `K1` (section 4.1, eq. 50), the
 //! tracking gain `Kg` (section 4.2) and the LQR+I baseline (section 4.3, eqs. 57-62).
 
+use super::l1::{L1Design, L1Params};
 use super::linear::HoverModel;
 use super::matrix::{fro, put, rows, spectral_abscissa, to_fixed};
 use super::riccati;
@@ -80,6 +81,8 @@ pub struct Design {
     pub k1_riccati_residual: f64,
     /// Relative residual of the LQR+I Riccati equation.
     pub lqri_riccati_residual: f64,
+    /// The L1 adaptive controller around `K1` (sections 3, 4.2).
+    pub l1: L1Design,
 }
 
 impl Design {
@@ -88,8 +91,17 @@ impl Design {
         Self::with_weights(vehicle, Weights::default())
     }
 
-    /// Designs all fixed gains with the given weights.
+    /// Designs all fixed gains with the given weights, and the L1 controller with its defaults.
     pub fn with_weights(vehicle: &Vehicle, weights: Weights) -> Result<Self, DesignError> {
+        Self::with_params(vehicle, weights, L1Params::default())
+    }
+
+    /// Designs every controller with the given LQR weights and L1 parameters.
+    pub fn with_params(
+        vehicle: &Vehicle,
+        weights: Weights,
+        l1: L1Params,
+    ) -> Result<Self, DesignError> {
         if !(weights.q_state > 0.0 && weights.r_input > 0.0 && weights.q_integral > 0.0) {
             return Err(DesignError(format!(
                 "LQR weights must be positive, got {weights:?}"
@@ -134,7 +146,10 @@ impl Design {
             return Err(DesignError("non-finite gains".into()));
         }
 
+        let l1 = L1Design::new(&acl, b, c, &kg, l1)?;
+
         Ok(Self {
+            l1,
             vehicle: *vehicle,
             weights,
             k1: to_fixed(&k1),
@@ -185,6 +200,7 @@ impl Design {
             "lqri_spectral_abscissa": self.lqri_abscissa,
             "K1_riccati_relative_residual": self.k1_riccati_residual,
             "lqri_riccati_relative_residual": self.lqri_riccati_residual,
+            "L1": self.l1.to_json(),
         })
     }
 }

@@ -2,10 +2,13 @@
 //! (eqs. 45-49), the continuous Riccati and Lyapunov solvers, and the gains of every controller.
 //! Nothing here runs in the 1 kHz loop; [`Design`] hands fixed-size nalgebra matrices to it.
 
+pub mod expm;
+pub mod l1;
 pub mod linear;
 pub mod lqr;
 pub mod lyapunov;
 pub mod matrix;
 pub mod riccati;
 
-pub use lqr::{Design, DesignError};
+pub use l1::{Discretisation, Eta2m, L1Design, L1Params};
+pub use lqr::{Design, DesignError, Weights};

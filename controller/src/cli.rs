@@ -1,0 +1,41 @@
+//! Command-line options shared by every binary that builds a design (`controller`, `bench`).
+
+use crate::design::{Discretisation, Eta2m, L1Params};
+
+/// L1 tunables; every default is the paper's value where it gives one (see `L1Params`).
+#[derive(clap::Args, Clone, Debug)]
+pub struct L1Args {
+    /// L1 filter gain k of K = k I (rad/s); not in the paper.
+    #[arg(long = "l1-k", allow_negative_numbers = true, default_value_t = L1Params::default().k)]
+    pub k: f64,
+    /// L1 adaptation gain Gamma (paper: 1000).
+    #[arg(long = "l1-gamma", allow_negative_numbers = true, default_value_t = L1Params::default().gamma)]
+    pub gamma: f64,
+    /// Realisation of eta_2m = H_m^-1 H_um eta_2 (eq. 40): dc-gain, off, or low-pass:W.
+    #[arg(long = "l1-eta2m", default_value = "dc-gain")]
+    pub eta2m: Eta2m,
+    /// Predictor discretisation: zoh or euler.
+    #[arg(long = "l1-discretisation", default_value = "zoh")]
+    pub discretisation: Discretisation,
+    /// Lower bound of the rotor-effectiveness estimates delta_hat (eq. 55).
+    #[arg(long = "l1-delta-min", allow_negative_numbers = true, default_value_t = L1Params::default().delta_min)]
+    pub delta_min: f64,
+    /// Bound of sigma_2 (eq. 54 prints 10; the text says 1).
+    #[arg(long = "l1-sigma2-max", default_value_t = L1Params::default().sigma2_max)]
+    pub sigma2_max: f64,
+}
+
+impl L1Args {
+    /// The parameters these options describe (validated when the design is built).
+    pub fn params(&self) -> L1Params {
+        L1Params {
+            k: self.k,
+            gamma: self.gamma,
+            eta2m: self.eta2m,
+            discretisation: self.discretisation,
+            delta_min: self.delta_min,
+            sigma2_max: self.sigma2_max,
+            ..L1Params::default()
+        }
+    }
+}
