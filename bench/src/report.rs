@@ -285,7 +285,7 @@ pub fn compare(d: &Design, sweep: bool) -> Result<Report, String> {
     })
 }
 
-fn find<'a, T>(rows: &'a [T], pred: impl Fn(&T) -> bool) -> &'a T {
+fn find<T>(rows: &[T], pred: impl Fn(&T) -> bool) -> &T {
     rows.iter().find(|r| pred(r)).expect("row computed")
 }
 

@@ -5,7 +5,7 @@ use quad_wire::{Reference, State, TICKS_PER_SECOND, check_delta, check_rotor};
 
 /// Converts a time in seconds to the tick at which it takes effect (nearest tick).
 pub fn tick_of(seconds: f64) -> Result<u64, String> {
-    if seconds.is_finite() && seconds >= 0.0 && seconds < 1e9 {
+    if (0.0..1e9).contains(&seconds) {
         Ok((seconds * TICKS_PER_SECOND as f64).round() as u64)
     } else {
         Err(format!(

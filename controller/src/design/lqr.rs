@@ -169,9 +169,8 @@ impl Design {
 
     /// The design as JSON (the output of `controller design --json`).
     pub fn to_json(&self) -> Value {
-        let fixed = |m: &dyn Fn(usize, usize) -> f64, r: usize, c: usize| {
-            rows(&Mat::from_fn(r, c, |i, j| m(i, j)))
-        };
+        let fixed =
+            |m: &dyn Fn(usize, usize) -> f64, r: usize, c: usize| rows(&Mat::from_fn(r, c, m));
         json!({
             "vehicle": {
                 "mass": self.vehicle.mass, "g": self.vehicle.g,
