@@ -8,6 +8,10 @@
 //! function of `(vehicle, state, U, delta, dt)`, shared exactly by the in-process runner and the
 //! plant process, which is what makes their trajectories bit-identical.
 //!
+//! With the default `process` feature, [`core`] holds the plant process's per-tick logic
+//! (events by tick number, state message, command or hold, step), [`log`] its off-tick CSV log,
+//! [`realtime`] the clock and scheduling settings, and [`process`] the loop over iceoryx2.
+//!
 //! ```
 //! use plant::integrator::{step, StepConfig};
 //! use quad_wire::{Input, State, Vehicle};
@@ -18,5 +22,13 @@
 //! ```
 
 pub mod actuator;
+#[cfg(feature = "process")]
+pub mod core;
 pub mod integrator;
+#[cfg(feature = "process")]
+pub mod log;
 pub mod model;
+#[cfg(feature = "process")]
+pub mod process;
+#[cfg(feature = "process")]
+pub mod realtime;

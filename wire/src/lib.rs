@@ -3,11 +3,16 @@
 //! the units of the input (squared rotor voltages, V^2), and the fixed 1 kHz tick.
 //!
 //! It depends on nothing but `nalgebra` (for the fixed-size vector aliases) so that the plant,
-//! the controllers and the fault injector can share it without pulling each other in.
+//! the controllers and the fault injector can share it without pulling each other in. Behind the
+//! `ipc` feature, [`ipc`] adds the `#[repr(C)]` messages the three processes exchange over
+//! iceoryx2 (versioned type names such as `quad::StateV1`) and the shared plumbing: domains,
+//! service names, node creation, signals and the monotonic clock.
 
 pub mod algorithm;
 #[cfg(feature = "cli")]
 pub mod cli;
+#[cfg(feature = "ipc")]
+pub mod ipc;
 pub mod record;
 pub mod state;
 pub mod vehicle;

@@ -1,0 +1,149 @@
+//! Real-time support for the plant's clock: absolute monotonic deadlines, the wait strategies,
+//! and the optional process settings (SCHED_FIFO priority, CPU affinity, mlockall), each of
+//! which reports in one line whether it was applied.
+
+use quad_wire::ipc::monotonic_ns;
+use std::str::FromStr;
+
+/// How the plant waits for an absolute deadline.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WaitStrategy {
+    /// `clock_nanosleep(TIMER_ABSTIME)` to the deadline: no CPU, but wakes late by the
+    /// scheduler's latency (100-250 us median on a busy VM).
+    Sleep,
+    /// Sleep to `margin` before the deadline, then spin: precise, spins only the margin.
+    Hybrid,
+    /// Spin on the clock: most precise, one core busy.
+    Spin,
+}
+
+impl FromStr for WaitStrategy {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "sleep" => Ok(Self::Sleep),
+            "hybrid" => Ok(Self::Hybrid),
+            "spin" => Ok(Self::Spin),
+            _ => Err(format!(
+                "unknown wait strategy '{s}' (expected sleep, hybrid or spin)"
+            )),
+        }
+    }
+}
+
+impl std::fmt::Display for WaitStrategy {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Sleep => "sleep",
+            Self::Hybrid => "hybrid",
+            Self::Spin => "spin",
+        })
+    }
+}
+
+/// Sleeps until the absolute monotonic time `deadline_ns` (returns early on a signal).
+pub fn sleep_until(deadline_ns: u64) {
+    let ts = libc::timespec {
+        tv_sec: (deadline_ns / 1_000_000_000) as libc::time_t,
+        tv_nsec: (deadline_ns % 1_000_000_000) as libc::c_long,
+    };
+    unsafe {
+        libc::clock_nanosleep(
+            libc::CLOCK_MONOTONIC,
+            libc::TIMER_ABSTIME,
+            &ts,
+            std::ptr::null_mut(),
+        );
+    }
+}
+
+/// Spins until `deadline_ns`.
+pub fn spin_until(deadline_ns: u64) {
+    while monotonic_ns() < deadline_ns {
+        std::hint::spin_loop();
+    }
+}
+
+/// Waits until `deadline_ns` with `strategy`; `margin_ns` is the hybrid spin margin.
+pub fn wait_until(deadline_ns: u64, strategy: WaitStrategy, margin_ns: u64) {
+    match strategy {
+        WaitStrategy::Sleep => sleep_until(deadline_ns),
+        WaitStrategy::Hybrid => {
+            let now = monotonic_ns();
+            if deadline_ns > now + margin_ns {
+                sleep_until(deadline_ns - margin_ns);
+            }
+            spin_until(deadline_ns);
+        }
+        WaitStrategy::Spin => spin_until(deadline_ns),
+    }
+}
+
+fn errno_text() -> String {
+    std::io::Error::last_os_error().to_string()
+}
+
+/// Switches the calling thread to SCHED_FIFO at `priority` (1-99).
+pub fn set_fifo_priority(priority: i32) -> Result<String, String> {
+    if !(1..=99).contains(&priority) {
+        return Err(format!(
+            "SCHED_FIFO priority must be 1-99, got {priority}"
+        ));
+    }
+    let p = libc::sched_param {
+        sched_priority: priority,
+    };
+    if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &p) } == 0 {
+        Ok(format!("SCHED_FIFO priority {priority}"))
+    } else {
+        Err(format!(
+            "SCHED_FIFO priority {priority} not permitted ({}); running at normal priority (needs CAP_SYS_NICE or an rtprio limit)",
+            errno_text()
+        ))
+    }
+}
+
+/// Pins the calling thread to CPU `cpu`.
+pub fn set_affinity(cpu: usize) -> Result<String, String> {
+    unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        if cpu >= libc::CPU_SETSIZE as usize {
+            return Err(format!("CPU {cpu} out of range"));
+        }
+        libc::CPU_SET(cpu, &mut set);
+        if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) == 0 {
+            Ok(format!("pinned to CPU {cpu}"))
+        } else {
+            Err(format!(
+                "cannot pin to CPU {cpu} ({}); running unpinned",
+                errno_text()
+            ))
+        }
+    }
+}
+
+/// Locks all current and future pages in memory (no page faults on the tick).
+pub fn lock_memory() -> Result<String, String> {
+    if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0 {
+        Ok("memory locked (mlockall)".into())
+    } else {
+        Err(format!(
+            "mlockall not permitted ({}); memory not locked (needs CAP_IPC_LOCK or a memlock limit)",
+            errno_text()
+        ))
+    }
+}
+
+/// Period statistics of a sequence of tick start times: (median, p99, max) of the differences, ns.
+pub fn period_stats(starts_ns: &[u64]) -> Option<(f64, f64, f64)> {
+    let mut d: Vec<f64> = starts_ns
+        .windows(2)
+        .map(|w| w[1] as f64 - w[0] as f64)
+        .collect();
+    if d.is_empty() {
+        return None;
+    }
+    d.sort_by(f64::total_cmp);
+    let pct = |p: f64| d[((d.len() - 1) as f64 * p).round() as usize];
+    Some((pct(0.5), pct(0.99), pct(1.0)))
+}
