@@ -6,6 +6,8 @@
 //! matrices). The resulting laws ([`lqr::Lqr`], [`lqri::LqrI`]) run at 1 kHz on fixed-size
 //! nalgebra matrices and never allocate. [`bank::ControllerBank`] holds every algorithm, runs
 //! the active one and keeps the others tracking the applied command, so a swap is bumpless.
+//! With the default `process` feature, [`process`] is the controller process over iceoryx2
+//! (answer each state, serve `controller select`) and the `select` client.
 //!
 //! ```
 //! use controller::{Algorithm, ControllerBank, design::Design};
@@ -20,6 +22,8 @@ pub mod bank;
 pub mod design;
 pub mod lqr;
 pub mod lqri;
+#[cfg(feature = "process")]
+pub mod process;
 
 pub use bank::{Algorithm, ControlLaw, ControllerBank};
 pub use design::Design;

@@ -1,16 +1,21 @@
-//! The `controller` command: prints the design, and (issue 4) runs the controller process.
+//! The `controller` command: prints the design, runs the controller process, and asks a running
+//! controller to switch algorithm.
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
+use controller::Algorithm;
 use controller::design::Design;
+use controller::process::{ControllerConfig, select};
 use quad_wire::Vehicle;
+use quad_wire::ipc::{ASAP, DEFAULT_DOMAIN};
+use std::time::Duration;
 
 /// Controllers for the L1 fault-tolerant quadrotor (LQR, LQR+I).
 #[derive(Parser)]
 #[command(
     version,
     about,
-    after_help = "Example:\n  controller design --json | jq .K1"
+    after_help = "Examples:\n  controller run --domain quad --algorithm lqri\n  controller select --domain quad lqr\n  controller design --json | jq .K1"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -26,6 +31,52 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Run the controller process: answer every state of the plant on the domain.
+    #[command(
+        after_help = "Examples:\n  controller run --domain quad --algorithm lqri\n  controller run --domain quad --algorithm lqri --swap 5000:lqr --swap 10000:lqri"
+    )]
+    Run {
+        /// Domain: every service is named quad/<domain>/...
+        #[arg(long, default_value = DEFAULT_DOMAIN)]
+        domain: String,
+        /// Algorithm active from tick 0.
+        #[arg(long, default_value = "lqri")]
+        algorithm: Algorithm,
+        /// Switch at a tick boundary: TICK:ALGORITHM (repeatable; deterministic in lockstep).
+        #[arg(long, value_parser = parse_swap)]
+        swap: Vec<(u64, Algorithm)>,
+        /// Priority stamped on every command (0-255, higher wins).
+        #[arg(long, default_value_t = 100)]
+        priority: u8,
+        /// After the plant's run ends, wait for the next plant instead of exiting.
+        #[arg(long)]
+        persist: bool,
+    },
+    /// Ask the running controller to switch algorithm; prints the answer.
+    #[command(after_help = "Examples:\n  controller select --domain quad lqr\n  controller select --domain quad lqri --at-tick 8000")]
+    Select {
+        #[arg(long, default_value = DEFAULT_DOMAIN)]
+        domain: String,
+        /// Algorithm to make active.
+        algorithm: Algorithm,
+        /// Switch at this tick's boundary (default: the next tick the controller answers).
+        #[arg(long)]
+        at_tick: Option<u64>,
+        /// Give up after this many seconds.
+        #[arg(long, default_value_t = 10.0)]
+        timeout: f64,
+    },
+}
+
+fn parse_swap(s: &str) -> Result<(u64, Algorithm), String> {
+    let (t, a) = s
+        .split_once(':')
+        .ok_or_else(|| format!("swap must be TICK:ALGORITHM, got '{s}'"))?;
+    let tick = t
+        .trim()
+        .parse::<u64>()
+        .map_err(|_| format!("swap tick must be a whole number of ticks, got '{t}'"))?;
+    Ok((tick, a.trim().parse()?))
 }
 
 fn main() {
@@ -44,6 +95,40 @@ fn run(cli: Cli) -> Result<()> {
             } else {
                 print_summary(&design);
             }
+        }
+        Command::Run {
+            domain,
+            algorithm,
+            swap,
+            priority,
+            persist,
+        } => {
+            let cfg = ControllerConfig {
+                domain,
+                algorithm,
+                swaps: swap,
+                priority,
+                persist,
+            };
+            controller::process::run(&cfg).map_err(anyhow::Error::msg)?;
+        }
+        Command::Select {
+            domain,
+            algorithm,
+            at_tick,
+            timeout,
+        } => {
+            if !(timeout.is_finite() && timeout > 0.0) {
+                anyhow::bail!("--timeout must be a positive number of seconds, got {timeout}");
+            }
+            let answer = select(
+                &domain,
+                algorithm,
+                at_tick.unwrap_or(ASAP),
+                Duration::from_secs_f64(timeout.min(1e6)),
+            )
+            .map_err(anyhow::Error::msg)?;
+            println!("{answer}");
         }
     }
     Ok(())

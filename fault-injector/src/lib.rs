@@ -2,7 +2,8 @@
 //! (`delta_i` of eq. 20) and reference changes, grouped into a [`Scenario`]. It provides the
 //! paper's section-5 presets and applies a schedule tick by tick with a [`ScheduleCursor`], so
 //! that the in-process runner and the fault-injector process change the world at exactly the
-//! same tick.
+//! same tick. [`file`] reads scenario files (TOML; errors name the line and field), and, with
+//! the default `process` feature, [`process`] is the fault-injector process over iceoryx2.
 //!
 //! ```
 //! use fault_injector::Scenario;
@@ -11,6 +12,9 @@
 //! assert!(Scenario::hover_fault(1, 1.5, 1.0, 20.0).is_err());
 //! ```
 
+pub mod file;
+#[cfg(feature = "process")]
+pub mod process;
 pub mod scenario;
 
 pub use scenario::{FaultEvent, ReferenceEvent, Scenario, ScheduleCursor, tick_of};

@@ -19,6 +19,7 @@ use iceoryx2::service::builder::request_response::{
     RequestResponseOpenError, RequestResponseOpenOrCreateError,
 };
 use iceoryx2::service::port_factory::{event, publish_subscribe, request_response};
+pub use iceoryx2::port::update_connections::UpdateConnections;
 pub use iceoryx2::prelude::PortFactory;
 pub use messages::*;
 use std::fmt::Debug;
@@ -36,6 +37,9 @@ pub type PubSub<T> = publish_subscribe::PortFactory<Ipc, T, ()>;
 /// The controller's request-response service for `controller select`.
 pub type SelectService =
     request_response::PortFactory<Ipc, SelectRequestV1, (), SelectResponseV1, ()>;
+/// A `controller select` request the controller holds until the switch has happened.
+pub type ActiveSelect =
+    iceoryx2::active_request::ActiveRequest<Ipc, SelectRequestV1, (), SelectResponseV1, ()>;
 /// An event service (wake-ups).
 pub type EventService = event::PortFactory<Ipc>;
 

@@ -1,0 +1,162 @@
+//! The `fault-injector` process: the paper's fault presets, scenario files, and live faults and
+//! reference changes on a running simulation.
+
+use clap::{Parser, Subcommand};
+use fault_injector::Scenario;
+use fault_injector::process::{run_schedule, set_fault, set_reference, status};
+use quad_wire::ipc::DEFAULT_DOMAIN;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// Rotor faults and reference changes for the plant of a domain.
+#[derive(Parser)]
+#[command(
+    version,
+    about,
+    after_help = "Examples:\n  fault-injector --domain quad hover-fault --rotor 1 --delta 0.4 --at 1\n  fault-injector --domain quad scenario my-run.toml\n  fault-injector --domain quad set --rotor 2 --delta 0.5"
+)]
+struct Cli {
+    /// Domain: every service is named quad/<domain>/...
+    #[arg(long, default_value = DEFAULT_DOMAIN, global = true)]
+    domain: String,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Hover at the origin, no fault (a schedule with no events).
+    Hover {
+        #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
+        duration: f64,
+    },
+    /// Paper 5.1: from hover, rotor --rotor drops to --delta at --at seconds.
+    HoverFault {
+        #[arg(long, default_value_t = 1)]
+        rotor: usize,
+        #[arg(long, default_value_t = 0.4, allow_negative_numbers = true)]
+        delta: f64,
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        at: f64,
+        #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
+        duration: f64,
+    },
+    /// Paper Fig. 6: a 1 m step in X and Y at t = 0, no fault.
+    Step {
+        #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
+        duration: f64,
+    },
+    /// Paper 5.2: the 1 m XY step with rotor --rotor at --delta for --from <= t < --to.
+    Intermittent {
+        #[arg(long, default_value_t = 1)]
+        rotor: usize,
+        #[arg(long, default_value_t = 0.4, allow_negative_numbers = true)]
+        delta: f64,
+        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
+        from: f64,
+        #[arg(long, default_value_t = 3.0, allow_negative_numbers = true)]
+        to: f64,
+        #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
+        duration: f64,
+    },
+    /// A scenario file (TOML): duration, [[fault]] and [[reference]] events.
+    Scenario { file: PathBuf },
+    /// A live fault on a running plant, at the next tick (or --at-tick).
+    Set {
+        #[arg(long)]
+        rotor: usize,
+        #[arg(long, allow_negative_numbers = true)]
+        delta: f64,
+        #[arg(long)]
+        at_tick: Option<u64>,
+        /// Give up after this many seconds.
+        #[arg(long, default_value_t = 10.0)]
+        timeout: f64,
+    },
+    /// A live reference change on a running plant, at the next tick (or --at-tick).
+    Reference {
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        x: f64,
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        y: f64,
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        z: f64,
+        #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+        psi: f64,
+        #[arg(long)]
+        at_tick: Option<u64>,
+        #[arg(long, default_value_t = 10.0)]
+        timeout: f64,
+    },
+    /// Print the running plant's fault state.
+    Status,
+}
+
+fn timeout(s: f64) -> Result<Duration, String> {
+    if s.is_finite() && s > 0.0 {
+        Ok(Duration::from_secs_f64(s.min(1e6)))
+    } else {
+        Err(format!("--timeout must be a positive number of seconds, got {s}"))
+    }
+}
+
+fn main() {
+    let cli = quad_wire::cli::parse_or_exit::<Cli>("fault-injector");
+    if let Err(e) = dispatch(cli) {
+        quad_wire::cli::fail("fault-injector", &e);
+    }
+}
+
+fn dispatch(cli: Cli) -> Result<(), String> {
+    let d = &cli.domain;
+    let scenario = match cli.command {
+        Command::Hover { duration } => Scenario::hover(duration)?,
+        Command::HoverFault {
+            rotor,
+            delta,
+            at,
+            duration,
+        } => Scenario::hover_fault(rotor, delta, at, duration)?,
+        Command::Step { duration } => Scenario::step(duration)?,
+        Command::Intermittent {
+            rotor,
+            delta,
+            from,
+            to,
+            duration,
+        } => Scenario::intermittent(rotor, delta, from, to, duration)?,
+        Command::Scenario { file } => fault_injector::file::load(&file)?,
+        Command::Set {
+            rotor,
+            delta,
+            at_tick,
+            timeout: t,
+        } => {
+            let r = quad_wire::check_rotor(rotor)?;
+            let delta = quad_wire::check_delta(delta)?;
+            println!("{}", set_fault(d, r, delta, at_tick, timeout(t)?)?);
+            return Ok(());
+        }
+        Command::Reference {
+            x,
+            y,
+            z,
+            psi,
+            at_tick,
+            timeout: t,
+        } => {
+            for (n, v) in [("x", x), ("y", y), ("z", z), ("psi", psi)] {
+                if !v.is_finite() || v.abs() > 1e4 {
+                    return Err(format!("--{n} must be a finite number within 1e4, got {v}"));
+                }
+            }
+            println!("{}", set_reference(d, [x, y, z, psi], at_tick, timeout(t)?)?);
+            return Ok(());
+        }
+        Command::Status => {
+            println!("{}", status(d)?);
+            return Ok(());
+        }
+    };
+    run_schedule(d, &scenario)
+}
