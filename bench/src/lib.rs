@@ -1,7 +1,9 @@
 //! `bench` owns the experiments: the in-process closed loop ([`runner`]) that every
 //! co-simulation result is checked against, the metrics that turn a trajectory into the
 //! paper's claims ([`metrics`]), and the search for the deepest tolerable rotor fault
-//! ([`threshold`]). The `bench` binary is a thin command line over them.
+//! ([`threshold`]). [`cosim`] starts the `plant`, `controller` and `fault-injector` processes as
+//! a user would and reads the plant's log back. The `bench` binary is a thin command line over
+//! them.
 //!
 //! ```
 //! use bench::runner::{RunConfig, run};
@@ -13,6 +15,7 @@
 //! assert_eq!(records.len(), 5000);
 //! ```
 
+pub mod cosim;
 pub mod metrics;
 pub mod runner;
 pub mod threshold;

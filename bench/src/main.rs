@@ -2,6 +2,10 @@
 
 use anyhow::{Context, Result, bail};
 use bench::metrics::{StabilityCriteria, summarise, verdict};
+use bench::cosim::{
+    Binaries, CosimConfig, Role, Session, first_difference, in_process, percentiles, periods,
+    round_trips, unique_domain,
+};
 use bench::runner::{RunConfig, run};
 use bench::threshold::{ThresholdSearch, search};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -12,14 +16,14 @@ use serde_json::json;
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::PathBuf;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// Experiments on the L1 fault-tolerant quadrotor.
 #[derive(Parser)]
 #[command(
     version,
     about,
-    after_help = "Examples:\n  bench run --controller lqri --scenario hover-fault --rotor 1 --delta 0.4 --csv run.csv\n  bench threshold --controller lqri --rotor 1 --json"
+    after_help = "Examples:\n  bench cosim --controller lqri --scenario hover-fault --rotor 1 --delta 0.4 --check\n  bench run --controller lqri --scenario hover-fault --rotor 1 --delta 0.4 --csv run.csv\n  bench threshold --controller lqri --rotor 1 --json"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -64,6 +68,38 @@ struct ScenarioArgs {
 }
 
 impl ScenarioArgs {
+    /// The same scenario as `fault-injector` arguments.
+    fn injector_args(&self) -> Vec<String> {
+        let f = |v: f64| v.to_string();
+        let mut a: Vec<String> = match self.scenario {
+            Preset::Hover => vec!["hover".into()],
+            Preset::HoverFault => vec![
+                "hover-fault".into(),
+                "--rotor".into(),
+                self.rotor.to_string(),
+                "--delta".into(),
+                f(self.delta),
+                "--at".into(),
+                f(self.at),
+            ],
+            Preset::Step => vec!["step".into()],
+            Preset::Intermittent => vec![
+                "intermittent".into(),
+                "--rotor".into(),
+                self.rotor.to_string(),
+                "--delta".into(),
+                f(self.delta),
+                "--from".into(),
+                f(self.from),
+                "--to".into(),
+                f(self.to),
+            ],
+        };
+        a.push("--duration".into());
+        a.push(f(self.duration));
+        a
+    }
+
     fn build(&self) -> Result<Scenario, String> {
         match self.scenario {
             Preset::Hover => Scenario::hover(self.duration),
@@ -114,6 +150,55 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// The main job: start plant, controller and fault-injector as separate processes, run a
+    /// scenario over iceoryx2 at 1 kHz, optionally swap the controller mid-run, and summarise the
+    /// plant's log.
+    #[command(
+        after_help = "Examples:\n  bench cosim --controller lqri --scenario hover-fault --rotor 1 --delta 0.4 --check\n  bench cosim --clock realtime --wait hybrid --scenario hover --duration 10\n  bench cosim --scenario intermittent --swap 5:lqr --swap 10:lqri"
+    )]
+    Cosim {
+        /// Control algorithm active at t = 0.
+        #[arg(long, default_value = "lqri")]
+        controller: Algorithm,
+        #[command(flatten)]
+        scenario: ScenarioArgs,
+        /// A scenario file (TOML) instead of a preset.
+        #[arg(long)]
+        scenario_file: Option<PathBuf>,
+        /// The plant's clock.
+        #[arg(long, default_value = "lockstep", value_parser = ["lockstep", "realtime"])]
+        clock: String,
+        /// Realtime: how the plant waits for deadlines.
+        #[arg(long, default_value = "hybrid", value_parser = ["sleep", "hybrid", "spin"])]
+        wait: String,
+        /// Lockstep: pace at this real-time factor (0 = as fast as possible).
+        #[arg(long, default_value_t = 0.0)]
+        rate: f64,
+        /// Swap the controller at a tick boundary: SECONDS:ALGORITHM (repeatable).
+        #[arg(long, value_parser = parse_swap)]
+        swap: Vec<(f64, Algorithm)>,
+        /// Start order, e.g. fault-injector,controller,plant.
+        #[arg(long, default_value = "plant,controller,fault-injector", value_parser = parse_order)]
+        order: [Role; 3],
+        /// Domain (default: cosim-<pid>, unique to this run).
+        #[arg(long)]
+        domain: Option<String>,
+        /// Copy the plant's per-tick CSV log here.
+        #[arg(long)]
+        csv: Option<PathBuf>,
+        /// Also run the in-process runner and compare every tick bit for bit.
+        #[arg(long)]
+        check: bool,
+        /// Plant realtime extras: SCHED_FIFO priority.
+        #[arg(long)]
+        fifo: Option<i32>,
+        /// Give up after this many seconds.
+        #[arg(long, default_value_t = 300.0)]
+        timeout: f64,
+        /// Print the summary as JSON.
+        #[arg(long)]
+        json: bool,
+    },
     /// Time in-process runs of a scenario (median and percentiles of wall time).
     #[command(after_help = "Example:\n  bench speed --controller lqri --runs 50")]
     Speed {
@@ -125,6 +210,33 @@ enum Command {
         #[arg(long, default_value_t = 30)]
         runs: usize,
     },
+}
+
+fn parse_swap(s: &str) -> Result<(f64, Algorithm), String> {
+    let (t, a) = s
+        .split_once(':')
+        .ok_or_else(|| format!("swap must be SECONDS:ALGORITHM, got '{s}'"))?;
+    let t: f64 = t
+        .trim()
+        .parse()
+        .map_err(|_| format!("swap time must be a number of seconds, got '{t}'"))?;
+    Ok((t, a.trim().parse()?))
+}
+
+fn parse_order(s: &str) -> Result<[Role; 3], String> {
+    let roles: Vec<Role> = s
+        .split(',')
+        .map(|n| {
+            Role::ALL
+                .into_iter()
+                .find(|r| r.name() == n.trim())
+                .ok_or_else(|| format!("unknown process '{n}' (expected plant, controller, fault-injector)"))
+        })
+        .collect::<Result<_, _>>()?;
+    match roles[..] {
+        [a, b, c] if a != b && b != c && a != c => Ok([a, b, c]),
+        _ => Err(format!("order must name plant, controller and fault-injector once each, got '{s}'")),
+    }
 }
 
 fn main() {
@@ -235,6 +347,37 @@ fn dispatch(cli: Cli) -> Result<()> {
                 }
             }
         }
+        Command::Cosim {
+            controller,
+            scenario,
+            scenario_file,
+            clock,
+            wait,
+            rate,
+            swap,
+            order,
+            domain,
+            csv,
+            check,
+            fifo,
+            timeout,
+            json,
+        } => cosim(CosimArgs {
+            controller,
+            scenario,
+            scenario_file,
+            clock,
+            wait,
+            rate,
+            swap,
+            order,
+            domain,
+            csv,
+            check,
+            fifo,
+            timeout,
+            json,
+        })?,
         Command::Speed {
             controller,
             scenario,
@@ -279,4 +422,187 @@ fn write_csv(w: &mut impl Write, records: &[TickRecord]) -> std::io::Result<()> 
         writeln!(w)?;
     }
     w.flush()
+}
+
+struct CosimArgs {
+    controller: Algorithm,
+    scenario: ScenarioArgs,
+    scenario_file: Option<PathBuf>,
+    clock: String,
+    wait: String,
+    rate: f64,
+    swap: Vec<(f64, Algorithm)>,
+    order: [Role; 3],
+    domain: Option<String>,
+    csv: Option<PathBuf>,
+    check: bool,
+    fifo: Option<i32>,
+    timeout: f64,
+    json: bool,
+}
+
+fn cosim(a: CosimArgs) -> Result<()> {
+    let (scenario, injector_args) = match &a.scenario_file {
+        Some(f) => (
+            fault_injector::file::load(f).map_err(anyhow::Error::msg)?,
+            vec!["scenario".to_string(), f.display().to_string()],
+        ),
+        None => (
+            a.scenario.build().map_err(anyhow::Error::msg)?,
+            a.scenario.injector_args(),
+        ),
+    };
+    if !(a.timeout.is_finite() && a.timeout > 0.0) {
+        bail!("--timeout must be a positive number of seconds, got {}", a.timeout);
+    }
+    if !(a.rate.is_finite() && a.rate >= 0.0) {
+        bail!("--rate must be >= 0, got {}", a.rate);
+    }
+    let mut swaps = Vec::new();
+    for (t, alg) in &a.swap {
+        swaps.push((fault_injector::tick_of(*t).map_err(anyhow::Error::msg)?, *alg));
+    }
+    let domain = match a.domain {
+        Some(d) => d,
+        None => unique_domain("cosim"),
+    };
+    let mut plant_args = Vec::new();
+    if a.clock == "realtime" {
+        plant_args.extend(["--wait".to_string(), a.wait.clone()]);
+        if let Some(p) = a.fifo {
+            plant_args.extend(["--fifo".to_string(), p.to_string()]);
+        }
+    } else if a.rate > 0.0 {
+        plant_args.extend(["--rate".to_string(), a.rate.to_string()]);
+    }
+    let cfg = CosimConfig {
+        bins: Binaries::next_to_current_exe().map_err(anyhow::Error::msg)?,
+        domain: domain.clone(),
+        clock: a.clock.clone(),
+        plant_args,
+        algorithm: a.controller,
+        swaps: swaps.clone(),
+        injector_args,
+        order: a.order,
+        stagger: Duration::from_millis(50),
+        dir: std::env::temp_dir().join("quad-cosim"),
+    };
+    let log = cfg.log_path();
+    if !a.json {
+        println!(
+            "bench cosim: {} on {} ({} ticks), {} clock, domain {domain}; starting {}",
+            a.controller,
+            scenario.name,
+            scenario.duration_ticks,
+            a.clock,
+            a.order.map(Role::name).join(", ")
+        );
+    }
+    let started = Instant::now();
+    let session = Session::start(cfg).map_err(anyhow::Error::msg)?;
+    let outcome = session
+        .finish(Duration::from_secs_f64(a.timeout.min(1e6)))
+        .map_err(anyhow::Error::msg)?;
+    let wall = started.elapsed().as_secs_f64();
+    for (name, status, out) in &outcome.processes {
+        if !status.is_some_and(|s| s.success()) {
+            bail!("{name} failed ({status:?}): {}", out.trim().replace('\n', " | "));
+        }
+    }
+    if let Some(p) = &a.csv {
+        std::fs::copy(&log, p).with_context(|| format!("cannot write {}", p.display()))?;
+    }
+    let _ = std::fs::remove_file(&log);
+    let records = outcome.records();
+    let from = scenario.first_fault_tick().unwrap_or(0);
+    let d = design()?;
+    let summary = summarise(&records, from, d.vehicle.u_max());
+    let v = verdict(&records, &StabilityCriteria::default());
+    let per = percentiles(periods(&outcome.rows));
+    let rtt = percentiles(round_trips(&outcome.rows));
+    let switches: Vec<String> = outcome
+        .output("controller")
+        .lines()
+        .filter(|l| l.contains("switched"))
+        .map(str::to_string)
+        .collect();
+    let faults: Vec<String> = outcome
+        .output("plant")
+        .lines()
+        .filter(|l| l.contains("took effect"))
+        .map(str::to_string)
+        .collect();
+    let identical = if a.check {
+        let reference = in_process(&scenario, a.controller, &swaps).map_err(anyhow::Error::msg)?;
+        Some(first_difference(&outcome.rows, &reference))
+    } else {
+        None
+    };
+    if a.json {
+        let j = json!({
+            "controller": a.controller.name(), "scenario": scenario.name, "clock": a.clock,
+            "domain": domain, "ticks": outcome.rows.len(), "misses": outcome.misses(),
+            "verdict": v, "summary_from_tick": from, "summary": summary,
+            "period_ns": per.map(|p| [p.0, p.1, p.2]), "round_trip_ns": rtt.map(|p| [p.0, p.1, p.2]),
+            "switches": switches, "events": faults,
+            "identical_to_in_process": identical.map(|d| d.is_none()),
+            "first_difference_tick": identical.flatten(), "wall_seconds": wall,
+        });
+        println!("{}", serde_json::to_string_pretty(&j)?);
+        return Ok(());
+    }
+    println!(
+        "{} ticks ({:.1} s simulated) in {:.2} s wall, {} deadline misses; verdict {:?}",
+        outcome.rows.len(),
+        outcome.rows.len() as f64 / 1000.0,
+        wall,
+        outcome.misses(),
+        v
+    );
+    let p = summary.peak_error;
+    println!(
+        "peak |error| from t = {:.3} s: X {:.4} m, Y {:.4} m, Z {:.4} m, psi {:.4} rad; peak voltage {:.2?} V",
+        from as f64 / 1000.0,
+        p[0],
+        p[1],
+        p[2],
+        p[3],
+        summary.peak_voltage
+    );
+    for l in faults.iter().chain(&switches) {
+        println!("  {l}");
+    }
+    if let Some((m, p99, max)) = per {
+        println!(
+            "tick period: median {:.1} us, p99 {:.1} us, max {:.1} us; state -> command round trip{}",
+            m / 1e3,
+            p99 / 1e3,
+            max / 1e3,
+            match rtt {
+                Some((m, p99, max)) => format!(
+                    ": median {:.1} us, p99 {:.1} us, max {:.1} us",
+                    m / 1e3,
+                    p99 / 1e3,
+                    max / 1e3
+                ),
+                None => " n/a".into(),
+            }
+        );
+    }
+    match identical {
+        Some(None) => println!(
+            "in-process runner: bit-identical over all {} ticks",
+            outcome.rows.len()
+        ),
+        Some(Some(k)) => println!(
+            "in-process runner: differs from tick {k}{}",
+            if outcome.misses() > 0 {
+                " (expected: the run had deadline misses)"
+            } else {
+                ""
+            }
+        ),
+        None => {}
+    }
+    Ok(())
 }
