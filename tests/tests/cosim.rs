@@ -1,0 +1,403 @@
+//! The co-simulation as a user runs it: the real `plant`, `controller` and `fault-injector`
+//! binaries started as separate processes, each test on its own domain. Every process is
+//! reaped when its session is dropped, also when an assertion fails.
+//!
+//! No timed assertions: realtime runs may miss deadlines on a busy machine; where a requirement
+//! holds only "with no misses", it is asserted only when the run had none, and reported
+//! otherwise.
+
+use bench::cosim::{
+    Binaries, CosimConfig, Outcome, Role, Session, first_difference, in_process, unique_domain,
+};
+use controller::Algorithm;
+use fault_injector::Scenario;
+use quad_wire::state::ix;
+use std::time::Duration;
+
+const FINISH: Duration = Duration::from_secs(120);
+
+fn config(label: &str, algorithm: Algorithm, injector: &[&str]) -> CosimConfig {
+    CosimConfig {
+        bins: Binaries::next_to_current_exe().expect("binaries built by cargo test"),
+        domain: unique_domain(label),
+        clock: "lockstep".into(),
+        plant_args: Vec::new(),
+        algorithm,
+        swaps: Vec::new(),
+        injector_args: injector.iter().map(|s| s.to_string()).collect(),
+        order: [Role::Plant, Role::Controller, Role::Injector],
+        stagger: Duration::from_millis(100),
+        dir: std::env::temp_dir().join("quad-cosim-tests"),
+    }
+}
+
+fn assert_all_succeeded(o: &Outcome) {
+    for (name, status, out) in &o.processes {
+        assert!(
+            status.is_some_and(|s| s.success()),
+            "{name} exited with {status:?}:\n{out}"
+        );
+    }
+}
+
+/// The swap partner of lqri: L1 when this build has it, LQR otherwise.
+fn partner() -> Algorithm {
+    Algorithm::ALL
+        .into_iter()
+        .find(|a| a.name() == "l1")
+        .unwrap_or(Algorithm::Lqr)
+}
+
+fn hover_fault(duration: &str) -> Vec<&str> {
+    vec![
+        "hover-fault",
+        "--rotor",
+        "1",
+        "--delta",
+        "0.4",
+        "--at",
+        "1",
+        "--duration",
+        duration,
+    ]
+}
+
+#[test]
+fn lockstep_is_bit_identical_to_the_in_process_runner_for_every_controller() {
+    // Paper 5.1: rotor 1 at delta 0.4 from t = 1 s, the full 20 s.
+    let scenario = Scenario::hover_fault(1, 0.4, 1.0, 20.0).unwrap();
+    for a in Algorithm::ALL {
+        let cfg = config(&format!("det-{a}"), a, &hover_fault("20"));
+        let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+        assert_all_succeeded(&o);
+        let reference = in_process(&scenario, a, &[]).unwrap();
+        assert_eq!(o.rows.len(), 20_000);
+        assert_eq!(
+            first_difference(&o.rows, &reference),
+            None,
+            "{a}: three-process lockstep differs from bench::runner::run"
+        );
+    }
+}
+
+#[test]
+fn every_start_order_gives_the_same_bits() {
+    let scenario = Scenario::hover_fault(1, 0.4, 1.0, 3.0).unwrap();
+    let orders = [
+        [Role::Plant, Role::Controller, Role::Injector],
+        [Role::Plant, Role::Injector, Role::Controller],
+        [Role::Controller, Role::Plant, Role::Injector],
+        [Role::Controller, Role::Injector, Role::Plant],
+        [Role::Injector, Role::Plant, Role::Controller],
+        [Role::Injector, Role::Controller, Role::Plant],
+    ];
+    for a in Algorithm::ALL {
+        let reference = in_process(&scenario, a, &[]).unwrap();
+        for order in orders {
+            let label = format!(
+                "order-{a}-{}",
+                order.map(|r| &r.name()[..1]).concat()
+            );
+            let mut cfg = config(&label, a, &hover_fault("3"));
+            cfg.order = order;
+            let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+            assert_all_succeeded(&o);
+            assert_eq!(
+                first_difference(&o.rows, &reference),
+                None,
+                "{a}, start order {order:?}"
+            );
+            // Each process said what it waited for.
+            assert!(o.output("plant").contains("running 3000 ticks"));
+        }
+    }
+}
+
+#[test]
+fn scheduled_swaps_match_the_runner_swaps() {
+    let scenario = Scenario::intermittent(2, 0.5, 1.0, 3.0, 6.0).unwrap();
+    let p = partner();
+    let swaps = vec![(2000, p), (4000, Algorithm::Lqri)];
+    let mut cfg = config(
+        "sched-swap",
+        Algorithm::Lqri,
+        &["intermittent", "--rotor", "2", "--delta", "0.5", "--from", "1", "--to", "3", "--duration", "6"],
+    );
+    cfg.swaps = swaps.clone();
+    let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+    assert_all_succeeded(&o);
+    let reference = in_process(&scenario, Algorithm::Lqri, &swaps).unwrap();
+    assert_eq!(first_difference(&o.rows, &reference), None);
+    let switches = o
+        .output("controller")
+        .lines()
+        .filter(|l| l.contains("switched"))
+        .count();
+    assert_eq!(switches, 2, "{}", o.output("controller"));
+}
+
+#[test]
+fn realtime_run_without_misses_matches_lockstep() {
+    let scenario = Scenario::hover_fault(1, 0.4, 1.0, 2.0).unwrap();
+    let mut cfg = config("realtime", Algorithm::Lqri, &hover_fault("2"));
+    cfg.clock = "realtime".into();
+    cfg.plant_args = vec!["--wait".into(), "hybrid".into()];
+    let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+    assert_all_succeeded(&o);
+    assert_eq!(o.rows.len(), 2000, "one row per tick");
+    let misses = o.misses();
+    let plant = o.output("plant");
+    assert!(
+        plant.contains(&format!("{misses} deadline misses")),
+        "the plant reports the misses its log shows ({misses}):\n{plant}"
+    );
+    assert!(plant.contains("2001 states published"), "{plant}");
+    let reference = in_process(&scenario, Algorithm::Lqri, &[]).unwrap();
+    let diff = first_difference(&o.rows, &reference);
+    if misses == 0 {
+        assert_eq!(diff, None, "no misses, so the realtime trajectory is the lockstep one");
+    } else {
+        eprintln!("realtime run had {misses} deadline misses; trajectory equality not asserted (first difference at tick {diff:?})");
+        // A missed tick holds the previous command and is flagged.
+        for r in o.rows.iter().filter(|r| r.miss) {
+            assert!(r.command_tick < r.record.tick as i64);
+        }
+    }
+}
+
+fn max_displacement(o: &Outcome, from_tick: u64) -> f64 {
+    o.rows
+        .iter()
+        .filter(|r| r.record.tick >= from_tick)
+        .map(|r| {
+            let x = &r.record.x;
+            let e = &r.record.reference;
+            (x[ix::X] - e[0])
+                .abs()
+                .max((x[ix::Y] - e[1]).abs())
+                .max((x[ix::Z] - e[2]).abs())
+        })
+        .fold(0.0, f64::max)
+}
+
+/// Live `controller select` lqri -> partner -> lqri on a paced lockstep run.
+fn live_swap(label: &str, injector: &[&str]) -> (Outcome, Vec<String>) {
+    let mut cfg = config(label, Algorithm::Lqri, injector);
+    cfg.plant_args = vec!["--rate".into(), "1".into()];
+    let domain = cfg.domain.clone();
+    let s = Session::start(cfg).unwrap();
+    assert!(s.wait_output(Role::Controller, Duration::from_secs(30), |o| o
+        .contains("answering plant")));
+    std::thread::sleep(Duration::from_millis(700));
+    let mut answers = Vec::new();
+    for a in [partner(), Algorithm::Lqri] {
+        let (status, out) = s
+            .tool(Role::Controller, &["select", "--domain", &domain, a.name()])
+            .unwrap();
+        assert!(status.success(), "{out}");
+        assert!(out.contains("switched") && out.contains(&format!("-> {a}")), "{out}");
+        answers.push(out.trim().to_string());
+        std::thread::sleep(Duration::from_millis(700));
+    }
+    let o = s.finish(FINISH).unwrap();
+    assert_all_succeeded(&o);
+    (o, answers)
+}
+
+#[test]
+fn live_swap_at_hover_moves_the_vehicle_less_than_a_centimetre() {
+    let (o, answers) = live_swap("swap-hover", &["hover", "--duration", "3"]);
+    let switches: Vec<&str> = o
+        .output("controller")
+        .lines()
+        .filter(|l| l.contains("switched"))
+        .collect();
+    assert_eq!(switches.len(), 2, "{}", o.output("controller"));
+    let d = max_displacement(&o, 0);
+    eprintln!("live swap at hover: {answers:?}; max displacement {d:.3e} m");
+    assert!(d < 0.01, "moved {d} m");
+    // The log shows which algorithm answered each tick.
+    let p = partner();
+    assert!(o.rows.iter().any(|r| r.record.controller == p));
+    assert_eq!(o.rows.last().unwrap().record.controller, Algorithm::Lqri);
+}
+
+#[test]
+fn live_swap_during_the_manoeuvre_stays_bounded() {
+    let (o, answers) = live_swap(
+        "swap-52",
+        &["intermittent", "--rotor", "2", "--delta", "0.5", "--from", "1", "--to", "3", "--duration", "4"],
+    );
+    // Bounded (the verdict's limits: finite, position error < 10 m, tilt < 1.2 rad)...
+    let v = bench::metrics::verdict(&o.records(), &bench::metrics::StabilityCriteria::default());
+    assert!(
+        !matches!(
+            v,
+            bench::metrics::Verdict::NonFinite { .. } | bench::metrics::Verdict::Diverged { .. }
+        ),
+        "{v:?}"
+    );
+    // ... and compared with the same manoeuvre without the swaps.
+    let scenario = Scenario::intermittent(2, 0.5, 1.0, 3.0, 4.0).unwrap();
+    let plain = in_process(&scenario, Algorithm::Lqri, &[]).unwrap();
+    let worst = o
+        .rows
+        .iter()
+        .zip(&plain)
+        .map(|(a, b)| {
+            (0..3)
+                .map(|i| (a.record.x[ix::X + i] - b.x[ix::X + i]).abs())
+                .fold(0.0, f64::max)
+        })
+        .fold(0.0, f64::max);
+    eprintln!(
+        "live swap during 5.2: {answers:?}; verdict {v:?}; largest position difference from the run without swaps {worst:.4} m"
+    );
+}
+
+#[test]
+fn live_fault_and_reference_take_effect_at_a_tick_and_late_joiners_learn_them() {
+    let mut cfg = config("live-fault", Algorithm::Lqri, &["hover", "--duration", "3"]);
+    cfg.plant_args = vec!["--rate".into(), "1".into()];
+    let domain = cfg.domain.clone();
+    let s = Session::start(cfg).unwrap();
+    assert!(s.wait_output(Role::Controller, Duration::from_secs(30), |o| o
+        .contains("answering plant")));
+    let (status, out) = s
+        .tool(Role::Injector, &["--domain", &domain, "set", "--rotor", "2", "--delta", "0.5"])
+        .unwrap();
+    assert!(status.success(), "{out}");
+    let tick: u64 = out
+        .split("from tick ")
+        .nth(1)
+        .and_then(|t| t.split_whitespace().next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("no tick in: {out}"));
+    // A process that joins later learns the fault state.
+    let (status, st) = s
+        .tool(Role::Injector, &["--domain", &domain, "status"])
+        .unwrap();
+    assert!(status.success() && st.contains("rotor 2 delta 0.5"), "{st}");
+    let (status, rf) = s
+        .tool(Role::Injector, &["--domain", &domain, "reference", "--z", "-0.5"])
+        .unwrap();
+    assert!(status.success(), "{rf}");
+    let o = s.finish(FINISH).unwrap();
+    assert_all_succeeded(&o);
+    assert!(
+        o.output("plant")
+            .contains(&format!("fault took effect at tick {tick} ")),
+        "{}",
+        o.output("plant")
+    );
+    for r in &o.rows {
+        let expected = if r.record.tick >= tick { 0.5 } else { 1.0 };
+        assert_eq!(r.record.delta[1], expected, "tick {}", r.record.tick);
+    }
+    assert_eq!(o.rows.last().unwrap().record.reference[2], -0.5);
+}
+
+#[test]
+fn sigterm_and_sigint_shut_down_cleanly_and_release_the_services() {
+    let mut cfg = config("shutdown", Algorithm::Lqri, &["hover", "--duration", "600"]);
+    cfg.plant_args = vec!["--rate".into(), "1".into()];
+    let domain = cfg.domain.clone();
+    let s = Session::start(cfg).unwrap();
+    assert!(s.wait_output(Role::Controller, Duration::from_secs(30), |o| o
+        .contains("answering plant")));
+    // The services are visible to iceoryx2's own listing (what `iox2 service list` shows).
+    let listed = quad_wire::ipc::list_services(&domain);
+    for name in quad_wire::ipc::ServiceNames::new(&domain).all() {
+        assert!(listed.contains(&name), "{name} not in {listed:?}");
+    }
+    std::thread::sleep(Duration::from_millis(300));
+    s.terminate(Role::Plant);
+    let o = s.finish(Duration::from_secs(30)).unwrap();
+    assert_all_succeeded(&o);
+    let plant = o.output("plant");
+    assert!(plant.contains("plant: stopped after"), "{plant}");
+    let ticks: usize = plant
+        .split("stopped after ")
+        .nth(1)
+        .and_then(|t| t.split_whitespace().next())
+        .and_then(|t| t.parse().ok())
+        .unwrap();
+    assert_eq!(o.rows.len(), ticks, "every tick logged and flushed");
+    assert!(o.output("controller").contains("run ended"));
+    assert!(o.output("fault-injector").contains("run ended"));
+    assert!(quad_wire::ipc::list_services(&domain).is_empty());
+}
+
+#[test]
+fn sigint_stops_a_waiting_controller() {
+    let bins = Binaries::next_to_current_exe().unwrap();
+    let domain = unique_domain("sigint");
+    let child = std::process::Command::new(bins.path(Role::Controller))
+        .args(["run", "--domain", &domain])
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut guard = bench::cosim::Children {
+        list: vec![("controller".into(), child)],
+    };
+    std::thread::sleep(Duration::from_millis(500));
+    unsafe {
+        libc::kill(guard.list[0].1.id() as i32, libc::SIGINT);
+    }
+    let (_, child) = guard.list.pop().unwrap();
+    let out = child.wait_with_output().unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains("waiting for a plant on domain"), "{text}");
+    assert!(text.contains("SIGINT"), "{text}");
+    assert!(quad_wire::ipc::list_services(&domain).is_empty());
+}
+
+#[test]
+fn bad_input_gets_a_one_line_error() {
+    let bins = Binaries::next_to_current_exe().unwrap();
+    let dir = std::env::temp_dir().join(unique_domain("bad-scenario"));
+    std::fs::write(&dir, "duration = 5.0\n[[fault]]\nat = 1.0\nrotor = 1\ndelta = 1.5\n").unwrap();
+    let scenario_file = dir.display().to_string();
+    let cases: Vec<(Role, Vec<&str>, &str)> = vec![
+        (Role::Plant, vec!["--domain", "a/b", "--clock", "lockstep"], "domain"),
+        (Role::Plant, vec!["--clock", "sometimes"], "sometimes"),
+        (Role::Injector, vec!["set", "--rotor", "1", "--delta", "1.5"], "delta"),
+        (Role::Injector, vec!["set", "--rotor", "9", "--delta", "0.5"], "rotor"),
+        (Role::Injector, vec!["hover-fault", "--delta", "NaN"], "delta"),
+        (Role::Injector, vec!["scenario", &scenario_file], "line 5, field `delta`"),
+        (Role::Injector, vec!["scenario", "/nonexistent.toml"], "cannot read"),
+        (Role::Controller, vec!["select", "pid"], "unknown controller"),
+        (Role::Controller, vec!["run", "--swap", "abc"], "swap"),
+    ];
+    for (role, args, needle) in cases {
+        let out = std::process::Command::new(bins.path(role))
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{role:?} {args:?} succeeded");
+        assert_eq!(err.trim().lines().count(), 1, "{role:?} {args:?}: {err}");
+        assert!(err.contains(needle), "{role:?} {args:?}: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    let _ = std::fs::remove_file(dir);
+}
+
+#[test]
+fn a_normal_start_prints_no_warnings() {
+    let o = Session::start(config("quiet", Algorithm::Lqri, &["hover", "--duration", "0.5"]))
+        .unwrap()
+        .finish(FINISH)
+        .unwrap();
+    assert_all_succeeded(&o);
+    for (name, _, out) in &o.processes {
+        assert!(
+            !out.contains("[W]") && !out.contains("No config file"),
+            "{name}: {out}"
+        );
+        for line in out.lines() {
+            assert!(line.starts_with(&format!("{name}:")), "{name}: stray line {line:?}");
+        }
+    }
+}
