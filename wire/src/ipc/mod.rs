@@ -405,3 +405,41 @@ pub fn list_services(domain: &str) -> Vec<String> {
     out.dedup();
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Same field layout as an older plant might have, under an older version name.
+    #[derive(Clone, Copy, Debug, ZeroCopySend)]
+    #[repr(C)]
+    #[type_name("quad::StateV0")]
+    struct OldState {
+        tick: u64,
+        x: [f64; 12],
+    }
+
+    #[test]
+    fn a_mismatched_message_version_fails_at_open_with_a_clear_error() {
+        let domain = format!("wire-test-{}", std::process::id());
+        let d = Domain::join(&domain, "test").unwrap();
+        let _state = d.state_service().unwrap();
+        let err = match d.pubsub::<OldState>(&d.names.state(), 1, 64, 2) {
+            Ok(_) => panic!("opened a StateV1 service as StateV0"),
+            Err(e) => e,
+        };
+        assert!(
+            err.contains("quad::StateV0") && err.contains("rebuild"),
+            "{err}"
+        );
+        assert_eq!(list_services(&domain), vec![d.names.state()]);
+    }
+
+    #[test]
+    fn domains_are_checked_and_named_into_every_service() {
+        assert!(check_domain("").is_err());
+        assert!(check_domain("has space").is_err());
+        let n = ServiceNames::new("lab-2");
+        assert!(n.all().iter().all(|s| s.starts_with("quad/lab-2/")));
+    }
+}
