@@ -103,6 +103,8 @@ pub struct CosimConfig {
     pub algorithm: Algorithm,
     /// Scheduled swaps `(tick, algorithm)`, passed to `controller run --swap`.
     pub swaps: Vec<(u64, Algorithm)>,
+    /// Further `controller run` arguments (`--spin`, `--fifo 80`, ...).
+    pub controller_args: Vec<String>,
     /// `fault-injector` arguments after `--domain D` (e.g. `hover-fault --rotor 1 ...`).
     pub injector_args: Vec<String>,
     /// Start order.
@@ -147,6 +149,7 @@ impl CosimConfig {
                     a.push("--swap".into());
                     a.push(format!("{t}:{alg}"));
                 }
+                a.extend(self.controller_args.iter().cloned());
                 a
             }
             Role::Injector => {

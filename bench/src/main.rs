@@ -189,9 +189,12 @@ enum Command {
         /// Also run the in-process runner and compare every tick bit for bit.
         #[arg(long)]
         check: bool,
-        /// Plant realtime extras: SCHED_FIFO priority.
+        /// Realtime: SCHED_FIFO priority for the plant (the controller gets one less), where permitted.
         #[arg(long)]
         fifo: Option<i32>,
+        /// Realtime: the controller busy-polls for states instead of blocking.
+        #[arg(long)]
+        spin_controller: bool,
         /// Give up after this many seconds.
         #[arg(long, default_value_t = 300.0)]
         timeout: f64,
@@ -360,6 +363,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             csv,
             check,
             fifo,
+            spin_controller,
             timeout,
             json,
         } => cosim(CosimArgs {
@@ -375,6 +379,7 @@ fn dispatch(cli: Cli) -> Result<()> {
             csv,
             check,
             fifo,
+            spin_controller,
             timeout,
             json,
         })?,
@@ -437,6 +442,7 @@ struct CosimArgs {
     csv: Option<PathBuf>,
     check: bool,
     fifo: Option<i32>,
+    spin_controller: bool,
     timeout: f64,
     json: bool,
 }
@@ -467,10 +473,15 @@ fn cosim(a: CosimArgs) -> Result<()> {
         None => unique_domain("cosim"),
     };
     let mut plant_args = Vec::new();
+    let mut controller_args = Vec::new();
     if a.clock == "realtime" {
         plant_args.extend(["--wait".to_string(), a.wait.clone()]);
         if let Some(p) = a.fifo {
             plant_args.extend(["--fifo".to_string(), p.to_string()]);
+            controller_args.extend(["--fifo".to_string(), (p - 1).max(1).to_string()]);
+        }
+        if a.spin_controller {
+            controller_args.push("--spin".to_string());
         }
     } else if a.rate > 0.0 {
         plant_args.extend(["--rate".to_string(), a.rate.to_string()]);
@@ -482,6 +493,7 @@ fn cosim(a: CosimArgs) -> Result<()> {
         plant_args,
         algorithm: a.controller,
         swaps: swaps.clone(),
+        controller_args,
         injector_args,
         order: a.order,
         stagger: Duration::from_millis(50),

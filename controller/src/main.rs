@@ -51,6 +51,15 @@ enum Command {
         /// After the plant's run ends, wait for the next plant instead of exiting.
         #[arg(long)]
         persist: bool,
+        /// Busy-poll for states instead of blocking (lower latency, one core busy).
+        #[arg(long)]
+        spin: bool,
+        /// Run the answer loop at this SCHED_FIFO priority (1-99), where permitted.
+        #[arg(long)]
+        fifo: Option<i32>,
+        /// Pin the answer loop to this CPU.
+        #[arg(long)]
+        cpu: Option<usize>,
     },
     /// Ask the running controller to switch algorithm; prints the answer.
     #[command(after_help = "Examples:\n  controller select --domain quad lqr\n  controller select --domain quad lqri --at-tick 8000")]
@@ -102,14 +111,17 @@ fn run(cli: Cli) -> Result<()> {
             swap,
             priority,
             persist,
+            spin,
+            fifo,
+            cpu,
         } => {
-            let cfg = ControllerConfig {
-                domain,
-                algorithm,
-                swaps: swap,
-                priority,
-                persist,
-            };
+            let mut cfg = ControllerConfig::new(&domain, algorithm);
+            cfg.swaps = swap;
+            cfg.priority = priority;
+            cfg.persist = persist;
+            cfg.spin = spin;
+            cfg.fifo_priority = fifo;
+            cfg.cpu = cpu;
             controller::process::run(&cfg).map_err(anyhow::Error::msg)?;
         }
         Command::Select {

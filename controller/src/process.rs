@@ -30,6 +30,28 @@ pub struct ControllerConfig {
     pub priority: u8,
     /// Keep serving after the plant's run ends (wait for the next plant) instead of exiting.
     pub persist: bool,
+    /// Busy-poll for states instead of blocking on the plant's wake-up event (lower latency,
+    /// one core busy).
+    pub spin: bool,
+    /// SCHED_FIFO priority for the answer loop, where permitted.
+    pub fifo_priority: Option<i32>,
+    /// Pin the answer loop to this CPU.
+    pub cpu: Option<usize>,
+}
+
+impl ControllerConfig {
+    pub fn new(domain: &str, algorithm: Algorithm) -> Self {
+        Self {
+            domain: domain.into(),
+            algorithm,
+            swaps: Vec::new(),
+            priority: 100,
+            persist: false,
+            spin: false,
+            fifo_priority: None,
+            cpu: None,
+        }
+    }
 }
 
 /// One switch of the active algorithm.
@@ -217,10 +239,31 @@ pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, String> {
     let state_ready = ipc::listener(&d.state_ready_service()?)?;
     let command_ready = ipc::notifier(&d.command_ready_service()?)?;
     let id = std::process::id() as u64;
+    let mut applied = Vec::new();
+    if cfg.spin {
+        applied.push("busy-polling".to_string());
+    }
+    for r in [
+        cfg.cpu.map(ipc::rt::set_affinity),
+        cfg.fifo_priority.map(ipc::rt::set_fifo_priority),
+    ]
+    .into_iter()
+    .flatten()
+    {
+        match r {
+            Ok(t) => applied.push(t),
+            Err(e) => println!("controller: {e}"),
+        }
+    }
     let hosts = Algorithm::ALL.map(Algorithm::name).join(", ");
     println!(
-        "controller: {} active (hosts {hosts}); waiting for a plant on domain {dom}",
-        cfg.algorithm
+        "controller: {} active (hosts {hosts}){}; waiting for a plant on domain {dom}",
+        cfg.algorithm,
+        if applied.is_empty() {
+            String::new()
+        } else {
+            format!(", {}", applied.join(", "))
+        }
     );
 
     let mut switches = Vec::new();
@@ -271,7 +314,11 @@ pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, String> {
             core.add_reference(&r);
         }
         let Some(sample) = state_sub.receive().map_err(e2s("receiving the state"))? else {
-            ipc::wait_for(&state_ready, Duration::from_millis(20));
+            if cfg.spin {
+                std::hint::spin_loop();
+            } else {
+                ipc::wait_for(&state_ready, Duration::from_millis(20));
+            }
             continue;
         };
         let receive_ns = monotonic_ns();

@@ -24,6 +24,7 @@ fn config(label: &str, algorithm: Algorithm, injector: &[&str]) -> CosimConfig {
         plant_args: Vec::new(),
         algorithm,
         swaps: Vec::new(),
+        controller_args: Vec::new(),
         injector_args: injector.iter().map(|s| s.to_string()).collect(),
         order: [Role::Plant, Role::Controller, Role::Injector],
         stagger: Duration::from_millis(100),

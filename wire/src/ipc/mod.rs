@@ -7,6 +7,7 @@
 //! service by a hash of its name) and `iox2 service list` shows them all with no extra setup.
 
 pub mod messages;
+pub mod rt;
 
 use iceoryx2::config::Config;
 use iceoryx2::port::listener::Listener;
