@@ -43,7 +43,8 @@ impl Binaries {
     /// The directory of the running executable, or its parent (test executables live in
     /// `target/<profile>/deps`, the binaries in `target/<profile>`).
     pub fn next_to_current_exe() -> Result<Self, String> {
-        let exe = std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
+        let exe =
+            std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
         let mut dir = exe.parent().map(Path::to_path_buf);
         while let Some(d) = dir {
             if d.join("plant").is_file()
@@ -341,8 +342,14 @@ pub fn read_log(path: &Path) -> Result<Vec<PlantRow>, String> {
         if f.len() != 34 {
             return Err(bad("number of columns"));
         }
-        let num = |i: usize| f[i].parse::<f64>().map_err(|_| bad(&format!("column {}", i + 1)));
-        let int = |i: usize| f[i].parse::<u64>().map_err(|_| bad(&format!("column {}", i + 1)));
+        let num = |i: usize| {
+            f[i].parse::<f64>()
+                .map_err(|_| bad(&format!("column {}", i + 1)))
+        };
+        let int = |i: usize| {
+            f[i].parse::<u64>()
+                .map_err(|_| bad(&format!("column {}", i + 1)))
+        };
         let t = num(0)?;
         let mut x = quad_wire::State::zeros();
         for i in 0..12 {
@@ -385,8 +392,14 @@ pub fn first_difference(rows: &[PlantRow], reference: &[TickRecord]) -> Option<u
     for (i, (a, b)) in rows.iter().zip(reference).enumerate() {
         let a = &a.record;
         let same = a.tick == b.tick
-            && a.x.iter().zip(b.x.iter()).all(|(p, q)| p.to_bits() == q.to_bits())
-            && a.u.iter().zip(b.u.iter()).all(|(p, q)| p.to_bits() == q.to_bits())
+            && a.x
+                .iter()
+                .zip(b.x.iter())
+                .all(|(p, q)| p.to_bits() == q.to_bits())
+            && a.u
+                .iter()
+                .zip(b.u.iter())
+                .all(|(p, q)| p.to_bits() == q.to_bits())
             && a.delta == b.delta
             && a.reference == b.reference
             && a.controller == b.controller;

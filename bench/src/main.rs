@@ -1,11 +1,11 @@
 //! The `bench` command: in-process runs, fault-threshold searches and timing.
 
 use anyhow::{Context, Result, bail};
-use bench::metrics::{StabilityCriteria, summarise, verdict};
 use bench::cosim::{
     Binaries, CosimConfig, Role, Session, first_difference, in_process, percentiles, periods,
     round_trips, unique_domain,
 };
+use bench::metrics::{StabilityCriteria, summarise, verdict};
 use bench::runner::{RunConfig, run};
 use bench::threshold::{ThresholdSearch, search};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -233,12 +233,16 @@ fn parse_order(s: &str) -> Result<[Role; 3], String> {
             Role::ALL
                 .into_iter()
                 .find(|r| r.name() == n.trim())
-                .ok_or_else(|| format!("unknown process '{n}' (expected plant, controller, fault-injector)"))
+                .ok_or_else(|| {
+                    format!("unknown process '{n}' (expected plant, controller, fault-injector)")
+                })
         })
         .collect::<Result<_, _>>()?;
     match roles[..] {
         [a, b, c] if a != b && b != c && a != c => Ok([a, b, c]),
-        _ => Err(format!("order must name plant, controller and fault-injector once each, got '{s}'")),
+        _ => Err(format!(
+            "order must name plant, controller and fault-injector once each, got '{s}'"
+        )),
     }
 }
 
@@ -459,14 +463,20 @@ fn cosim(a: CosimArgs) -> Result<()> {
         ),
     };
     if !(a.timeout.is_finite() && a.timeout > 0.0) {
-        bail!("--timeout must be a positive number of seconds, got {}", a.timeout);
+        bail!(
+            "--timeout must be a positive number of seconds, got {}",
+            a.timeout
+        );
     }
     if !(a.rate.is_finite() && a.rate >= 0.0) {
         bail!("--rate must be >= 0, got {}", a.rate);
     }
     let mut swaps = Vec::new();
     for (t, alg) in &a.swap {
-        swaps.push((fault_injector::tick_of(*t).map_err(anyhow::Error::msg)?, *alg));
+        swaps.push((
+            fault_injector::tick_of(*t).map_err(anyhow::Error::msg)?,
+            *alg,
+        ));
     }
     let domain = match a.domain {
         Some(d) => d,
@@ -518,7 +528,10 @@ fn cosim(a: CosimArgs) -> Result<()> {
     let wall = started.elapsed().as_secs_f64();
     for (name, status, out) in &outcome.processes {
         if !status.is_some_and(|s| s.success()) {
-            bail!("{name} failed ({status:?}): {}", out.trim().replace('\n', " | "));
+            bail!(
+                "{name} failed ({status:?}): {}",
+                out.trim().replace('\n', " | ")
+            );
         }
     }
     if let Some(p) = &a.csv {

@@ -62,7 +62,9 @@ enum Command {
         cpu: Option<usize>,
     },
     /// Ask the running controller to switch algorithm; prints the answer.
-    #[command(after_help = "Examples:\n  controller select --domain quad lqr\n  controller select --domain quad lqri --at-tick 8000")]
+    #[command(
+        after_help = "Examples:\n  controller select --domain quad lqr\n  controller select --domain quad lqri --at-tick 8000"
+    )]
     Select {
         #[arg(long, default_value = DEFAULT_DOMAIN)]
         domain: String,

@@ -10,9 +10,9 @@
 use crate::bank::{Algorithm, ControllerBank};
 use crate::design::Design;
 use quad_wire::ipc::{
-    self, ASAP, ActiveSelect, COMMAND_SWITCHED, CommandV1, Domain, NONE, PortFactory,
-    ReferenceV1, SELECT_LATE, SELECT_OK, SELECT_RUN_ENDED, SELECT_UNKNOWN, STATE_FINAL,
-    SelectRequestV1, SelectResponseV1, StateV1, monotonic_ns, shutdown_requested,
+    self, ASAP, ActiveSelect, COMMAND_SWITCHED, CommandV1, Domain, NONE, PortFactory, ReferenceV1,
+    SELECT_LATE, SELECT_OK, SELECT_RUN_ENDED, SELECT_UNKNOWN, STATE_FINAL, SelectRequestV1,
+    SelectResponseV1, StateV1, monotonic_ns, shutdown_requested,
 };
 use quad_wire::{Input, Reference, State, Vehicle};
 use std::time::Duration;
@@ -232,10 +232,9 @@ pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, String> {
         .publisher_builder()
         .create()
         .map_err(e2s("cannot create the command publisher"))?;
-    let server = select_svc
-        .server_builder()
-        .create()
-        .map_err(e2s("cannot create the select server (is another controller serving this domain?)"))?;
+    let server = select_svc.server_builder().create().map_err(e2s(
+        "cannot create the select server (is another controller serving this domain?)",
+    ))?;
     let state_ready = ipc::listener(&d.state_ready_service()?)?;
     let command_ready = ipc::notifier(&d.command_ready_service()?)?;
     let id = std::process::id() as u64;
@@ -270,6 +269,7 @@ pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, String> {
     let mut pending: Vec<PendingSelect> = Vec::with_capacity(8);
     let mut plant: Option<u64> = None;
     let mut expected_tick = 0u64;
+    let mut last_state = std::time::Instant::now();
     loop {
         if shutdown_requested() {
             println!(
@@ -314,6 +314,25 @@ pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, String> {
             core.add_reference(&r);
         }
         let Some(sample) = state_sub.receive().map_err(e2s("receiving the state"))? else {
+            if plant.is_some() && last_state.elapsed() > Duration::from_secs(1) {
+                last_state = std::time::Instant::now();
+                // A plant that was killed cannot say goodbye; iceoryx2 notices once its dead
+                // node is cleaned up.
+                let _ = d.node.try_cleanup_dead_nodes();
+                if state_svc.dynamic_config().number_of_publishers() == 0 {
+                    println!(
+                        "controller: the plant on domain {dom} went away after tick {}; answered {} states",
+                        expected_tick.saturating_sub(1),
+                        core.answered
+                    );
+                    if !cfg.persist {
+                        break;
+                    }
+                    plant = None;
+                    core.restart();
+                    println!("controller: waiting for a plant on domain {dom}");
+                }
+            }
             if cfg.spin {
                 std::hint::spin_loop();
             } else {
@@ -322,6 +341,7 @@ pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, String> {
             continue;
         };
         let receive_ns = monotonic_ns();
+        last_state = std::time::Instant::now();
         let s: StateV1 = *sample;
         drop(sample);
         if s.flags & STATE_FINAL != 0 {
@@ -415,7 +435,11 @@ pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, String> {
             compute_ns,
             algorithm: core.bank.active().code(),
             priority: cfg.priority,
-            flags: if switch.is_some() { COMMAND_SWITCHED } else { 0 },
+            flags: if switch.is_some() {
+                COMMAND_SWITCHED
+            } else {
+                0
+            },
             _pad: [0; 5],
         };
         command_pub

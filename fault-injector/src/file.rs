@@ -175,16 +175,29 @@ mod tests {
 
     #[test]
     fn errors_name_the_line_and_field() {
-        let e = parse("duration = 5.0\n[[fault]]\nat = 1.0\nrotor = 1\ndelta = 1.5\n", "f.toml")
-            .unwrap_err();
+        let e = parse(
+            "duration = 5.0\n[[fault]]\nat = 1.0\nrotor = 1\ndelta = 1.5\n",
+            "f.toml",
+        )
+        .unwrap_err();
         assert!(e.contains("line 5") && e.contains("`delta`"), "{e}");
-        let e = parse("duration = 5.0\n[[fault]]\nat = 1.0\nrotor = 7\ndelta = 0.5\n", "f.toml")
-            .unwrap_err();
+        let e = parse(
+            "duration = 5.0\n[[fault]]\nat = 1.0\nrotor = 7\ndelta = 0.5\n",
+            "f.toml",
+        )
+        .unwrap_err();
         assert!(e.contains("line 4") && e.contains("`rotor`"), "{e}");
-        let e = parse("duration = 5.0\n[[fault]]\nrotor = 1\ndelta = 0.5\n", "f.toml").unwrap_err();
+        let e = parse(
+            "duration = 5.0\n[[fault]]\nrotor = 1\ndelta = 0.5\n",
+            "f.toml",
+        )
+        .unwrap_err();
         assert!(e.contains("line 2") && e.contains("`at`"), "{e}");
-        let e = parse("duration = 5.0\n[[fault]]\nat = 1.0\nrotor = 1\ndelta = \"x\"\n", "f.toml")
-            .unwrap_err();
+        let e = parse(
+            "duration = 5.0\n[[fault]]\nat = 1.0\nrotor = 1\ndelta = \"x\"\n",
+            "f.toml",
+        )
+        .unwrap_err();
         assert!(e.contains("line 5"), "{e}");
         let e = parse("duration = 5.0\nbogus = 1\n", "f.toml").unwrap_err();
         assert!(e.contains("line 2") && e.contains("bogus"), "{e}");

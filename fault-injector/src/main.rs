@@ -96,7 +96,9 @@ fn timeout(s: f64) -> Result<Duration, String> {
     if s.is_finite() && s > 0.0 {
         Ok(Duration::from_secs_f64(s.min(1e6)))
     } else {
-        Err(format!("--timeout must be a positive number of seconds, got {s}"))
+        Err(format!(
+            "--timeout must be a positive number of seconds, got {s}"
+        ))
     }
 }
 
@@ -150,7 +152,10 @@ fn dispatch(cli: Cli) -> Result<(), String> {
                     return Err(format!("--{n} must be a finite number within 1e4, got {v}"));
                 }
             }
-            println!("{}", set_reference(d, [x, y, z, psi], at_tick, timeout(t)?)?);
+            println!(
+                "{}",
+                set_reference(d, [x, y, z, psi], at_tick, timeout(t)?)?
+            );
             return Ok(());
         }
         Command::Status => {

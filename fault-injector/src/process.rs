@@ -114,6 +114,7 @@ pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), String> {
         scenario.duration_ticks
     );
     let mut plant: Option<u64> = None;
+    let mut polls = 0u64;
     loop {
         if shutdown_requested() {
             println!("fault-injector: {}; exiting", ipc::shutdown_signal());
@@ -142,6 +143,11 @@ pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), String> {
                     describe_faults(&s)
                 );
             }
+        }
+        polls += 1;
+        if plant.is_some() && polls % 50 == 0 {
+            // A plant killed with SIGKILL is noticed once its dead node is cleaned up.
+            let _ = link.d.node.try_cleanup_dead_nodes();
         }
         if plant.is_some() && link.state_svc.dynamic_config().number_of_publishers() == 0 {
             println!("fault-injector: the plant on domain {dom} went away; exiting");
@@ -198,9 +204,7 @@ fn one_shot(domain: &str, mut e: EventV1, timeout: Duration) -> Result<(StateV1,
     let before = wait_for_plant(&link, &states, "fault-injector")?;
     e.source = std::process::id() as u64;
     e.seq = 1;
-    publisher
-        .send_copy(e)
-        .map_err(e2s("sending the event"))?;
+    publisher.send_copy(e).map_err(e2s("sending the event"))?;
     let started = std::time::Instant::now();
     loop {
         while let Some(s) = states.receive().map_err(e2s("receiving the state"))? {

@@ -281,7 +281,13 @@ impl PlantCore {
             command_receive_ns: if command.is_some() { times.2 } else { 0 },
             compute_ns: compute,
         };
-        self.x = step(&self.vehicle, &self.x, &self.last_u, &self.delta, &self.step);
+        self.x = step(
+            &self.vehicle,
+            &self.x,
+            &self.last_u,
+            &self.delta,
+            &self.step,
+        );
         self.tick += 1;
         row
     }

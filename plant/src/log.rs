@@ -259,7 +259,10 @@ mod tests {
         assert_eq!(r.try_push(9), Err(9));
         assert_eq!(r.pop(), Some(0));
         r.try_push(3).unwrap();
-        assert_eq!((r.pop(), r.pop(), r.pop(), r.pop()), (Some(1), Some(2), Some(3), None));
+        assert_eq!(
+            (r.pop(), r.pop(), r.pop(), r.pop()),
+            (Some(1), Some(2), Some(3), None)
+        );
     }
 
     #[test]
@@ -315,7 +318,10 @@ mod tests {
         let mut b = Vec::new();
         write_row(&mut b, &row).unwrap();
         let (a, b) = (String::from_utf8(a).unwrap(), String::from_utf8(b).unwrap());
-        assert!(b.starts_with(&format!("{a},77,0,1234,1,2,3,4,5")), "{a}\n{b}");
+        assert!(
+            b.starts_with(&format!("{a},77,0,1234,1,2,3,4,5")),
+            "{a}\n{b}"
+        );
         assert!(csv_header().starts_with(&TickRecord::csv_header()));
     }
 }

@@ -107,6 +107,8 @@ fn quad_wire_tick(seconds: f64) -> Result<u64, String> {
     if seconds.is_finite() && seconds > 0.0 && seconds < 1e7 {
         Ok((seconds * quad_wire::TICKS_PER_SECOND as f64).round() as u64)
     } else {
-        Err(format!("--duration must be a positive number of seconds, got {seconds}"))
+        Err(format!(
+            "--duration must be a positive number of seconds, got {seconds}"
+        ))
     }
 }

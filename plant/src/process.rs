@@ -13,8 +13,8 @@ use crate::log::{LogItem, Ring, spawn_writer};
 use crate::realtime::{self, WaitStrategy, wait_until};
 use quad_wire::Vehicle;
 use quad_wire::ipc::{
-    self, CLOCK_LOCKSTEP, CLOCK_REALTIME, CommandV1, Domain, EVENT_END_OF_SCHEDULE, STATE_FINAL,
-    PortFactory, monotonic_ns, shutdown_requested,
+    self, CLOCK_LOCKSTEP, CLOCK_REALTIME, CommandV1, Domain, EVENT_END_OF_SCHEDULE, PortFactory,
+    STATE_FINAL, monotonic_ns, shutdown_requested,
 };
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -191,7 +191,8 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, String> {
         core.duration_ticks = sched_duration;
     }
     let n = core.duration_ticks;
-    let capacity = (n as usize).saturating_add(MAX_NOTICES).min(1 << 22);
+    // A run's worth of rows, up to about a minute at 1 kHz; the writer drains it continuously.
+    let capacity = (n as usize).saturating_add(MAX_NOTICES).min(RING_ROWS);
     let ring: std::sync::Arc<Ring<LogItem>> = Ring::new(capacity);
     let writer = spawn_writer(ring.clone(), log_out);
     for r in refused {
@@ -232,7 +233,8 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, String> {
     );
 
     // --- The tick loop. -----------------------------------------------------------------------
-    let mut starts: Vec<u64> = Vec::with_capacity(n as usize);
+    // Tick start times for the period report (the first ~17 minutes; never reallocated).
+    let mut starts: Vec<u64> = Vec::with_capacity((n as usize).min(1 << 20));
     let mut published = 0u64;
     let mut interrupted = false;
     let mut controller_gone_said = false;
@@ -258,7 +260,9 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, String> {
             wait_until(tick_start, strategy, cfg.spin_margin_ns);
         }
         let start_ns = monotonic_ns();
-        starts.push(start_ns);
+        if starts.len() < starts.capacity() {
+            starts.push(start_ns);
+        }
 
         // Events due at k, before the state is published (the runner's order).
         while let Some(s) = events_sub
@@ -292,10 +296,7 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, String> {
         let mut receive_ns = 0;
         let mut last_presence_check = start_ns;
         loop {
-            while let Some(s) = command_sub
-                .receive()
-                .map_err(e2s("receiving commands"))?
-            {
+            while let Some(s) = command_sub.receive().map_err(e2s("receiving commands"))? {
                 if s.tick == k && command.is_none() {
                     command = Some(*s);
                     receive_ns = monotonic_ns();
@@ -314,8 +315,7 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, String> {
             }
             if cfg.clock != Clock::Realtime && now > last_presence_check + 200_000_000 {
                 last_presence_check = now;
-                if command_svc.dynamic_config().number_of_publishers() == 0
-                    && !controller_gone_said
+                if command_svc.dynamic_config().number_of_publishers() == 0 && !controller_gone_said
                 {
                     println!(
                         "plant: no controller on domain {dom} at tick {k}; waiting for a controller"
@@ -374,6 +374,8 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, String> {
 
 /// Notices (fault and reference events) the log ring has room for beyond one row per tick.
 const MAX_NOTICES: usize = 4096;
+/// Largest log ring, in items.
+const RING_ROWS: usize = 1 << 16;
 
 /// The one-line end-of-run report.
 pub fn report(s: &PlantSummary, cfg: &PlantConfig) -> String {

@@ -57,7 +57,8 @@ fn the_tick_loop_body_allocates_nothing() {
         let k = core.tick;
         if k == 3000 {
             // A live event arriving mid-run is queued without allocating either.
-            core.push_event(&event(EVENT_FAULT, quad_wire::ipc::ASAP, 3)).unwrap();
+            core.push_event(&event(EVENT_FAULT, quad_wire::ipc::ASAP, 3))
+                .unwrap();
         }
         core.begin_tick(|m: Notice| {
             notices += 1;

@@ -95,10 +95,7 @@ fn every_start_order_gives_the_same_bits() {
     for a in Algorithm::ALL {
         let reference = in_process(&scenario, a, &[]).unwrap();
         for order in orders {
-            let label = format!(
-                "order-{a}-{}",
-                order.map(|r| &r.name()[..1]).concat()
-            );
+            let label = format!("order-{a}-{}", order.map(|r| &r.name()[..1]).concat());
             let mut cfg = config(&label, a, &hover_fault("3"));
             cfg.order = order;
             let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
@@ -122,7 +119,19 @@ fn scheduled_swaps_match_the_runner_swaps() {
     let mut cfg = config(
         "sched-swap",
         Algorithm::Lqri,
-        &["intermittent", "--rotor", "2", "--delta", "0.5", "--from", "1", "--to", "3", "--duration", "6"],
+        &[
+            "intermittent",
+            "--rotor",
+            "2",
+            "--delta",
+            "0.5",
+            "--from",
+            "1",
+            "--to",
+            "3",
+            "--duration",
+            "6",
+        ],
     );
     cfg.swaps = swaps.clone();
     let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
@@ -156,9 +165,14 @@ fn realtime_run_without_misses_matches_lockstep() {
     let reference = in_process(&scenario, Algorithm::Lqri, &[]).unwrap();
     let diff = first_difference(&o.rows, &reference);
     if misses == 0 {
-        assert_eq!(diff, None, "no misses, so the realtime trajectory is the lockstep one");
+        assert_eq!(
+            diff, None,
+            "no misses, so the realtime trajectory is the lockstep one"
+        );
     } else {
-        eprintln!("realtime run had {misses} deadline misses; trajectory equality not asserted (first difference at tick {diff:?})");
+        eprintln!(
+            "realtime run had {misses} deadline misses; trajectory equality not asserted (first difference at tick {diff:?})"
+        );
         // A missed tick holds the previous command and is flagged.
         for r in o.rows.iter().filter(|r| r.miss) {
             assert!(r.command_tick < r.record.tick as i64);
@@ -187,8 +201,10 @@ fn live_swap(label: &str, injector: &[&str]) -> (Outcome, Vec<String>) {
     cfg.plant_args = vec!["--rate".into(), "1".into()];
     let domain = cfg.domain.clone();
     let s = Session::start(cfg).unwrap();
-    assert!(s.wait_output(Role::Controller, Duration::from_secs(30), |o| o
-        .contains("answering plant")));
+    assert!(
+        s.wait_output(Role::Controller, Duration::from_secs(30), |o| o
+            .contains("answering plant"))
+    );
     std::thread::sleep(Duration::from_millis(700));
     let mut answers = Vec::new();
     for a in [partner(), Algorithm::Lqri] {
@@ -196,7 +212,10 @@ fn live_swap(label: &str, injector: &[&str]) -> (Outcome, Vec<String>) {
             .tool(Role::Controller, &["select", "--domain", &domain, a.name()])
             .unwrap();
         assert!(status.success(), "{out}");
-        assert!(out.contains("switched") && out.contains(&format!("-> {a}")), "{out}");
+        assert!(
+            out.contains("switched") && out.contains(&format!("-> {a}")),
+            "{out}"
+        );
         answers.push(out.trim().to_string());
         std::thread::sleep(Duration::from_millis(700));
     }
@@ -207,7 +226,7 @@ fn live_swap(label: &str, injector: &[&str]) -> (Outcome, Vec<String>) {
 
 #[test]
 fn live_swap_at_hover_moves_the_vehicle_less_than_a_centimetre() {
-    let (o, answers) = live_swap("swap-hover", &["hover", "--duration", "3"]);
+    let (o, answers) = live_swap("swap-hover", &["hover", "--duration", "4"]);
     let switches: Vec<&str> = o
         .output("controller")
         .lines()
@@ -227,7 +246,19 @@ fn live_swap_at_hover_moves_the_vehicle_less_than_a_centimetre() {
 fn live_swap_during_the_manoeuvre_stays_bounded() {
     let (o, answers) = live_swap(
         "swap-52",
-        &["intermittent", "--rotor", "2", "--delta", "0.5", "--from", "1", "--to", "3", "--duration", "4"],
+        &[
+            "intermittent",
+            "--rotor",
+            "2",
+            "--delta",
+            "0.5",
+            "--from",
+            "1",
+            "--to",
+            "3",
+            "--duration",
+            "4",
+        ],
     );
     // Bounded (the verdict's limits: finite, position error < 10 m, tilt < 1.2 rad)...
     let v = bench::metrics::verdict(&o.records(), &bench::metrics::StabilityCriteria::default());
@@ -258,14 +289,19 @@ fn live_swap_during_the_manoeuvre_stays_bounded() {
 
 #[test]
 fn live_fault_and_reference_take_effect_at_a_tick_and_late_joiners_learn_them() {
-    let mut cfg = config("live-fault", Algorithm::Lqri, &["hover", "--duration", "3"]);
+    let mut cfg = config("live-fault", Algorithm::Lqri, &["hover", "--duration", "4"]);
     cfg.plant_args = vec!["--rate".into(), "1".into()];
     let domain = cfg.domain.clone();
     let s = Session::start(cfg).unwrap();
-    assert!(s.wait_output(Role::Controller, Duration::from_secs(30), |o| o
-        .contains("answering plant")));
+    assert!(
+        s.wait_output(Role::Controller, Duration::from_secs(30), |o| o
+            .contains("answering plant"))
+    );
     let (status, out) = s
-        .tool(Role::Injector, &["--domain", &domain, "set", "--rotor", "2", "--delta", "0.5"])
+        .tool(
+            Role::Injector,
+            &["--domain", &domain, "set", "--rotor", "2", "--delta", "0.5"],
+        )
         .unwrap();
     assert!(status.success(), "{out}");
     let tick: u64 = out
@@ -280,7 +316,10 @@ fn live_fault_and_reference_take_effect_at_a_tick_and_late_joiners_learn_them() 
         .unwrap();
     assert!(status.success() && st.contains("rotor 2 delta 0.5"), "{st}");
     let (status, rf) = s
-        .tool(Role::Injector, &["--domain", &domain, "reference", "--z", "-0.5"])
+        .tool(
+            Role::Injector,
+            &["--domain", &domain, "reference", "--z", "-0.5"],
+        )
         .unwrap();
     assert!(status.success(), "{rf}");
     let o = s.finish(FINISH).unwrap();
@@ -304,8 +343,10 @@ fn sigterm_and_sigint_shut_down_cleanly_and_release_the_services() {
     cfg.plant_args = vec!["--rate".into(), "1".into()];
     let domain = cfg.domain.clone();
     let s = Session::start(cfg).unwrap();
-    assert!(s.wait_output(Role::Controller, Duration::from_secs(30), |o| o
-        .contains("answering plant")));
+    assert!(
+        s.wait_output(Role::Controller, Duration::from_secs(30), |o| o
+            .contains("answering plant"))
+    );
     // The services are visible to iceoryx2's own listing (what `iox2 service list` shows).
     let listed = quad_wire::ipc::list_services(&domain);
     for name in quad_wire::ipc::ServiceNames::new(&domain).all() {
@@ -358,17 +399,49 @@ fn sigint_stops_a_waiting_controller() {
 fn bad_input_gets_a_one_line_error() {
     let bins = Binaries::next_to_current_exe().unwrap();
     let dir = std::env::temp_dir().join(unique_domain("bad-scenario"));
-    std::fs::write(&dir, "duration = 5.0\n[[fault]]\nat = 1.0\nrotor = 1\ndelta = 1.5\n").unwrap();
+    std::fs::write(
+        &dir,
+        "duration = 5.0\n[[fault]]\nat = 1.0\nrotor = 1\ndelta = 1.5\n",
+    )
+    .unwrap();
     let scenario_file = dir.display().to_string();
     let cases: Vec<(Role, Vec<&str>, &str)> = vec![
-        (Role::Plant, vec!["--domain", "a/b", "--clock", "lockstep"], "domain"),
+        (
+            Role::Plant,
+            vec!["--domain", "a/b", "--clock", "lockstep"],
+            "domain",
+        ),
         (Role::Plant, vec!["--clock", "sometimes"], "sometimes"),
-        (Role::Injector, vec!["set", "--rotor", "1", "--delta", "1.5"], "delta"),
-        (Role::Injector, vec!["set", "--rotor", "9", "--delta", "0.5"], "rotor"),
-        (Role::Injector, vec!["hover-fault", "--delta", "NaN"], "delta"),
-        (Role::Injector, vec!["scenario", &scenario_file], "line 5, field `delta`"),
-        (Role::Injector, vec!["scenario", "/nonexistent.toml"], "cannot read"),
-        (Role::Controller, vec!["select", "pid"], "unknown controller"),
+        (
+            Role::Injector,
+            vec!["set", "--rotor", "1", "--delta", "1.5"],
+            "delta",
+        ),
+        (
+            Role::Injector,
+            vec!["set", "--rotor", "9", "--delta", "0.5"],
+            "rotor",
+        ),
+        (
+            Role::Injector,
+            vec!["hover-fault", "--delta", "NaN"],
+            "delta",
+        ),
+        (
+            Role::Injector,
+            vec!["scenario", &scenario_file],
+            "line 5, field `delta`",
+        ),
+        (
+            Role::Injector,
+            vec!["scenario", "/nonexistent.toml"],
+            "cannot read",
+        ),
+        (
+            Role::Controller,
+            vec!["select", "pid"],
+            "unknown controller",
+        ),
         (Role::Controller, vec!["run", "--swap", "abc"], "swap"),
     ];
     for (role, args, needle) in cases {
@@ -387,10 +460,14 @@ fn bad_input_gets_a_one_line_error() {
 
 #[test]
 fn a_normal_start_prints_no_warnings() {
-    let o = Session::start(config("quiet", Algorithm::Lqri, &["hover", "--duration", "0.5"]))
-        .unwrap()
-        .finish(FINISH)
-        .unwrap();
+    let o = Session::start(config(
+        "quiet",
+        Algorithm::Lqri,
+        &["hover", "--duration", "0.5"],
+    ))
+    .unwrap()
+    .finish(FINISH)
+    .unwrap();
     assert_all_succeeded(&o);
     for (name, _, out) in &o.processes {
         assert!(
@@ -398,7 +475,43 @@ fn a_normal_start_prints_no_warnings() {
             "{name}: {out}"
         );
         for line in out.lines() {
-            assert!(line.starts_with(&format!("{name}:")), "{name}: stray line {line:?}");
+            assert!(
+                line.starts_with(&format!("{name}:")),
+                "{name}: stray line {line:?}"
+            );
         }
+    }
+}
+
+#[test]
+fn a_killed_plant_is_noticed_by_its_peers() {
+    let mut cfg = config("killed", Algorithm::Lqri, &["hover", "--duration", "600"]);
+    cfg.plant_args = vec!["--rate".into(), "1".into()];
+    let mut s = Session::start(cfg).unwrap();
+    assert!(
+        s.wait_output(Role::Controller, Duration::from_secs(30), |o| o
+            .contains("answering plant"))
+    );
+    assert!(s.wait_output(Role::Injector, Duration::from_secs(30), |o| {
+        o.contains("running on domain")
+    }));
+    // SIGKILL: the plant cannot release anything or say goodbye.
+    let plant = s
+        .children
+        .list
+        .iter_mut()
+        .find(|(n, _)| n == "plant")
+        .unwrap();
+    plant.1.kill().unwrap();
+    let o = s.finish(Duration::from_secs(60)).unwrap();
+    for name in ["controller", "fault-injector"] {
+        let p = o.processes.iter().find(|p| p.0 == name).unwrap();
+        assert!(
+            p.1.is_some_and(|st| st.success()),
+            "{name}: {:?} {}",
+            p.1,
+            p.2
+        );
+        assert!(p.2.contains("went away"), "{name}: {}", p.2);
     }
 }

@@ -12,6 +12,8 @@ pub mod rt;
 use iceoryx2::config::Config;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
+pub use iceoryx2::port::update_connections::UpdateConnections;
+pub use iceoryx2::prelude::PortFactory;
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::publish_subscribe::{
     PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
@@ -20,8 +22,6 @@ use iceoryx2::service::builder::request_response::{
     RequestResponseOpenError, RequestResponseOpenOrCreateError,
 };
 use iceoryx2::service::port_factory::{event, publish_subscribe, request_response};
-pub use iceoryx2::port::update_connections::UpdateConnections;
-pub use iceoryx2::prelude::PortFactory;
 pub use messages::*;
 use std::fmt::Debug;
 use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};

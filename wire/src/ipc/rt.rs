@@ -9,9 +9,7 @@ fn errno_text() -> String {
 /// Switches the calling thread to SCHED_FIFO at `priority` (1-99).
 pub fn set_fifo_priority(priority: i32) -> Result<String, String> {
     if !(1..=99).contains(&priority) {
-        return Err(format!(
-            "SCHED_FIFO priority must be 1-99, got {priority}"
-        ));
+        return Err(format!("SCHED_FIFO priority must be 1-99, got {priority}"));
     }
     let p = libc::sched_param {
         sched_priority: priority,
@@ -56,4 +54,3 @@ pub fn lock_memory() -> Result<String, String> {
         ))
     }
 }
-
