@@ -597,6 +597,11 @@ fn cosim(a: CosimArgs) -> Result<()> {
     for l in faults.iter().chain(&switches) {
         println!("  {l}");
     }
+    for l in outcome.output("plant").lines() {
+        if l.starts_with("plant: done") || l.starts_with("plant: stopped") {
+            println!("  {l}");
+        }
+    }
     if let Some((m, p99, max)) = per {
         println!(
             "tick period: median {:.1} us, p99 {:.1} us, max {:.1} us; state -> command round trip{}",

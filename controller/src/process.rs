@@ -186,6 +186,7 @@ impl ControllerCore {
 
 struct PendingSelect {
     request: ActiveSelect,
+    requested_after: u64,
     at_tick: u64,
     algorithm: Algorithm,
     late: bool,
@@ -288,6 +289,7 @@ pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, String> {
                 None => {
                     let _ = req.send_copy(SelectResponseV1 {
                         effective_tick: NONE,
+                        requested_after_tick: NONE,
                         jump: 0.0,
                         step: 0.0,
                         status: SELECT_UNKNOWN,
@@ -300,6 +302,11 @@ pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, String> {
                     let late = at_tick != ASAP && plant.is_some() && at_tick < expected_tick;
                     pending.push(PendingSelect {
                         request: req,
+                        requested_after: if plant.is_some() && expected_tick > 0 {
+                            expected_tick - 1
+                        } else {
+                            NONE
+                        },
                         at_tick,
                         algorithm: a,
                         late,
@@ -349,6 +356,7 @@ pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, String> {
                 for p in pending.drain(..) {
                     let _ = p.request.send_copy(SelectResponseV1 {
                         effective_tick: NONE,
+                        requested_after_tick: p.requested_after,
                         jump: 0.0,
                         step: 0.0,
                         status: SELECT_RUN_ENDED,
@@ -457,6 +465,7 @@ pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, String> {
                 let previous = switch.map(|w| w.from).unwrap_or(p.algorithm);
                 let _ = p.request.send_copy(SelectResponseV1 {
                     effective_tick: s.tick,
+                    requested_after_tick: p.requested_after,
                     jump: switch.map(|w| w.jump).unwrap_or(0.0),
                     step: switch.map(|w| w.step).unwrap_or(0.0),
                     status: if p.late || (p.at_tick != ASAP && p.at_tick < s.tick) {
@@ -525,11 +534,16 @@ pub fn select(
                     r.effective_tick
                 )),
                 SELECT_OK | SELECT_LATE => Ok(format!(
-                    "controller on domain {dom}: switched {} -> {} at tick {} (t = {:.3} s){}: command jump {:.3e} V^2, step {:.3e} V^2",
+                    "controller on domain {dom}: switched {} -> {} at tick {} (t = {:.3} s{}){}: command jump {:.3e} V^2, step {:.3e} V^2",
                     name(r.previous),
                     name(r.active),
                     r.effective_tick,
                     r.effective_tick as f64 / 1000.0,
+                    if r.requested_after_tick == NONE {
+                        String::new()
+                    } else {
+                        format!("; requested after tick {}", r.requested_after_tick)
+                    },
                     if r.status == SELECT_LATE {
                         " (the requested tick had passed)"
                     } else {

@@ -145,7 +145,7 @@ pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), String> {
             }
         }
         polls += 1;
-        if plant.is_some() && polls % 50 == 0 {
+        if plant.is_some() && polls.is_multiple_of(50) {
             // A plant killed with SIGKILL is noticed once its dead node is cleaned up.
             let _ = link.d.node.try_cleanup_dead_nodes();
         }

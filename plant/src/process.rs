@@ -70,6 +70,7 @@ impl PlantConfig {
 #[derive(Clone, Debug)]
 pub struct PlantSummary {
     pub ticks: u64,
+    /// States published for ticks (the end-of-run state is not counted).
     pub states_published: u64,
     pub misses: u64,
     pub log_rows: u64,
@@ -353,7 +354,6 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, String> {
     }
     // The last state (after the last tick) tells the peers the run is over.
     let _ = state_pub.send_copy(core.state_message(monotonic_ns(), STATE_FINAL));
-    published += 1;
     let _ = state_ready.notify();
     ring.close();
     let stats = writer
@@ -389,7 +389,7 @@ pub fn report(s: &PlantSummary, cfg: &PlantConfig) -> String {
         _ => String::new(),
     };
     format!(
-        "plant: {} after {} ticks: {} states published, {} deadline misses, {} log rows{}{}",
+        "plant: {} after {} ticks: {} states published (and an end-of-run state), {} deadline misses, {} log rows{}{}",
         if s.interrupted { "stopped" } else { "done" },
         s.ticks,
         s.states_published,

@@ -161,7 +161,7 @@ fn realtime_run_without_misses_matches_lockstep() {
         plant.contains(&format!("{misses} deadline misses")),
         "the plant reports the misses its log shows ({misses}):\n{plant}"
     );
-    assert!(plant.contains("2001 states published"), "{plant}");
+    assert!(plant.contains("2000 states published"), "{plant}");
     let reference = in_process(&scenario, Algorithm::Lqri, &[]).unwrap();
     let diff = first_difference(&o.rows, &reference);
     if misses == 0 {

@@ -181,6 +181,9 @@ pub const SELECT_RUN_ENDED: u8 = 3;
 pub struct SelectResponseV1 {
     /// Tick whose command came from the new algorithm first.
     pub effective_tick: u64,
+    /// The last tick the controller had answered when the request arrived ([`NONE`] if none),
+    /// so `effective_tick - requested_after_tick` is the switch latency in ticks.
+    pub requested_after_tick: u64,
     /// Largest `|U_new - U_old|` over the rotors at the switch tick, where `U_old` is what the
     /// previous algorithm would have commanded at the same tick, V^2.
     pub jump: f64,
@@ -207,7 +210,7 @@ mod tests {
         assert_eq!(std::mem::size_of::<CommandV1>(), 8 + 32 + 8 * 5 + 8);
         assert_eq!(std::mem::size_of::<EventV1>(), 8 + 8 + 8 + 32 + 8 * 4);
         assert_eq!(std::mem::size_of::<SelectRequestV1>(), 16);
-        assert_eq!(std::mem::size_of::<SelectResponseV1>(), 32);
+        assert_eq!(std::mem::size_of::<SelectResponseV1>(), 40);
     }
 
     #[test]
