@@ -98,7 +98,7 @@ fn main() {
     cfg.cpu = cli.cpu;
     cfg.mlockall = cli.mlockall;
     match run(&cfg) {
-        Ok(s) => println!("{}", report(&s, &cfg)),
+        Ok(s) => println!("{}", report(&s)),
         Err(e) => quad_wire::cli::fail("plant", &e),
     }
 }

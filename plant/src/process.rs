@@ -78,6 +78,8 @@ pub struct PlantSummary {
     pub log_stalls: u64,
     /// Achieved tick period (median, p99, max), ns.
     pub period_ns: Option<(f64, f64, f64)>,
+    /// How late each tick started after its deadline `t0 + k * period` (median, p99, max), ns.
+    pub start_lateness_ns: Option<(f64, f64, f64)>,
     /// Stopped by SIGINT / SIGTERM before the end.
     pub interrupted: bool,
 }
@@ -150,6 +152,7 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, String> {
                 log_rows: 0,
                 log_stalls: 0,
                 period_ns: None,
+                start_lateness_ns: None,
                 interrupted: true,
             });
         }
@@ -298,7 +301,9 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, String> {
         let mut last_presence_check = start_ns;
         loop {
             while let Some(s) = command_sub.receive().map_err(e2s("receiving commands"))? {
-                if s.tick == k && command.is_none() {
+                // In time means published (CLOCK_MONOTONIC, system-wide) before tick k+1
+                // starts, even if this loop was descheduled and sees it later.
+                if s.tick == k && command.is_none() && s.publish_ns < deadline {
                     command = Some(*s);
                     receive_ns = monotonic_ns();
                 }
@@ -367,6 +372,11 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, String> {
         log_rows: stats.rows,
         log_stalls: ring.stalls.load(std::sync::atomic::Ordering::Relaxed),
         period_ns: realtime::period_stats(&starts),
+        start_lateness_ns: if period_ns > 0 {
+            realtime::lateness_stats(&starts, t0, period_ns)
+        } else {
+            None
+        },
         interrupted,
     };
     Ok(summary)
@@ -378,13 +388,16 @@ const MAX_NOTICES: usize = 4096;
 const RING_ROWS: usize = 1 << 16;
 
 /// The one-line end-of-run report.
-pub fn report(s: &PlantSummary, cfg: &PlantConfig) -> String {
-    let period = match s.period_ns {
-        Some((med, p99, max)) if cfg.clock != (Clock::Lockstep { rate: 0.0 }) => format!(
-            ", period median {:.1} us p99 {:.1} us max {:.1} us",
+pub fn report(s: &PlantSummary) -> String {
+    let period = match (s.period_ns, s.start_lateness_ns) {
+        (Some((med, p99, max)), Some((lm, lp99, lmax))) => format!(
+            ", period median {:.1} us p99 {:.1} us max {:.1} us, tick start late by median {:.1} us p99 {:.1} us max {:.1} us",
             med / 1e3,
             p99 / 1e3,
-            max / 1e3
+            max / 1e3,
+            lm / 1e3,
+            lp99 / 1e3,
+            lmax / 1e3
         ),
         _ => String::new(),
     };

@@ -94,3 +94,18 @@ pub fn period_stats(starts_ns: &[u64]) -> Option<(f64, f64, f64)> {
     let pct = |p: f64| d[((d.len() - 1) as f64 * p).round() as usize];
     Some((pct(0.5), pct(0.99), pct(1.0)))
 }
+
+/// Lateness of each tick start after its deadline `t0 + k * period` (median, p99, max), ns.
+pub fn lateness_stats(starts_ns: &[u64], t0: u64, period: u64) -> Option<(f64, f64, f64)> {
+    let mut d: Vec<f64> = starts_ns
+        .iter()
+        .enumerate()
+        .map(|(k, &s)| s as f64 - (t0 + k as u64 * period) as f64)
+        .collect();
+    if d.is_empty() {
+        return None;
+    }
+    d.sort_by(f64::total_cmp);
+    let pct = |p: f64| d[((d.len() - 1) as f64 * p).round() as usize];
+    Some((pct(0.5), pct(0.99), pct(1.0)))
+}
