@@ -210,6 +210,12 @@ pub fn spawn_writer(
     std::thread::Builder::new()
         .name("plant-log".into())
         .spawn(move || {
+            // The writer only uses CPU time nobody else wants, so it never delays the tick
+            // loop or the controller (SCHED_IDLE needs no privilege).
+            unsafe {
+                let p = libc::sched_param { sched_priority: 0 };
+                libc::sched_setscheduler(0, libc::SCHED_IDLE, &p);
+            }
             let mut stats = WriterStats::default();
             if let Some(w) = out.as_mut() {
                 writeln!(w, "{}", csv_header())?;
