@@ -202,6 +202,13 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// List the co-simulation's iceoryx2 services that exist now (what `iox2 service list`
+    /// shows), of one domain or of all.
+    #[command(after_help = "Example:\n  bench services --domain quad")]
+    Services {
+        #[arg(long)]
+        domain: Option<String>,
+    },
     /// Time in-process runs of a scenario (median and percentiles of wall time).
     #[command(after_help = "Example:\n  bench speed --controller lqri --runs 50")]
     Speed {
@@ -387,6 +394,18 @@ fn dispatch(cli: Cli) -> Result<()> {
             timeout,
             json,
         })?,
+        Command::Services { domain } => {
+            if let Some(d) = &domain {
+                quad_wire::ipc::check_domain(d).map_err(anyhow::Error::msg)?;
+            }
+            let list = quad_wire::ipc::list_services_detailed(domain.as_deref());
+            if list.is_empty() {
+                println!("no quad/ services exist now");
+            }
+            for (name, pattern) in list {
+                println!("{name}  {pattern}");
+            }
+        }
         Command::Speed {
             controller,
             scenario,

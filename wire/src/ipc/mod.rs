@@ -391,14 +391,52 @@ pub fn cleanup_dead_nodes() -> usize {
     n
 }
 
+/// "PublishSubscribe quad::StateV1 history 1" from iceoryx2's debug form of a static config.
+fn summarise_pattern(debug: &str) -> String {
+    let kind = debug.split('(').next().unwrap_or(debug).to_string();
+    let mut parts = vec![kind];
+    for chunk in debug.split("payload: TypeDetail").skip(1) {
+        if let Some(t) = chunk
+            .split("data: \"")
+            .nth(1)
+            .and_then(|t| t.split('"').next())
+        {
+            parts.push(t.to_string());
+        }
+    }
+    if let Some(h) = debug
+        .split("history_size: ")
+        .nth(1)
+        .and_then(|t| t.split(',').next())
+    {
+        parts.push(format!("history {h}"));
+    }
+    parts.join(" ")
+}
+
 /// The services of a domain that exist now (as `iox2 service list` would show them).
 pub fn list_services(domain: &str) -> Vec<String> {
-    let prefix = format!("quad/{domain}/");
+    list_services_detailed(Some(domain))
+        .into_iter()
+        .map(|(n, _)| n)
+        .collect()
+}
+
+/// Every `quad/...` service that exists now (of one domain, or of all), with its messaging
+/// pattern; the same listing `iox2 service list` makes, with the same configuration.
+pub fn list_services_detailed(domain: Option<&str>) -> Vec<(String, String)> {
+    let prefix = match domain {
+        Some(d) => format!("quad/{d}/"),
+        None => "quad/".to_string(),
+    };
     let mut out = Vec::new();
     let _ = Ipc::list(&config(), |s| {
         let name = s.static_details.name().to_string();
         if name.starts_with(&prefix) {
-            out.push(name);
+            out.push((
+                name,
+                summarise_pattern(&format!("{:?}", s.static_details.messaging_pattern())),
+            ));
         }
         CallbackProgression::Continue
     });
