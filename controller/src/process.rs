@@ -238,6 +238,11 @@ pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, String> {
     ))?;
     let state_ready = ipc::listener(&d.state_ready_service()?)?;
     let command_ready = ipc::notifier(&d.command_ready_service()?)?;
+    if select_svc.dynamic_config().number_of_servers() > 1 {
+        return Err(format!(
+            "another controller is already running on domain {dom}; use another --domain"
+        ));
+    }
     let id = std::process::id() as u64;
     let mut applied = Vec::new();
     if cfg.spin {

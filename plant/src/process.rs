@@ -122,6 +122,11 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, String> {
         .map_err(e2s("cannot create the events subscriber"))?;
     let state_ready = ipc::notifier(&d.state_ready_service()?)?;
     let command_ready = ipc::listener(&d.command_ready_service()?)?;
+    if state_svc.dynamic_config().number_of_publishers() > 1 {
+        return Err(format!(
+            "another plant is already running on domain {dom}; use another --domain"
+        ));
+    }
 
     let vehicle = Vehicle::DRAGANFLY_X_PRO;
     let mut core = PlantCore::new(vehicle, cfg.step, cfg.duration_ticks.unwrap_or(0));

@@ -515,3 +515,24 @@ fn a_killed_plant_is_noticed_by_its_peers() {
         assert!(p.2.contains("went away"), "{name}: {}", p.2);
     }
 }
+
+#[test]
+fn a_scenario_file_runs_as_the_in_process_runner_runs_it() {
+    let path = std::env::temp_dir().join(format!("{}.toml", unique_domain("scenario-file")));
+    let text = "name = \"file\"\nduration = 3.0\n[[fault]]\nat = 0.5\nrotor = 3\ndelta = 0.6\n[[reference]]\ntick = 1000\nx = 0.5\npsi = 0.1\n[[fault]]\ntick = 2000\nrotor = 3\ndelta = 1.0\n";
+    std::fs::write(&path, text).unwrap();
+    let scenario = fault_injector::file::load(&path).unwrap();
+    let p = path.display().to_string();
+    let o = Session::start(config("scenario-file", Algorithm::Lqri, &["scenario", &p]))
+        .unwrap()
+        .finish(FINISH)
+        .unwrap();
+    assert_all_succeeded(&o);
+    let reference = in_process(&scenario, Algorithm::Lqri, &[]).unwrap();
+    assert_eq!(first_difference(&o.rows, &reference), None);
+    assert!(
+        o.output("plant")
+            .contains("reference took effect at tick 1000")
+    );
+    let _ = std::fs::remove_file(path);
+}
