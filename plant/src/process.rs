@@ -14,7 +14,7 @@ use crate::realtime::{self, WaitStrategy, wait_until};
 use quad_wire::Vehicle;
 use quad_wire::ipc::{
     self, CLOCK_LOCKSTEP, CLOCK_REALTIME, CommandV1, Domain, EVENT_END_OF_SCHEDULE, PortFactory,
-    STATE_FINAL, monotonic_ns, shutdown_requested,
+    STATE_FINAL, UpdateConnections, monotonic_ns, shutdown_requested,
 };
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -247,7 +247,7 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, String> {
     let mut published = 0u64;
     let mut interrupted = false;
     let mut controller_gone_said = false;
-    let t0 = monotonic_ns() + 1_000_000;
+    let mut t0 = monotonic_ns() + 1_000_000;
     let period_ns = match cfg.clock {
         Clock::Lockstep { rate } if rate > 0.0 => (1e6 / rate) as u64,
         Clock::Realtime => 1_000_000,
@@ -269,6 +269,14 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, String> {
             wait_until(tick_start, strategy, cfg.spin_margin_ns);
         }
         let start_ns = monotonic_ns();
+        if let Clock::Lockstep { .. } = cfg.clock
+            && period_ns > 0
+            && start_ns > tick_start + period_ns
+        {
+            // Paced lockstep is a pace, not a deadline: after a wait for a controller, go on
+            // at the pace from here instead of racing to catch up.
+            t0 += start_ns - tick_start;
+        }
         if starts.len() < starts.capacity() {
             starts.push(start_ns);
         }
@@ -283,6 +291,9 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, String> {
             }
         }
         let reference_changed = core.begin_tick(|n| ring.push(LogItem::Notice(n)));
+        // A controller that joined since the last change gets the reference in force (the
+        // history) now, before the state that names it. Cheap when nobody joined.
+        let _ = reference_pub.update_connections();
         if reference_changed || k == 0 {
             reference_pub
                 .send_copy(core.reference_message())
@@ -326,6 +337,10 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, String> {
             }
             if cfg.clock != Clock::Realtime && now > last_presence_check + 200_000_000 {
                 last_presence_check = now;
+                // A controller that joins while this state waits for its answer gets it from
+                // the history once the publisher updates its connections.
+                let _ = reference_pub.update_connections();
+                let _ = state_pub.update_connections();
                 if command_svc.dynamic_config().number_of_publishers() == 0 && !controller_gone_said
                 {
                     println!(
