@@ -112,8 +112,10 @@ pub struct CosimConfig {
     pub order: [Role; 3],
     /// Pause between starting two processes.
     pub stagger: Duration,
-    /// Directory for the plant's log and every process's output.
+    /// Directory for the plant's log and every process's output (removed after the run).
     pub dir: PathBuf,
+    /// Keep a copy of the plant's CSV log here.
+    pub keep_log: Option<PathBuf>,
 }
 
 impl CosimConfig {
@@ -311,6 +313,15 @@ impl Session {
             ));
         }
         let rows = read_log(&self.cfg.log_path())?;
+        if let Some(p) = &self.cfg.keep_log {
+            std::fs::copy(self.cfg.log_path(), p)
+                .map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+        }
+        // Everything is in memory now; leave nothing behind.
+        let _ = std::fs::remove_file(self.cfg.log_path());
+        for (n, _, _) in &processes {
+            let _ = std::fs::remove_file(self.cfg.output_path(n));
+        }
         Ok(Outcome { rows, processes })
     }
 }

@@ -527,8 +527,9 @@ fn cosim(a: CosimArgs) -> Result<()> {
         order: a.order,
         stagger: Duration::from_millis(50),
         dir: std::env::temp_dir().join("quad-cosim"),
+        keep_log: a.csv.clone(),
     };
-    let log = cfg.log_path();
+
     if !a.json {
         println!(
             "bench cosim: {} on {} ({} ticks), {} clock, domain {domain}; starting {}",
@@ -553,10 +554,6 @@ fn cosim(a: CosimArgs) -> Result<()> {
             );
         }
     }
-    if let Some(p) = &a.csv {
-        std::fs::copy(&log, p).with_context(|| format!("cannot write {}", p.display()))?;
-    }
-    let _ = std::fs::remove_file(&log);
     let records = outcome.records();
     let from = scenario.first_fault_tick().unwrap_or(0);
     let d = design()?;

@@ -392,7 +392,7 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, String> {
         log_rows: stats.rows,
         log_stalls: ring.stalls.load(std::sync::atomic::Ordering::Relaxed),
         period_ns: realtime::period_stats(&starts),
-        start_lateness_ns: if period_ns > 0 {
+        start_lateness_ns: if cfg.clock == Clock::Realtime {
             realtime::lateness_stats(&starts, t0, period_ns)
         } else {
             None

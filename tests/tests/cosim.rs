@@ -29,6 +29,7 @@ fn config(label: &str, algorithm: Algorithm, injector: &[&str]) -> CosimConfig {
         order: [Role::Plant, Role::Controller, Role::Injector],
         stagger: Duration::from_millis(100),
         dir: std::env::temp_dir().join("quad-cosim-tests"),
+        keep_log: None,
     }
 }
 
@@ -535,4 +536,38 @@ fn a_scenario_file_runs_as_the_in_process_runner_runs_it() {
             .contains("reference took effect at tick 1000")
     );
     let _ = std::fs::remove_file(path);
+}
+
+#[test]
+fn a_lockstep_plant_waits_for_a_replacement_controller() {
+    let mut cfg = config("replace", Algorithm::Lqri, &["step", "--duration", "2"]);
+    cfg.plant_args = vec!["--rate".into(), "2".into()];
+    let domain = cfg.domain.clone();
+    let mut s = Session::start(cfg).unwrap();
+    assert!(
+        s.wait_output(Role::Controller, Duration::from_secs(30), |o| o
+            .contains("answering plant"))
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    s.terminate(Role::Controller);
+    assert!(s.wait_output(Role::Plant, Duration::from_secs(30), |o| {
+        o.contains("waiting for a controller")
+    }));
+    let out = s.cfg.output_path("controller2");
+    let f = std::fs::File::create(&out).unwrap();
+    let second = std::process::Command::new(s.cfg.bins.path(Role::Controller))
+        .args(["run", "--domain", &domain])
+        .stdout(f.try_clone().unwrap())
+        .stderr(f)
+        .spawn()
+        .unwrap();
+    s.children.list.push(("controller2".into(), second));
+    let o = s.finish(FINISH).unwrap();
+    assert_eq!(o.rows.len(), 2000, "every tick ran");
+    let second = o.output("controller2");
+    assert!(
+        second.contains("answering plant") && second.contains("run ended"),
+        "{second}"
+    );
+    assert!(!second.contains("never arrived"), "{second}");
 }
