@@ -406,9 +406,7 @@ pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, String> {
         // The reference in force at this tick.
         let mut tries = 0;
         while !core.use_reference(s.reference_seq) {
-            if tries == 0 {
-                // The plant sends it before the state; it may still be in flight.
-            }
+            // The plant sends it before the state; after a late join it comes from the history.
             tries += 1;
             if tries > 2000 || shutdown_requested() {
                 println!(

@@ -7,7 +7,7 @@
 //! tick k at `t0 + k * 1 ms` on the monotonic clock and holds the last command (a deadline
 //! miss, counted and logged) if the answer is not in before tick k+1 starts.
 
-use crate::core::{LogRow, Notice, PlantCore};
+use crate::core::{LogRow, PlantCore};
 use crate::integrator::StepConfig;
 use crate::log::{LogItem, Ring, spawn_writer};
 use crate::realtime::{self, WaitStrategy, wait_until};
@@ -435,9 +435,4 @@ pub fn report(s: &PlantSummary) -> String {
         },
         period
     )
-}
-
-/// A notice is printed by the writer thread; this formats one for tests.
-pub fn describe(n: &Notice) -> String {
-    crate::log::notice_line(n)
 }
