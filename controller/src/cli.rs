@@ -26,6 +26,21 @@ pub struct L1Args {
 }
 
 impl L1Args {
+    /// The same options as command-line arguments, to pass on to a child process.
+    pub fn to_args(&self) -> Vec<String> {
+        [
+            ("--l1-k", self.k.to_string()),
+            ("--l1-gamma", self.gamma.to_string()),
+            ("--l1-eta2m", self.eta2m.to_string()),
+            ("--l1-discretisation", self.discretisation.to_string()),
+            ("--l1-delta-min", self.delta_min.to_string()),
+            ("--l1-sigma2-max", self.sigma2_max.to_string()),
+        ]
+        .into_iter()
+        .flat_map(|(k, v)| [k.to_string(), v])
+        .collect()
+    }
+
     /// The parameters these options describe (validated when the design is built).
     pub fn params(&self) -> L1Params {
         L1Params {

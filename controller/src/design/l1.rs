@@ -64,6 +64,15 @@ pub enum Discretisation {
     Euler,
 }
 
+impl fmt::Display for Discretisation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Discretisation::Zoh => "zoh",
+            Discretisation::Euler => "euler",
+        })
+    }
+}
+
 impl FromStr for Discretisation {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {
