@@ -165,54 +165,7 @@ enum Command {
     #[command(
         after_help = "Examples:\n  bench cosim --controller lqri --scenario hover-fault --rotor 1 --delta 0.4 --check\n  bench cosim --clock realtime --wait hybrid --scenario hover --duration 10\n  bench cosim --scenario intermittent --swap 5:lqr --swap 10:lqri"
     )]
-    Cosim {
-        /// Control algorithm active at t = 0.
-        #[arg(long, default_value = "lqri")]
-        controller: Algorithm,
-        #[command(flatten)]
-        scenario: ScenarioArgs,
-        /// A scenario file (TOML) instead of a preset.
-        #[arg(long)]
-        scenario_file: Option<PathBuf>,
-        /// The plant's clock.
-        #[arg(long, default_value = "lockstep", value_parser = ["lockstep", "realtime"])]
-        clock: String,
-        /// Realtime: how the plant waits for deadlines.
-        #[arg(long, default_value = "hybrid", value_parser = ["sleep", "hybrid", "spin"])]
-        wait: String,
-        /// Lockstep: pace at this real-time factor (0 = as fast as possible).
-        #[arg(long, default_value_t = 0.0)]
-        rate: f64,
-        /// Swap the controller at a tick boundary: SECONDS:ALGORITHM (repeatable).
-        #[arg(long, value_parser = parse_swap)]
-        swap: Vec<(f64, Algorithm)>,
-        /// Start order, e.g. fault-injector,controller,plant.
-        #[arg(long, default_value = "plant,controller,fault-injector", value_parser = parse_order)]
-        order: [Role; 3],
-        /// Domain (default: cosim-<pid>, unique to this run).
-        #[arg(long)]
-        domain: Option<String>,
-        /// Copy the plant's per-tick CSV log here.
-        #[arg(long)]
-        csv: Option<PathBuf>,
-        /// Also run the in-process runner and compare every tick bit for bit.
-        #[arg(long)]
-        check: bool,
-        /// Realtime: SCHED_FIFO priority for the plant (the controller gets one less), where permitted.
-        #[arg(long)]
-        fifo: Option<i32>,
-        /// Realtime: the controller busy-polls for states instead of blocking.
-        #[arg(long)]
-        spin_controller: bool,
-        /// Give up after this many seconds.
-        #[arg(long, default_value_t = 300.0)]
-        timeout: f64,
-        /// Print the summary as JSON.
-        #[arg(long)]
-        json: bool,
-        #[command(flatten)]
-        l1: L1Args,
-    },
+    Cosim(CosimArgs),
     /// List the co-simulation's iceoryx2 services that exist now (what `iox2 service list`
     /// shows), of one domain or of all.
     #[command(after_help = "Example:\n  bench services --domain quad")]
@@ -411,41 +364,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                 }
             }
         }
-        Command::Cosim {
-            controller,
-            scenario,
-            scenario_file,
-            clock,
-            wait,
-            rate,
-            swap,
-            order,
-            domain,
-            csv,
-            check,
-            fifo,
-            spin_controller,
-            timeout,
-            json,
-            l1,
-        } => cosim(CosimArgs {
-            controller,
-            scenario,
-            scenario_file,
-            clock,
-            wait,
-            rate,
-            swap,
-            order,
-            domain,
-            csv,
-            check,
-            fifo,
-            spin_controller,
-            timeout,
-            json,
-            l1,
-        })?,
+        Command::Cosim(args) => cosim(args)?,
         Command::Services { domain } => {
             if let Some(d) = &domain {
                 quad_wire::ipc::check_domain(d).map_err(anyhow::Error::msg)?;
@@ -542,22 +461,53 @@ fn write_csv(w: &mut impl Write, records: &[TickRecord]) -> std::io::Result<()> 
     w.flush()
 }
 
+#[derive(clap::Args)]
 struct CosimArgs {
+    /// Control algorithm active at t = 0.
+    #[arg(long, default_value = "lqri")]
     controller: Algorithm,
+    #[command(flatten)]
     scenario: ScenarioArgs,
+    /// A scenario file (TOML) instead of a preset.
+    #[arg(long)]
     scenario_file: Option<PathBuf>,
+    /// The plant's clock.
+    #[arg(long, default_value = "lockstep", value_parser = ["lockstep", "realtime"])]
     clock: String,
+    /// Realtime: how the plant waits for deadlines.
+    #[arg(long, default_value = "hybrid", value_parser = ["sleep", "hybrid", "spin"])]
     wait: String,
+    /// Lockstep: pace at this real-time factor (0 = as fast as possible).
+    #[arg(long, default_value_t = 0.0)]
     rate: f64,
+    /// Swap the controller at a tick boundary: SECONDS:ALGORITHM (repeatable).
+    #[arg(long, value_parser = parse_swap)]
     swap: Vec<(f64, Algorithm)>,
+    /// Start order, e.g. fault-injector,controller,plant.
+    #[arg(long, default_value = "plant,controller,fault-injector", value_parser = parse_order)]
     order: [Role; 3],
+    /// Domain (default: cosim-<pid>, unique to this run).
+    #[arg(long)]
     domain: Option<String>,
+    /// Copy the plant's per-tick CSV log here.
+    #[arg(long)]
     csv: Option<PathBuf>,
+    /// Also run the in-process runner and compare every tick bit for bit.
+    #[arg(long)]
     check: bool,
+    /// Realtime: SCHED_FIFO priority for the plant (the controller gets one less), where permitted.
+    #[arg(long)]
     fifo: Option<i32>,
+    /// Realtime: the controller busy-polls for states instead of blocking.
+    #[arg(long)]
     spin_controller: bool,
+    /// Give up after this many seconds.
+    #[arg(long, default_value_t = 300.0)]
     timeout: f64,
+    /// Print the summary as JSON.
+    #[arg(long)]
     json: bool,
+    #[command(flatten)]
     l1: L1Args,
 }
 

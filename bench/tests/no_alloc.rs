@@ -3,35 +3,10 @@
 
 use controller::{Algorithm, ControllerBank, Design};
 use quad_wire::{Input, Reference, State, Vehicle};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
-struct Counting;
-
-thread_local! {
-    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn allocations() -> usize {
-    ALLOCATIONS.with(|c| c.get())
-}
+static A: quad_wire::alloc_counter::CountingAllocator = quad_wire::alloc_counter::CountingAllocator;
+use quad_wire::alloc_counter::allocations;
 
 #[test]
 fn the_counter_sees_allocations() {
@@ -93,7 +68,7 @@ fn the_in_process_loop_does_not_allocate_per_tick() {
         last = now;
     });
     // The first callback also counts set-up (bank, cursor); every later tick must allocate 0.
-    let later: usize = per_tick[1..].iter().sum();
+    let later: u64 = per_tick[1..].iter().sum();
     assert_eq!(per_tick.len(), 5000);
     assert_eq!(
         later, 0,

@@ -6,28 +6,10 @@ use plant::integrator::StepConfig;
 use plant::log::{LogItem, Ring};
 use quad_wire::Vehicle;
 use quad_wire::ipc::{CommandV1, EVENT_FAULT, EVENT_REFERENCE, EventV1};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.realloc(p, l, n) }
-    }
-}
 
 #[global_allocator]
-static A: Counting = Counting;
+static A: quad_wire::alloc_counter::CountingAllocator = quad_wire::alloc_counter::CountingAllocator;
+use quad_wire::alloc_counter::allocations;
 
 fn event(kind: u32, tick: u64, seq: u64) -> EventV1 {
     EventV1 {
@@ -52,7 +34,7 @@ fn the_tick_loop_body_allocates_nothing() {
     core.push_event(&event(EVENT_REFERENCE, 2000, 2)).unwrap();
     let ring: std::sync::Arc<Ring<LogItem>> = Ring::new(n as usize + 16);
     let mut notices = 0;
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     while !core.done() {
         let k = core.tick;
         if k == 3000 {
@@ -82,7 +64,7 @@ fn the_tick_loop_body_allocates_nothing() {
         let row = core.finish_tick(if miss { None } else { Some(&cmd) }, (k, k, k));
         ring.push(LogItem::Row(row));
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert_eq!(after - before, 0, "allocations in {n} ticks");
     assert_eq!(notices, 3);
     assert_eq!(core.misses, 50);

@@ -7,33 +7,10 @@
 //! `controller/tests/alloc.rs`). This test pins that count so a change shows up.
 
 use quad_wire::ipc::{self, CommandV1, Domain, StateV1};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-
-struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-static COUNTING: AtomicBool = AtomicBool::new(false);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        }
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        if COUNTING.load(Ordering::Relaxed) {
-            ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        }
-        unsafe { System.realloc(p, l, n) }
-    }
-}
 
 #[global_allocator]
-static A: Counting = Counting;
+static A: quad_wire::alloc_counter::CountingAllocator = quad_wire::alloc_counter::CountingAllocator;
+use quad_wire::alloc_counter::allocations;
 
 #[test]
 fn the_ipc_calls_of_a_tick_allocate_one_block_per_publish_and_nothing_else() {
@@ -71,16 +48,11 @@ fn the_ipc_calls_of_a_tick_allocate_one_block_per_publish_and_nothing_else() {
     for k in 0..100 {
         tick(k); // warm up
     }
-    COUNTING.store(true, Ordering::SeqCst);
-    ALLOCATIONS.store(0, Ordering::SeqCst);
+    let before = allocations();
     for k in 100..2100 {
         tick(k);
     }
-    COUNTING.store(false, Ordering::SeqCst);
+    let made = allocations() - before;
     // Two publishes per simulated tick here (state and command), one allocation each.
-    assert_eq!(
-        ALLOCATIONS.load(Ordering::SeqCst),
-        2 * 2000,
-        "allocations in 2000 ticks"
-    );
+    assert_eq!(made, 2 * 2000, "allocations in 2000 ticks");
 }

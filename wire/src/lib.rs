@@ -9,6 +9,8 @@
 //! service names, node creation, signals and the monotonic clock.
 
 pub mod algorithm;
+#[cfg(feature = "alloc-counter")]
+pub mod alloc_counter;
 #[cfg(feature = "cli")]
 pub mod cli;
 #[cfg(feature = "ipc")]

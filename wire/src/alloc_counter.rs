@@ -1,0 +1,50 @@
+//! Test support: a global allocator that counts the allocations each thread makes, so a test
+//! can prove that a hot-path section allocates nothing.
+//!
+//! ```ignore
+//! #[global_allocator]
+//! static A: quad_wire::alloc_counter::CountingAllocator = quad_wire::alloc_counter::CountingAllocator;
+//! let before = quad_wire::alloc_counter::allocations();
+//! // ... the code under test ...
+//! assert_eq!(quad_wire::alloc_counter::allocations() - before, 0);
+//! ```
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+
+thread_local! {
+    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+}
+
+/// The system allocator, counting allocations and reallocations per thread. Counting per thread
+/// keeps parallel tests (and iceoryx2's or the test harness's own threads) out of the count.
+pub struct CountingAllocator;
+
+fn count() {
+    // `try_with`: the thread-local may already be gone while a thread shuts down.
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+unsafe impl GlobalAlloc for CountingAllocator {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
+        count();
+        unsafe { System.alloc_zeroed(layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+/// Allocations made so far by the calling thread (0 unless [`CountingAllocator`] is the
+/// global allocator).
+pub fn allocations() -> u64 {
+    ALLOCATIONS.with(Cell::get)
+}
