@@ -436,15 +436,7 @@ pub fn in_process(
     Ok(run(design, scenario, &cfg))
 }
 
-/// Percentiles (median, p99, max) of a sample.
-pub fn percentiles(mut v: Vec<f64>) -> Option<(f64, f64, f64)> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let pct = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
-    Some((pct(0.5), pct(0.99), pct(1.0)))
-}
+pub use plant::realtime::percentiles;
 
 /// Tick period (ns) between consecutive tick starts.
 pub fn periods(rows: &[PlantRow]) -> Vec<f64> {

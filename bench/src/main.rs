@@ -306,16 +306,7 @@ fn dispatch(cli: Cli) -> Result<()> {
                     elapsed.as_secs_f64() * 1e3,
                     v
                 );
-                let p = summary.peak_error;
-                println!(
-                    "peak |error| from t = {:.3} s: X {:.4} m, Y {:.4} m, Z {:.4} m, psi {:.4} rad; peak voltage {:.2?} V",
-                    from as f64 / 1000.0,
-                    p[0],
-                    p[1],
-                    p[2],
-                    p[3],
-                    summary.peak_voltage
-                );
+                println!("{}", summary.peak_line(from));
             }
         }
         Command::Threshold {
@@ -642,16 +633,7 @@ fn cosim(a: CosimArgs) -> Result<()> {
         outcome.misses(),
         v
     );
-    let p = summary.peak_error;
-    println!(
-        "peak |error| from t = {:.3} s: X {:.4} m, Y {:.4} m, Z {:.4} m, psi {:.4} rad; peak voltage {:.2?} V",
-        from as f64 / 1000.0,
-        p[0],
-        p[1],
-        p[2],
-        p[3],
-        summary.peak_voltage
-    );
+    println!("{}", summary.peak_line(from));
     for l in faults.iter().chain(&switches) {
         println!("  {l}");
     }

@@ -109,6 +109,22 @@ pub struct OutputSummary {
     pub saturated_fraction: f64,
 }
 
+impl OutputSummary {
+    /// One line for a terminal: the peak errors and voltages, summarised from `from_tick` on.
+    pub fn peak_line(&self, from_tick: u64) -> String {
+        let p = self.peak_error;
+        format!(
+            "peak |error| from t = {:.3} s: X {:.4} m, Y {:.4} m, Z {:.4} m, psi {:.4} rad; peak voltage {:.2?} V",
+            from_tick as f64 * DT,
+            p[0],
+            p[1],
+            p[2],
+            p[3],
+            self.peak_voltage
+        )
+    }
+}
+
 /// Summarises records from `from_tick` on.
 pub fn summarise(records: &[TickRecord], from_tick: u64, u_max: f64) -> OutputSummary {
     let mut s = OutputSummary::default();

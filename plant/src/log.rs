@@ -6,7 +6,7 @@
 
 use crate::core::{LogRow, Notice};
 use quad_wire::ipc::NONE;
-use quad_wire::{Algorithm, INPUT_NAMES, OUTPUT_NAMES, STATE_NAMES, TICKS_PER_SECOND};
+use quad_wire::{Algorithm, TickRecord, write_csv_columns};
 use std::cell::UnsafeCell;
 use std::io::{self, Write};
 use std::mem::MaybeUninit;
@@ -103,12 +103,7 @@ impl<T: Copy> Ring<T> {
 /// `state_publish_ns`, `command_publish_ns`, `command_receive_ns`, and the controller's
 /// `compute_ns`.
 pub fn csv_header() -> String {
-    let mut h = vec!["t".to_string()];
-    h.extend(STATE_NAMES.iter().map(|s| s.to_string()));
-    h.extend(INPUT_NAMES.iter().map(|s| s.to_string()));
-    h.extend((1..=4).map(|i| format!("delta{i}")));
-    h.push("controller".into());
-    h.extend(OUTPUT_NAMES.iter().map(|s| format!("{s}_ref")));
+    let mut h = vec![TickRecord::csv_header()];
     for s in [
         "source",
         "miss",
@@ -127,17 +122,8 @@ pub fn csv_header() -> String {
 /// Writes one row in the same number format as `quad_wire::TickRecord::write_csv` (shortest
 /// round-trip floats, so the file reads back to the same bits).
 pub fn write_row(w: &mut impl Write, r: &LogRow) -> io::Result<()> {
-    write!(w, "{}", r.tick as f64 / TICKS_PER_SECOND as f64)?;
-    for v in r.x.iter().chain(r.u.iter()).chain(r.delta.iter()) {
-        write!(w, ",{v}")?;
-    }
-    match Algorithm::from_code(r.algorithm) {
-        Some(a) => write!(w, ",{a}")?,
-        None => write!(w, ",none")?,
-    }
-    for v in r.reference.iter() {
-        write!(w, ",{v}")?;
-    }
+    let controller = Algorithm::from_code(r.algorithm);
+    write_csv_columns(w, r.tick, &r.x, &r.u, &r.delta, controller, &r.reference)?;
     if r.controller_id == NONE {
         write!(w, ",none")?;
     } else {

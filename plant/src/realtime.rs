@@ -81,31 +81,33 @@ pub fn wait_until(deadline_ns: u64, strategy: WaitStrategy, margin_ns: u64) {
 
 pub use quad_wire::ipc::rt::{lock_memory, set_affinity, set_fifo_priority};
 
-/// Period statistics of a sequence of tick start times: (median, p99, max) of the differences, ns.
-pub fn period_stats(starts_ns: &[u64]) -> Option<(f64, f64, f64)> {
-    let mut d: Vec<f64> = starts_ns
-        .windows(2)
-        .map(|w| w[1] as f64 - w[0] as f64)
-        .collect();
-    if d.is_empty() {
+/// (median, p99, max) of a sample, `None` if empty: the summary every timing report uses.
+pub fn percentiles(mut v: Vec<f64>) -> Option<(f64, f64, f64)> {
+    if v.is_empty() {
         return None;
     }
-    d.sort_by(f64::total_cmp);
-    let pct = |p: f64| d[((d.len() - 1) as f64 * p).round() as usize];
+    v.sort_by(f64::total_cmp);
+    let pct = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
     Some((pct(0.5), pct(0.99), pct(1.0)))
+}
+
+/// Period statistics of a sequence of tick start times: (median, p99, max) of the differences, ns.
+pub fn period_stats(starts_ns: &[u64]) -> Option<(f64, f64, f64)> {
+    percentiles(
+        starts_ns
+            .windows(2)
+            .map(|w| w[1] as f64 - w[0] as f64)
+            .collect(),
+    )
 }
 
 /// Lateness of each tick start after its deadline `t0 + k * period` (median, p99, max), ns.
 pub fn lateness_stats(starts_ns: &[u64], t0: u64, period: u64) -> Option<(f64, f64, f64)> {
-    let mut d: Vec<f64> = starts_ns
-        .iter()
-        .enumerate()
-        .map(|(k, &s)| s as f64 - (t0 + k as u64 * period) as f64)
-        .collect();
-    if d.is_empty() {
-        return None;
-    }
-    d.sort_by(f64::total_cmp);
-    let pct = |p: f64| d[((d.len() - 1) as f64 * p).round() as usize];
-    Some((pct(0.5), pct(0.99), pct(1.0)))
+    percentiles(
+        starts_ns
+            .iter()
+            .enumerate()
+            .map(|(k, &s)| s as f64 - (t0 + k as u64 * period) as f64)
+            .collect(),
+    )
 }

@@ -20,7 +20,7 @@ pub mod state;
 pub mod vehicle;
 
 pub use algorithm::Algorithm;
-pub use record::TickRecord;
+pub use record::{TickRecord, write_csv_columns};
 pub use state::{INPUT_NAMES, Input, OUTPUT_NAMES, Output, Reference, STATE_NAMES, State};
 pub use vehicle::Vehicle;
 

@@ -45,14 +45,40 @@ impl TickRecord {
     /// Writes the record as one CSV line (without newline). Floats are written in Rust's
     /// shortest round-trip form, so a CSV read back gives the same bits.
     pub fn write_csv(&self, w: &mut impl Write) -> io::Result<()> {
-        write!(w, "{}", self.t())?;
-        for v in self.x.iter().chain(self.u.iter()).chain(self.delta.iter()) {
-            write!(w, ",{v}")?;
-        }
-        write!(w, ",{}", self.controller)?;
-        for v in self.reference.iter() {
-            write!(w, ",{v}")?;
-        }
-        Ok(())
+        write_csv_columns(
+            w,
+            self.tick,
+            &self.x,
+            &self.u,
+            &self.delta,
+            Some(self.controller),
+            &self.reference,
+        )
     }
+}
+
+/// Writes the columns of [`TickRecord::csv_header`] for one tick (without newline); a tick
+/// with no controller yet (the plant before its first command) writes `none`. Every log that
+/// shares these columns (the plant's included) writes them through this one function.
+pub fn write_csv_columns(
+    w: &mut impl Write,
+    tick: u64,
+    x: &State,
+    u: &Input,
+    delta: &[f64; 4],
+    controller: Option<Algorithm>,
+    reference: &Reference,
+) -> io::Result<()> {
+    write!(w, "{}", tick as f64 / TICKS_PER_SECOND as f64)?;
+    for v in x.iter().chain(u.iter()).chain(delta.iter()) {
+        write!(w, ",{v}")?;
+    }
+    match controller {
+        Some(a) => write!(w, ",{a}")?,
+        None => write!(w, ",none")?,
+    }
+    for v in reference.iter() {
+        write!(w, ",{v}")?;
+    }
+    Ok(())
 }
