@@ -7,7 +7,7 @@
 
 use super::expm::zoh;
 use super::lyapunov;
-use super::matrix::{rows, to_fixed};
+use super::matrix::{rows_fixed, to_fixed};
 use faer::Mat;
 use faer::linalg::solvers::DenseSolveCore;
 use nalgebra::{SMatrix, Vector4};
@@ -273,7 +273,6 @@ impl L1Design {
 
     /// The L1 design as JSON (part of `controller design --json`).
     pub fn to_json(&self) -> Value {
-        let m = |r: usize, c: usize, f: &dyn Fn(usize, usize) -> f64| rows(&Mat::from_fn(r, c, f));
         let p = &self.params;
         json!({
             "params": {
@@ -288,18 +287,18 @@ impl L1Design {
                 "H_D(s) = 1/s, K = {} I4: u2_dot = -k (Delta_hat u2 + eta1_hat + eta2m_hat - Kg r), \
                  H_C(s) = Delta K (s I + Delta K)^-1 (eq. 41)", p.k
             ),
-            "P": m(12, 12, &|i, j| self.p[(i, j)]),
+            "P": rows_fixed(&self.p),
             "P_lyapunov_relative_residual": self.lyapunov_residual,
-            "B_um": m(12, 8, &|i, j| self.b_um[(i, j)]),
+            "B_um": rows_fixed(&self.b_um),
             "eta2m_realisation": match p.eta2m {
                 Eta2m::DcGain => "eta2m = H_m(0)^-1 H_um(0) eta2 (DC gain of eq. 40)".to_string(),
                 Eta2m::LowPass(w) => format!("eta2m = {w}/(s+{w}) H_m(0)^-1 H_um(0) eta2"),
                 Eta2m::Off => "eta2m = 0".to_string(),
             },
-            "eta2m_gain": m(4, 8, &|i, j| self.eta2m_gain[(i, j)]),
-            "predictor_Phi": m(12, 12, &|i, j| self.phi[(i, j)]),
-            "predictor_Gamma_m": m(12, 4, &|i, j| self.gamma_m[(i, j)]),
-            "predictor_Gamma_um": m(12, 8, &|i, j| self.gamma_um[(i, j)]),
+            "eta2m_gain": rows_fixed(&self.eta2m_gain),
+            "predictor_Phi": rows_fixed(&self.phi),
+            "predictor_Gamma_m": rows_fixed(&self.gamma_m),
+            "predictor_Gamma_um": rows_fixed(&self.gamma_um),
         })
     }
 }

@@ -3,7 +3,7 @@
 
 use super::l1::{L1Design, L1Params};
 use super::linear::HoverModel;
-use super::matrix::{fro, put, rows, spectral_abscissa, to_fixed};
+use super::matrix::{fro, put, rows, rows_fixed, spectral_abscissa, to_fixed};
 use super::riccati;
 use faer::Mat;
 use faer::linalg::solvers::DenseSolveCore;
@@ -169,8 +169,6 @@ impl Design {
 
     /// The design as JSON (the output of `controller design --json`).
     pub fn to_json(&self) -> Value {
-        let fixed =
-            |m: &dyn Fn(usize, usize) -> f64, r: usize, c: usize| rows(&Mat::from_fn(r, c, m));
         json!({
             "vehicle": {
                 "mass": self.vehicle.mass, "g": self.vehicle.g,
@@ -191,10 +189,10 @@ impl Design {
             "Lambda": rows(&self.model.lambda),
             "B": rows(&self.model.b),
             "C": rows(&self.model.c),
-            "K1": fixed(&|i, j| self.k1[(i, j)], 4, 12),
-            "Kg": fixed(&|i, j| self.kg[(i, j)], 4, 4),
-            "Kp": fixed(&|i, j| self.kp[(i, j)], 4, 12),
-            "Ki": fixed(&|i, j| self.ki[(i, j)], 4, 4),
+            "K1": rows_fixed(&self.k1),
+            "Kg": rows_fixed(&self.kg),
+            "Kp": rows_fixed(&self.kp),
+            "Ki": rows_fixed(&self.ki),
             "inner_loop_spectral_abscissa": self.inner_loop_abscissa,
             "lqri_spectral_abscissa": self.lqri_abscissa,
             "K1_riccati_relative_residual": self.k1_riccati_residual,

@@ -28,6 +28,13 @@ pub fn rows(m: &Mat<f64>) -> Vec<Vec<f64>> {
         .collect()
 }
 
+/// The rows of a fixed-size matrix as nested vectors, for JSON output.
+pub fn rows_fixed<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Vec<Vec<f64>> {
+    (0..R)
+        .map(|i| (0..C).map(|j| m[(i, j)]).collect())
+        .collect()
+}
+
 /// `(M + M^T) / 2`.
 pub fn symmetrise(m: &Mat<f64>) -> Mat<f64> {
     Mat::from_fn(m.nrows(), m.ncols(), |i, j| 0.5 * (m[(i, j)] + m[(j, i)]))
