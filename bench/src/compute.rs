@@ -1,13 +1,23 @@
-//! Compute-time micro-benchmark of the hot path: the L1 adaptation step on its own, each
-//! algorithm's full command, and the plant step, timed per call with the monotonic clock into
-//! HdrHistograms, beside the cost of reading the clock itself (the baseline, same run).
+//! Compute-time micro-benchmark of the hot path, on the code the loop runs: the in-process
+//! engine ([`crate::runner`]: [`plant::core::run_tick`] over the direct transport) drives the
+//! section-5.1 hover fault, and each call is timed with the monotonic clock into an
+//! HdrHistogram: the controller's [`ControllerCore::answer`] (the call the controller process
+//! times for `compute_ns`), the rest of the tick (the plant's events, state message, saturation,
+//! RK4 step and log row), and the L1 adaptation step on its own (on a copy of the running L1
+//! law, so it sees the states and applied commands of the run). Beside them, the cost of
+//! reading the clock itself (the baseline, same run).
 
+use crate::runner::{DirectError, plant_for};
+use controller::core::{ControllerCore, Stamps};
 use controller::l1::L1;
-use controller::{Algorithm, ControlLaw, ControllerBank, Design};
-use fault_injector::{Scenario, ScheduleCursor};
+use controller::swap::SwapSchedule;
+use controller::{Algorithm, ControlLaw, Design};
+use fault_injector::Scenario;
 use hdrhistogram::Histogram;
-use plant::integrator::{StepConfig, step};
-use quad_wire::State;
+use plant::core::{Notice, PlantCore, PlantPort, Reply, run_tick};
+use plant::integrator::StepConfig;
+use quad_wire::ipc::{ReferenceV1, StateV1};
+use quad_wire::{Input, Reference, State};
 use serde::Serialize;
 use std::time::Instant;
 
@@ -41,76 +51,124 @@ fn histogram() -> Histogram<u64> {
     Histogram::new_with_bounds(1, 60_000_000_000, 3).expect("valid histogram bounds")
 }
 
-/// Times `ticks` ticks of the section-5.1 hover fault (rotor 1, delta 0.4), repeated over the
-/// scenario as needed.
-pub fn time_hot_path(design: &Design, ticks: u64) -> Result<Vec<Timing>, String> {
-    let scenario = Scenario::hover_fault(1, 0.4, 1.0, 20.0)?;
-    let cfg = StepConfig::default();
+fn record(h: &mut Histogram<u64>, ns: u64) {
+    let _ = h.record(ns.max(1));
+}
+
+/// The direct transport of [`crate::runner`], with a stopwatch around the controller's answer.
+struct TimedPort {
+    controller: ControllerCore,
+    state: Option<StateV1>,
+    /// A stand-alone L1 law fed the same states and applied commands, for the adaptation step.
+    l1: Option<L1>,
+    reference: Reference,
+    answer: Histogram<u64>,
+    adaptation: Histogram<u64>,
+    last_answer_ns: u64,
+}
+
+impl PlantPort for TimedPort {
+    type Error = DirectError;
+    fn receive_events(&mut self, _core: &mut PlantCore) -> Result<(), DirectError> {
+        Ok(())
+    }
+    fn publish_reference(&mut self, r: &ReferenceV1) -> Result<(), DirectError> {
+        self.reference = Reference::from(r.r);
+        self.controller.add_reference(r);
+        Ok(())
+    }
+    fn now_ns(&self) -> u64 {
+        0
+    }
+    fn publish_state(&mut self, s: &StateV1) -> Result<(), DirectError> {
+        self.state = Some(*s);
+        Ok(())
+    }
+    fn command(&mut self, _tick: u64) -> Result<Reply, DirectError> {
+        let s = self.state.take().ok_or(DirectError::NoState)?;
+        let t0 = Instant::now();
+        let answer = std::hint::black_box(self.controller.answer(std::hint::black_box(&s), |_| {}))?;
+        self.last_answer_ns = t0.elapsed().as_nanos() as u64;
+        record(&mut self.answer, self.last_answer_ns);
+        if let Some(l1) = self.l1.as_mut() {
+            time_adaptation(l1, &mut self.adaptation, &State::from(s.x), &self.reference, &answer.u);
+        }
+        Ok(Reply::Command(answer.message(&Stamps::default()), 0))
+    }
+    fn notice(&mut self, _n: Notice) {}
+}
+
+/// Times the adaptation step on a copy of `l1` (what `l1` itself computes this tick), then
+/// advances `l1` with the command that was applied.
+fn time_adaptation(l1: &mut L1, h: &mut Histogram<u64>, x: &State, r: &Reference, u: &Input) {
+    let mut copy = l1.clone();
+    let t0 = Instant::now();
+    std::hint::black_box(copy.adaptation_step(std::hint::black_box(x), r));
+    record(h, t0.elapsed().as_nanos() as u64);
+    l1.track(x, r, u);
+}
+
+/// Times `ticks` ticks of the section-5.1 hover fault (rotor 1, delta 0.4) per algorithm, the
+/// scenario repeated as needed.
+pub fn time_hot_path(design: &Design, ticks: u64) -> Result<Vec<Timing>, DirectError> {
+    let scenario =
+        Scenario::hover_fault(1, 0.4, 1.0, 20.0).expect("the section-5.1 preset is valid");
     let mut clock = histogram();
-    let mut adapt = histogram();
-    let mut plant_step = histogram();
-    let mut laws: Vec<(Algorithm, Histogram<u64>)> =
-        Algorithm::ALL.iter().map(|&a| (a, histogram())).collect();
-    let mut l1 = L1::new(design);
-    let mut banks: Vec<ControllerBank> = Algorithm::ALL
-        .iter()
-        .map(|&a| ControllerBank::new(design, a))
-        .collect();
-    let mut schedule = ScheduleCursor::new(&scenario);
-    let mut x = State::zeros();
-    let mut tick_in_run = 0u64;
-    for _ in 0..ticks {
-        if tick_in_run == scenario.duration_ticks {
-            tick_in_run = 0;
-            schedule = ScheduleCursor::new(&scenario);
-            x = State::zeros();
-            l1.reset();
-            banks.iter_mut().for_each(ControllerBank::reset);
-        }
-        schedule.advance(tick_in_run);
-        let (delta, r) = (schedule.delta(), schedule.reference());
-
+    for _ in 0..ticks.min(1_000_000) {
         let t0 = Instant::now();
-        let t1 = Instant::now();
-        record(&mut clock, t1 - t0);
-
-        let t0 = Instant::now();
-        std::hint::black_box(l1.adaptation_step(std::hint::black_box(&x), &r));
-        record(&mut adapt, t0.elapsed());
-
-        let mut u_l1 = None;
-        for (bank, (a, h)) in banks.iter_mut().zip(laws.iter_mut()) {
-            let t0 = Instant::now();
-            let u = std::hint::black_box(bank.command(std::hint::black_box(&x), &r));
-            record(h, t0.elapsed());
-            if *a == Algorithm::L1 {
-                u_l1 = Some(u);
-            }
-        }
-        let u = u_l1.expect("L1 is in Algorithm::ALL");
-        // Keep the stand-alone L1 law consistent with the applied command.
-        l1.track(&x, &r, &u);
-
-        let t0 = Instant::now();
-        x = std::hint::black_box(step(&design.vehicle, &x, &u, &delta, &cfg));
-        record(&mut plant_step, t0.elapsed());
-        tick_in_run += 1;
+        record(&mut clock, t0.elapsed().as_nanos() as u64);
     }
     let mut out = vec![Timing::from("clock read (baseline)", &clock)];
-    out.push(Timing::from(
-        "L1 adaptation step (predictor + laws + filter)",
-        &adapt,
-    ));
-    for (a, h) in &laws {
+    for a in Algorithm::ALL {
+        let (answer, rest, adaptation) = time_algorithm(design, &scenario, a, ticks)?;
+        if a == Algorithm::L1 {
+            out.push(Timing::from(
+                "L1 adaptation step (predictor + laws + filter)",
+                &adaptation,
+            ));
+        }
         out.push(Timing::from(
-            &format!("{a} command (active + standby tracking)"),
-            h,
+            &format!("{a} answer (active + standby tracking)"),
+            &answer,
+        ));
+        out.push(Timing::from(
+            &format!("plant part of the tick, under {a} (events, state, RK4, row)"),
+            &rest,
         ));
     }
-    out.push(Timing::from("plant RK4 step", &plant_step));
     Ok(out)
 }
 
-fn record(h: &mut Histogram<u64>, d: std::time::Duration) {
-    let _ = h.record((d.as_nanos() as u64).max(1));
+/// One algorithm active for `ticks` ticks: (controller answer, rest of the tick, adaptation).
+fn time_algorithm(
+    design: &Design,
+    scenario: &Scenario,
+    a: Algorithm,
+    ticks: u64,
+) -> Result<(Histogram<u64>, Histogram<u64>, Histogram<u64>), DirectError> {
+    let mut port = TimedPort {
+        controller: ControllerCore::new(design, a, SwapSchedule::none()),
+        state: None,
+        l1: (a == Algorithm::L1).then(|| L1::new(design)),
+        reference: Reference::zeros(),
+        answer: histogram(),
+        adaptation: histogram(),
+        last_answer_ns: 0,
+    };
+    let mut rest = histogram();
+    let mut plant = plant_for(design, scenario, StepConfig::default())?;
+    for _ in 0..ticks {
+        if plant.done() {
+            plant = plant_for(design, scenario, StepConfig::default())?;
+            port.controller.restart();
+            if let Some(l1) = port.l1.as_mut() {
+                l1.reset();
+            }
+        }
+        let t0 = Instant::now();
+        std::hint::black_box(run_tick(&mut plant, &mut port, 0)?);
+        let total = t0.elapsed().as_nanos() as u64;
+        record(&mut rest, total.saturating_sub(port.last_answer_ns));
+    }
+    Ok((port.answer, rest, port.adaptation))
 }

@@ -6,6 +6,7 @@
 //! if the caller panics, so a failing test leaves no process behind.
 
 use crate::runner::{RunConfig, run};
+use controller::swap::SwapSchedule;
 use controller::{Algorithm, Design};
 use fault_injector::Scenario;
 use quad_wire::TickRecord;
@@ -102,8 +103,8 @@ pub struct CosimConfig {
     /// Further plant arguments (`--wait spin`, `--rate 1`, ...).
     pub plant_args: Vec<String>,
     pub algorithm: Algorithm,
-    /// Scheduled swaps `(tick, algorithm)`, passed to `controller run --swap`.
-    pub swaps: Vec<(u64, Algorithm)>,
+    /// Scheduled swaps, passed to `controller run --swap`.
+    pub swaps: SwapSchedule,
     /// Further `controller run` arguments (`--spin`, `--fifo 80`, ...).
     pub controller_args: Vec<String>,
     /// `fault-injector` arguments after `--domain D` (e.g. `hover-fault --rotor 1 ...`).
@@ -148,9 +149,9 @@ impl CosimConfig {
                     "--algorithm".into(),
                     self.algorithm.name().into(),
                 ];
-                for (t, alg) in &self.swaps {
+                for swap in self.swaps.swaps() {
                     a.push("--swap".into());
-                    a.push(format!("{t}:{alg}"));
+                    a.push(swap.to_string());
                 }
                 a.extend(self.controller_args.iter().cloned());
                 a
@@ -267,6 +268,9 @@ impl Session {
     /// Sends SIGTERM to one process.
     pub fn terminate(&self, role: Role) {
         if let Some((_, c)) = self.children.list.iter().find(|(n, _)| n == role.name()) {
+            // SAFETY: kill(2) takes plain integers and touches no memory of ours; the pid is
+            // that of a child we have not reaped yet (it is reaped on drop), so it cannot have
+            // been reused by another process.
             unsafe {
                 libc::kill(c.id() as i32, libc::SIGTERM);
             }
@@ -312,7 +316,7 @@ impl Session {
                 report.join("; ")
             ));
         }
-        let rows = read_log(&self.cfg.log_path())?;
+        let rows = read_log(&self.cfg.log_path(), self.cfg.algorithm).map_err(|e| e.to_string())?;
         if let Some(p) = &self.cfg.keep_log {
             std::fs::copy(self.cfg.log_path(), p)
                 .map_err(|e| format!("cannot write {}: {e}", p.display()))?;
@@ -342,75 +346,202 @@ pub struct PlantRow {
     pub compute_ns: u64,
 }
 
-/// Reads the plant's CSV log.
-pub fn read_log(path: &Path) -> Result<Vec<PlantRow>, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read the plant log {}: {e}", path.display()))?;
-    let mut rows = Vec::new();
-    for (n, line) in text.lines().enumerate().skip(1) {
-        let bad = |what: &str| format!("{} line {}: bad {what}", path.display(), n + 1);
-        let f: Vec<&str> = line.split(',').collect();
-        if f.len() != 34 {
-            return Err(bad("number of columns"));
-        }
-        let num = |i: usize| {
-            f[i].parse::<f64>()
-                .map_err(|_| bad(&format!("column {}", i + 1)))
+/// One line of the plant's log as the `csv` crate reads it, keyed by header name
+/// (`plant::log::csv_header`).
+#[derive(Debug, serde::Deserialize)]
+#[allow(non_snake_case)]
+struct LogLine {
+    t: f64,
+    U: f64,
+    V: f64,
+    W: f64,
+    P: f64,
+    Q: f64,
+    R: f64,
+    X: f64,
+    Y: f64,
+    Z: f64,
+    phi: f64,
+    theta: f64,
+    psi: f64,
+    U1: f64,
+    U2: f64,
+    U3: f64,
+    U4: f64,
+    delta1: f64,
+    delta2: f64,
+    delta3: f64,
+    delta4: f64,
+    controller: String,
+    X_ref: f64,
+    Y_ref: f64,
+    Z_ref: f64,
+    psi_ref: f64,
+    miss: u8,
+    command_tick: i64,
+    tick_start_ns: u64,
+    state_publish_ns: u64,
+    command_publish_ns: u64,
+    command_receive_ns: u64,
+    compute_ns: u64,
+}
+
+/// The plant's log could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum LogError {
+    #[error("cannot read the plant log {path}: {source}")]
+    Open { path: PathBuf, source: csv::Error },
+    #[error("{path}: {source}")]
+    Row { path: PathBuf, source: csv::Error },
+    #[error("{path} line {line}: unknown controller '{name}'")]
+    Controller {
+        path: PathBuf,
+        line: u64,
+        name: String,
+    },
+}
+
+impl LogLine {
+    fn row(self, initial: Algorithm) -> Result<PlantRow, String> {
+        let controller = match self.controller.as_str() {
+            "none" => None,
+            name => Some(name.parse::<Algorithm>().map_err(|_| name.to_string())?),
         };
-        let int = |i: usize| {
-            f[i].parse::<u64>()
-                .map_err(|_| bad(&format!("column {}", i + 1)))
-        };
-        let t = num(0)?;
-        let mut x = quad_wire::State::zeros();
-        for i in 0..12 {
-            x[i] = num(1 + i)?;
-        }
-        let mut u = quad_wire::Input::zeros();
-        let mut delta = [0.0; 4];
-        let mut r = quad_wire::Reference::zeros();
-        for i in 0..4 {
-            u[i] = num(13 + i)?;
-            delta[i] = num(17 + i)?;
-            r[i] = num(22 + i)?;
-        }
-        let controller: Option<Algorithm> = f[21].parse().ok();
-        rows.push(PlantRow {
+        let x = [
+            self.U, self.V, self.W, self.P, self.Q, self.R, self.X, self.Y, self.Z, self.phi,
+            self.theta, self.psi,
+        ];
+        Ok(PlantRow {
             record: TickRecord {
-                tick: (t * 1000.0).round() as u64,
-                x,
-                u,
-                delta,
-                reference: r,
-                controller: controller.unwrap_or(Algorithm::ALL[0]),
+                tick: (self.t * 1000.0).round() as u64,
+                x: quad_wire::State::from(x),
+                u: quad_wire::Input::new(self.U1, self.U2, self.U3, self.U4),
+                delta: [self.delta1, self.delta2, self.delta3, self.delta4],
+                reference: quad_wire::Reference::new(self.X_ref, self.Y_ref, self.Z_ref, self.psi_ref),
+                controller: controller.unwrap_or(initial),
             },
             answered: controller.is_some(),
-            miss: f[27] == "1",
-            command_tick: f[28].parse().map_err(|_| bad("command_tick"))?,
-            tick_start_ns: int(29)?,
-            state_publish_ns: int(30)?,
-            command_publish_ns: int(31)?,
-            command_receive_ns: int(32)?,
-            compute_ns: int(33)?,
-        });
+            miss: self.miss == 1,
+            command_tick: self.command_tick,
+            tick_start_ns: self.tick_start_ns,
+            state_publish_ns: self.state_publish_ns,
+            command_publish_ns: self.command_publish_ns,
+            command_receive_ns: self.command_receive_ns,
+            compute_ns: self.compute_ns,
+        })
+    }
+}
+
+/// Reads the plant's CSV log; `initial` names the controller of rows before the first command.
+pub fn read_log(path: &Path, initial: Algorithm) -> Result<Vec<PlantRow>, LogError> {
+    let mut reader = csv::Reader::from_path(path).map_err(|source| LogError::Open {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let mut rows = Vec::new();
+    for line in reader.deserialize::<LogLine>() {
+        let line = line.map_err(|source| LogError::Row {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let n = rows.len() as u64 + 2;
+        rows.push(line.row(initial).map_err(|name| LogError::Controller {
+            path: path.to_path_buf(),
+            line: n,
+            name,
+        })?);
     }
     Ok(rows)
+}
+
+/// A change the plant's log shows: what `bench cosim` reports, read from the rows (facts), not
+/// from what the processes print.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LogEvent {
+    /// Rotor `rotor` (1-based) has `delta` from `tick` on.
+    Fault { tick: u64, rotor: usize, delta: f64 },
+    /// The reference in force from `tick` on.
+    Reference { tick: u64, r: [f64; 4] },
+    /// The applied command comes from `to` from `tick` on.
+    Switch {
+        tick: u64,
+        from: Algorithm,
+        to: Algorithm,
+    },
+}
+
+impl std::fmt::Display for LogEvent {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Self::Fault { tick, rotor, delta } => write!(
+                f,
+                "tick {tick} (t = {:.3} s): rotor {rotor} delta {delta}",
+                tick as f64 / 1000.0
+            ),
+            Self::Reference { tick, r } => write!(
+                f,
+                "tick {tick} (t = {:.3} s): reference X {} Y {} Z {} psi {}",
+                tick as f64 / 1000.0,
+                r[0],
+                r[1],
+                r[2],
+                r[3]
+            ),
+            Self::Switch { tick, from, to } => write!(
+                f,
+                "tick {tick} (t = {:.3} s): controller {from} -> {to}",
+                tick as f64 / 1000.0
+            ),
+        }
+    }
+}
+
+/// The faults, reference changes and switches of a run, in tick order, as its rows show them
+/// (a fault in force from tick 0 shows at tick 0; the reference at tick 0 only if non-zero).
+pub fn log_events(records: &[TickRecord]) -> Vec<LogEvent> {
+    let mut out = Vec::new();
+    let mut before: Option<&TickRecord> = None;
+    for r in records {
+        let (delta0, ref0, alg0) = match before {
+            Some(p) => (p.delta, p.reference, Some(p.controller)),
+            None => ([1.0; 4], quad_wire::Reference::zeros(), None),
+        };
+        for i in 0..4 {
+            if r.delta[i] != delta0[i] {
+                out.push(LogEvent::Fault {
+                    tick: r.tick,
+                    rotor: i + 1,
+                    delta: r.delta[i],
+                });
+            }
+        }
+        if r.reference != ref0 {
+            out.push(LogEvent::Reference {
+                tick: r.tick,
+                r: r.reference.into(),
+            });
+        }
+        if let Some(a) = alg0.filter(|&a| a != r.controller) {
+            out.push(LogEvent::Switch {
+                tick: r.tick,
+                from: a,
+                to: r.controller,
+            });
+        }
+        before = Some(r);
+    }
+    out
 }
 
 /// The first tick at which the co-simulation's state or command differs in any bit from the
 /// in-process runner's (`None`: identical over every tick, and the same number of ticks).
 pub fn first_difference(rows: &[PlantRow], reference: &[TickRecord]) -> Option<u64> {
+    let same_bits = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(p, q)| p.to_bits() == q.to_bits());
     for (i, (a, b)) in rows.iter().zip(reference).enumerate() {
         let a = &a.record;
         let same = a.tick == b.tick
-            && a.x
-                .iter()
-                .zip(b.x.iter())
-                .all(|(p, q)| p.to_bits() == q.to_bits())
-            && a.u
-                .iter()
-                .zip(b.u.iter())
-                .all(|(p, q)| p.to_bits() == q.to_bits())
+            && same_bits(a.x.as_slice(), b.x.as_slice())
+            && same_bits(a.u.as_slice(), b.u.as_slice())
             && a.delta == b.delta
             && a.reference == b.reference
             && a.controller == b.controller;
@@ -429,14 +560,12 @@ pub fn in_process(
     design: &Design,
     scenario: &Scenario,
     algorithm: Algorithm,
-    swaps: &[(u64, Algorithm)],
-) -> Result<Vec<TickRecord>, String> {
+    swaps: &SwapSchedule,
+) -> Result<Vec<TickRecord>, crate::runner::DirectError> {
     let mut cfg = RunConfig::new(algorithm);
-    cfg.swaps = swaps.to_vec();
-    Ok(run(design, scenario, &cfg))
+    cfg.swaps = swaps.clone();
+    run(design, scenario, &cfg)
 }
-
-pub use plant::realtime::percentiles;
 
 /// Tick period (ns) between consecutive tick starts.
 pub fn periods(rows: &[PlantRow]) -> Vec<f64> {

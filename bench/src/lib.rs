@@ -1,9 +1,15 @@
-//! `bench` owns the experiments: the in-process closed loop ([`runner`]) that every
-//! co-simulation result is checked against, the metrics that turn a trajectory into the
-//! paper's claims ([`metrics`]), and the search for the deepest tolerable rotor fault
-//! ([`threshold`]). [`cosim`] starts the `plant`, `controller` and `fault-injector` processes as
-//! a user would and reads the plant's log back. The `bench` binary is a thin command line over
-//! them.
+//! `bench` owns the experiments. Its modules:
+//! - [`runner`]: the in-process closed loop, the plant's and the controller's cores joined by a
+//!   direct transport; every co-simulation result is checked against it;
+//! - [`metrics`]: the stability verdict and the peak deviations that turn a trajectory into the
+//!   paper's claims;
+//! - [`threshold`]: the bisection for the deepest tolerable rotor fault;
+//! - [`report`]: the claim-by-claim comparison of section 5 (`bench compare`);
+//! - [`compute`]: per-call timing of the hot path, on the engine's own code (`bench compute`);
+//! - [`cosim`]: starts the `plant`, `controller` and `fault-injector` processes as a user would,
+//!   reads the plant's log back (csv, by header name) and derives the faults and switches from it.
+//!
+//! The `bench` binary is a thin command line over them.
 //!
 //! ```
 //! use bench::runner::{RunConfig, run};
@@ -11,7 +17,7 @@
 //! use fault_injector::Scenario;
 //! let design = Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap();
 //! let scenario = Scenario::hover_fault(1, 0.6, 1.0, 5.0).unwrap();
-//! let records = run(&design, &scenario, &RunConfig::new(Algorithm::Lqri));
+//! let records = run(&design, &scenario, &RunConfig::new(Algorithm::Lqri)).unwrap();
 //! assert_eq!(records.len(), 5000);
 //! ```
 

@@ -2,9 +2,11 @@
 
 use anyhow::{Context, Result, bail};
 use bench::cosim::{
-    Binaries, CosimConfig, Role, Session, first_difference, in_process, percentiles, periods,
+    Binaries, CosimConfig, Role, Session, first_difference, in_process, log_events, periods,
     round_trips, unique_domain,
 };
+use controller::swap::{Swap, SwapSchedule};
+use quad_wire::stats::Summary;
 use bench::metrics::{StabilityCriteria, summarise, verdict};
 use bench::runner::{RunConfig, run};
 use bench::threshold::{ThresholdSearch, search};
@@ -102,7 +104,7 @@ impl ScenarioArgs {
         a
     }
 
-    fn build(&self) -> Result<Scenario, String> {
+    fn build(&self) -> Result<Scenario, fault_injector::scenario::ScenarioError> {
         match self.scenario {
             Preset::Hover => Scenario::hover(self.duration),
             Preset::HoverFault => {
@@ -116,49 +118,71 @@ impl ScenarioArgs {
     }
 }
 
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Control algorithm (lqr, lqri, l1).
+    #[arg(long, default_value = "lqri")]
+    controller: Algorithm,
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// Write one CSV row per tick to this file.
+    #[arg(long)]
+    csv: Option<PathBuf>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    json: bool,
+    /// Swap the controller at a tick boundary: SECONDS:ALGORITHM (repeatable).
+    #[arg(long)]
+    swap: Vec<Swap>,
+    #[command(flatten)]
+    l1: L1Args,
+}
+
+#[derive(clap::Args)]
+struct ThresholdArgs {
+    #[arg(long, default_value = "lqri")]
+    controller: Algorithm,
+    #[arg(long, default_value_t = 1)]
+    rotor: usize,
+    /// Bracket width at which to stop.
+    #[arg(long, default_value_t = 0.001)]
+    resolution: f64,
+    /// Run length per trial, s.
+    #[arg(long, default_value_t = 20.0)]
+    duration: f64,
+    /// Delay every command by this many ticks (robustness probe).
+    #[arg(long, default_value_t = 0)]
+    delay_ticks: usize,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+    #[command(flatten)]
+    l1: L1Args,
+}
+
+#[derive(clap::Args)]
+struct SpeedArgs {
+    #[arg(long, default_value = "lqri")]
+    controller: Algorithm,
+    #[command(flatten)]
+    scenario: ScenarioArgs,
+    /// Number of timed runs.
+    #[arg(long, default_value_t = 30)]
+    runs: usize,
+    #[command(flatten)]
+    l1: L1Args,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run one scenario in-process and print a summary (optionally write every tick as CSV).
     #[command(
         after_help = "Example:\n  bench run --controller lqri --scenario hover-fault --rotor 1 --delta 0.4 --csv run.csv"
     )]
-    Run {
-        /// Control algorithm (lqr, lqri, l1).
-        #[arg(long, default_value = "lqri")]
-        controller: Algorithm,
-        #[command(flatten)]
-        scenario: ScenarioArgs,
-        /// Write one CSV row per tick to this file.
-        #[arg(long)]
-        csv: Option<PathBuf>,
-        /// Print the summary as JSON.
-        #[arg(long)]
-        json: bool,
-        #[command(flatten)]
-        l1: L1Args,
-    },
+    Run(RunArgs),
     /// Bisect for the deepest stable fault of one rotor from hover (paper 5.1).
     #[command(after_help = "Example:\n  bench threshold --controller lqri --rotor 1 --json")]
-    Threshold {
-        #[arg(long, default_value = "lqri")]
-        controller: Algorithm,
-        #[arg(long, default_value_t = 1)]
-        rotor: usize,
-        /// Bracket width at which to stop.
-        #[arg(long, default_value_t = 0.001)]
-        resolution: f64,
-        /// Run length per trial, s.
-        #[arg(long, default_value_t = 20.0)]
-        duration: f64,
-        /// Delay every command by this many ticks (robustness probe).
-        #[arg(long, default_value_t = 0)]
-        delay_ticks: usize,
-        /// Print JSON.
-        #[arg(long)]
-        json: bool,
-        #[command(flatten)]
-        l1: L1Args,
-    },
+    Threshold(ThresholdArgs),
     /// The main job: start plant, controller and fault-injector as separate processes, run a
     /// scenario over iceoryx2 at 1 kHz, optionally swap the controller mid-run, and summarise the
     /// plant's log.
@@ -175,17 +199,7 @@ enum Command {
     },
     /// Time in-process runs of a scenario (median and percentiles of wall time).
     #[command(after_help = "Example:\n  bench speed --controller lqri --runs 50")]
-    Speed {
-        #[arg(long, default_value = "lqri")]
-        controller: Algorithm,
-        #[command(flatten)]
-        scenario: ScenarioArgs,
-        /// Number of timed runs.
-        #[arg(long, default_value_t = 30)]
-        runs: usize,
-        #[command(flatten)]
-        l1: L1Args,
-    },
+    Speed(SpeedArgs),
     /// Time the hot path per call: the L1 adaptation step, each algorithm's command, the plant
     /// step, beside the cost of reading the clock (HdrHistogram percentiles, ns).
     #[command(after_help = "Example:\n  bench compute --ticks 200000")]
@@ -212,17 +226,6 @@ enum Command {
         #[command(flatten)]
         l1: L1Args,
     },
-}
-
-fn parse_swap(s: &str) -> Result<(f64, Algorithm), String> {
-    let (t, a) = s
-        .split_once(':')
-        .ok_or_else(|| format!("swap must be SECONDS:ALGORITHM, got '{s}'"))?;
-    let t: f64 = t
-        .trim()
-        .parse()
-        .map_err(|_| format!("swap time must be a number of seconds, got '{t}'"))?;
-    Ok((t, a.trim().parse()?))
 }
 
 fn parse_order(s: &str) -> Result<[Role; 3], String> {
@@ -262,183 +265,183 @@ fn design(l1: &L1Args) -> Result<Design> {
 
 fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
-        Command::Run {
-            controller,
-            scenario,
-            csv,
-            json,
-            l1,
-        } => {
-            let scenario = scenario.build().map_err(anyhow::Error::msg)?;
-            // Open the CSV before running so an unwritable path fails fast.
-            let mut out = match &csv {
-                Some(p) => {
-                    Some(BufWriter::new(File::create(p).with_context(|| {
-                        format!("cannot write CSV file {}", p.display())
-                    })?))
-                }
-                None => None,
-            };
-            let d = design(&l1)?;
-            let started = Instant::now();
-            let records = run(&d, &scenario, &RunConfig::new(controller));
-            let elapsed = started.elapsed();
-            if let (Some(w), Some(p)) = (out.as_mut(), &csv) {
-                write_csv(w, &records).with_context(|| format!("writing {}", p.display()))?;
-            }
-            let from = scenario.first_fault_tick().unwrap_or(0);
-            let summary = summarise(&records, from, d.vehicle.u_max());
-            let v = verdict(&records, &StabilityCriteria::default());
-            if json {
-                let j = json!({
-                    "controller": controller.name(), "scenario": scenario.name,
-                    "ticks": records.len(), "verdict": v, "summary_from_tick": from,
-                    "summary": summary, "wall_seconds": elapsed.as_secs_f64(),
-                });
-                println!("{}", serde_json::to_string_pretty(&j)?);
-            } else {
-                println!(
-                    "{} on {}: {} ticks ({:.1} s simulated) in {:.1} ms; verdict {:?}",
-                    controller,
-                    scenario.name,
-                    records.len(),
-                    records.len() as f64 / 1000.0,
-                    elapsed.as_secs_f64() * 1e3,
-                    v
-                );
-                println!("{}", summary.peak_line(from));
-            }
-        }
-        Command::Threshold {
-            controller,
-            rotor,
-            resolution,
-            duration,
-            delay_ticks,
-            json,
-            l1,
-        } => {
-            quad_wire::check_rotor(rotor).map_err(anyhow::Error::msg)?;
-            if !(resolution > 0.0 && resolution < 0.5) {
-                bail!("--resolution must be in (0, 0.5), got {resolution}");
-            }
-            let s = ThresholdSearch {
-                rotor,
-                resolution,
-                duration,
-                ..Default::default()
-            };
-            let d = design(&l1)?;
-            let cfg = RunConfig {
-                delay_ticks,
-                ..RunConfig::new(controller)
-            };
-            let t = search(&d, &cfg, &s).map_err(anyhow::Error::msg)?;
-            if json {
-                let j = json!({
-                    "controller": controller.name(), "rotor": rotor, "resolution": resolution,
-                    "stable": t.stable, "unstable": t.unstable,
-                    "physical_limit": d.vehicle.physical_delta_limit(),
-                    "criteria": s.criteria, "trials": t.trials,
-                });
-                println!("{}", serde_json::to_string_pretty(&j)?);
-            } else {
-                match t.unstable {
-                    Some(u) => println!(
-                        "{controller}, rotor {rotor}: stable at delta = {:.4}, unstable at {:.4}",
-                        t.stable, u
-                    ),
-                    None => println!(
-                        "{controller}, rotor {rotor}: stable down to delta = {:.4}",
-                        t.stable
-                    ),
-                }
-            }
-        }
-        Command::Cosim(args) => cosim(args)?,
-        Command::Services { domain } => {
-            if let Some(d) = &domain {
-                quad_wire::ipc::check_domain(d).map_err(anyhow::Error::msg)?;
-            }
-            let list = quad_wire::ipc::list_services_detailed(domain.as_deref());
-            if list.is_empty() {
-                println!("no quad/ services exist now");
-            }
-            for (name, pattern) in list {
-                println!("{name}  {pattern}");
-            }
-        }
-        Command::Speed {
-            controller,
-            scenario,
-            runs,
-            l1,
-        } => {
-            if runs == 0 {
-                bail!("--runs must be at least 1");
-            }
-            let scenario = scenario.build().map_err(anyhow::Error::msg)?;
-            let d = design(&l1)?;
-            let cfg = RunConfig::new(controller);
-            let mut us = Vec::with_capacity(runs);
-            let mut sink = 0.0;
-            for _ in 0..runs {
-                let t0 = Instant::now();
-                bench::runner::run_with(&d, &scenario, &cfg, |r| sink += r.x[8]);
-                us.push(t0.elapsed().as_secs_f64() * 1e3);
-            }
-            us.sort_by(f64::total_cmp);
-            let pct = |p: f64| us[((us.len() - 1) as f64 * p).round() as usize];
-            println!(
-                "{} on {} ({} ticks), {} runs: wall time median {:.2} ms, p90 {:.2} ms, max {:.2} ms ({:.0}x real time at the median) [checksum {:.3e}]",
-                controller,
-                scenario.name,
-                scenario.duration_ticks,
-                runs,
-                pct(0.5),
-                pct(0.9),
-                pct(1.0),
-                scenario.duration_ticks as f64 / pct(0.5),
-                sink
-            );
-        }
-        Command::Compute { ticks, json, l1 } => {
-            if ticks == 0 {
-                bail!("--ticks must be at least 1");
-            }
-            let d = design(&l1)?;
-            let timings = bench::compute::time_hot_path(&d, ticks).map_err(anyhow::Error::msg)?;
-            if json {
-                println!("{}", serde_json::to_string_pretty(&timings)?);
-            } else {
-                println!(
-                    "{:<52} {:>8} {:>8} {:>8} {:>8} {:>10}",
-                    "ns per call", "p50", "p90", "p99", "p99.9", "max"
-                );
-                for t in &timings {
-                    println!(
-                        "{:<52} {:>8} {:>8} {:>8} {:>8} {:>10}",
-                        t.what, t.p50_ns, t.p90_ns, t.p99_ns, t.p999_ns, t.max_ns
-                    );
-                }
-            }
-        }
-        Command::Compare { sweep, json, l1 } => {
-            let out = match &json {
-                Some(p) => Some(
-                    File::create(p)
-                        .with_context(|| format!("cannot write JSON file {}", p.display()))?,
-                ),
-                None => None,
-            };
-            let d = design(&l1)?;
-            let report = bench::report::compare(&d, sweep).map_err(anyhow::Error::msg)?;
-            print!("{}", report.markdown());
-            if let (Some(f), Some(p)) = (out, &json) {
-                serde_json::to_writer_pretty(BufWriter::new(f), &report)
-                    .with_context(|| format!("writing {}", p.display()))?;
-            }
-        }
+        Command::Run(a) => cmd_run(a),
+        Command::Threshold(a) => cmd_threshold(a),
+        Command::Cosim(a) => cmd_cosim(a),
+        Command::Services { domain } => cmd_services(domain),
+        Command::Speed(a) => cmd_speed(a),
+        Command::Compute { ticks, json, l1 } => cmd_compute(ticks, json, &l1),
+        Command::Compare { sweep, json, l1 } => cmd_compare(sweep, json, &l1),
+    }
+}
+
+/// Opens `path` for writing (before any long work, so an unwritable path fails fast).
+fn create(path: &Option<PathBuf>, what: &str) -> Result<Option<BufWriter<File>>> {
+    path.as_ref()
+        .map(|p| {
+            File::create(p)
+                .map(BufWriter::new)
+                .with_context(|| format!("cannot write {what} file {}", p.display()))
+        })
+        .transpose()
+}
+
+fn swap_schedule(swaps: &[Swap]) -> Result<SwapSchedule> {
+    Ok(SwapSchedule::new(swaps.to_vec())?)
+}
+
+fn cmd_run(a: RunArgs) -> Result<()> {
+    let scenario = a.scenario.build()?;
+    let mut out = create(&a.csv, "CSV")?;
+    let d = design(&a.l1)?;
+    let mut cfg = RunConfig::new(a.controller);
+    cfg.swaps = swap_schedule(&a.swap)?;
+    let started = Instant::now();
+    let records = run(&d, &scenario, &cfg)?;
+    let elapsed = started.elapsed();
+    if let (Some(w), Some(p)) = (out.as_mut(), &a.csv) {
+        write_csv(w, &records).with_context(|| format!("writing {}", p.display()))?;
+    }
+    let from = scenario.first_fault_tick().unwrap_or(0);
+    let summary = summarise(&records, from, d.vehicle.u_max());
+    let v = verdict(&records, &StabilityCriteria::default());
+    if a.json {
+        let j = json!({
+            "controller": a.controller.name(), "scenario": scenario.name,
+            "ticks": records.len(), "verdict": v, "summary_from_tick": from,
+            "summary": summary, "wall_seconds": elapsed.as_secs_f64(),
+        });
+        println!("{}", serde_json::to_string_pretty(&j)?);
+        return Ok(());
+    }
+    println!(
+        "{} on {}: {} ticks ({:.1} s simulated) in {:.1} ms; verdict: {v}",
+        a.controller,
+        scenario.name,
+        records.len(),
+        records.len() as f64 / 1000.0,
+        elapsed.as_secs_f64() * 1e3,
+    );
+    println!("{}", summary.peak_line(from));
+    for e in log_events(&records) {
+        println!("  {e}");
+    }
+    Ok(())
+}
+
+fn cmd_threshold(a: ThresholdArgs) -> Result<()> {
+    quad_wire::check_rotor(a.rotor)?;
+    if !(a.resolution > 0.0 && a.resolution < 0.5) {
+        bail!("--resolution must be in (0, 0.5), got {}", a.resolution);
+    }
+    let s = ThresholdSearch {
+        rotor: a.rotor,
+        resolution: a.resolution,
+        duration: a.duration,
+        ..Default::default()
+    };
+    let d = design(&a.l1)?;
+    let cfg = RunConfig {
+        delay_ticks: a.delay_ticks,
+        ..RunConfig::new(a.controller)
+    };
+    let t = search(&d, &cfg, &s).map_err(anyhow::Error::msg)?;
+    let (c, rotor) = (a.controller, a.rotor);
+    if a.json {
+        let j = json!({
+            "controller": c.name(), "rotor": rotor, "resolution": a.resolution,
+            "stable": t.stable, "unstable": t.unstable,
+            "physical_limit": d.vehicle.physical_delta_limit(),
+            "criteria": s.criteria, "trials": t.trials,
+        });
+        println!("{}", serde_json::to_string_pretty(&j)?);
+        return Ok(());
+    }
+    match t.unstable {
+        Some(u) => println!(
+            "{c}, rotor {rotor}: stable at delta = {:.4}, unstable at {u:.4}",
+            t.stable
+        ),
+        None => println!("{c}, rotor {rotor}: stable down to delta = {:.4}", t.stable),
+    }
+    Ok(())
+}
+
+fn cmd_services(domain: Option<String>) -> Result<()> {
+    if let Some(d) = &domain {
+        quad_wire::ipc::check_domain(d)?;
+    }
+    let list = quad_wire::ipc::list_services_detailed(domain.as_deref());
+    if list.is_empty() {
+        println!("no quad/ services exist now");
+    }
+    for (name, pattern) in list {
+        println!("{name}  {pattern}");
+    }
+    Ok(())
+}
+
+fn cmd_speed(a: SpeedArgs) -> Result<()> {
+    if a.runs == 0 {
+        bail!("--runs must be at least 1");
+    }
+    let scenario = a.scenario.build()?;
+    let d = design(&a.l1)?;
+    let cfg = RunConfig::new(a.controller);
+    let mut ms = Vec::with_capacity(a.runs);
+    let mut sink = 0.0;
+    for _ in 0..a.runs {
+        let t0 = Instant::now();
+        bench::runner::run_with(&d, &scenario, &cfg, |r| sink += r.x[8])?;
+        ms.push(t0.elapsed().as_secs_f64() * 1e3);
+    }
+    let s = Summary::of(&ms).expect("at least one run");
+    println!(
+        "{} on {} ({} ticks), {} runs: wall time median {:.2} ms, p90 {:.2} ms, max {:.2} ms ({:.0}x real time at the median) [checksum {:.3e}]",
+        a.controller,
+        scenario.name,
+        scenario.duration_ticks,
+        a.runs,
+        s.median,
+        s.p90,
+        s.max,
+        scenario.duration_ticks as f64 / s.median,
+        sink
+    );
+    Ok(())
+}
+
+fn cmd_compute(ticks: u64, json: bool, l1: &L1Args) -> Result<()> {
+    if ticks == 0 {
+        bail!("--ticks must be at least 1");
+    }
+    let d = design(l1)?;
+    let timings = bench::compute::time_hot_path(&d, ticks)?;
+    if json {
+        println!("{}", serde_json::to_string_pretty(&timings)?);
+        return Ok(());
+    }
+    println!(
+        "{:<56} {:>8} {:>8} {:>8} {:>8} {:>10}",
+        "ns per call", "p50", "p90", "p99", "p99.9", "max"
+    );
+    for t in &timings {
+        println!(
+            "{:<56} {:>8} {:>8} {:>8} {:>8} {:>10}",
+            t.what, t.p50_ns, t.p90_ns, t.p99_ns, t.p999_ns, t.max_ns
+        );
+    }
+    Ok(())
+}
+
+fn cmd_compare(sweep: bool, json: Option<PathBuf>, l1: &L1Args) -> Result<()> {
+    let out = create(&json, "JSON")?;
+    let d = design(l1)?;
+    let report = bench::report::compare(&d, sweep).map_err(anyhow::Error::msg)?;
+    print!("{}", report.markdown());
+    if let (Some(f), Some(p)) = (out, &json) {
+        serde_json::to_writer_pretty(f, &report)
+            .with_context(|| format!("writing {}", p.display()))?;
     }
     Ok(())
 }
@@ -471,9 +474,10 @@ struct CosimArgs {
     /// Lockstep: pace at this real-time factor (0 = as fast as possible).
     #[arg(long, default_value_t = 0.0)]
     rate: f64,
-    /// Swap the controller at a tick boundary: SECONDS:ALGORITHM (repeatable).
-    #[arg(long, value_parser = parse_swap)]
-    swap: Vec<(f64, Algorithm)>,
+    /// Swap the controller at a tick boundary: SECONDS:ALGORITHM (repeatable, any order, at
+    /// most one per tick).
+    #[arg(long)]
+    swap: Vec<Swap>,
     /// Start order, e.g. fault-injector,controller,plant.
     #[arg(long, default_value = "plant,controller,fault-injector", value_parser = parse_order)]
     order: [Role; 3],
@@ -502,17 +506,19 @@ struct CosimArgs {
     l1: L1Args,
 }
 
-fn cosim(a: CosimArgs) -> Result<()> {
-    let (scenario, injector_args) = match &a.scenario_file {
+/// The scenario of a `bench cosim`, and the same as `fault-injector` arguments.
+fn cosim_scenario(a: &CosimArgs) -> Result<(Scenario, Vec<String>)> {
+    Ok(match &a.scenario_file {
         Some(f) => (
-            fault_injector::file::load(f).map_err(anyhow::Error::msg)?,
+            fault_injector::file::load(f)?,
             vec!["scenario".to_string(), f.display().to_string()],
         ),
-        None => (
-            a.scenario.build().map_err(anyhow::Error::msg)?,
-            a.scenario.injector_args(),
-        ),
-    };
+        None => (a.scenario.build()?, a.scenario.injector_args()),
+    })
+}
+
+/// Checks the options and builds the session's configuration (every check before any start).
+fn cosim_config(a: &CosimArgs, injector_args: Vec<String>) -> Result<CosimConfig> {
     if !(a.timeout.is_finite() && a.timeout > 0.0) {
         bail!(
             "--timeout must be a positive number of seconds, got {}",
@@ -522,17 +528,6 @@ fn cosim(a: CosimArgs) -> Result<()> {
     if !(a.rate.is_finite() && a.rate >= 0.0) {
         bail!("--rate must be >= 0, got {}", a.rate);
     }
-    let mut swaps = Vec::new();
-    for (t, alg) in &a.swap {
-        swaps.push((
-            fault_injector::tick_of(*t).map_err(anyhow::Error::msg)?,
-            *alg,
-        ));
-    }
-    let domain = match a.domain {
-        Some(d) => d,
-        None => unique_domain("cosim"),
-    };
     let mut plant_args = Vec::new();
     let mut controller_args = a.l1.to_args();
     if a.clock == "realtime" {
@@ -547,31 +542,59 @@ fn cosim(a: CosimArgs) -> Result<()> {
     } else if a.rate > 0.0 {
         plant_args.extend(["--rate".to_string(), a.rate.to_string()]);
     }
-    let cfg = CosimConfig {
+    Ok(CosimConfig {
         bins: Binaries::next_to_current_exe().map_err(anyhow::Error::msg)?,
-        domain: domain.clone(),
+        domain: a.domain.clone().unwrap_or_else(|| unique_domain("cosim")),
         clock: a.clock.clone(),
         plant_args,
         algorithm: a.controller,
-        swaps: swaps.clone(),
+        swaps: swap_schedule(&a.swap)?,
         controller_args,
         injector_args,
         order: a.order,
         stagger: Duration::from_millis(50),
         dir: std::env::temp_dir().join("quad-cosim"),
         keep_log: a.csv.clone(),
-    };
+    })
+}
 
+/// What `bench cosim` learned from the plant's log (facts, not the processes' prose).
+#[derive(serde::Serialize)]
+struct CosimReport {
+    controller: String,
+    scenario: String,
+    clock: String,
+    domain: String,
+    ticks: usize,
+    misses: usize,
+    verdict: bench::metrics::Verdict,
+    summary_from_tick: u64,
+    summary: bench::metrics::OutputSummary,
+    period_ns: Option<Summary>,
+    round_trip_ns: Option<Summary>,
+    events: Vec<String>,
+    identical_to_in_process: Option<bool>,
+    first_difference_tick: Option<u64>,
+    wall_seconds: f64,
+}
+
+fn cmd_cosim(a: CosimArgs) -> Result<()> {
+    let (scenario, injector_args) = cosim_scenario(&a)?;
+    let cfg = cosim_config(&a, injector_args)?;
+    let d = design(&a.l1)?;
+    let swaps = cfg.swaps.clone();
     if !a.json {
         println!(
-            "bench cosim: {} on {} ({} ticks), {} clock, domain {domain}; starting {}",
+            "bench cosim: {} on {} ({} ticks), {} clock, domain {}; starting {}",
             a.controller,
             scenario.name,
             scenario.duration_ticks,
             a.clock,
+            cfg.domain,
             a.order.map(Role::name).join(", ")
         );
     }
+    let domain = cfg.domain.clone();
     let started = Instant::now();
     let session = Session::start(cfg).map_err(anyhow::Error::msg)?;
     let outcome = session
@@ -580,99 +603,82 @@ fn cosim(a: CosimArgs) -> Result<()> {
     let wall = started.elapsed().as_secs_f64();
     for (name, status, out) in &outcome.processes {
         if !status.is_some_and(|s| s.success()) {
-            bail!(
-                "{name} failed ({status:?}): {}",
-                out.trim().replace('\n', " | ")
-            );
+            let how = status.map_or("did not exit".to_string(), |s| s.to_string());
+            bail!("{name} failed ({how}): {}", out.trim().replace('\n', " | "));
         }
     }
     let records = outcome.records();
-    let from = scenario.first_fault_tick().unwrap_or(0);
-    let d = design(&a.l1)?;
-    let summary = summarise(&records, from, d.vehicle.u_max());
-    let v = verdict(&records, &StabilityCriteria::default());
-    let per = percentiles(periods(&outcome.rows));
-    let rtt = percentiles(round_trips(&outcome.rows));
-    let switches: Vec<String> = outcome
-        .output("controller")
-        .lines()
-        .filter(|l| l.contains("switched"))
-        .map(str::to_string)
-        .collect();
-    let faults: Vec<String> = outcome
-        .output("plant")
-        .lines()
-        .filter(|l| l.contains("took effect"))
-        .map(str::to_string)
-        .collect();
     let identical = if a.check {
-        let reference =
-            in_process(&d, &scenario, a.controller, &swaps).map_err(anyhow::Error::msg)?;
+        let reference = in_process(&d, &scenario, a.controller, &swaps)?;
         Some(first_difference(&outcome.rows, &reference))
     } else {
         None
     };
+    let from = scenario.first_fault_tick().unwrap_or(0);
+    let report = CosimReport {
+        controller: a.controller.name().to_string(),
+        scenario: scenario.name.clone(),
+        clock: a.clock.clone(),
+        domain,
+        ticks: outcome.rows.len(),
+        misses: outcome.misses(),
+        verdict: verdict(&records, &StabilityCriteria::default()),
+        summary_from_tick: from,
+        summary: summarise(&records, from, d.vehicle.u_max()),
+        period_ns: Summary::of(&periods(&outcome.rows)),
+        round_trip_ns: Summary::of(&round_trips(&outcome.rows)),
+        events: log_events(&records).iter().map(|e| e.to_string()).collect(),
+        identical_to_in_process: identical.map(|d| d.is_none()),
+        first_difference_tick: identical.flatten(),
+        wall_seconds: wall,
+    };
     if a.json {
-        let j = json!({
-            "controller": a.controller.name(), "scenario": scenario.name, "clock": a.clock,
-            "domain": domain, "ticks": outcome.rows.len(), "misses": outcome.misses(),
-            "verdict": v, "summary_from_tick": from, "summary": summary,
-            "period_ns": per.map(|p| [p.0, p.1, p.2]), "round_trip_ns": rtt.map(|p| [p.0, p.1, p.2]),
-            "switches": switches, "events": faults,
-            "identical_to_in_process": identical.map(|d| d.is_none()),
-            "first_difference_tick": identical.flatten(), "wall_seconds": wall,
-        });
-        println!("{}", serde_json::to_string_pretty(&j)?);
-        return Ok(());
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    } else {
+        print_cosim(&report);
     }
+    Ok(())
+}
+
+fn print_cosim(r: &CosimReport) {
     println!(
-        "{} ticks ({:.1} s simulated) in {:.2} s wall, {} deadline misses; verdict {:?}",
-        outcome.rows.len(),
-        outcome.rows.len() as f64 / 1000.0,
-        wall,
-        outcome.misses(),
-        v
+        "{} ticks ({:.1} s simulated) in {:.2} s wall, {} deadline misses; verdict: {}",
+        r.ticks,
+        r.ticks as f64 / 1000.0,
+        r.wall_seconds,
+        r.misses,
+        r.verdict
     );
-    println!("{}", summary.peak_line(from));
-    for l in faults.iter().chain(&switches) {
-        println!("  {l}");
+    println!("{}", r.summary.peak_line(r.summary_from_tick));
+    for e in &r.events {
+        println!("  {e}");
     }
-    for l in outcome.output("plant").lines() {
-        if l.starts_with("plant: done") || l.starts_with("plant: stopped") {
-            println!("  {l}");
-        }
-    }
-    if let Some((m, p99, max)) = per {
+    if let Some(p) = r.period_ns.map(|p| p.scaled(1e3)) {
+        let rtt = match r.round_trip_ns.map(|p| p.scaled(1e3)) {
+            Some(t) => format!(
+                ": median {:.1} us, p99 {:.1} us, max {:.1} us",
+                t.median, t.p99, t.max
+            ),
+            None => " n/a".into(),
+        };
         println!(
-            "tick period: median {:.1} us, p99 {:.1} us, max {:.1} us; state -> command round trip{}",
-            m / 1e3,
-            p99 / 1e3,
-            max / 1e3,
-            match rtt {
-                Some((m, p99, max)) => format!(
-                    ": median {:.1} us, p99 {:.1} us, max {:.1} us",
-                    m / 1e3,
-                    p99 / 1e3,
-                    max / 1e3
-                ),
-                None => " n/a".into(),
-            }
+            "tick period: median {:.1} us, p99 {:.1} us, max {:.1} us; state -> command round trip{rtt}",
+            p.median, p.p99, p.max
         );
     }
-    match identical {
-        Some(None) => println!(
+    match (r.identical_to_in_process, r.first_difference_tick) {
+        (Some(true), _) => println!(
             "in-process runner: bit-identical over all {} ticks",
-            outcome.rows.len()
+            r.ticks
         ),
-        Some(Some(k)) => println!(
+        (Some(false), Some(k)) => println!(
             "in-process runner: differs from tick {k}{}",
-            if outcome.misses() > 0 {
+            if r.misses > 0 {
                 " (expected: the run had deadline misses)"
             } else {
                 ""
             }
         ),
-        None => {}
+        _ => {}
     }
-    Ok(())
 }

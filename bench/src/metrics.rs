@@ -49,6 +49,21 @@ impl Verdict {
     }
 }
 
+/// What a user reads: `stable`, `diverged at t = 5.999 s`, ...
+impl std::fmt::Display for Verdict {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Stable => f.write_str("stable"),
+            Self::NonFinite { t } => write!(f, "unstable: a state became non-finite at t = {t:.3} s"),
+            Self::Diverged { t } => write!(f, "unstable: diverged at t = {t:.3} s"),
+            Self::NotSettled { final_error } => write!(
+                f,
+                "unstable: not settled (error {final_error:.4} over the last second)"
+            ),
+        }
+    }
+}
+
 /// Judges a trajectory.
 pub fn verdict(records: &[TickRecord], c: &StabilityCriteria) -> Verdict {
     let settle_from = records

@@ -122,17 +122,16 @@ fn sign_changes(series: impl Iterator<Item = f64>) -> usize {
 }
 
 fn step_rows(d: &Design) -> Result<Vec<StepRow>, String> {
-    let s = Scenario::step(10.0)?;
-    Ok(PAIR
-        .iter()
+    let s = Scenario::step(10.0).map_err(|e| e.to_string())?;
+    PAIR.iter()
         .map(|&a| {
-            let recs = run(d, &s, &RunConfig::new(a));
+            let recs = run(d, &s, &RunConfig::new(a)).map_err(|e| e.to_string())?;
             let (sx, sy) = (
                 step_response(&recs, ix::X, 1.0),
                 step_response(&recs, ix::Y, 1.0),
             );
             let sum = summarise(&recs, 0, d.vehicle.u_max());
-            StepRow {
+            Ok(StepRow {
                 controller: a.to_string(),
                 rise_time_x: sx.rise_time,
                 rise_time_y: sy.rise_time,
@@ -140,9 +139,9 @@ fn step_rows(d: &Design) -> Result<Vec<StepRow>, String> {
                 overshoot_y_percent: sy.overshoot_percent,
                 peak_abs_z: sum.peak_error[2],
                 peak_abs_psi: sum.peak_error[3],
-            }
+            })
         })
-        .collect())
+        .collect()
 }
 
 fn hover_fault_rows(d: &Design) -> Result<Vec<HoverFaultRow>, String> {
@@ -152,7 +151,7 @@ fn hover_fault_rows(d: &Design) -> Result<Vec<HoverFaultRow>, String> {
         for &delta in &HOVER_FAULT_DELTAS {
             let s = Scenario::hover_fault(rotor, delta, 1.0, 20.0)?;
             for &a in &PAIR {
-                let recs = run(d, &s, &RunConfig::new(a));
+                let recs = run(d, &s, &RunConfig::new(a)).map_err(|e| e.to_string())?;
                 let sum = summarise(&recs, 1000, d.vehicle.u_max());
                 rows.push(HoverFaultRow {
                     rotor,
@@ -176,7 +175,8 @@ fn intermittent_rows(d: &Design) -> Result<Vec<IntermittentRow>, String> {
         let clean = Scenario::step(15.0)?;
         for &a in &PAIR {
             let cfg = RunConfig::new(a);
-            let (rf, rc) = (run(d, &faulty, &cfg), run(d, &clean, &cfg));
+            let rf = run(d, &faulty, &cfg).map_err(|e| e.to_string())?;
+            let rc = run(d, &clean, &cfg).map_err(|e| e.to_string())?;
             let mut peak = [0.0f64; 4];
             let mut iae = [0.0f64; 4];
             let mut iae_error = [0.0f64; 4];
@@ -289,15 +289,27 @@ fn find<T>(rows: &[T], pred: impl Fn(&T) -> bool) -> &T {
     rows.iter().find(|r| pred(r)).expect("row computed")
 }
 
+/// The paper's section-5 claims, in order: the fault-free step, then per rotor the hover-fault
+/// deviations, the collapse at delta = 0.30, the thresholds and the intermittent fault.
 fn claims(
     step: &[StepRow],
     hover: &[HoverFaultRow],
     inter: &[IntermittentRow],
     thr: &[ThresholdRow],
 ) -> Vec<Claim> {
-    let mut c = Vec::new();
+    let mut c = vec![step_claim(step)];
+    c.extend((1..=4).map(|rotor| hover_deviation_claim(hover, rotor)));
+    c.extend((1..=4).map(|rotor| hover_collapse_claim(hover, rotor)));
+    c.extend((1..=4).map(|rotor| threshold_claim(thr, rotor)));
+    c.extend((1..=4).map(|rotor| intermittent_claim(inter, rotor)));
+    c
+}
+
+/// Fig. 6: the fault-free step is comparable, LQR+I slightly faster but with more altitude and
+/// yaw deviation.
+fn step_claim(step: &[StepRow]) -> Claim {
     let (sq, sl) = (&step[0], &step[1]);
-    c.push(Claim {
+    Claim {
         claim: "Fig. 6: fault-free step comparable; LQR+I slightly faster with more altitude and yaw deviation".into(),
         paper: "qualitative".into(),
         measured: format!(
@@ -305,89 +317,106 @@ fn claims(
             sq.rise_time_x, sl.rise_time_x, sq.peak_abs_z, sl.peak_abs_z, sq.peak_abs_psi, sl.peak_abs_psi
         ),
         holds: sl.peak_abs_z < sq.peak_abs_z && sl.peak_abs_psi < sq.peak_abs_psi,
+    }
+}
+
+/// The LQR+I and L1 hover-fault rows of one rotor at one depth.
+fn hover_pair(
+    hover: &[HoverFaultRow],
+    rotor: usize,
+    delta: f64,
+) -> (&HoverFaultRow, &HoverFaultRow) {
+    let q = find(hover, |r| {
+        r.rotor == rotor && r.delta == delta && r.controller == "lqri"
     });
-    for rotor in 1..=4 {
-        let mut smaller = 0;
-        let mut total = 0;
-        for &delta in &HOVER_FAULT_DELTAS[..4] {
-            let q = find(hover, |r| {
-                r.rotor == rotor && r.delta == delta && r.controller == "lqri"
-            });
-            let l = find(hover, |r| {
-                r.rotor == rotor && r.delta == delta && r.controller == "l1"
-            });
-            for i in 0..4 {
-                total += 1;
-                if l.peak[i] < q.peak[i] {
-                    smaller += 1;
-                }
+    let l = find(hover, |r| {
+        r.rotor == rotor && r.delta == delta && r.controller == "l1"
+    });
+    (q, l)
+}
+
+/// Section 5.1 (Figs. 8, 10): every peak deviation smaller with L1 at the four survivable depths.
+fn hover_deviation_claim(hover: &[HoverFaultRow], rotor: usize) -> Claim {
+    let mut smaller = 0;
+    let mut total = 0;
+    for &delta in &HOVER_FAULT_DELTAS[..4] {
+        let (q, l) = hover_pair(hover, rotor, delta);
+        for i in 0..4 {
+            total += 1;
+            if l.peak[i] < q.peak[i] {
+                smaller += 1;
             }
         }
-        c.push(Claim {
-            claim: format!(
-                "5.1, rotor {rotor}: L1 deviations smaller than LQR+I at delta 0.8, 0.6, 0.4, 0.35"
-            ),
-            paper: "Figs. 8, 10 (rotor 1)".into(),
-            measured: format!(
-                "{smaller} of {total} peak deviations (X, Y, Z, psi) smaller with L1"
-            ),
-            holds: smaller == total,
-        });
     }
-    for rotor in 1..=4 {
-        let q = find(hover, |r| {
-            r.rotor == rotor && r.delta == 0.3 && r.controller == "lqri"
-        });
-        let l = find(hover, |r| {
-            r.rotor == rotor && r.delta == 0.3 && r.controller == "l1"
-        });
-        c.push(Claim {
-            claim: format!("5.1, rotor {rotor}: at delta = 0.30 L1 is stable and LQR+I is not"),
-            paper: "Figs. 10-11 (rotor 1)".into(),
-            measured: format!(
-                "L1 {}, LQR+I {}",
-                verdict_word(l.stable),
-                verdict_word(q.stable)
-            ),
-            holds: l.stable && !q.stable,
-        });
+    Claim {
+        claim: format!(
+            "5.1, rotor {rotor}: L1 deviations smaller than LQR+I at delta 0.8, 0.6, 0.4, 0.35"
+        ),
+        paper: "Figs. 8, 10 (rotor 1)".into(),
+        measured: format!("{smaller} of {total} peak deviations (X, Y, Z, psi) smaller with L1"),
+        holds: smaller == total,
     }
-    for rotor in 1..=4 {
-        let q = find(thr, |r| r.rotor == rotor && r.controller == "lqri");
-        let l = find(thr, |r| r.rotor == rotor && r.controller == "l1");
-        c.push(Claim {
-            claim: format!(
-                "5.1, rotor {rotor}: thresholds, LQR+I unstable below ~0.34, L1 below ~0.27"
-            ),
-            paper: "0.34 / 0.27 (rotor 1)".into(),
-            measured: format!(
-                "LQR+I unstable at {}, stable at {:.4}; L1 unstable at {}, stable at {:.4}",
-                fmt_opt(q.unstable),
-                q.stable,
-                fmt_opt(l.unstable),
-                l.stable
-            ),
-            holds: l.stable <= 0.27 && q.stable > l.stable,
-        });
+}
+
+/// Section 5.1 (Figs. 10-11): at delta = 0.30 L1 stays stable and LQR+I does not.
+fn hover_collapse_claim(hover: &[HoverFaultRow], rotor: usize) -> Claim {
+    let (q, l) = hover_pair(hover, rotor, 0.3);
+    Claim {
+        claim: format!("5.1, rotor {rotor}: at delta = 0.30 L1 is stable and LQR+I is not"),
+        paper: "Figs. 10-11 (rotor 1)".into(),
+        measured: format!(
+            "L1 {}, LQR+I {}",
+            verdict_word(l.stable),
+            verdict_word(q.stable)
+        ),
+        holds: l.stable && !q.stable,
     }
-    for rotor in 1..=4 {
-        let q = find(inter, |r| r.rotor == rotor && r.controller == "lqri");
-        let l = find(inter, |r| r.rotor == rotor && r.controller == "l1");
-        let sum = |a: [f64; 4]| a.iter().sum::<f64>();
-        c.push(Claim {
-            claim: format!("5.2, rotor {rotor} at 0.5 for 1-3 s: L1 less oscillatory, smaller deviations"),
-            paper: "Fig. 12 (rotor 2)".into(),
-            measured: format!(
-                "sum of IAE deviation: LQR+I {:.3}, L1 {:.3}; peak X/Y deviation LQR+I {:.3}/{:.3} m, L1 {:.3}/{:.3} m; sign changes after 3 s: LQR+I {}, L1 {}",
-                sum(q.iae_deviation), sum(l.iae_deviation),
-                q.peak_deviation[0], q.peak_deviation[1], l.peak_deviation[0], l.peak_deviation[1],
-                q.oscillations_after_fault, l.oscillations_after_fault
-            ),
-            holds: sum(l.iae_deviation) < sum(q.iae_deviation)
-                && (0..4).all(|i| l.peak_deviation[i] < q.peak_deviation[i]),
-        });
+}
+
+/// Section 5.1: the stability thresholds, LQR+I near 0.34 and L1 near 0.27.
+fn threshold_claim(thr: &[ThresholdRow], rotor: usize) -> Claim {
+    let q = find(thr, |r| r.rotor == rotor && r.controller == "lqri");
+    let l = find(thr, |r| r.rotor == rotor && r.controller == "l1");
+    Claim {
+        claim: format!(
+            "5.1, rotor {rotor}: thresholds, LQR+I unstable below ~0.34, L1 below ~0.27"
+        ),
+        paper: "0.34 / 0.27 (rotor 1)".into(),
+        measured: format!(
+            "LQR+I unstable at {}, stable at {:.4}; L1 unstable at {}, stable at {:.4}",
+            fmt_opt(q.unstable),
+            q.stable,
+            fmt_opt(l.unstable),
+            l.stable
+        ),
+        holds: l.stable <= 0.27 && q.stable > l.stable,
     }
-    c
+}
+
+/// Section 5.2 (Fig. 12): under the intermittent fault L1 is less oscillatory and deviates less.
+fn intermittent_claim(inter: &[IntermittentRow], rotor: usize) -> Claim {
+    let q = find(inter, |r| r.rotor == rotor && r.controller == "lqri");
+    let l = find(inter, |r| r.rotor == rotor && r.controller == "l1");
+    let sum = |a: [f64; 4]| a.iter().sum::<f64>();
+    Claim {
+        claim: format!(
+            "5.2, rotor {rotor} at 0.5 for 1-3 s: L1 less oscillatory, smaller deviations"
+        ),
+        paper: "Fig. 12 (rotor 2)".into(),
+        measured: format!(
+            "sum of IAE deviation: LQR+I {:.3}, L1 {:.3}; peak X/Y deviation LQR+I {:.3}/{:.3} m, L1 {:.3}/{:.3} m; sign changes after 3 s: LQR+I {}, L1 {}",
+            sum(q.iae_deviation),
+            sum(l.iae_deviation),
+            q.peak_deviation[0],
+            q.peak_deviation[1],
+            l.peak_deviation[0],
+            l.peak_deviation[1],
+            q.oscillations_after_fault,
+            l.oscillations_after_fault
+        ),
+        holds: sum(l.iae_deviation) < sum(q.iae_deviation)
+            && (0..4).all(|i| l.peak_deviation[i] < q.peak_deviation[i]),
+    }
 }
 
 fn verdict_word(stable: bool) -> &'static str {
@@ -407,6 +436,19 @@ impl Report {
             "# Section 5, in-process\n\nL1 parameters: {}\n",
             self.l1_params
         );
+        self.claims_table(&mut s);
+        self.step_table(&mut s);
+        self.hover_fault_table(&mut s);
+        self.intermittent_table(&mut s);
+        self.threshold_table(&mut s);
+        if !self.sweep.is_empty() {
+            self.sweep_table(&mut s);
+        }
+        s
+    }
+
+    /// Each claim with the paper's figure, the measurement and whether it holds.
+    fn claims_table(&self, s: &mut String) {
         let _ = writeln!(
             s,
             "## Claims\n\n| claim | paper | measured | holds |\n|---|---|---|---|"
@@ -421,6 +463,10 @@ impl Report {
                 if c.holds { "yes" } else { "NO" }
             );
         }
+    }
+
+    /// Fig. 6: the fault-free 1 m XY step.
+    fn step_table(&self, s: &mut String) {
         let _ = writeln!(
             s,
             "\n## Fig. 6: fault-free 1 m XY step\n\n| controller | rise X (s) | rise Y (s) | overshoot X (%) | overshoot Y (%) | peak abs Z (m) | peak abs psi (rad) |\n|---|---|---|---|---|---|---|"
@@ -438,6 +484,10 @@ impl Report {
                 r.peak_abs_psi
             );
         }
+    }
+
+    /// Section 5.1: peak deviations after the hover fault, per rotor, depth and controller.
+    fn hover_fault_table(&self, s: &mut String) {
         let _ = writeln!(
             s,
             "\n## 5.1: hover fault at t = 1 s, peak deviation after the fault\n\n| rotor | delta | controller | verdict | X (m) | Y (m) | Z (m) | psi (rad) | faulty rotor peak V |\n|---|---|---|---|---|---|---|---|---|"
@@ -457,6 +507,10 @@ impl Report {
                 r.peak_voltage_faulty_rotor
             );
         }
+    }
+
+    /// Section 5.2: deviation from the fault-free run under the intermittent fault.
+    fn intermittent_table(&self, s: &mut String) {
         let _ = writeln!(
             s,
             "\n## 5.2: rotor at 0.5 for 1 <= t < 3 s during the XY step (deviation from the fault-free run)\n\n| rotor | controller | verdict | peak X | peak Y | peak Z | peak psi | IAE X | IAE Y | IAE Z | IAE psi | sign changes after 3 s |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
@@ -480,6 +534,10 @@ impl Report {
                 r.oscillations_after_fault
             );
         }
+    }
+
+    /// Section 5.1: the bisected fault thresholds against the physical limit.
+    fn threshold_table(&self, s: &mut String) {
         let _ = writeln!(
             s,
             "\n## Fault thresholds (5.1, bisection to 0.001; physical limit {:.4})\n\n| rotor | controller | unstable at | stable at |\n|---|---|---|---|",
@@ -495,24 +553,25 @@ impl Report {
                 r.stable
             );
         }
-        if !self.sweep.is_empty() {
+    }
+
+    /// The L1 threshold's sensitivity to its unpublished tunables (rotor 1).
+    fn sweep_table(&self, s: &mut String) {
+        let _ = writeln!(
+            s,
+            "\n## L1 threshold sensitivity (rotor 1)\n\n| k | Gamma | eta_2m | discretisation | unstable at | stable at |\n|---|---|---|---|---|---|"
+        );
+        for r in &self.sweep {
             let _ = writeln!(
                 s,
-                "\n## L1 threshold sensitivity (rotor 1)\n\n| k | Gamma | eta_2m | discretisation | unstable at | stable at |\n|---|---|---|---|---|---|"
+                "| {} | {} | {} | {} | {} | {:.4} |",
+                r.k,
+                r.gamma,
+                r.eta2m,
+                r.discretisation,
+                fmt_opt(r.unstable),
+                r.stable
             );
-            for r in &self.sweep {
-                let _ = writeln!(
-                    s,
-                    "| {} | {} | {} | {} | {} | {:.4} |",
-                    r.k,
-                    r.gamma,
-                    r.eta2m,
-                    r.discretisation,
-                    fmt_opt(r.unstable),
-                    r.stable
-                );
-            }
         }
-        s
     }
 }

@@ -1,26 +1,34 @@
-//! The in-process closed loop: plant, controller and fault schedule in one thread, tick by tick,
-//! with exactly the semantics of the three-process co-simulation:
+//! The in-process closed loop: the plant's core ([`plant::core::PlantCore`]) and the
+//! controller's core ([`controller::core::ControllerCore`]) joined by a direct in-memory
+//! transport ([`Direct`]), tick by tick, in one thread. The processes join the same two cores
+//! over iceoryx2, so the per-tick rules (README, "One tick") exist once: this module only
+//! moves the messages.
 //!
-//! at tick k: apply the fault and reference events due at k; the controller maps `x_k` to
-//! `U_k`; the plant integrates `x_{k+1} = step(x_k, U_k, delta_k)`; record `(k, x_k, U_k, delta_k)`.
+//! The fault schedule reaches the plant's core as the same event messages the fault-injector
+//! process publishes ([`fault_injector::schedule::schedule_events`]).
 
-use controller::{Algorithm, ControllerBank, Design};
-use fault_injector::{Scenario, ScheduleCursor};
-use plant::integrator::{StepConfig, step};
+use controller::core::{ControllerCore, Stamps};
+use controller::swap::SwapSchedule;
+use controller::{Algorithm, Design};
+use fault_injector::Scenario;
+use fault_injector::schedule::schedule_events;
+use plant::core::{Notice, PlantCore, PlantPort, Reply, run_tick};
+use plant::integrator::StepConfig;
 use quad_wire::TickRecord;
+use quad_wire::ipc::{CommandV1, ReferenceV1, StateV1};
 
 /// How to run a scenario.
 #[derive(Clone, Debug)]
 pub struct RunConfig {
     /// Algorithm active at tick 0.
     pub algorithm: Algorithm,
-    /// Controller swaps `(tick, algorithm)`, applied at the start of that tick.
-    pub swaps: Vec<(u64, Algorithm)>,
+    /// Controller swaps, each applied at the start of its tick.
+    pub swaps: SwapSchedule,
     /// Plant integration.
     pub step: StepConfig,
     /// Transport delay of the command in ticks (0: tick k's command acts over tick k, as in the
     /// co-simulation). With n > 0 the plant applies the command computed n ticks earlier
-    /// (hover before that): a robustness probe for late commands.
+    /// (and holds the hover voltage before that): a robustness probe for late commands.
     pub delay_ticks: usize,
 }
 
@@ -29,11 +37,110 @@ impl RunConfig {
     pub fn new(algorithm: Algorithm) -> Self {
         Self {
             algorithm,
-            swaps: Vec::new(),
+            swaps: SwapSchedule::none(),
             step: StepConfig::default(),
             delay_ticks: 0,
         }
     }
+}
+
+/// The source id the in-process schedule's events carry (a fault-injector process uses its pid).
+pub const IN_PROCESS_SOURCE: u64 = 0;
+
+/// The direct in-memory transport: the plant's messages are handed to the controller's core by
+/// a call, and its command back, optionally through a delay line.
+pub struct Direct<'a> {
+    controller: &'a mut ControllerCore,
+    state: Option<StateV1>,
+    /// The last `delay` commands, oldest first at `next` (allocated once, before the loop).
+    delayed: Vec<Option<CommandV1>>,
+    next: usize,
+    /// Notices the plant raised (the in-process run has no log to print them in).
+    pub notices: u64,
+}
+
+impl<'a> Direct<'a> {
+    /// A transport to `controller` whose commands arrive `delay_ticks` late.
+    pub fn new(controller: &'a mut ControllerCore, delay_ticks: usize) -> Self {
+        Self {
+            controller,
+            state: None,
+            delayed: vec![None; delay_ticks],
+            next: 0,
+            notices: 0,
+        }
+    }
+}
+
+/// The in-process transport cannot fail: every message is delivered by a call, and each
+/// reference before the state that names it. This is what it would report if it did.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum DirectError {
+    #[error("the controller core was asked for a command before any state")]
+    NoState,
+    #[error(transparent)]
+    Reference(#[from] controller::core::MissingReference),
+    #[error("the plant refused event {seq} of the scenario: {why}")]
+    Event {
+        seq: u64,
+        why: plant::core::Refusal,
+    },
+}
+
+impl PlantPort for Direct<'_> {
+    type Error = DirectError;
+
+    fn receive_events(&mut self, _core: &mut PlantCore) -> Result<(), DirectError> {
+        // The whole schedule was delivered before tick 0, as a fault-injector process does.
+        Ok(())
+    }
+
+    fn publish_reference(&mut self, r: &ReferenceV1) -> Result<(), DirectError> {
+        self.controller.add_reference(r);
+        Ok(())
+    }
+
+    fn now_ns(&self) -> u64 {
+        0
+    }
+
+    fn publish_state(&mut self, s: &StateV1) -> Result<(), DirectError> {
+        self.state = Some(*s);
+        Ok(())
+    }
+
+    fn command(&mut self, _tick: u64) -> Result<Reply, DirectError> {
+        let s = self.state.take().ok_or(DirectError::NoState)?;
+        let answer = self.controller.answer(&s, |_| {})?;
+        let command = answer.message(&Stamps::default());
+        if self.delayed.is_empty() {
+            return Ok(Reply::Command(command, 0));
+        }
+        let late = self.delayed[self.next].replace(command);
+        self.next = (self.next + 1) % self.delayed.len();
+        Ok(late.map_or(Reply::Missed, |c| Reply::Command(c, 0)))
+    }
+
+    fn notice(&mut self, _n: Notice) {
+        self.notices += 1;
+    }
+}
+
+/// The plant's core at tick 0 with `scenario`'s schedule delivered, as a plant process has it
+/// when its run starts.
+pub fn plant_for(
+    design: &Design,
+    scenario: &Scenario,
+    step: StepConfig,
+) -> Result<PlantCore, DirectError> {
+    let mut plant = PlantCore::new(design.vehicle, step, 0);
+    plant.plant_id = 0;
+    for e in schedule_events(scenario, IN_PROCESS_SOURCE) {
+        if let Err(Notice::Refused { seq, why, .. }) = plant.receive_event(&e) {
+            return Err(DirectError::Event { seq, why });
+        }
+    }
+    Ok(plant)
 }
 
 /// Runs the scenario and calls `sink` with every tick's record, in order. Allocation-free per
@@ -43,41 +150,26 @@ pub fn run_with(
     scenario: &Scenario,
     cfg: &RunConfig,
     mut sink: impl FnMut(&TickRecord),
-) {
-    let vehicle = design.vehicle;
-    let mut bank = ControllerBank::new(design, cfg.algorithm);
-    let mut schedule = ScheduleCursor::new(scenario);
-    let mut swaps = cfg.swaps.iter().peekable();
-    let mut x = scenario.x0;
-    // Ring of the last `delay_ticks` commands (allocated once, before the loop).
-    let mut delayed = vec![quad_wire::Input::repeat(design.u_hover); cfg.delay_ticks];
-    for tick in 0..scenario.duration_ticks {
-        schedule.advance(tick);
-        while let Some(&&(_, a)) = swaps.peek().filter(|(t, _)| *t <= tick) {
-            bank.select(a);
-            swaps.next();
+) -> Result<(), DirectError> {
+    let mut plant = plant_for(design, scenario, cfg.step)?;
+    let mut controller = ControllerCore::new(design, cfg.algorithm, cfg.swaps.clone());
+    let mut port = Direct::new(&mut controller, cfg.delay_ticks);
+    while !plant.done() {
+        match run_tick(&mut plant, &mut port, 0)? {
+            Some(row) => sink(&row.record(cfg.algorithm)),
+            None => break,
         }
-        let (delta, r) = (schedule.delta(), schedule.reference());
-        let mut u = bank.command(&x, &r);
-        if !delayed.is_empty() {
-            let slot = tick as usize % delayed.len();
-            std::mem::swap(&mut u, &mut delayed[slot]);
-        }
-        sink(&TickRecord {
-            tick,
-            x,
-            u,
-            delta,
-            reference: r,
-            controller: bank.active(),
-        });
-        x = step(&vehicle, &x, &u, &delta, &cfg.step);
     }
+    Ok(())
 }
 
 /// Runs the scenario and returns every tick's record.
-pub fn run(design: &Design, scenario: &Scenario, cfg: &RunConfig) -> Vec<TickRecord> {
+pub fn run(
+    design: &Design,
+    scenario: &Scenario,
+    cfg: &RunConfig,
+) -> Result<Vec<TickRecord>, DirectError> {
     let mut out = Vec::with_capacity(scenario.duration_ticks as usize);
-    run_with(design, scenario, cfg, |r| out.push(*r));
-    out
+    run_with(design, scenario, cfg, |r| out.push(*r))?;
+    Ok(out)
 }

@@ -66,7 +66,10 @@ pub fn trial(
     delta: f64,
 ) -> Result<Trial, String> {
     let scenario = Scenario::hover_fault(s.rotor, delta, s.at, s.duration)?;
-    let v = verdict(&run(design, &scenario, cfg), &s.criteria);
+    let v = verdict(
+        &run(design, &scenario, cfg).map_err(|e| e.to_string())?,
+        &s.criteria,
+    );
     Ok(Trial {
         delta,
         stable: v.is_stable(),

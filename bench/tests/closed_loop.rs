@@ -16,7 +16,7 @@ fn design() -> Design {
 fn fault_free_hover_drifts_less_than_a_nanometre_in_20_s() {
     let d = design();
     for a in Algorithm::ALL {
-        let recs = run(&d, &Scenario::hover(20.0).unwrap(), &RunConfig::new(a));
+        let recs = run(&d, &Scenario::hover(20.0).unwrap(), &RunConfig::new(a)).unwrap();
         assert_eq!(recs.len(), 20_000);
         let drift = recs
             .iter()
@@ -33,7 +33,8 @@ fn lqr_with_kg_tracks_a_step_without_steady_error() {
         &d,
         &Scenario::step(15.0).unwrap(),
         &RunConfig::new(Algorithm::Lqr),
-    );
+    )
+    .unwrap();
     let last = recs.last().unwrap();
     assert!(
         (last.x[6] - 1.0).abs() < 1e-3 && (last.x[7] - 1.0).abs() < 1e-3,

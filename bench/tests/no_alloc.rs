@@ -59,14 +59,15 @@ fn the_in_process_loop_does_not_allocate_per_tick() {
     let design = Design::new(&Vehicle::DRAGANFLY_X_PRO).unwrap();
     let scenario = fault_injector::Scenario::intermittent(2, 0.5, 1.0, 3.0, 5.0).unwrap();
     let mut cfg = bench::runner::RunConfig::new(Algorithm::Lqri);
-    cfg.swaps = vec![(2000, Algorithm::Lqr), (3000, Algorithm::Lqri)];
+    cfg.swaps = controller::swap::SwapSchedule::from_ticks(&[(2000, Algorithm::Lqr), (3000, Algorithm::Lqri)]).unwrap();
     let mut per_tick = Vec::with_capacity(scenario.duration_ticks as usize);
     let mut last = allocations();
     bench::runner::run_with(&design, &scenario, &cfg, |_| {
         let now = allocations();
         per_tick.push(now - last);
         last = now;
-    });
+    })
+    .unwrap();
     // The first callback also counts set-up (bank, cursor); every later tick must allocate 0.
     let later: u64 = per_tick[1..].iter().sum();
     assert_eq!(per_tick.len(), 5000);

@@ -1,32 +1,13 @@
-//! The control-law interface, the list of algorithms, and the bank that runs one of them while
-//! the others track it (bumpless transfer).
+//! The bank that holds every algorithm, runs the active one and keeps the others tracking the
+//! applied command (bumpless transfer). The interface it drives is [`crate::law::ControlLaw`].
 
 use crate::design::Design;
 use crate::l1::L1;
+pub use crate::law::Algorithm;
+use crate::law::ControlLaw;
 use crate::lqr::Lqr;
 use crate::lqri::LqrI;
-pub use quad_wire::Algorithm;
 use quad_wire::{Input, Reference, State};
-
-/// One control algorithm at 1 kHz.
-///
-/// Implementations work on fixed-size nalgebra values and must not allocate, lock or log.
-pub trait ControlLaw {
-    /// Which algorithm this is.
-    fn algorithm(&self) -> Algorithm;
-
-    /// Computes the commanded squared voltages `U` for this tick from the measured state and
-    /// the reference, and advances the law's internal state by one tick. The result is already
-    /// saturated to `[0, v_max^2]`.
-    fn command(&mut self, x: &State, r: &Reference) -> Input;
-
-    /// Advances the internal state by one tick as if `applied` had been this law's own output
-    /// (standby tracking, so that a later switch to this law does not make the command jump).
-    fn track(&mut self, x: &State, r: &Reference, applied: &Input);
-
-    /// Returns to the state at start-up (hover, no history).
-    fn reset(&mut self);
-}
 
 /// Every algorithm, designed once; one is active, the others track the applied command.
 #[derive(Clone, Debug)]

@@ -20,12 +20,19 @@
 
 pub mod bank;
 pub mod cli;
+#[cfg(feature = "process")]
+pub mod core;
 pub mod design;
 pub mod l1;
+pub mod law;
 pub mod lqr;
 pub mod lqri;
 #[cfg(feature = "process")]
 pub mod process;
+#[cfg(feature = "process")]
+pub mod select;
+pub mod swap;
 
-pub use bank::{Algorithm, ControlLaw, ControllerBank};
+pub use bank::ControllerBank;
+pub use law::{Algorithm, ControlLaw};
 pub use design::Design;

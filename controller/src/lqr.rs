@@ -1,7 +1,7 @@
 //! The LQR inner loop with reference tracking: `U = sat(u_h + Kg r - K1 x)` (sections 4.1-4.2).
 
-use crate::bank::{Algorithm, ControlLaw};
 use crate::design::Design;
+use crate::law::{Algorithm, ControlLaw, to_rotors};
 use nalgebra::{Matrix4, SMatrix};
 use quad_wire::{Input, Reference, State};
 
@@ -24,18 +24,6 @@ impl Lqr {
             u_max: d.vehicle.u_max(),
         }
     }
-}
-
-/// Adds the hover squared voltage (eq. 48) and saturates to `[0, v_max^2]`; a non-finite
-/// deviation falls back to hover so that a NaN never reaches a rotor.
-pub(crate) fn to_rotors(u: &Input, u_hover: f64, u_max: f64) -> Input {
-    u.map(|ui| {
-        if ui.is_finite() {
-            (u_hover + ui).clamp(0.0, u_max)
-        } else {
-            u_hover
-        }
-    })
 }
 
 impl ControlLaw for Lqr {

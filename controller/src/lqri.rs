@@ -4,9 +4,8 @@
 //! Discretisation: the command at tick k uses `e_i[k]`; then `e_i[k+1] = e_i[k] + dt (r_k - C x_k)`
 //! (forward Euler, the same hold the plant applies to the command).
 
-use crate::bank::{Algorithm, ControlLaw};
 use crate::design::Design;
-use crate::lqr::to_rotors;
+use crate::law::{Algorithm, ControlLaw, to_rotors};
 use nalgebra::{Matrix4, SMatrix, Vector4};
 use quad_wire::{DT, Input, Reference, State, state::output};
 
@@ -15,6 +14,8 @@ use quad_wire::{DT, Input, Reference, State, state::output};
 pub struct LqrI {
     kp: SMatrix<f64, 4, 12>,
     ki: Matrix4<f64>,
+    /// `Ki^-1` from the design, which refuses a singular or badly conditioned `Ki`
+    /// ([`crate::design::DesignError::SingularKi`]), so standby tracking always works.
     ki_inv: Matrix4<f64>,
     u_hover: f64,
     u_max: f64,
@@ -25,11 +26,10 @@ pub struct LqrI {
 impl LqrI {
     /// From a design.
     pub fn new(d: &Design) -> Self {
-        let ki_inv = d.ki.try_inverse().unwrap_or_else(Matrix4::zeros);
         Self {
             kp: d.kp,
             ki: d.ki,
-            ki_inv,
+            ki_inv: d.ki_inv,
             u_hover: d.u_hover,
             u_max: d.vehicle.u_max(),
             integral: Vector4::zeros(),

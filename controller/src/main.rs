@@ -5,7 +5,9 @@ use anyhow::Result;
 use clap::{Parser, Subcommand};
 use controller::Algorithm;
 use controller::design::Design;
-use controller::process::{ControllerConfig, select};
+use controller::process::ControllerConfig;
+use controller::select::select;
+use controller::swap::{Swap, SwapSchedule};
 use quad_wire::Vehicle;
 use quad_wire::ipc::{ASAP, DEFAULT_DOMAIN};
 use std::time::Duration;
@@ -35,7 +37,7 @@ enum Command {
     },
     /// Run the controller process: answer every state of the plant on the domain.
     #[command(
-        after_help = "Examples:\n  controller run --domain quad --algorithm lqri\n  controller run --domain quad --algorithm lqri --swap 5000:lqr --swap 10000:lqri"
+        after_help = "Examples:\n  controller run --domain quad --algorithm lqri\n  controller run --domain quad --algorithm lqri --swap 5:lqr --swap 10:lqri"
     )]
     Run {
         /// Domain: every service is named quad/<domain>/...
@@ -44,9 +46,10 @@ enum Command {
         /// Algorithm active from tick 0.
         #[arg(long, default_value = "lqri")]
         algorithm: Algorithm,
-        /// Switch at a tick boundary: TICK:ALGORITHM (repeatable; deterministic in lockstep).
-        #[arg(long, value_parser = parse_swap)]
-        swap: Vec<(u64, Algorithm)>,
+        /// Switch at a tick boundary: SECONDS:ALGORITHM, rounded to the nearest 1 ms tick
+        /// (repeatable, any order, at most one per tick; deterministic in lockstep).
+        #[arg(long)]
+        swap: Vec<Swap>,
         /// Priority stamped on every command (0-255, higher wins).
         #[arg(long, default_value_t = 100)]
         priority: u8,
@@ -83,17 +86,6 @@ enum Command {
     },
 }
 
-fn parse_swap(s: &str) -> Result<(u64, Algorithm), String> {
-    let (t, a) = s
-        .split_once(':')
-        .ok_or_else(|| format!("swap must be TICK:ALGORITHM, got '{s}'"))?;
-    let tick = t
-        .trim()
-        .parse::<u64>()
-        .map_err(|_| format!("swap tick must be a whole number of ticks, got '{t}'"))?;
-    Ok((tick, a.trim().parse()?))
-}
-
 fn main() {
     let cli = quad_wire::cli::parse_or_exit::<Cli>("controller");
     if let Err(e) = run(cli) {
@@ -124,14 +116,14 @@ fn run(cli: Cli) -> Result<()> {
             l1,
         } => {
             let mut cfg = ControllerConfig::new(&domain, algorithm);
-            cfg.swaps = swap;
+            cfg.swaps = SwapSchedule::new(swap)?;
             cfg.priority = priority;
             cfg.persist = persist;
             cfg.spin = spin;
             cfg.fifo_priority = fifo;
             cfg.cpu = cpu;
             cfg.l1 = l1.params();
-            controller::process::run(&cfg).map_err(anyhow::Error::msg)?;
+            controller::process::run(&cfg)?;
         }
         Command::Select {
             domain,
@@ -147,8 +139,7 @@ fn run(cli: Cli) -> Result<()> {
                 algorithm,
                 at_tick.unwrap_or(ASAP),
                 Duration::from_secs_f64(timeout.min(1e6)),
-            )
-            .map_err(anyhow::Error::msg)?;
+            )?;
             println!("{answer}");
         }
     }

@@ -1,6 +1,6 @@
 //! The design reproduces the paper's printed numbers (eq. 50, eq. 49) and its solvers are exact.
 
-use controller::design::{Design, lyapunov, matrix::from_fixed};
+use controller::design::{Design, DesignError, lyapunov, matrix::from_fixed};
 use faer::Mat;
 use quad_wire::Vehicle;
 
@@ -29,9 +29,8 @@ fn printed_decimals(v: f64) -> i32 {
 #[test]
 fn k1_matches_eq_50_to_its_printed_digits() {
     let d = Design::new(&Vehicle::DRAGANFLY_X_PRO).unwrap();
-    for i in 0..4 {
-        for j in 0..12 {
-            let p = K1_PAPER[i][j];
+    for (i, row) in K1_PAPER.iter().enumerate() {
+        for (j, &p) in row.iter().enumerate() {
             let tol = 0.5 * 10f64.powi(-printed_decimals(p).max(1)) + 1e-12;
             let got = d.k1[(i, j)];
             assert!(
@@ -116,4 +115,85 @@ fn riccati_rejects_an_unstabilisable_pair() {
     let b = Mat::<f64>::zeros(1, 1);
     let r = controller::design::riccati::solve(&a, &b, &Mat::identity(1, 1), &Mat::identity(1, 1));
     assert!(r.is_err());
+}
+
+#[test]
+fn solver_errors_are_typed_and_name_the_solver() {
+    // The unstabilisable pair above: whichever stage of the solver notices first, the result
+    // is a design error with the usual prefix.
+    let a = Mat::<f64>::identity(1, 1);
+    let e = controller::design::riccati::solve(
+        &a,
+        &Mat::zeros(1, 1),
+        &Mat::identity(1, 1),
+        &Mat::identity(1, 1),
+    )
+    .unwrap_err();
+    assert!(
+        e.to_string().starts_with("controller design failed: "),
+        "{e}"
+    );
+
+    let e = controller::design::riccati::solve(
+        &Mat::identity(2, 2),
+        &Mat::zeros(3, 1),
+        &Mat::identity(2, 2),
+        &Mat::identity(1, 1),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, DesignError::RiccatiShape { b: (3, 1), .. }),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("Riccati"), "{e}");
+
+    let e = lyapunov::solve(&Mat::identity(2, 3), &Mat::identity(2, 2)).unwrap_err();
+    assert_eq!(
+        e,
+        DesignError::LyapunovShape {
+            a: (2, 3),
+            q: (2, 2)
+        }
+    );
+    assert!(
+        e.to_string().contains("Lyapunov: A is 2x3, Q is 2x2"),
+        "{e}"
+    );
+
+    // A = 0: every pair of eigenvalues sums to zero.
+    let e = lyapunov::solve(&Mat::zeros(2, 2), &Mat::identity(2, 2)).unwrap_err();
+    assert_eq!(e, DesignError::LyapunovSingular);
+    assert!(e.to_string().contains("singular"), "{e}");
+}
+
+#[test]
+fn the_design_inverts_ki_for_bumpless_tracking() {
+    let d = Design::new(&Vehicle::DRAGANFLY_X_PRO).unwrap();
+    assert!((d.ki * d.ki_inv - nalgebra::Matrix4::identity()).amax() < 1e-12);
+}
+
+#[test]
+fn riccati_reports_an_unconverged_solution() {
+    // Controllable in theory, but through an input 1e9 times too weak: the solver cannot reach
+    // a solution to the accepted residual and says so rather than returning a bad gain.
+    let a = Mat::from_fn(2, 2, |i, j| if i == j { (i + 1) as f64 } else { 0.0 });
+    let b = Mat::from_fn(2, 1, |_, _| 1e-9);
+    let e = controller::design::riccati::solve(&a, &b, &Mat::identity(2, 2), &Mat::identity(1, 1))
+        .unwrap_err();
+    assert!(
+        matches!(e, DesignError::RiccatiNotConverged { residual, max, .. } if residual > max),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("Riccati: did not converge"), "{e}");
+    // An undamped oscillator with no input: Hamiltonian eigenvalues on the imaginary axis.
+    let osc = Mat::from_fn(2, 2, |i, j| [[0.0, 1.0], [-1.0, 0.0]][i][j]);
+    let e = controller::design::riccati::solve(
+        &osc,
+        &Mat::zeros(2, 1),
+        &Mat::identity(2, 2),
+        &Mat::identity(1, 1),
+    )
+    .unwrap_err();
+    assert_eq!(e, DesignError::RiccatiImaginaryAxis);
+    assert!(e.to_string().contains("imaginary axis"), "{e}");
 }

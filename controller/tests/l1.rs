@@ -2,7 +2,7 @@
 //! the estimates respect their bounds, and the design is consistent (eqs. 27-41, 52-55).
 
 use controller::ControlLaw;
-use controller::design::{Design, Discretisation, Eta2m, L1Params, Weights};
+use controller::design::{Design, DesignError, Discretisation, Eta2m, L1Params, Weights};
 use controller::l1::L1;
 use quad_wire::{Reference, State, Vehicle};
 
@@ -146,5 +146,71 @@ fn bad_parameters_are_refused_by_name() {
             .unwrap_err()
             .to_string();
         assert!(e.contains(name), "{e}");
+    }
+}
+
+#[test]
+fn bad_parameters_are_typed_with_their_name_and_value() {
+    let refuse = |params| {
+        Design::with_params(&Vehicle::DRAGANFLY_X_PRO, Weights::default(), params).unwrap_err()
+    };
+    let e = refuse(L1Params {
+        sigma2_max: 0.0,
+        ..Default::default()
+    });
+    assert_eq!(
+        e,
+        DesignError::L1Parameter {
+            name: "sigma2_max",
+            value: 0.0,
+            requirement: "a positive number"
+        }
+    );
+    assert!(
+        e.to_string()
+            .contains("L1 parameter sigma2_max must be a positive number, got 0"),
+        "{e}"
+    );
+    let e = refuse(L1Params {
+        delta_min: 0.0,
+        ..Default::default()
+    });
+    assert!(
+        matches!(e, DesignError::L1Parameter { name: "delta_min", value, .. } if value == 0.0),
+        "{e:?}"
+    );
+    let e = refuse(L1Params {
+        gamma: 2e6,
+        ..Default::default()
+    });
+    assert_eq!(
+        e,
+        DesignError::L1GainTooHigh {
+            name: "gamma",
+            value: 2e6,
+            max: 1e6
+        }
+    );
+    let e = refuse(L1Params {
+        k: 1e4,
+        ..Default::default()
+    });
+    assert!(
+        matches!(e, DesignError::L1GainTooHigh { name: "k", value, max } if value == 1e4 && max == 500.0),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("k = 10000"), "{e}");
+    // The limits themselves are accepted.
+    for params in [
+        L1Params {
+            k: 500.0,
+            ..Default::default()
+        },
+        L1Params {
+            gamma: 1e6,
+            ..Default::default()
+        },
+    ] {
+        assert!(params.validate().is_ok(), "{params:?}");
     }
 }

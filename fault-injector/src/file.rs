@@ -17,11 +17,115 @@
 //!
 //! Every error names the file's line and the field that is wrong.
 
-use crate::scenario::{Scenario, tick_of};
-use quad_wire::{Reference, check_delta, check_rotor};
+use crate::scenario::{Scenario, ScenarioError, tick_of};
+use quad_wire::{InputError, Reference, check_delta, check_rotor};
 use serde::Deserialize;
 use std::ops::Range;
+use std::path::{Path, PathBuf};
 use toml::Spanned;
+
+/// Most events (faults plus reference changes) a file may hold.
+pub const MAX_EVENTS: usize = 1000;
+
+/// Why a scenario file was refused. Every variant names the file (`origin`, as given to
+/// [`parse`], or the path given to [`load`]) and, where the text is at fault, the line and the
+/// field, so `Display` is the complete one-line message, e.g.
+/// `` scenario.toml: line 5, field `delta`: rotor fault delta must be in (0, 1] (eq. 20), got 1.5 ``.
+///
+/// Inner errors are part of the message and deliberately not exposed through `source()`, so
+/// that an error chain printer (`anyhow`'s `{:#}`) does not print them twice.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ScenarioFileError {
+    /// The file could not be read.
+    #[error("cannot read scenario file {}: {error}", .path.display())]
+    Read {
+        path: PathBuf,
+        error: std::io::Error,
+    },
+    /// The text is not valid TOML, or does not have the scenario's shape (unknown field,
+    /// missing `duration`, wrong type).
+    #[error("{origin}: {}{message}", line_prefix(*.line))]
+    Syntax {
+        origin: String,
+        line: Option<usize>,
+        message: String,
+    },
+    /// A field has a value the scenario cannot use.
+    #[error("{origin}: line {line}, field `{field}`: {problem}")]
+    Field {
+        origin: String,
+        line: usize,
+        field: &'static str,
+        problem: FieldError,
+    },
+    /// A `[[fault]]` or `[[reference]]` entry gives both `at` and `tick`.
+    #[error("{origin}: line {line}, {table}: give `at` (seconds) or `tick`, not both")]
+    AtAndTick {
+        origin: String,
+        line: usize,
+        table: &'static str,
+    },
+    /// A `[[fault]]` or `[[reference]]` entry gives neither `at` nor `tick`.
+    #[error("{origin}: line {line}, {table}: missing field `at` (seconds) or `tick`")]
+    MissingTime {
+        origin: String,
+        line: usize,
+        table: &'static str,
+    },
+    /// The scenario refused an event.
+    #[error("{origin}: {problem}")]
+    Scenario {
+        origin: String,
+        problem: ScenarioError,
+    },
+    /// More than [`MAX_EVENTS`] events.
+    #[error("{origin}: too many events ({count}), at most {max}")]
+    TooManyEvents {
+        origin: String,
+        count: usize,
+        max: usize,
+    },
+}
+
+/// What is wrong with one field's value.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum FieldError {
+    /// A time or duration the scenario refuses.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// A bad rotor number or fault fraction.
+    #[error(transparent)]
+    Input(#[from] InputError),
+    /// A reference coordinate that is not finite or beyond 1e4.
+    #[error("must be a finite number within 1e4, got {0}")]
+    OutOfRange(f64),
+}
+
+impl ScenarioFileError {
+    /// The 1-based line the error points at, when it points at one.
+    pub fn line(&self) -> Option<usize> {
+        match self {
+            Self::Syntax { line, .. } => *line,
+            Self::Field { line, .. }
+            | Self::AtAndTick { line, .. }
+            | Self::MissingTime { line, .. } => Some(*line),
+            Self::Read { .. } | Self::Scenario { .. } | Self::TooManyEvents { .. } => None,
+        }
+    }
+}
+
+/// So that `?` keeps working in functions that report errors as one-line strings.
+impl From<ScenarioFileError> for String {
+    fn from(e: ScenarioFileError) -> Self {
+        e.to_string()
+    }
+}
+
+fn line_prefix(line: Option<usize>) -> String {
+    line.map(|l| format!("line {l}: ")).unwrap_or_default()
+}
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -58,70 +162,82 @@ fn line_of(text: &str, span: &Range<usize>) -> usize {
     text[..span.start.min(text.len())].matches('\n').count() + 1
 }
 
-fn at_tick(
-    text: &str,
-    whole: &Range<usize>,
-    at: &Option<Spanned<f64>>,
-    tick: &Option<Spanned<u64>>,
-    what: &str,
-) -> Result<u64, String> {
-    match (at, tick) {
-        (Some(a), None) => tick_of(*a.get_ref())
-            .map_err(|e| format!("line {}, field `at`: {e}", line_of(text, &a.span()))),
-        (None, Some(t)) => Ok(*t.get_ref()),
-        (Some(a), Some(_)) => Err(format!(
-            "line {}, {what}: give `at` (seconds) or `tick`, not both",
-            line_of(text, &a.span())
-        )),
-        (None, None) => Err(format!(
-            "line {}, {what}: missing field `at` (seconds) or `tick`",
-            line_of(text, whole)
-        )),
+/// The text being parsed and the name it goes by in errors.
+struct Source<'a> {
+    text: &'a str,
+    origin: &'a str,
+}
+
+impl Source<'_> {
+    fn field(
+        &self,
+        span: &Range<usize>,
+        field: &'static str,
+        problem: impl Into<FieldError>,
+    ) -> ScenarioFileError {
+        ScenarioFileError::Field {
+            origin: self.origin.to_string(),
+            line: line_of(self.text, span),
+            field,
+            problem: problem.into(),
+        }
+    }
+
+    fn at_tick(
+        &self,
+        whole: &Range<usize>,
+        at: &Option<Spanned<f64>>,
+        tick: &Option<Spanned<u64>>,
+        table: &'static str,
+    ) -> Result<u64, ScenarioFileError> {
+        match (at, tick) {
+            (Some(a), None) => tick_of(*a.get_ref()).map_err(|e| self.field(&a.span(), "at", e)),
+            (None, Some(t)) => Ok(*t.get_ref()),
+            (Some(a), Some(_)) => Err(ScenarioFileError::AtAndTick {
+                origin: self.origin.to_string(),
+                line: line_of(self.text, &a.span()),
+                table,
+            }),
+            (None, None) => Err(ScenarioFileError::MissingTime {
+                origin: self.origin.to_string(),
+                line: line_of(self.text, whole),
+                table,
+            }),
+        }
     }
 }
 
 /// Parses a scenario file's text. `origin` names the file in errors.
-pub fn parse(text: &str, origin: &str) -> Result<Scenario, String> {
-    let f: File = toml::from_str(text).map_err(|e| {
-        let line = e.span().map(|s| line_of(text, &s));
-        match line {
-            Some(l) => format!("{origin}: line {l}: {}", e.message().trim()),
-            None => format!("{origin}: {}", e.message().trim()),
-        }
+pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioFileError> {
+    let src = Source { text, origin };
+    let f: File = toml::from_str(text).map_err(|e| ScenarioFileError::Syntax {
+        origin: origin.to_string(),
+        line: e.span().map(|s| line_of(text, &s)),
+        message: e.message().trim().to_string(),
     })?;
-    let err = |m: String| format!("{origin}: {m}");
+    let scenario_err = |problem| ScenarioFileError::Scenario {
+        origin: origin.to_string(),
+        problem,
+    };
     let duration = *f.duration.get_ref();
-    let mut s = Scenario::hover(duration).map_err(|e| {
-        err(format!(
-            "line {}, field `duration`: {e}",
-            line_of(text, &f.duration.span())
-        ))
-    })?;
+    let mut s =
+        Scenario::hover(duration).map_err(|e| src.field(&f.duration.span(), "duration", e))?;
     s.name = f.name.unwrap_or_else(|| "scenario".into());
     for entry in &f.fault {
         let whole = entry.span();
         let e = entry.get_ref();
-        let tick = at_tick(text, &whole, &e.at, &e.tick, "[[fault]]").map_err(err)?;
+        let tick = src.at_tick(&whole, &e.at, &e.tick, "[[fault]]")?;
         let rotor = *e.rotor.get_ref();
         let r = usize::try_from(rotor).unwrap_or(0);
-        check_rotor(r).map_err(|m| {
-            err(format!(
-                "line {}, field `rotor`: {m}",
-                line_of(text, &e.rotor.span())
-            ))
-        })?;
-        check_delta(*e.delta.get_ref()).map_err(|m| {
-            err(format!(
-                "line {}, field `delta`: {m}",
-                line_of(text, &e.delta.span())
-            ))
-        })?;
-        s.add_fault(tick, r, *e.delta.get_ref()).map_err(err)?;
+        check_rotor(r).map_err(|m| src.field(&e.rotor.span(), "rotor", m))?;
+        check_delta(*e.delta.get_ref()).map_err(|m| src.field(&e.delta.span(), "delta", m))?;
+        s.add_fault(tick, r, *e.delta.get_ref())
+            .map_err(scenario_err)?;
     }
     for entry in &f.reference {
         let whole = entry.span();
         let e = entry.get_ref();
-        let tick = at_tick(text, &whole, &e.at, &e.tick, "[[reference]]").map_err(err)?;
+        let tick = src.at_tick(&whole, &e.at, &e.tick, "[[reference]]")?;
         let mut r = [0.0; 4];
         for (i, (name, v)) in [("x", &e.x), ("y", &e.y), ("z", &e.z), ("psi", &e.psi)]
             .into_iter()
@@ -130,34 +246,30 @@ pub fn parse(text: &str, origin: &str) -> Result<Scenario, String> {
             if let Some(v) = v {
                 let val = *v.get_ref();
                 if !val.is_finite() || val.abs() > 1e4 {
-                    return Err(err(format!(
-                        "line {}, field `{name}`: must be a finite number within 1e4, got {val}",
-                        line_of(text, &v.span())
-                    )));
+                    return Err(src.field(&v.span(), name, FieldError::OutOfRange(val)));
                 }
                 r[i] = val;
             }
         }
         s.add_reference(tick, Reference::from(r));
     }
-    if s.faults.len() + s.references.len() > quad_wire_max() {
-        return Err(err(format!(
-            "too many events ({}), at most {}",
-            s.faults.len() + s.references.len(),
-            quad_wire_max()
-        )));
+    let count = s.faults.len() + s.references.len();
+    if count > MAX_EVENTS {
+        return Err(ScenarioFileError::TooManyEvents {
+            origin: origin.to_string(),
+            count,
+            max: MAX_EVENTS,
+        });
     }
     Ok(s)
 }
 
-fn quad_wire_max() -> usize {
-    1000
-}
-
 /// Reads and parses a scenario file.
-pub fn load(path: &std::path::Path) -> Result<Scenario, String> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| format!("cannot read scenario file {}: {e}", path.display()))?;
+pub fn load(path: &Path) -> Result<Scenario, ScenarioFileError> {
+    let text = std::fs::read_to_string(path).map_err(|error| ScenarioFileError::Read {
+        path: path.to_path_buf(),
+        error,
+    })?;
     parse(&text, &path.display().to_string())
 }
 
@@ -179,32 +291,135 @@ mod tests {
             "duration = 5.0\n[[fault]]\nat = 1.0\nrotor = 1\ndelta = 1.5\n",
             "f.toml",
         )
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("line 5") && e.contains("`delta`"), "{e}");
         let e = parse(
             "duration = 5.0\n[[fault]]\nat = 1.0\nrotor = 7\ndelta = 0.5\n",
             "f.toml",
         )
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("line 4") && e.contains("`rotor`"), "{e}");
         let e = parse(
             "duration = 5.0\n[[fault]]\nrotor = 1\ndelta = 0.5\n",
             "f.toml",
         )
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("line 2") && e.contains("`at`"), "{e}");
         let e = parse(
             "duration = 5.0\n[[fault]]\nat = 1.0\nrotor = 1\ndelta = \"x\"\n",
             "f.toml",
         )
-        .unwrap_err();
+        .unwrap_err()
+        .to_string();
         assert!(e.contains("line 5"), "{e}");
-        let e = parse("duration = 5.0\nbogus = 1\n", "f.toml").unwrap_err();
+        let e = parse("duration = 5.0\nbogus = 1\n", "f.toml")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("line 2") && e.contains("bogus"), "{e}");
-        let e = parse("duration = -1\n", "f.toml").unwrap_err();
+        let e = parse("duration = -1\n", "f.toml").unwrap_err().to_string();
         assert!(e.contains("line 1") && e.contains("`duration`"), "{e}");
-        let e = parse("duration = 5.0\n[[reference]]\nat = 1\nx = nan\n", "f.toml").unwrap_err();
+        let e = parse("duration = 5.0\n[[reference]]\nat = 1\nx = nan\n", "f.toml")
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("line 4") && e.contains("`x`"), "{e}");
         assert!(!e.contains('\n'));
+    }
+
+    #[test]
+    fn errors_are_typed_and_keep_their_exact_text() {
+        let e = parse(
+            "duration = 5.0\n[[fault]]\nat = 1.0\nrotor = 1\ndelta = 1.5\n",
+            "scenario.toml",
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "scenario.toml: line 5, field `delta`: rotor fault delta must be in (0, 1] (eq. 20), got 1.5"
+        );
+        assert!(matches!(
+            e,
+            ScenarioFileError::Field {
+                line: 5,
+                field: "delta",
+                problem: FieldError::Input(InputError::Delta(d)),
+                ..
+            } if d == 1.5
+        ));
+        assert_eq!(e.line(), Some(5));
+
+        let e = parse(
+            "duration = 5.0\n[[fault]]\nat = -1\nrotor = 2\ndelta = 0.5\n",
+            "a.toml",
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "a.toml: line 3, field `at`: time must be a finite number of seconds >= 0, got -1"
+        );
+        let e = parse(
+            "duration = 5.0\n[[reference]]\nat = 1.0\ntick = 3\n",
+            "a.toml",
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "a.toml: line 3, [[reference]]: give `at` (seconds) or `tick`, not both"
+        );
+        assert!(matches!(
+            e,
+            ScenarioFileError::AtAndTick {
+                line: 3,
+                table: "[[reference]]",
+                ..
+            }
+        ));
+        let e = parse("duration = 0.0001\n", "a.toml").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "a.toml: line 1, field `duration`: duration must be at least one tick (1 ms), got 0.0001 s"
+        );
+        let e = parse("name = 3\nduration = 1.0\n", "a.toml").unwrap_err();
+        assert!(
+            matches!(e, ScenarioFileError::Syntax { line: Some(1), .. }),
+            "{e:?}"
+        );
+        assert!(e.to_string().starts_with("a.toml: line 1: "), "{e}");
+        let e = parse("name = \"no duration\"\n", "a.toml").unwrap_err();
+        assert!(matches!(e, ScenarioFileError::Syntax { .. }), "{e:?}");
+        assert!(e.to_string().contains("duration"), "{e}");
+    }
+
+    #[test]
+    fn too_many_events_are_refused() {
+        let mut text = String::from("duration = 5.0\n");
+        for k in 0..=MAX_EVENTS {
+            text.push_str(&format!("[[reference]]\ntick = {k}\nx = 1.0\n"));
+        }
+        let e = parse(&text, "big.toml").unwrap_err();
+        assert!(
+            matches!(e, ScenarioFileError::TooManyEvents { count, max, .. } if count == MAX_EVENTS + 1 && max == MAX_EVENTS),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "big.toml: too many events (1001), at most 1000"
+        );
+    }
+
+    #[test]
+    fn an_unreadable_file_is_named() {
+        let path = std::env::temp_dir().join(format!("fi-missing-{}.toml", std::process::id()));
+        let e = load(&path).unwrap_err();
+        assert!(matches!(e, ScenarioFileError::Read { .. }), "{e:?}");
+        let msg = e.to_string();
+        assert!(
+            msg.starts_with(&format!("cannot read scenario file {}: ", path.display())),
+            "{msg}"
+        );
+        let s: String = e.into();
+        assert_eq!(s, msg);
     }
 }

@@ -92,24 +92,22 @@ enum Command {
     Status,
 }
 
-fn timeout(s: f64) -> Result<Duration, String> {
+fn timeout(s: f64) -> anyhow::Result<Duration> {
     if s.is_finite() && s > 0.0 {
         Ok(Duration::from_secs_f64(s.min(1e6)))
     } else {
-        Err(format!(
-            "--timeout must be a positive number of seconds, got {s}"
-        ))
+        anyhow::bail!("--timeout must be a positive number of seconds, got {s}")
     }
 }
 
 fn main() {
     let cli = quad_wire::cli::parse_or_exit::<Cli>("fault-injector");
     if let Err(e) = dispatch(cli) {
-        quad_wire::cli::fail("fault-injector", &e);
+        quad_wire::cli::fail("fault-injector", &format!("{e:#}"));
     }
 }
 
-fn dispatch(cli: Cli) -> Result<(), String> {
+fn dispatch(cli: Cli) -> anyhow::Result<()> {
     let d = &cli.domain;
     let scenario = match cli.command {
         Command::Hover { duration } => Scenario::hover(duration)?,
@@ -149,7 +147,7 @@ fn dispatch(cli: Cli) -> Result<(), String> {
         } => {
             for (n, v) in [("x", x), ("y", y), ("z", z), ("psi", psi)] {
                 if !v.is_finite() || v.abs() > 1e4 {
-                    return Err(format!("--{n} must be a finite number within 1e4, got {v}"));
+                    anyhow::bail!("--{n} must be a finite number within 1e4, got {v}");
                 }
             }
             println!(
@@ -163,5 +161,5 @@ fn dispatch(cli: Cli) -> Result<(), String> {
             return Ok(());
         }
     };
-    run_schedule(d, &scenario)
+    Ok(run_schedule(d, &scenario)?)
 }

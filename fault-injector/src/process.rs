@@ -4,54 +4,39 @@
 //! which the plant applies at the next tick boundary or at a stated tick.
 
 use crate::scenario::Scenario;
+use crate::schedule::event;
+pub use crate::schedule::schedule_events;
 use quad_wire::ipc::{
-    self, ASAP, Domain, EVENT_END_OF_SCHEDULE, EVENT_FAULT, EVENT_REFERENCE, EventV1,
+    self, ASAP, Domain, EVENT_FAULT, EVENT_REFERENCE, EventV1,
     MAX_SCHEDULE_EVENTS, PortFactory, PubSub, STATE_FINAL, StateV1, UpdateConnections,
     shutdown_requested,
 };
 use std::time::Duration;
 
-fn e2s<E: std::fmt::Display>(what: &'static str) -> impl Fn(E) -> String {
-    move |e| format!("{what}: {e}")
+/// Why the fault injector could not do what it was asked.
+#[derive(Debug, thiserror::Error)]
+pub enum InjectorError {
+    #[error(transparent)]
+    Ipc(#[from] quad_wire::ipc::IpcError),
+    #[error("{what}: {message}")]
+    Port { what: &'static str, message: String },
+    #[error("the scenario has {0} events, at most {MAX_SCHEDULE_EVENTS} fit in a schedule")]
+    TooManyEvents(usize),
+    #[error("interrupted {0}")]
+    Interrupted(&'static str),
+    #[error("the plant's run ended at tick {0} before the event took effect")]
+    RunEnded(u64),
+    #[error("the plant did not apply the event within {0:?} (is its run still going?)")]
+    NotApplied(Duration),
 }
 
-fn event(kind: u32, tick: u64, source: u64, seq: u64) -> EventV1 {
-    EventV1 {
-        kind,
-        rotor: 0,
-        tick,
-        delta: 1.0,
-        r: [0.0; 4],
-        source,
-        seq,
-        schedule_len: 0,
-        duration_ticks: 0,
+fn port<E: std::fmt::Display>(what: &'static str) -> impl Fn(E) -> InjectorError {
+    move |e| InjectorError::Port {
+        what,
+        message: e.to_string(),
     }
 }
 
-/// The events of a scenario, in the order they are sent, ending with the end-of-schedule marker.
-pub fn schedule_events(s: &Scenario, source: u64) -> Vec<EventV1> {
-    let mut out = Vec::with_capacity(s.faults.len() + s.references.len() + 1);
-    let mut seq = 0;
-    for f in &s.faults {
-        seq += 1;
-        let mut e = event(EVENT_FAULT, f.tick, source, seq);
-        e.rotor = f.rotor as u32;
-        e.delta = f.delta;
-        out.push(e);
-    }
-    for r in &s.references {
-        seq += 1;
-        let mut e = event(EVENT_REFERENCE, r.tick, source, seq);
-        e.r = r.r.into();
-        out.push(e);
-    }
-    let mut end = event(EVENT_END_OF_SCHEDULE, 0, source, seq + 1);
-    end.schedule_len = seq;
-    end.duration_ticks = s.duration_ticks;
-    out.push(end);
-    out
-}
 
 fn describe_faults(s: &StateV1) -> String {
     let faulty: Vec<String> = s
@@ -73,7 +58,7 @@ struct Link {
     state_svc: PubSub<StateV1>,
 }
 
-fn join(domain: &str, role: &str) -> Result<Link, String> {
+fn join(domain: &str, role: &str) -> Result<Link, InjectorError> {
     let d = Domain::join(domain, role)?;
     let state_svc = d.state_service()?;
     Ok(Link { d, state_svc })
@@ -81,11 +66,10 @@ fn join(domain: &str, role: &str) -> Result<Link, String> {
 
 /// Sends `scenario` to the plant of `domain` and stays until the plant's run ends (the
 /// schedule lives in this process's publisher history).
-pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), String> {
+pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), InjectorError> {
     if scenario.faults.len() + scenario.references.len() > MAX_SCHEDULE_EVENTS {
-        return Err(format!(
-            "the scenario has {} events, at most {MAX_SCHEDULE_EVENTS} fit in a schedule",
-            scenario.faults.len() + scenario.references.len()
+        return Err(InjectorError::TooManyEvents(
+            scenario.faults.len() + scenario.references.len(),
         ));
     }
     let link = join(domain, "fault-injector")?;
@@ -94,17 +78,17 @@ pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), String> {
     let publisher = events
         .publisher_builder()
         .create()
-        .map_err(e2s("cannot create the events publisher"))?;
+        .map_err(port("cannot create the events publisher"))?;
     let states = link
         .state_svc
         .subscriber_builder()
         .create()
-        .map_err(e2s("cannot create the state subscriber"))?;
+        .map_err(port("cannot create the state subscriber"))?;
     let id = std::process::id() as u64;
     for e in schedule_events(scenario, id) {
         publisher
             .send_copy(e)
-            .map_err(e2s("publishing the schedule"))?;
+            .map_err(port("publishing the schedule"))?;
     }
     println!(
         "fault-injector: {} schedule ({} fault and {} reference events, {} ticks) on domain {dom}; waiting for a plant",
@@ -122,7 +106,7 @@ pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), String> {
         }
         // A late-joining plant gets the history when the publisher updates its connections.
         let _ = publisher.update_connections();
-        while let Some(s) = states.receive().map_err(e2s("receiving the state"))? {
+        while let Some(s) = states.receive().map_err(port("receiving the state"))? {
             if s.flags & STATE_FINAL != 0 {
                 if plant == Some(s.plant_id) {
                     println!(
@@ -162,11 +146,11 @@ fn wait_for_plant(
     link: &Link,
     states: &iceoryx2::port::subscriber::Subscriber<ipc::Ipc, StateV1, ()>,
     who: &str,
-) -> Result<StateV1, String> {
+) -> Result<StateV1, InjectorError> {
     let mut said = false;
     loop {
         let mut last = None;
-        while let Some(s) = states.receive().map_err(e2s("receiving the state"))? {
+        while let Some(s) = states.receive().map_err(port("receiving the state"))? {
             last = Some(*s);
         }
         if let Some(s) = last
@@ -182,32 +166,32 @@ fn wait_for_plant(
             said = true;
         }
         if shutdown_requested() {
-            return Err("interrupted while waiting for a plant".into());
+            return Err(InjectorError::Interrupted("while waiting for a plant"));
         }
         std::thread::sleep(Duration::from_millis(5));
     }
 }
 
 /// Sends one live event and waits until the plant has applied it; returns the tick.
-fn one_shot(domain: &str, mut e: EventV1, timeout: Duration) -> Result<(StateV1, u64), String> {
+fn one_shot(domain: &str, mut e: EventV1, timeout: Duration) -> Result<(StateV1, u64), InjectorError> {
     let link = join(domain, "fault-injector-live")?;
     let events = link.d.events_service()?;
     let publisher = events
         .publisher_builder()
         .create()
-        .map_err(e2s("cannot create the events publisher"))?;
+        .map_err(port("cannot create the events publisher"))?;
     let states = link
         .state_svc
         .subscriber_builder()
         .create()
-        .map_err(e2s("cannot create the state subscriber"))?;
+        .map_err(port("cannot create the state subscriber"))?;
     let before = wait_for_plant(&link, &states, "fault-injector")?;
     e.source = std::process::id() as u64;
     e.seq = 1;
-    publisher.send_copy(e).map_err(e2s("sending the event"))?;
+    publisher.send_copy(e).map_err(port("sending the event"))?;
     let started = std::time::Instant::now();
     loop {
-        while let Some(s) = states.receive().map_err(e2s("receiving the state"))? {
+        while let Some(s) = states.receive().map_err(port("receiving the state"))? {
             if s.plant_id != before.plant_id {
                 continue;
             }
@@ -217,19 +201,14 @@ fn one_shot(domain: &str, mut e: EventV1, timeout: Duration) -> Result<(StateV1,
                 return Ok((*s, s.tick));
             }
             if s.flags & STATE_FINAL != 0 {
-                return Err(format!(
-                    "the plant's run ended at tick {} before the event took effect",
-                    s.tick
-                ));
+                return Err(InjectorError::RunEnded(s.tick));
             }
         }
         if shutdown_requested() {
-            return Err("interrupted before the event took effect".into());
+            return Err(InjectorError::Interrupted("before the event took effect"));
         }
         if started.elapsed() > timeout {
-            return Err(format!(
-                "the plant did not apply the event within {timeout:?} (is its run still going?)"
-            ));
+            return Err(InjectorError::NotApplied(timeout));
         }
         let _ = publisher.update_connections();
         std::thread::sleep(Duration::from_millis(1));
@@ -247,7 +226,7 @@ pub fn set_fault(
     delta: f64,
     at_tick: Option<u64>,
     timeout: Duration,
-) -> Result<String, String> {
+) -> Result<String, InjectorError> {
     let mut e = event(EVENT_FAULT, at_tick.unwrap_or(ASAP), 0, 0);
     e.rotor = rotor as u32;
     e.delta = delta;
@@ -266,7 +245,7 @@ pub fn set_reference(
     r: [f64; 4],
     at_tick: Option<u64>,
     timeout: Duration,
-) -> Result<String, String> {
+) -> Result<String, InjectorError> {
     let mut e = event(EVENT_REFERENCE, at_tick.unwrap_or(ASAP), 0, 0);
     e.r = r;
     let (_, tick) = one_shot(domain, e, timeout)?;
@@ -282,13 +261,13 @@ pub fn set_reference(
 
 /// `fault-injector status`: the fault state of the running plant (what a late joiner learns
 /// from the state service's history).
-pub fn status(domain: &str) -> Result<String, String> {
+pub fn status(domain: &str) -> Result<String, InjectorError> {
     let link = join(domain, "fault-injector-status")?;
     let states = link
         .state_svc
         .subscriber_builder()
         .create()
-        .map_err(e2s("cannot create the state subscriber"))?;
+        .map_err(port("cannot create the state subscriber"))?;
     let s = wait_for_plant(&link, &states, "fault-injector")?;
     Ok(format!(
         "fault-injector: plant {} on domain {domain} at tick {}: {} (delta = {:?}), {} events applied, {} deadline misses",

@@ -1,16 +1,39 @@
 //! Scenarios: an initial state, a duration, and timed fault and reference events, addressed by
 //! tick number so that every consumer applies them at the same tick boundary.
 
-use quad_wire::{Reference, State, TICKS_PER_SECOND, check_delta, check_rotor};
+use quad_wire::{InputError, Reference, State, TICKS_PER_SECOND, check_delta, check_rotor};
+
+/// Why a scenario could not be built. The `Display` text is a complete one-line message.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ScenarioError {
+    /// A time that is negative, not a number, or beyond 1e9 s.
+    #[error("time must be a finite number of seconds >= 0, got {0}")]
+    Time(f64),
+    /// A run length shorter than one tick.
+    #[error("duration must be at least one tick (1 ms), got {0} s")]
+    Duration(f64),
+    /// An intermittent fault that does not end after it starts.
+    #[error("intermittent fault must end after it starts: from {from} s, to {to} s")]
+    IntermittentOrder { from: f64, to: f64 },
+    /// A bad rotor number or fault fraction.
+    #[error(transparent)]
+    Input(#[from] InputError),
+}
+
+/// So that `?` keeps working in functions that report errors as one-line strings.
+impl From<ScenarioError> for String {
+    fn from(e: ScenarioError) -> Self {
+        e.to_string()
+    }
+}
 
 /// Converts a time in seconds to the tick at which it takes effect (nearest tick).
-pub fn tick_of(seconds: f64) -> Result<u64, String> {
+pub fn tick_of(seconds: f64) -> Result<u64, ScenarioError> {
     if (0.0..1e9).contains(&seconds) {
         Ok((seconds * TICKS_PER_SECOND as f64).round() as u64)
     } else {
-        Err(format!(
-            "time must be a finite number of seconds >= 0, got {seconds}"
-        ))
+        Err(ScenarioError::Time(seconds))
     }
 }
 
@@ -50,12 +73,10 @@ pub const PRESETS: [&str; 4] = ["hover", "hover-fault", "step", "intermittent"];
 
 impl Scenario {
     /// An empty scenario: hover at the origin for `duration` seconds.
-    pub fn hover(duration: f64) -> Result<Self, String> {
+    pub fn hover(duration: f64) -> Result<Self, ScenarioError> {
         let duration_ticks = tick_of(duration)?;
         if duration_ticks == 0 {
-            return Err(format!(
-                "duration must be at least one tick (1 ms), got {duration} s"
-            ));
+            return Err(ScenarioError::Duration(duration));
         }
         Ok(Self {
             name: "hover".into(),
@@ -68,7 +89,12 @@ impl Scenario {
 
     /// Paper section 5.1 (eq. 63): from hover, rotor `rotor` (1-based) drops to `delta` at `at`
     /// seconds and stays there.
-    pub fn hover_fault(rotor: usize, delta: f64, at: f64, duration: f64) -> Result<Self, String> {
+    pub fn hover_fault(
+        rotor: usize,
+        delta: f64,
+        at: f64,
+        duration: f64,
+    ) -> Result<Self, ScenarioError> {
         let mut s = Self::hover(duration)?;
         s.name = "hover-fault".into();
         s.add_fault(tick_of(at)?, rotor, delta)?;
@@ -76,7 +102,7 @@ impl Scenario {
     }
 
     /// Paper Fig. 6: a 1 m step demand in X and Y at t = 0, no fault.
-    pub fn step(duration: f64) -> Result<Self, String> {
+    pub fn step(duration: f64) -> Result<Self, ScenarioError> {
         let mut s = Self::hover(duration)?;
         s.name = "step".into();
         s.add_reference(0, Reference::new(1.0, 1.0, 0.0, 0.0));
@@ -91,14 +117,12 @@ impl Scenario {
         from: f64,
         to: f64,
         duration: f64,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, ScenarioError> {
         let mut s = Self::step(duration)?;
         s.name = "intermittent".into();
         let (t1, t2) = (tick_of(from)?, tick_of(to)?);
         if t2 <= t1 {
-            return Err(format!(
-                "intermittent fault must end after it starts: from {from} s, to {to} s"
-            ));
+            return Err(ScenarioError::IntermittentOrder { from, to });
         }
         s.add_fault(t1, rotor, delta)?;
         s.add_fault(t2, rotor, 1.0)?;
@@ -106,7 +130,7 @@ impl Scenario {
     }
 
     /// Adds a fault event (rotor 1-based), keeping events sorted by tick.
-    pub fn add_fault(&mut self, tick: u64, rotor: usize, delta: f64) -> Result<(), String> {
+    pub fn add_fault(&mut self, tick: u64, rotor: usize, delta: f64) -> Result<(), ScenarioError> {
         let rotor = check_rotor(rotor)?;
         let delta = check_delta(delta)?;
         let at = self.faults.partition_point(|e| e.tick <= tick);
@@ -210,28 +234,68 @@ mod tests {
         assert!(
             Scenario::hover_fault(0, 0.5, 1.0, 5.0)
                 .unwrap_err()
+                .to_string()
                 .contains("rotor")
         );
         assert!(
             Scenario::hover_fault(1, 0.0, 1.0, 5.0)
                 .unwrap_err()
+                .to_string()
                 .contains("delta")
         );
         assert!(
             Scenario::hover_fault(1, f64::NAN, 1.0, 5.0)
                 .unwrap_err()
+                .to_string()
                 .contains("delta")
         );
         assert!(
             Scenario::hover_fault(1, 0.5, -1.0, 5.0)
                 .unwrap_err()
+                .to_string()
                 .contains("time")
         );
-        assert!(Scenario::hover(0.0).unwrap_err().contains("duration"));
+        assert!(
+            Scenario::hover(0.0)
+                .unwrap_err()
+                .to_string()
+                .contains("duration")
+        );
         assert!(
             Scenario::intermittent(1, 0.5, 3.0, 1.0, 5.0)
                 .unwrap_err()
+                .to_string()
                 .contains("end after")
+        );
+    }
+
+    #[test]
+    fn errors_are_typed() {
+        assert_eq!(
+            Scenario::hover_fault(5, 0.5, 1.0, 5.0).unwrap_err(),
+            ScenarioError::Input(InputError::Rotor(5))
+        );
+        assert_eq!(
+            Scenario::hover_fault(1, 1.5, 1.0, 5.0).unwrap_err(),
+            ScenarioError::Input(InputError::Delta(1.5))
+        );
+        assert_eq!(tick_of(-2.0), Err(ScenarioError::Time(-2.0)));
+        assert!(matches!(tick_of(f64::NAN), Err(ScenarioError::Time(t)) if t.is_nan()));
+        assert_eq!(
+            Scenario::hover(0.0004).unwrap_err(),
+            ScenarioError::Duration(0.0004)
+        );
+        assert_eq!(
+            Scenario::intermittent(1, 0.5, 2.0, 2.0, 5.0).unwrap_err(),
+            ScenarioError::IntermittentOrder { from: 2.0, to: 2.0 }
+        );
+        // `?` into a string error still works, with the same text.
+        fn as_string() -> Result<Scenario, String> {
+            Ok(Scenario::hover_fault(1, 0.0, 1.0, 5.0)?)
+        }
+        assert_eq!(
+            as_string().unwrap_err(),
+            "rotor fault delta must be in (0, 1] (eq. 20), got 0"
         );
     }
 }

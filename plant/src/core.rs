@@ -1,26 +1,145 @@
-//! The plant's per-tick logic without any I/O: the world state, the event schedule it applies by
-//! tick number, and the step from `x_k` to `x_{k+1}` under the command that answers tick k.
+//! The plant's per-tick rules, written once and free of I/O: the world between two ticks, the
+//! events it applies by tick number, and the step from `x_k` to `x_{k+1}` under the command that
+//! answers tick k. The in-process runner (`bench::runner`) and the plant process
+//! ([`crate::process`]) both drive it through [`run_tick`] and a [`PlantPort`]; they differ only
+//! in how messages travel (a direct call, or iceoryx2).
 //!
-//! The order of events at tick k is the in-process runner's (`bench::runner`): apply every
-//! fault and reference event due at k, publish `x_k`, take the command for tick k (or hold the
-//! last one on a deadline miss), integrate `x_{k+1} = step(x_k, U_k, delta_k)` (RK4, eqs. 5-10
-//! with `Gamma = Lambda Delta U`, eqs. 18-21), log the tick. [`PlantCore::begin_tick`] and
-//! [`PlantCore::finish_tick`] allocate nothing, which `tests/alloc.rs` checks.
+//! The order of a tick is described once, in the README's "One tick" section; in code it is
+//! [`run_tick`]. [`PlantCore::begin_tick`] and [`PlantCore::finish_tick`] allocate nothing, which
+//! `tests/alloc.rs` checks.
+//!
+//! The core speaks the wire's plain-data messages ([`EventV1`], [`StateV1`], [`ReferenceV1`],
+//! [`CommandV1`]) so that both transports hand it exactly the same values; every code in them is
+//! turned into a typed value at entry ([`Event::from_message`], [`PlantCore::finish_tick`]), and
+//! an unknown code is refused with a [`Notice`], never guessed.
 
 use crate::actuator::saturate;
 use crate::integrator::{StepConfig, step};
 use quad_wire::ipc::{
-    ASAP, CLOCK_LOCKSTEP, CommandV1, EVENT_FAULT, EVENT_REFERENCE, EventV1, NONE, ReferenceV1,
-    STATE_PREVIOUS_MISSED, StateV1,
+    ASAP, CLOCK_LOCKSTEP, CommandV1, EVENT_END_OF_SCHEDULE, EVENT_FAULT, EVENT_REFERENCE, EventV1,
+    NONE, ReferenceV1, STATE_PREVIOUS_MISSED, StateV1,
 };
-use quad_wire::{Input, Reference, State, Vehicle};
+use quad_wire::{Algorithm, Input, Reference, State, Vehicle};
+
+/// When an event takes effect.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Due {
+    /// At the boundary of this tick (or the next one the plant reaches, if it has passed).
+    At(u64),
+    /// At the next tick boundary the plant reaches.
+    NextTick,
+}
+
+/// What an event changes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Change {
+    /// Rotor `rotor` (0-based) keeps the fraction `delta` of its thrust and torque (eq. 20).
+    Fault { rotor: usize, delta: f64 },
+    /// The reference for `y = [X Y Z psi]`.
+    Reference(Reference),
+}
+
+/// A fault or reference event, validated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Event {
+    pub due: Due,
+    pub change: Change,
+    /// The fault-injector instance that sent it, and its sequence number there.
+    pub source: u64,
+    pub seq: u64,
+}
+
+/// The end-of-schedule marker: every timed event of a schedule came before it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct ScheduleEnd {
+    pub source: u64,
+    /// Events of the schedule.
+    pub len: u64,
+    /// Run length the schedule asks for, ticks.
+    pub duration_ticks: u64,
+}
+
+/// An event message, read.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Message {
+    Event(Event),
+    EndOfSchedule(ScheduleEnd),
+}
+
+/// Why a message was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Refusal {
+    UnknownKind(u32),
+    Rotor(u32),
+    Delta,
+    Reference,
+    TooManyPending,
+}
+
+impl std::fmt::Display for Refusal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::UnknownKind(k) => write!(f, "unknown event kind code {k}"),
+            Self::Rotor(r) => write!(f, "rotor index {r} is not 0-3"),
+            Self::Delta => f.write_str("rotor fault delta outside (0, 1] (eq. 20)"),
+            Self::Reference => f.write_str("reference with a non-finite entry"),
+            Self::TooManyPending => write!(f, "more than {MAX_PENDING} events waiting"),
+        }
+    }
+}
+
+impl Event {
+    /// Reads an event message; refuses unknown kinds, rotors outside 0-3, `delta` outside
+    /// `(0, 1]` and non-finite references.
+    pub fn from_message(e: &EventV1) -> Result<Message, Refusal> {
+        let due = if e.tick == ASAP {
+            Due::NextTick
+        } else {
+            Due::At(e.tick)
+        };
+        let change = match e.kind {
+            EVENT_FAULT => {
+                if e.rotor as usize >= quad_wire::ROTORS {
+                    return Err(Refusal::Rotor(e.rotor));
+                }
+                if quad_wire::check_delta(e.delta).is_err() {
+                    return Err(Refusal::Delta);
+                }
+                Change::Fault {
+                    rotor: e.rotor as usize,
+                    delta: e.delta,
+                }
+            }
+            EVENT_REFERENCE => {
+                if !e.r.iter().all(|v| v.is_finite()) {
+                    return Err(Refusal::Reference);
+                }
+                Change::Reference(Reference::from(e.r))
+            }
+            EVENT_END_OF_SCHEDULE => {
+                return Ok(Message::EndOfSchedule(ScheduleEnd {
+                    source: e.source,
+                    len: e.schedule_len,
+                    duration_ticks: e.duration_ticks,
+                }));
+            }
+            k => return Err(Refusal::UnknownKind(k)),
+        };
+        Ok(Message::Event(Event {
+            due,
+            change,
+            source: e.source,
+            seq: e.seq,
+        }))
+    }
+}
 
 /// One event waiting for its tick.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Pending {
     /// Tick at which it takes effect.
     pub tick: u64,
-    pub event: EventV1,
+    pub event: Event,
 }
 
 /// What the plant did at one tick: one CSV row of its log.
@@ -33,11 +152,11 @@ pub struct LogRow {
     pub u: Input,
     pub delta: [f64; 4],
     pub reference: Reference,
-    /// Algorithm code of the command applied (0: none yet, hover voltage held).
-    pub algorithm: u8,
+    /// Algorithm of the command applied (`None`: no command yet, hover voltage held).
+    pub algorithm: Option<Algorithm>,
     /// Controller instance of the command applied ([`NONE`] if none).
     pub controller_id: u64,
-    /// Tick the applied command answered (`tick` unless held).
+    /// Tick the applied command answered (`tick` unless held; [`NONE`] before any command).
     pub command_tick: u64,
     /// The command for this tick did not arrive in time: the last one was held.
     pub miss: bool,
@@ -50,9 +169,25 @@ pub struct LogRow {
     pub compute_ns: u64,
 }
 
-/// Something the log should say besides the row: a fault or reference taking effect.
+impl LogRow {
+    /// The `bench run` columns of the row; `initial` names the algorithm of ticks at which no
+    /// command had arrived yet.
+    pub fn record(&self, initial: Algorithm) -> quad_wire::TickRecord {
+        quad_wire::TickRecord {
+            tick: self.tick,
+            x: self.x,
+            u: self.u,
+            delta: self.delta,
+            reference: self.reference,
+            controller: self.algorithm.unwrap_or(initial),
+        }
+    }
+}
+
+/// Something the log should say besides the row.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Notice {
+    /// A fault took effect.
     Fault {
         tick: u64,
         rotor: usize,
@@ -60,14 +195,28 @@ pub enum Notice {
         source: u64,
         seq: u64,
     },
+    /// A reference change took effect.
     Reference {
         tick: u64,
         r: [f64; 4],
         source: u64,
         seq: u64,
     },
-    /// The pending-event table was full: the event was refused.
-    Refused { source: u64, seq: u64 },
+    /// An event was refused.
+    Refused {
+        source: u64,
+        seq: u64,
+        why: Refusal,
+    },
+    /// A command carried an algorithm code this plant does not know: it was not applied.
+    UnknownAlgorithm { tick: u64, code: u8 },
+}
+
+/// What the transport must deliver at the start of a tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TickStart {
+    /// The reference to publish before the state: at the first tick and whenever it changed.
+    pub reference: Option<ReferenceV1>,
 }
 
 /// The simulated world between two ticks.
@@ -84,8 +233,9 @@ pub struct PlantCore {
     pub reference_seq: u64,
     pub reference_tick: u64,
     pending: Vec<Pending>,
+    schedule: Option<ScheduleEnd>,
     last_u: Input,
-    last_algorithm: u8,
+    last_algorithm: Option<Algorithm>,
     last_controller: u64,
     last_command_tick: u64,
     last_missed: bool,
@@ -114,8 +264,9 @@ impl PlantCore {
             reference_seq: 0,
             reference_tick: 0,
             pending: Vec::with_capacity(MAX_PENDING),
+            schedule: None,
             last_u: Input::repeat(vehicle.hover_squared_voltage()),
-            last_algorithm: 0,
+            last_algorithm: None,
             last_controller: NONE,
             last_command_tick: NONE,
             last_missed: false,
@@ -127,36 +278,42 @@ impl PlantCore {
         }
     }
 
-    /// Queues a fault or reference event. Events are kept in tick order, and events of one
-    /// tick in arrival order (as `Scenario::add_fault` keeps them). An [`ASAP`] event, or one
-    /// whose tick has passed, takes effect at the next tick boundary. Refuses (returns `Err`)
-    /// other kinds, and events beyond [`MAX_PENDING`].
-    pub fn push_event(&mut self, e: &EventV1) -> Result<(), Notice> {
-        if e.kind != EVENT_FAULT && e.kind != EVENT_REFERENCE {
-            return Ok(());
-        }
-        let refused = Notice::Refused {
+    /// Takes one message of the events service: queues a fault or reference event, or records
+    /// the end of the schedule (the first one seen; the run length is taken from it unless the
+    /// plant was given one). Refuses invalid events, with the reason, in a [`Notice`].
+    pub fn receive_event(&mut self, e: &EventV1) -> Result<(), Notice> {
+        let refused = |why| Notice::Refused {
             source: e.source,
             seq: e.seq,
+            why,
         };
+        match Event::from_message(e).map_err(refused)? {
+            Message::Event(ev) => self.push_event(ev).map_err(refused),
+            Message::EndOfSchedule(end) => {
+                if self.schedule.is_none() {
+                    self.schedule = Some(end);
+                    if self.duration_ticks == 0 {
+                        self.duration_ticks = end.duration_ticks;
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Queues an event. Events are kept in tick order, and events of one tick in arrival order
+    /// (as the scenario lists them). An event whose tick has passed takes effect at the next
+    /// tick boundary.
+    pub fn push_event(&mut self, event: Event) -> Result<(), Refusal> {
         if self.pending.len() >= MAX_PENDING {
-            return Err(refused);
+            return Err(Refusal::TooManyPending);
         }
-        if e.kind == EVENT_FAULT
-            && (e.rotor as usize >= quad_wire::ROTORS || quad_wire::check_delta(e.delta).is_err())
-        {
-            return Err(refused);
-        }
-        if e.kind == EVENT_REFERENCE && !e.r.iter().all(|v| v.is_finite()) {
-            return Err(refused);
-        }
-        let tick = if e.tick == ASAP {
-            self.tick
-        } else {
-            e.tick.max(self.tick)
+        let tick = match event.due {
+            Due::NextTick => self.tick,
+            Due::At(t) => t.max(self.tick),
         };
         let at = self.pending.partition_point(|p| p.tick <= tick);
-        self.pending.insert(at, Pending { tick, event: *e });
+        self.pending.insert(at, Pending { tick, event });
         Ok(())
     }
 
@@ -165,45 +322,64 @@ impl PlantCore {
         &self.pending
     }
 
-    /// Applies every event due at the current tick; calls `notice` for each one applied.
-    /// Returns whether the reference changed.
-    pub fn begin_tick(&mut self, mut notice: impl FnMut(Notice)) -> bool {
-        let mut n = 0;
-        let mut reference_changed = false;
-        while n < self.pending.len() && self.pending[n].tick <= self.tick {
-            let e = self.pending[n].event;
-            match e.kind {
-                EVENT_FAULT => {
-                    self.delta[e.rotor as usize] = e.delta;
-                    notice(Notice::Fault {
-                        tick: self.tick,
-                        rotor: e.rotor as usize,
-                        delta: e.delta,
-                        source: e.source,
-                        seq: e.seq,
-                    });
-                }
-                _ => {
-                    self.reference = Reference::from(e.r);
-                    self.reference_seq += 1;
-                    self.reference_tick = self.tick;
-                    reference_changed = true;
-                    notice(Notice::Reference {
-                        tick: self.tick,
-                        r: e.r,
-                        source: e.source,
-                        seq: e.seq,
-                    });
-                }
+    /// The end-of-schedule marker, once it has arrived.
+    pub fn schedule(&self) -> Option<ScheduleEnd> {
+        self.schedule
+    }
+
+    /// Starts the current tick: applies every event due at it (calling `notice` for each) and
+    /// says whether the reference must be published before the state.
+    pub fn begin_tick(&mut self, mut notice: impl FnMut(Notice)) -> TickStart {
+        let due = self.pending.partition_point(|p| p.tick <= self.tick);
+        let mut reference_changed = self.tick == 0;
+        for i in 0..due {
+            let e = self.pending[i].event;
+            reference_changed |= self.apply(&e);
+            notice(self.applied_notice(&e));
+        }
+        if due > 0 {
+            self.pending.drain(..due);
+        }
+        TickStart {
+            reference: reference_changed.then(|| self.reference_message()),
+        }
+    }
+
+    /// Applies one event now; true if it changed the reference.
+    fn apply(&mut self, e: &Event) -> bool {
+        self.events_applied += 1;
+        self.last_event = (e.source, e.seq);
+        match e.change {
+            Change::Fault { rotor, delta } => {
+                self.delta[rotor] = delta;
+                false
             }
-            self.events_applied += 1;
-            self.last_event = (e.source, e.seq);
-            n += 1;
+            Change::Reference(r) => {
+                self.reference = r;
+                self.reference_seq += 1;
+                self.reference_tick = self.tick;
+                true
+            }
         }
-        if n > 0 {
-            self.pending.drain(..n);
+    }
+
+    fn applied_notice(&self, e: &Event) -> Notice {
+        let (tick, source, seq) = (self.tick, e.source, e.seq);
+        match e.change {
+            Change::Fault { rotor, delta } => Notice::Fault {
+                tick,
+                rotor,
+                delta,
+                source,
+                seq,
+            },
+            Change::Reference(r) => Notice::Reference {
+                tick,
+                r: r.into(),
+                source,
+                seq,
+            },
         }
-        reference_changed
     }
 
     /// The state message for the current tick.
@@ -228,7 +404,7 @@ impl PlantCore {
             last_event_seq: self.last_event.1,
             reference_seq: self.reference_seq,
             duration_ticks: self.duration_ticks,
-            applied_algorithm: self.last_algorithm,
+            applied_algorithm: self.last_algorithm.map_or(0, Algorithm::code),
             clock: self.clock,
             flags: f,
             _pad: [0; 5],
@@ -245,26 +421,37 @@ impl PlantCore {
         }
     }
 
-    /// Ends the current tick: applies `command` (which must answer this tick) or, if `None`,
-    /// holds the last one and counts a deadline miss; integrates one tick; returns the log row.
-    /// `times` = (tick start, state publish, command receive) in monotonic ns.
-    pub fn finish_tick(&mut self, command: Option<&CommandV1>, times: (u64, u64, u64)) -> LogRow {
-        let (mut cpub, mut compute) = (0, 0);
-        match command {
+    /// Ends the current tick: applies `command` or, if `None` (or if it names an unknown
+    /// algorithm, reported through `notice`), holds the last one and counts a deadline miss;
+    /// integrates one tick (RK4, eqs. 5-10 with `Gamma = Lambda Delta U`, eqs. 18-21); returns
+    /// the log row. `times` = (tick start, state publish, command receive) in monotonic ns.
+    pub fn finish_tick(
+        &mut self,
+        command: Option<&CommandV1>,
+        times: (u64, u64, u64),
+        mut notice: impl FnMut(Notice),
+    ) -> LogRow {
+        let command = command.filter(|c| {
+            let known = Algorithm::from_code(c.algorithm).is_some();
+            if !known {
+                notice(Notice::UnknownAlgorithm {
+                    tick: self.tick,
+                    code: c.algorithm,
+                });
+            }
+            known
+        });
+        let (cpub, compute, receive) = match command {
             Some(c) => {
-                self.last_u = saturate(&self.vehicle, &Input::from(c.u));
-                self.last_algorithm = c.algorithm;
-                self.last_controller = c.controller_id;
-                self.last_command_tick = c.tick;
-                self.last_missed = false;
-                cpub = c.publish_ns;
-                compute = c.compute_ns;
+                self.take_command(c);
+                (c.publish_ns, c.compute_ns, times.2)
             }
             None => {
                 self.misses += 1;
                 self.last_missed = true;
+                (0, 0, 0)
             }
-        }
+        };
         let row = LogRow {
             tick: self.tick,
             x: self.x,
@@ -278,7 +465,7 @@ impl PlantCore {
             tick_start_ns: times.0,
             state_publish_ns: times.1,
             command_publish_ns: cpub,
-            command_receive_ns: if command.is_some() { times.2 } else { 0 },
+            command_receive_ns: receive,
             compute_ns: compute,
         };
         self.x = step(
@@ -292,8 +479,76 @@ impl PlantCore {
         row
     }
 
+    fn take_command(&mut self, c: &CommandV1) {
+        self.last_u = saturate(&self.vehicle, &Input::from(c.u));
+        self.last_algorithm = Algorithm::from_code(c.algorithm);
+        self.last_controller = c.controller_id;
+        self.last_command_tick = c.tick;
+        self.last_missed = false;
+    }
+
     /// Whether every tick of the run has been done.
     pub fn done(&self) -> bool {
         self.tick >= self.duration_ticks
     }
+}
+
+/// What the transport got for the command of a tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Reply {
+    /// The command, and when the plant took it (monotonic ns; 0 in-process).
+    Command(CommandV1, u64),
+    /// No command in time: hold the last one (a deadline miss).
+    Missed,
+    /// The run is being stopped (a signal): no row for this tick.
+    Stopped,
+}
+
+/// How the plant's messages travel: a direct call in-process, iceoryx2 between processes.
+pub trait PlantPort {
+    type Error;
+    /// Moves the events that have arrived since the last tick into the core.
+    fn receive_events(&mut self, core: &mut PlantCore) -> Result<(), Self::Error>;
+    /// Delivers the reference in force (before the state that names it).
+    fn publish_reference(&mut self, r: &ReferenceV1) -> Result<(), Self::Error>;
+    /// The monotonic clock (ns) used for the state's publish stamp; 0 where time is not real.
+    fn now_ns(&self) -> u64;
+    /// Delivers `x_k`.
+    fn publish_state(&mut self, s: &StateV1) -> Result<(), Self::Error>;
+    /// Waits for the command that answers `tick`, as the clock allows.
+    fn command(&mut self, tick: u64) -> Result<Reply, Self::Error>;
+    /// Something for the log besides the row.
+    fn notice(&mut self, n: Notice);
+}
+
+/// One plant tick in the one order both transports share (the README's "One tick"):
+/// 1. the events that arrived are queued, and every event due at k is applied;
+/// 2. the reference is published if it changed (and at tick 0), then the state `x_k`;
+/// 3. the command that answers k is taken, or the last one held (a miss);
+/// 4. the command is saturated, `x_{k+1}` integrated, and the row returned for the log.
+///
+/// Returns `None` if the port stopped the run before the tick's command.
+pub fn run_tick<P: PlantPort>(
+    core: &mut PlantCore,
+    port: &mut P,
+    tick_start_ns: u64,
+) -> Result<Option<LogRow>, P::Error> {
+    port.receive_events(core)?;
+    let start = core.begin_tick(|n| port.notice(n));
+    if let Some(r) = start.reference {
+        port.publish_reference(&r)?;
+    }
+    let publish_ns = port.now_ns();
+    port.publish_state(&core.state_message(publish_ns, 0))?;
+    let (command, receive_ns) = match port.command(core.tick)? {
+        Reply::Command(c, at) => (Some(c), at),
+        Reply::Missed => (None, 0),
+        Reply::Stopped => return Ok(None),
+    };
+    let times = (tick_start_ns, publish_ns, receive_ns);
+    Ok(Some(core.finish_tick(
+        command.as_ref(),
+        times,
+        |n| port.notice(n),
+    )))
 }

@@ -1,17 +1,23 @@
 //! The plant's per-tick log, kept off the 1 kHz path: the tick loop pushes fixed-size items into
-//! a preallocated single-producer single-consumer ring (two atomics, no lock, no allocation), and
-//! a writer thread formats them as CSV. The ring is sized for the whole run when its length is
-//! known, so it cannot fill; if it ever does, the tick loop waits for room rather than dropping a
-//! row, and counts the wait.
+//! a preallocated single-producer single-consumer ring ([`channel`]), and a writer thread
+//! ([`spawn_writer`]) formats them as CSV.
+//!
+//! Why a bounded SPSC ring at 1 kHz: the tick loop has a 1 ms budget and must neither allocate
+//! (no page faults, no allocator lock) nor take a lock the writer might hold while it formats or
+//! waits on the disk. A bounded ring allocated once up front, with one producer and one consumer,
+//! needs only two atomics per item. The `rtrb` crate provides it with the "one producer, one
+//! consumer" rule enforced by the types: [`LogSender`] and [`LogReceiver`] are `Send` but not
+//! `Clone`, and pushing or popping takes `&mut self`, so safe code cannot race two producers.
+//!
+//! The ring is sized for the whole run when its length is known, so it cannot fill; if it ever
+//! does, the tick loop waits for room rather than dropping a row, and counts the wait.
 
 use crate::core::{LogRow, Notice};
 use quad_wire::ipc::NONE;
-use quad_wire::{Algorithm, TickRecord, write_csv_columns};
-use std::cell::UnsafeCell;
+use quad_wire::{TickRecord, write_csv_columns};
+use rtrb::{Consumer, Producer, RingBuffer};
 use std::io::{self, Write};
-use std::mem::MaybeUninit;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{Ordering, fence};
 
 /// One item of the log.
 #[derive(Clone, Copy, Debug)]
@@ -20,79 +26,71 @@ pub enum LogItem {
     Notice(Notice),
 }
 
-/// A bounded SPSC ring of `Copy` items.
-pub struct Ring<T: Copy> {
-    slots: Box<[UnsafeCell<MaybeUninit<T>>]>,
-    head: AtomicUsize,
-    tail: AtomicUsize,
-    closed: AtomicBool,
-    /// Times the producer found the ring full and waited.
-    pub stalls: AtomicU64,
+/// A log ring holding up to `capacity` items (at least 2; allocated here, once): the tick
+/// loop's end and the writer thread's end.
+pub fn channel(capacity: usize) -> (LogSender, LogReceiver) {
+    let (tx, rx) = RingBuffer::new(capacity.max(2));
+    (LogSender { tx, stalls: 0 }, LogReceiver { rx })
 }
 
-unsafe impl<T: Copy + Send> Sync for Ring<T> {}
-unsafe impl<T: Copy + Send> Send for Ring<T> {}
+/// The producer end of the log ring (the tick loop). Dropping it, or [`LogSender::close`],
+/// tells the writer that no more items will come.
+pub struct LogSender {
+    tx: Producer<LogItem>,
+    stalls: u64,
+}
 
-impl<T: Copy> Ring<T> {
-    /// A ring holding up to `capacity` items (allocated here, once).
-    pub fn new(capacity: usize) -> Arc<Self> {
-        let capacity = capacity.max(2);
-        Arc::new(Self {
-            slots: (0..capacity)
-                .map(|_| UnsafeCell::new(MaybeUninit::uninit()))
-                .collect(),
-            head: AtomicUsize::new(0),
-            tail: AtomicUsize::new(0),
-            closed: AtomicBool::new(false),
-            stalls: AtomicU64::new(0),
-        })
+impl LogSender {
+    /// Pushes `item` if there is room: `false` if the ring is full (nothing was pushed; the
+    /// caller still has its copy of the item).
+    #[must_use]
+    pub fn try_push(&mut self, item: LogItem) -> bool {
+        self.tx.push(item).is_ok()
     }
 
-    /// Producer side (one thread only): pushes, or returns the item if the ring is full.
-    pub fn try_push(&self, v: T) -> Result<(), T> {
-        let head = self.head.load(Ordering::Relaxed);
-        let tail = self.tail.load(Ordering::Acquire);
-        if head - tail == self.slots.len() {
-            return Err(v);
-        }
-        unsafe { (*self.slots[head % self.slots.len()].get()).write(v) };
-        self.head.store(head + 1, Ordering::Release);
-        Ok(())
-    }
-
-    /// Producer side: pushes, waiting (yielding) while the ring is full. Never drops.
-    pub fn push(&self, mut v: T) {
-        loop {
-            match self.try_push(v) {
-                Ok(()) => return,
-                Err(back) => {
-                    v = back;
-                    self.stalls.fetch_add(1, Ordering::Relaxed);
-                    std::thread::yield_now();
-                }
-            }
+    /// Pushes `item`, waiting (yielding) while the ring is full: never drops an item and never
+    /// allocates. Each wait is counted in [`LogSender::stalls`].
+    pub fn push(&mut self, item: LogItem) {
+        while !self.try_push(item) {
+            self.stalls += 1;
+            std::thread::yield_now();
         }
     }
 
-    /// Consumer side (one thread only).
-    pub fn pop(&self) -> Option<T> {
-        let tail = self.tail.load(Ordering::Relaxed);
-        let head = self.head.load(Ordering::Acquire);
-        if tail == head {
-            return None;
+    /// Times [`LogSender::push`] found the ring full and waited (0: it never did).
+    pub fn stalls(&self) -> u64 {
+        self.stalls
+    }
+
+    /// No more items will come (the same as dropping the sender).
+    pub fn close(self) {
+        drop(self);
+    }
+}
+
+/// The consumer end of the log ring (the writer thread).
+pub struct LogReceiver {
+    rx: Consumer<LogItem>,
+}
+
+impl LogReceiver {
+    /// The oldest item not yet taken, if any.
+    pub fn pop(&mut self) -> Option<LogItem> {
+        self.rx.pop().ok()
+    }
+
+    /// Whether the sender is gone (closed or dropped). Once this returns `true`, every item the
+    /// sender pushed is visible to [`LogReceiver::pop`].
+    pub fn is_abandoned(&self) -> bool {
+        if self.rx.is_abandoned() {
+            // `is_abandoned` reads the shared reference count with a relaxed load; this fence
+            // pairs with the release decrement of the dropped sender, so its pushes happen
+            // before the pops that follow (rtrb's documented pattern, rtrb issue 114).
+            fence(Ordering::Acquire);
+            true
+        } else {
+            false
         }
-        let v = unsafe { (*self.slots[tail % self.slots.len()].get()).assume_init() };
-        self.tail.store(tail + 1, Ordering::Release);
-        Some(v)
-    }
-
-    /// Producer side: no more items will come.
-    pub fn close(&self) {
-        self.closed.store(true, Ordering::Release);
-    }
-
-    pub fn is_closed(&self) -> bool {
-        self.closed.load(Ordering::Acquire)
     }
 }
 
@@ -122,8 +120,7 @@ pub fn csv_header() -> String {
 /// Writes one row in the same number format as `quad_wire::TickRecord::write_csv` (shortest
 /// round-trip floats, so the file reads back to the same bits).
 pub fn write_row(w: &mut impl Write, r: &LogRow) -> io::Result<()> {
-    let controller = Algorithm::from_code(r.algorithm);
-    write_csv_columns(w, r.tick, &r.x, &r.u, &r.delta, controller, &r.reference)?;
+    write_csv_columns(w, r.tick, &r.x, &r.u, &r.delta, r.algorithm, &r.reference)?;
     if r.controller_id == NONE {
         write!(w, ",none")?;
     } else {
@@ -174,8 +171,11 @@ pub fn notice_line(n: &Notice) -> String {
             r[2],
             r[3]
         ),
-        Notice::Refused { source, seq } => format!(
-            "plant: refused event {seq} from injector {source} (invalid, or too many pending events)"
+        Notice::Refused { source, seq, why } => {
+            format!("plant: refused event {seq} from injector {source}: {why}")
+        }
+        Notice::UnknownAlgorithm { tick, code } => format!(
+            "plant: command for tick {tick} names unknown algorithm code {code}; the last command is held"
         ),
     }
 }
@@ -187,10 +187,10 @@ pub struct WriterStats {
     pub notices: u64,
 }
 
-/// Starts the writer thread: drains `ring` into `out` (CSV) and prints notices to stdout, until
-/// the ring is closed and empty; then flushes.
+/// Starts the writer thread: drains `rx` into `out` (CSV) and prints notices to stdout, until
+/// the sender is gone and the ring is empty; then flushes.
 pub fn spawn_writer(
-    ring: Arc<Ring<LogItem>>,
+    mut rx: LogReceiver,
     mut out: Option<Box<dyn Write + Send>>,
 ) -> std::thread::JoinHandle<io::Result<WriterStats>> {
     std::thread::Builder::new()
@@ -198,8 +198,11 @@ pub fn spawn_writer(
         .spawn(move || {
             // The writer only uses CPU time nobody else wants, so it never delays the tick
             // loop or the controller (SCHED_IDLE needs no privilege).
+            let p = libc::sched_param { sched_priority: 0 };
+            // SAFETY: `sched_setscheduler` only reads the `sched_param` it is given, which is a
+            // valid, initialised local that outlives the call; pid 0 is the calling thread. A
+            // failure (ignored) leaves the thread at its normal policy.
             unsafe {
-                let p = libc::sched_param { sched_priority: 0 };
                 libc::sched_setscheduler(0, libc::SCHED_IDLE, &p);
             }
             let mut stats = WriterStats::default();
@@ -207,8 +210,11 @@ pub fn spawn_writer(
                 writeln!(w, "{}", csv_header())?;
             }
             loop {
+                // Read before draining: if the sender was already gone, this drain takes its
+                // last items, and an empty ring afterwards means the log is complete.
+                let closed = rx.is_abandoned();
                 let mut any = false;
-                while let Some(item) = ring.pop() {
+                while let Some(item) = rx.pop() {
                     any = true;
                     match item {
                         LogItem::Row(r) => {
@@ -223,14 +229,13 @@ pub fn spawn_writer(
                         }
                     }
                 }
-                if !any {
-                    if ring.is_closed() && ring.pop().is_none() {
-                        // Re-check after seeing `closed`: items pushed before close are visible.
-                        if let Some(w) = out.as_mut() {
-                            w.flush()?;
-                        }
-                        return Ok(stats);
+                if closed {
+                    if let Some(w) = out.as_mut() {
+                        w.flush()?;
                     }
+                    return Ok(stats);
+                }
+                if !any {
                     std::thread::sleep(std::time::Duration::from_millis(2));
                 }
             }
@@ -242,52 +247,118 @@ pub fn spawn_writer(
 mod tests {
     use super::*;
 
+    fn refused(seq: u64) -> LogItem {
+        LogItem::Notice(Notice::Refused {
+            source: 1,
+            seq,
+            why: crate::core::Refusal::TooManyPending,
+        })
+    }
+
+    fn seq_of(item: Option<LogItem>) -> Option<u64> {
+        match item {
+            Some(LogItem::Notice(Notice::Refused { seq, .. })) => Some(seq),
+            Some(other) => panic!("unexpected item {other:?}"),
+            None => None,
+        }
+    }
+
     #[test]
     fn ring_keeps_order_and_refuses_when_full() {
-        let r = Ring::new(3);
+        let (mut tx, mut rx) = channel(3);
         for i in 0..3 {
-            r.try_push(i).unwrap();
+            assert!(tx.try_push(refused(i)));
         }
-        assert_eq!(r.try_push(9), Err(9));
-        assert_eq!(r.pop(), Some(0));
-        r.try_push(3).unwrap();
+        assert!(!tx.try_push(refused(9)), "a full ring took a fourth item");
+        assert_eq!(seq_of(rx.pop()), Some(0));
+        assert!(tx.try_push(refused(3)));
         assert_eq!(
-            (r.pop(), r.pop(), r.pop(), r.pop()),
+            (
+                seq_of(rx.pop()),
+                seq_of(rx.pop()),
+                seq_of(rx.pop()),
+                seq_of(rx.pop())
+            ),
             (Some(1), Some(2), Some(3), None)
         );
+        assert_eq!(tx.stalls(), 0);
+        assert!(!rx.is_abandoned());
+        tx.close();
+        assert!(rx.is_abandoned());
     }
 
     #[test]
-    fn ring_across_threads_loses_nothing() {
-        let r = Ring::new(16);
-        let c = r.clone();
+    fn ring_across_threads_loses_nothing_and_counts_stalls() {
+        let n = 10_000u64;
+        // Far smaller than what is pushed, so the producer must wait for the consumer.
+        let (mut tx, mut rx) = channel(16);
         let t = std::thread::spawn(move || {
-            let mut sum = 0u64;
-            let mut n = 0;
-            while n < 10_000 {
-                if let Some(v) = c.pop() {
-                    sum += v;
-                    n += 1;
+            let mut next = 0u64;
+            loop {
+                let closed = rx.is_abandoned();
+                while let Some(seq) = seq_of(rx.pop()) {
+                    assert_eq!(seq, next, "out of order");
+                    next += 1;
                 }
+                if closed {
+                    return next;
+                }
+                std::thread::yield_now();
             }
-            sum
         });
-        for i in 0..10_000u64 {
-            r.push(i);
+        for i in 0..n {
+            tx.push(refused(i));
         }
-        assert_eq!(t.join().unwrap(), (0..10_000u64).sum());
+        let stalls = tx.stalls();
+        drop(tx);
+        assert_eq!(t.join().unwrap(), n);
+        assert!(stalls > 0, "10000 items through 16 slots never waited");
     }
 
     #[test]
-    fn row_prefix_matches_bench_csv() {
-        use quad_wire::{Input, Reference, State, TickRecord};
-        let row = LogRow {
+    fn the_writer_drains_everything_and_ends_when_the_sender_is_gone() {
+        #[derive(Clone, Default)]
+        struct Shared(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
+        impl Write for Shared {
+            fn write(&mut self, b: &[u8]) -> io::Result<usize> {
+                self.0.lock().unwrap().extend_from_slice(b);
+                Ok(b.len())
+            }
+            fn flush(&mut self) -> io::Result<()> {
+                Ok(())
+            }
+        }
+        let out = Shared::default();
+        let (mut tx, rx) = channel(4);
+        let writer = spawn_writer(rx, Some(Box::new(out.clone())));
+        let mut row = sample_row();
+        for k in 0..100 {
+            row.tick = k;
+            tx.push(LogItem::Row(row));
+        }
+        tx.push(refused(1));
+        tx.close();
+        let stats = writer.join().unwrap().unwrap();
+        assert_eq!((stats.rows, stats.notices), (100, 1));
+        let text = String::from_utf8(out.0.lock().unwrap().clone()).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), 101);
+        assert_eq!(lines[0], csv_header());
+        let mut last = Vec::new();
+        row.tick = 99;
+        write_row(&mut last, &row).unwrap();
+        assert_eq!(format!("{}\n", lines[100]).as_bytes(), &last[..]);
+    }
+
+    fn sample_row() -> LogRow {
+        use quad_wire::{Input, Reference, State};
+        LogRow {
             tick: 1234,
             x: State::from_fn(|i, _| i as f64 * 0.1 + 1e-17),
             u: Input::new(1.0, 2.5, 3.0, 52.5),
             delta: [1.0, 0.4, 1.0, 1.0],
             reference: Reference::new(1.0, 1.0, 0.0, 0.0),
-            algorithm: Algorithm::Lqri.code(),
+            algorithm: Some(quad_wire::Algorithm::Lqri),
             controller_id: 77,
             command_tick: 1234,
             miss: false,
@@ -296,14 +367,19 @@ mod tests {
             command_publish_ns: 3,
             command_receive_ns: 4,
             compute_ns: 5,
-        };
+        }
+    }
+
+    #[test]
+    fn row_prefix_matches_bench_csv() {
+        let row = sample_row();
         let rec = TickRecord {
             tick: row.tick,
             x: row.x,
             u: row.u,
             delta: row.delta,
             reference: row.reference,
-            controller: Algorithm::Lqri,
+            controller: quad_wire::Algorithm::Lqri,
         };
         let mut a = Vec::new();
         rec.write_csv(&mut a).unwrap();

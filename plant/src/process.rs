@@ -1,20 +1,24 @@
 //! The plant process: owns the simulated world and its clock, and talks to the controller and
 //! the fault injector over iceoryx2 (services named in `quad_wire::ipc::ServiceNames`).
 //!
-//! Per tick k (both clocks): apply the events due at k ([`PlantCore::begin_tick`]), publish
-//! the reference if it changed and the state `x_k`, take the command that answers tick k,
-//! integrate, log. `lockstep` waits for that command however long it takes; `realtime` starts
-//! tick k at `t0 + k * 1 ms` on the monotonic clock and holds the last command (a deadline
-//! miss, counted and logged) if the answer is not in before tick k+1 starts.
+//! Every tick is [`run_tick`] over an [`IpcPort`]: the same per-tick rules as the in-process
+//! runner (README, "One tick"). What this module adds is the clock: `lockstep` waits for each
+//! command however long it takes; `realtime` starts tick k at `t0 + k * 1 ms` on the monotonic
+//! clock and holds the last command (a deadline miss, counted and logged) if the answer was not
+//! published before tick k+1 starts.
 
-use crate::core::{LogRow, PlantCore};
+use crate::core::{Notice, PlantCore, PlantPort, Reply, run_tick};
 use crate::integrator::StepConfig;
-use crate::log::{LogItem, Ring, spawn_writer};
+use crate::log::{LogItem, LogSender, channel, spawn_writer};
 use crate::realtime::{self, WaitStrategy, wait_until};
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
 use quad_wire::Vehicle;
 use quad_wire::ipc::{
-    self, CLOCK_LOCKSTEP, CLOCK_REALTIME, CommandV1, Domain, EVENT_END_OF_SCHEDULE, PortFactory,
-    STATE_FINAL, UpdateConnections, monotonic_ns, shutdown_requested,
+    self, CLOCK_LOCKSTEP, CLOCK_REALTIME, CommandV1, Domain, EventV1, Ipc, PortFactory, PubSub,
+    ReferenceV1, STATE_FINAL, StateV1, UpdateConnections, monotonic_ns, shutdown_requested,
 };
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -64,10 +68,18 @@ impl PlantConfig {
             step: StepConfig::default(),
         }
     }
+
+    fn clock_text(&self) -> String {
+        match self.clock {
+            Clock::Lockstep { rate } if rate > 0.0 => format!("lockstep clock paced at {rate}x"),
+            Clock::Lockstep { .. } => "lockstep clock".to_string(),
+            Clock::Realtime => format!("realtime clock ({} wait)", self.wait),
+        }
+    }
 }
 
 /// What a run did.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct PlantSummary {
     pub ticks: u64,
     /// States published for ticks (the end-of-run state is not counted).
@@ -76,330 +88,473 @@ pub struct PlantSummary {
     pub log_rows: u64,
     /// Times the tick loop had to wait for room in the log ring (0: it never did).
     pub log_stalls: u64,
-    /// Achieved tick period (median, p99, max), ns.
-    pub period_ns: Option<(f64, f64, f64)>,
-    /// How late each tick started after its deadline `t0 + k * period` (median, p99, max), ns.
-    pub start_lateness_ns: Option<(f64, f64, f64)>,
+    /// Achieved tick period, ns.
+    pub period_ns: Option<quad_wire::stats::Summary>,
+    /// How late each tick started after its deadline `t0 + k * period`, ns.
+    pub start_lateness_ns: Option<quad_wire::stats::Summary>,
     /// Stopped by SIGINT / SIGTERM before the end.
     pub interrupted: bool,
 }
 
-fn e2s<E: std::fmt::Display>(what: &'static str) -> impl Fn(E) -> String {
-    move |e| format!("{what}: {e}")
+/// Why the plant process could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum PlantError {
+    #[error("cannot write log file {path}: {source}")]
+    LogFile {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error(transparent)]
+    Ipc(#[from] quad_wire::ipc::IpcError),
+    #[error("another plant is already running on domain {0}; use another --domain")]
+    AnotherPlant(String),
+    #[error("{what}: {message}")]
+    Port { what: &'static str, message: String },
+    #[error("writing the log: {0}")]
+    Writer(std::io::Error),
+    #[error("the log writer thread panicked")]
+    WriterPanicked,
+}
+
+fn port<E: std::fmt::Display>(what: &'static str) -> impl Fn(E) -> PlantError {
+    move |e| PlantError::Port {
+        what,
+        message: e.to_string(),
+    }
+}
+
+/// The plant's iceoryx2 ports on one domain.
+struct Ports {
+    domain: Domain,
+    command_service: PubSub<CommandV1>,
+    state: Publisher<Ipc, StateV1, ()>,
+    reference: Publisher<Ipc, ReferenceV1, ()>,
+    command: Subscriber<Ipc, CommandV1, ()>,
+    events: Subscriber<Ipc, EventV1, ()>,
+    state_ready: Notifier<Ipc>,
+    command_ready: Listener<Ipc>,
+}
+
+impl Ports {
+    fn open(domain: &str) -> Result<Self, PlantError> {
+        let d = Domain::join(domain, "plant")?;
+        let state_service = d.state_service()?;
+        let command_service = d.command_service()?;
+        let ports = Self {
+            state: state_service
+                .publisher_builder()
+                .create()
+                .map_err(port("cannot create the state publisher"))?,
+            reference: d
+                .reference_service()
+                ?
+                .publisher_builder()
+                .create()
+                .map_err(port("cannot create the reference publisher"))?,
+            command: command_service
+                .subscriber_builder()
+                .create()
+                .map_err(port("cannot create the command subscriber"))?,
+            events: d
+                .events_service()
+                ?
+                .subscriber_builder()
+                .create()
+                .map_err(port("cannot create the events subscriber"))?,
+            state_ready: ipc::notifier(&d.state_ready_service()?)
+                ?,
+            command_ready: ipc::listener(&d.command_ready_service()?)
+                ?,
+            command_service,
+            domain: d,
+        };
+        if state_service.dynamic_config().number_of_publishers() > 1 {
+            return Err(PlantError::AnotherPlant(ports.name().to_string()));
+        }
+        Ok(ports)
+    }
+
+    fn name(&self) -> &str {
+        &self.domain.names.domain
+    }
+
+    fn controller_present(&self) -> bool {
+        self.command_service.dynamic_config().number_of_publishers() > 0
+    }
+
+    /// Queues every event message that has arrived; refusals go to `notice`.
+    fn receive_events(
+        &self,
+        core: &mut PlantCore,
+        mut notice: impl FnMut(Notice),
+    ) -> Result<(), PlantError> {
+        while let Some(s) = self
+            .events
+            .receive()
+            .map_err(port("receiving fault events"))?
+        {
+            if let Err(n) = core.receive_event(&s) {
+                notice(n);
+            }
+        }
+        Ok(())
+    }
 }
 
 /// Runs the plant until the end of the run or SIGINT / SIGTERM.
-pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, String> {
+pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, PlantError> {
     // Open the log first so a bad path fails before anything waits.
-    let log_out: Option<Box<dyn Write + Send>> = match &cfg.log {
-        Some(p) => Some(Box::new(BufWriter::with_capacity(
-            1 << 20,
-            File::create(p).map_err(|e| format!("cannot write log file {}: {e}", p.display()))?,
-        ))),
-        None => None,
-    };
-    let d = Domain::join(&cfg.domain, "plant")?;
-    let dom = &d.names.domain;
-    let state_svc = d.state_service()?;
-    let reference_svc = d.reference_service()?;
-    let command_svc = d.command_service()?;
-    let events_svc = d.events_service()?;
-    let state_pub = state_svc
-        .publisher_builder()
-        .create()
-        .map_err(e2s("cannot create the state publisher"))?;
-    let reference_pub = reference_svc
-        .publisher_builder()
-        .create()
-        .map_err(e2s("cannot create the reference publisher"))?;
-    let command_sub = command_svc
-        .subscriber_builder()
-        .create()
-        .map_err(e2s("cannot create the command subscriber"))?;
-    let events_sub = events_svc
-        .subscriber_builder()
-        .create()
-        .map_err(e2s("cannot create the events subscriber"))?;
-    let state_ready = ipc::notifier(&d.state_ready_service()?)?;
-    let command_ready = ipc::listener(&d.command_ready_service()?)?;
-    if state_svc.dynamic_config().number_of_publishers() > 1 {
-        return Err(format!(
-            "another plant is already running on domain {dom}; use another --domain"
-        ));
-    }
-
-    let vehicle = Vehicle::DRAGANFLY_X_PRO;
-    let mut core = PlantCore::new(vehicle, cfg.step, cfg.duration_ticks.unwrap_or(0));
+    let log_out = open_log(cfg)?;
+    let ports = Ports::open(&cfg.domain)?;
+    let mut core = PlantCore::new(
+        Vehicle::DRAGANFLY_X_PRO,
+        cfg.step,
+        cfg.duration_ticks.unwrap_or(0),
+    );
     core.clock = match cfg.clock {
         Clock::Lockstep { .. } => CLOCK_LOCKSTEP,
         Clock::Realtime => CLOCK_REALTIME,
     };
-    let clock_text = match cfg.clock {
-        Clock::Lockstep { rate } if rate > 0.0 => format!("lockstep clock paced at {rate}x"),
-        Clock::Lockstep { .. } => "lockstep clock".to_string(),
-        Clock::Realtime => format!("realtime clock ({} wait)", cfg.wait),
-    };
+    let mut early = Vec::new();
+    if !wait_for_peers(cfg, &ports, &mut core, &mut early)? {
+        println!(
+            "plant: {} before the run started; exiting",
+            ipc::shutdown_signal()
+        );
+        return Ok(PlantSummary {
+            interrupted: true,
+            ..Default::default()
+        });
+    }
+    // A run's worth of rows, up to about a minute at 1 kHz; the writer drains it continuously.
+    let capacity = (core.duration_ticks as usize)
+        .saturating_add(MAX_NOTICES)
+        .min(RING_ROWS);
+    let (mut log, log_rx) = channel(capacity);
+    let writer = spawn_writer(log_rx, log_out);
+    for n in early {
+        log.push(LogItem::Notice(n));
+    }
+    announce(cfg, &core, ports.name());
+    let mut port = IpcPort::new(cfg, ports, log);
+    let ticks = tick_loop(cfg, &mut core, &mut port)?;
+    // The last state (after the last tick) tells the peers the run is over.
+    let _ = port
+        .ports
+        .state
+        .send_copy(core.state_message(monotonic_ns(), STATE_FINAL));
+    let _ = port.ports.state_ready.notify();
+    let IpcPort {
+        log, published, ..
+    } = port;
+    let log_stalls = log.stalls();
+    log.close();
+    let stats = writer
+        .join()
+        .map_err(|_| PlantError::WriterPanicked)?
+        .map_err(PlantError::Writer)?;
+    Ok(PlantSummary {
+        ticks: core.tick,
+        states_published: published,
+        misses: core.misses,
+        log_rows: stats.rows,
+        log_stalls,
+        period_ns: realtime::period_stats(&ticks.starts),
+        start_lateness_ns: (cfg.clock == Clock::Realtime)
+            .then(|| realtime::lateness_stats(&ticks.starts, ticks.t0, ticks.period_ns))
+            .flatten(),
+        interrupted: ticks.interrupted,
+    })
+}
 
-    // --- Wait for the peers: a schedule from a fault injector, and a controller. -------------
-    let mut schedule: Option<(u64, u64, u64)> = None; // (source, len, duration)
-    let mut refused = Vec::new();
+fn open_log(cfg: &PlantConfig) -> Result<Option<Box<dyn Write + Send>>, PlantError> {
+    let Some(path) = &cfg.log else {
+        return Ok(None);
+    };
+    let file = File::create(path).map_err(|source| PlantError::LogFile {
+        path: path.clone(),
+        source,
+    })?;
+    Ok(Some(Box::new(BufWriter::with_capacity(1 << 20, file))))
+}
+
+/// Waits for a fault injector's schedule and a controller. Events that arrive are queued (and
+/// refusals kept in `early` for the log). Returns false on SIGINT / SIGTERM.
+fn wait_for_peers(
+    cfg: &PlantConfig,
+    ports: &Ports,
+    core: &mut PlantCore,
+    early: &mut Vec<Notice>,
+) -> Result<bool, PlantError> {
     let mut said = (false, false);
     loop {
         if shutdown_requested() {
-            println!(
-                "plant: {} before the run started; exiting",
-                ipc::shutdown_signal()
-            );
-            return Ok(PlantSummary {
-                ticks: 0,
-                states_published: 0,
-                misses: 0,
-                log_rows: 0,
-                log_stalls: 0,
-                period_ns: None,
-                start_lateness_ns: None,
-                interrupted: true,
-            });
+            return Ok(false);
         }
-        while let Some(s) = events_sub
-            .receive()
-            .map_err(e2s("receiving fault events"))?
-        {
-            let e = *s;
-            if e.kind == EVENT_END_OF_SCHEDULE {
-                if schedule.is_none() {
-                    schedule = Some((e.source, e.schedule_len, e.duration_ticks));
-                }
-            } else if let Err(n) = core.push_event(&e) {
-                refused.push(n);
-            }
+        ports.receive_events(core, |n| early.push(n))?;
+        let missing = (core.schedule().is_none(), !ports.controller_present());
+        if missing == (false, false) {
+            return Ok(true);
         }
-        let controller = command_svc.dynamic_config().number_of_publishers() > 0;
-        if schedule.is_some() && controller {
-            break;
-        }
-        let missing = (schedule.is_none(), !controller);
         if missing != said {
-            let mut what = Vec::new();
-            if missing.0 {
-                what.push("a fault injector's schedule");
-            }
-            if missing.1 {
-                what.push("a controller");
-            }
+            let what = match missing {
+                (true, true) => "a fault injector's schedule and a controller",
+                (true, false) => "a fault injector's schedule",
+                _ => "a controller",
+            };
             println!(
-                "plant: {clock_text}; waiting for {} on domain {dom}",
-                what.join(" and ")
+                "plant: {}; waiting for {what} on domain {}",
+                cfg.clock_text(),
+                ports.name()
             );
             said = missing;
         }
         std::thread::sleep(Duration::from_millis(5));
     }
-    let (source, len, sched_duration) = schedule.unwrap_or_default();
-    if cfg.duration_ticks.is_none() {
-        core.duration_ticks = sched_duration;
-    }
-    let n = core.duration_ticks;
-    // A run's worth of rows, up to about a minute at 1 kHz; the writer drains it continuously.
-    let capacity = (n as usize).saturating_add(MAX_NOTICES).min(RING_ROWS);
-    let ring: std::sync::Arc<Ring<LogItem>> = Ring::new(capacity);
-    let writer = spawn_writer(ring.clone(), log_out);
-    for r in refused {
-        ring.push(LogItem::Notice(r));
-    }
+}
 
+/// Applies the realtime settings and says what the run will be.
+fn announce(cfg: &PlantConfig, core: &PlantCore, domain: &str) {
     let mut settings = Vec::new();
     if cfg.clock == Clock::Realtime {
         if cfg.mlockall {
             settings.push(realtime::lock_memory());
         }
-        if let Some(c) = cfg.cpu {
-            settings.push(realtime::set_affinity(c));
-        }
-        if let Some(p) = cfg.fifo_priority {
-            settings.push(realtime::set_fifo_priority(p));
-        }
+        settings.extend(cfg.cpu.map(realtime::set_affinity));
+        settings.extend(cfg.fifo_priority.map(realtime::set_fifo_priority));
     }
-    let mut applied: Vec<String> = Vec::new();
+    let mut applied = String::new();
     for s in settings {
         match s {
-            Ok(t) => applied.push(t),
+            Ok(t) => applied.push_str(&format!(", {t}")),
             Err(e) => println!("plant: {e}"),
         }
     }
+    let schedule = core.schedule().unwrap_or(crate::core::ScheduleEnd {
+        source: 0,
+        len: 0,
+        duration_ticks: 0,
+    });
+    let log = match &cfg.log {
+        Some(p) => format!("; log {}", p.display()),
+        None => String::new(),
+    };
+    let n = core.duration_ticks;
     println!(
-        "plant: running {n} ticks ({:.3} s) on domain {dom}, {clock_text}{}; schedule of {len} events from fault injector {source}{}",
+        "plant: running {n} ticks ({:.3} s) on domain {domain}, {}{applied}; schedule of {} events from fault injector {}{log}",
         n as f64 / 1000.0,
-        if applied.is_empty() {
-            String::new()
-        } else {
-            format!(", {}", applied.join(", "))
-        },
-        match &cfg.log {
-            Some(p) => format!("; log {}", p.display()),
-            None => String::new(),
-        }
+        cfg.clock_text(),
+        schedule.len,
+        schedule.source
     );
+}
 
-    // --- The tick loop. -----------------------------------------------------------------------
+/// The tick starts the loop saw, for the period and lateness report.
+struct TickTimes {
+    starts: Vec<u64>,
+    t0: u64,
+    period_ns: u64,
+    interrupted: bool,
+}
+
+/// Runs ticks until the end of the run, a signal, or an error.
+fn tick_loop(
+    cfg: &PlantConfig,
+    core: &mut PlantCore,
+    port: &mut IpcPort,
+) -> Result<TickTimes, PlantError> {
     // Tick start times for the period report (the first ~17 minutes; never reallocated).
-    let mut starts: Vec<u64> = Vec::with_capacity((n as usize).min(1 << 20));
-    let mut published = 0u64;
-    let mut interrupted = false;
-    let mut controller_gone_said = false;
-    let mut t0 = monotonic_ns() + 1_000_000;
-    let period_ns = match cfg.clock {
-        Clock::Lockstep { rate } if rate > 0.0 => (1e6 / rate) as u64,
-        Clock::Realtime => 1_000_000,
-        Clock::Lockstep { .. } => 0,
+    let mut t = TickTimes {
+        starts: Vec::with_capacity((core.duration_ticks as usize).min(1 << 20)),
+        t0: monotonic_ns() + 1_000_000,
+        period_ns: match cfg.clock {
+            Clock::Lockstep { rate } if rate > 0.0 => (1e6 / rate) as u64,
+            Clock::Realtime => 1_000_000,
+            Clock::Lockstep { .. } => 0,
+        },
+        interrupted: false,
     };
     while !core.done() {
         if shutdown_requested() {
-            interrupted = true;
+            t.interrupted = true;
             break;
         }
-        let k = core.tick;
-        let tick_start = t0 + k * period_ns;
-        if period_ns > 0 {
-            let strategy = if cfg.clock == Clock::Realtime {
-                cfg.wait
-            } else {
-                WaitStrategy::Sleep
-            };
-            wait_until(tick_start, strategy, cfg.spin_margin_ns);
+        let start_ns = wait_for_tick(cfg, &mut t, core.tick);
+        if t.starts.len() < t.starts.capacity() {
+            t.starts.push(start_ns);
         }
-        let start_ns = monotonic_ns();
-        if let Clock::Lockstep { .. } = cfg.clock
-            && period_ns > 0
-            && start_ns > tick_start + period_ns
-        {
-            // Paced lockstep is a pace, not a deadline: after a wait for a controller, go on
-            // at the pace from here instead of racing to catch up.
-            t0 += start_ns - tick_start;
-        }
-        if starts.len() < starts.capacity() {
-            starts.push(start_ns);
-        }
-
-        // Events due at k, before the state is published (the runner's order).
-        while let Some(s) = events_sub
-            .receive()
-            .map_err(e2s("receiving fault events"))?
-        {
-            if let Err(n) = core.push_event(&s) {
-                ring.push(LogItem::Notice(n));
-            }
-        }
-        let reference_changed = core.begin_tick(|n| ring.push(LogItem::Notice(n)));
-        // A controller that joined since the last change gets the reference in force (the
-        // history) now, before the state that names it. Cheap when nobody joined.
-        let _ = reference_pub.update_connections();
-        if reference_changed || k == 0 {
-            reference_pub
-                .send_copy(core.reference_message())
-                .map_err(e2s("publishing the reference"))?;
-        }
-        let publish_ns = monotonic_ns();
-        state_pub
-            .send_copy(core.state_message(publish_ns, 0))
-            .map_err(e2s("publishing the state"))?;
-        published += 1;
-        let _ = state_ready.notify();
-
-        // The command that answers tick k.
-        let deadline = if cfg.clock == Clock::Realtime {
-            tick_start + 1_000_000
-        } else {
-            u64::MAX
+        port.deadline_ns = match cfg.clock {
+            Clock::Realtime => t.t0 + (core.tick + 1) * t.period_ns,
+            Clock::Lockstep { .. } => u64::MAX,
         };
-        let mut command: Option<CommandV1> = None;
-        let mut receive_ns = 0;
-        let mut last_presence_check = start_ns;
-        loop {
-            while let Some(s) = command_sub.receive().map_err(e2s("receiving commands"))? {
-                // In time means published (CLOCK_MONOTONIC, system-wide) before tick k+1
-                // starts, even if this loop was descheduled and sees it later.
-                if s.tick == k && command.is_none() && s.publish_ns < deadline {
-                    command = Some(*s);
-                    receive_ns = monotonic_ns();
-                }
-            }
-            if command.is_some() {
-                controller_gone_said = false;
+        match run_tick(core, port, start_ns)? {
+            Some(row) => port.log.push(LogItem::Row(row)),
+            None => {
+                t.interrupted = true;
                 break;
+            }
+        }
+    }
+    Ok(t)
+}
+
+/// Waits for the start of tick `k` (if the clock has a period) and returns the start time.
+fn wait_for_tick(cfg: &PlantConfig, t: &mut TickTimes, k: u64) -> u64 {
+    if t.period_ns == 0 {
+        return monotonic_ns();
+    }
+    let deadline = t.t0 + k * t.period_ns;
+    let strategy = match cfg.clock {
+        Clock::Realtime => cfg.wait,
+        Clock::Lockstep { .. } => WaitStrategy::Sleep,
+    };
+    wait_until(deadline, strategy, cfg.spin_margin_ns);
+    let start = monotonic_ns();
+    if matches!(cfg.clock, Clock::Lockstep { .. }) && start > deadline + t.period_ns {
+        // Paced lockstep is a pace, not a deadline: after a wait for a controller, go on at
+        // the pace from here instead of racing to catch up.
+        t.t0 += start - deadline;
+    }
+    start
+}
+
+/// The plant's side of the iceoryx2 transport, as [`run_tick`] sees it.
+struct IpcPort {
+    ports: Ports,
+    log: LogSender,
+    clock: Clock,
+    wait: WaitStrategy,
+    spin_margin_ns: u64,
+    /// The command for the current tick must be published before this (monotonic ns).
+    deadline_ns: u64,
+    published: u64,
+    controller_gone_said: bool,
+}
+
+/// How often a lockstep plant that waits for a command checks for a controller.
+const PRESENCE_CHECK_NS: u64 = 200_000_000;
+
+impl IpcPort {
+    fn new(cfg: &PlantConfig, ports: Ports, log: LogSender) -> Self {
+        Self {
+            ports,
+            log,
+            clock: cfg.clock,
+            wait: cfg.wait,
+            spin_margin_ns: cfg.spin_margin_ns,
+            deadline_ns: u64::MAX,
+            published: 0,
+            controller_gone_said: false,
+        }
+    }
+
+    /// The command that answers `tick` among those received: in time means published
+    /// (CLOCK_MONOTONIC, system-wide) before tick k+1 starts, even if this loop was descheduled
+    /// and sees it later.
+    fn take_answer(&mut self, tick: u64) -> Result<Option<(CommandV1, u64)>, PlantError> {
+        let mut found = None;
+        while let Some(s) = self
+            .ports
+            .command
+            .receive()
+            .map_err(port("receiving commands"))?
+        {
+            if s.tick == tick && found.is_none() && s.publish_ns < self.deadline_ns {
+                found = Some((*s, monotonic_ns()));
+            }
+        }
+        Ok(found)
+    }
+
+    /// In lockstep, says once when no controller is there, and lets a controller that joins
+    /// get the reference and state history.
+    fn check_presence(&mut self, tick: u64) {
+        let _ = self.ports.reference.update_connections();
+        let _ = self.ports.state.update_connections();
+        if !self.ports.controller_present() && !self.controller_gone_said {
+            println!(
+                "plant: no controller on domain {} at tick {tick}; waiting for a controller",
+                self.ports.name()
+            );
+            self.controller_gone_said = true;
+        }
+    }
+
+    /// Waits a little for the next command, as the clock and wait strategy say.
+    fn wait_for_command(&self, now: u64) {
+        let left = self.deadline_ns.saturating_sub(now);
+        let l = &self.ports.command_ready;
+        match (self.clock, self.wait) {
+            (Clock::Lockstep { .. }, _) => ipc::wait_for(l, Duration::from_millis(50)),
+            (Clock::Realtime, WaitStrategy::Spin) => std::hint::spin_loop(),
+            (Clock::Realtime, WaitStrategy::Sleep) => ipc::wait_for(l, Duration::from_nanos(left)),
+            (Clock::Realtime, WaitStrategy::Hybrid) if left > self.spin_margin_ns => {
+                ipc::wait_for(l, Duration::from_nanos(left - self.spin_margin_ns))
+            }
+            (Clock::Realtime, WaitStrategy::Hybrid) => std::hint::spin_loop(),
+        }
+    }
+}
+
+impl PlantPort for IpcPort {
+    type Error = PlantError;
+
+    fn receive_events(&mut self, core: &mut PlantCore) -> Result<(), PlantError> {
+        let log = &mut self.log;
+        self.ports
+            .receive_events(core, |n| log.push(LogItem::Notice(n)))
+    }
+
+    fn publish_reference(&mut self, r: &ReferenceV1) -> Result<(), PlantError> {
+        self.ports
+            .reference
+            .send_copy(*r)
+            .map_err(port("publishing the reference"))?;
+        Ok(())
+    }
+
+    fn now_ns(&self) -> u64 {
+        monotonic_ns()
+    }
+
+    fn publish_state(&mut self, s: &StateV1) -> Result<(), PlantError> {
+        // A controller that joined since the last change gets the reference in force (the
+        // history) before the state that names it. Cheap when nobody joined.
+        let _ = self.ports.reference.update_connections();
+        self.ports
+            .state
+            .send_copy(*s)
+            .map_err(port("publishing the state"))?;
+        self.published += 1;
+        let _ = self.ports.state_ready.notify();
+        Ok(())
+    }
+
+    fn command(&mut self, tick: u64) -> Result<Reply, PlantError> {
+        let mut last_check = monotonic_ns();
+        loop {
+            if let Some((c, at)) = self.take_answer(tick)? {
+                self.controller_gone_said = false;
+                return Ok(Reply::Command(c, at));
             }
             let now = monotonic_ns();
-            if now >= deadline {
-                break;
+            if now >= self.deadline_ns {
+                return Ok(Reply::Missed);
             }
             if shutdown_requested() {
-                break;
+                return Ok(Reply::Stopped);
             }
-            if cfg.clock != Clock::Realtime && now > last_presence_check + 200_000_000 {
-                last_presence_check = now;
-                // A controller that joins while this state waits for its answer gets it from
-                // the history once the publisher updates its connections.
-                let _ = reference_pub.update_connections();
-                let _ = state_pub.update_connections();
-                if command_svc.dynamic_config().number_of_publishers() == 0 && !controller_gone_said
-                {
-                    println!(
-                        "plant: no controller on domain {dom} at tick {k}; waiting for a controller"
-                    );
-                    controller_gone_said = true;
-                }
+            if self.clock != Clock::Realtime && now > last_check + PRESENCE_CHECK_NS {
+                last_check = now;
+                self.check_presence(tick);
             }
-            match (cfg.clock, cfg.wait) {
-                (Clock::Lockstep { .. }, _) => {
-                    ipc::wait_for(&command_ready, Duration::from_millis(50))
-                }
-                (Clock::Realtime, WaitStrategy::Spin) => std::hint::spin_loop(),
-                (Clock::Realtime, WaitStrategy::Sleep) => {
-                    ipc::wait_for(&command_ready, Duration::from_nanos(deadline - now))
-                }
-                (Clock::Realtime, WaitStrategy::Hybrid) => {
-                    if deadline - now > cfg.spin_margin_ns {
-                        ipc::wait_for(
-                            &command_ready,
-                            Duration::from_nanos(deadline - now - cfg.spin_margin_ns),
-                        )
-                    } else {
-                        std::hint::spin_loop()
-                    }
-                }
-            }
+            self.wait_for_command(now);
         }
-        if command.is_none() && cfg.clock != Clock::Realtime {
-            // Lockstep ends only here on a signal.
-            interrupted = true;
-            break;
-        }
-        let row: LogRow = core.finish_tick(command.as_ref(), (start_ns, publish_ns, receive_ns));
-        ring.push(LogItem::Row(row));
     }
-    // The last state (after the last tick) tells the peers the run is over.
-    let _ = state_pub.send_copy(core.state_message(monotonic_ns(), STATE_FINAL));
-    let _ = state_ready.notify();
-    ring.close();
-    let stats = writer
-        .join()
-        .map_err(|_| "the log writer thread panicked".to_string())?
-        .map_err(|e| format!("writing the log: {e}"))?;
-    let summary = PlantSummary {
-        ticks: core.tick,
-        states_published: published,
-        misses: core.misses,
-        log_rows: stats.rows,
-        log_stalls: ring.stalls.load(std::sync::atomic::Ordering::Relaxed),
-        period_ns: realtime::period_stats(&starts),
-        start_lateness_ns: if cfg.clock == Clock::Realtime {
-            realtime::lateness_stats(&starts, t0, period_ns)
-        } else {
-            None
-        },
-        interrupted,
-    };
-    Ok(summary)
+
+    fn notice(&mut self, n: Notice) {
+        self.log.push(LogItem::Notice(n));
+    }
 }
 
 /// Notices (fault and reference events) the log ring has room for beyond one row per tick.
@@ -409,30 +564,30 @@ const RING_ROWS: usize = 1 << 16;
 
 /// The one-line end-of-run report.
 pub fn report(s: &PlantSummary) -> String {
-    let period = match (s.period_ns, s.start_lateness_ns) {
-        (Some((med, p99, max)), Some((lm, lp99, lmax))) => format!(
+    let us = |v: f64| v / 1e3;
+    let period = match (&s.period_ns, &s.start_lateness_ns) {
+        (Some(p), Some(l)) => format!(
             ", period median {:.1} us p99 {:.1} us max {:.1} us, tick start late by median {:.1} us p99 {:.1} us max {:.1} us",
-            med / 1e3,
-            p99 / 1e3,
-            max / 1e3,
-            lm / 1e3,
-            lp99 / 1e3,
-            lmax / 1e3
+            us(p.median),
+            us(p.p99),
+            us(p.max),
+            us(l.median),
+            us(l.p99),
+            us(l.max)
         ),
         _ => String::new(),
     };
+    let stalls = if s.log_stalls > 0 {
+        format!(" (log ring full {} times; no row lost)", s.log_stalls)
+    } else {
+        String::new()
+    };
     format!(
-        "plant: {} after {} ticks: {} states published (and an end-of-run state), {} deadline misses, {} log rows{}{}",
+        "plant: {} after {} ticks: {} states published (and an end-of-run state), {} deadline misses, {} log rows{stalls}{period}",
         if s.interrupted { "stopped" } else { "done" },
         s.ticks,
         s.states_published,
         s.misses,
         s.log_rows,
-        if s.log_stalls > 0 {
-            format!(" (log ring full {} times; no row lost)", s.log_stalls)
-        } else {
-            String::new()
-        },
-        period
     )
 }

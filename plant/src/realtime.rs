@@ -47,6 +47,9 @@ pub fn sleep_until(deadline_ns: u64) {
         tv_sec: (deadline_ns / 1_000_000_000) as libc::time_t,
         tv_nsec: (deadline_ns % 1_000_000_000) as libc::c_long,
     };
+    // SAFETY: `ts` is a valid, initialised timespec that outlives the call; with
+    // TIMER_ABSTIME the remaining-time pointer is unused, so null is allowed. The result (early
+    // return on a signal) is deliberately ignored: callers re-check the clock.
     unsafe {
         libc::clock_nanosleep(
             libc::CLOCK_MONOTONIC,
@@ -81,33 +84,23 @@ pub fn wait_until(deadline_ns: u64, strategy: WaitStrategy, margin_ns: u64) {
 
 pub use quad_wire::ipc::rt::{lock_memory, set_affinity, set_fifo_priority};
 
-/// (median, p99, max) of a sample, `None` if empty: the summary every timing report uses.
-pub fn percentiles(mut v: Vec<f64>) -> Option<(f64, f64, f64)> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let pct = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
-    Some((pct(0.5), pct(0.99), pct(1.0)))
+use quad_wire::stats::Summary;
+
+/// Period statistics of a sequence of tick start times (the differences), ns.
+pub fn period_stats(starts_ns: &[u64]) -> Option<Summary> {
+    let d: Vec<f64> = starts_ns
+        .windows(2)
+        .map(|w| w[1] as f64 - w[0] as f64)
+        .collect();
+    Summary::of(&d)
 }
 
-/// Period statistics of a sequence of tick start times: (median, p99, max) of the differences, ns.
-pub fn period_stats(starts_ns: &[u64]) -> Option<(f64, f64, f64)> {
-    percentiles(
-        starts_ns
-            .windows(2)
-            .map(|w| w[1] as f64 - w[0] as f64)
-            .collect(),
-    )
-}
-
-/// Lateness of each tick start after its deadline `t0 + k * period` (median, p99, max), ns.
-pub fn lateness_stats(starts_ns: &[u64], t0: u64, period: u64) -> Option<(f64, f64, f64)> {
-    percentiles(
-        starts_ns
-            .iter()
-            .enumerate()
-            .map(|(k, &s)| s as f64 - (t0 + k as u64 * period) as f64)
-            .collect(),
-    )
+/// Lateness of each tick start after its deadline `t0 + k * period`, ns.
+pub fn lateness_stats(starts_ns: &[u64], t0: u64, period: u64) -> Option<Summary> {
+    let late: Vec<f64> = starts_ns
+        .iter()
+        .enumerate()
+        .map(|(k, &s)| s as f64 - (t0 + k as u64 * period) as f64)
+        .collect();
+    Summary::of(&late)
 }

@@ -1,11 +1,12 @@
-//! The plant's per-tick loop body allocates nothing: events due, state message, command, RK4
-//! step, log row into the ring.
+//! The plant's tick allocates nothing: [`run_tick`] over a transport that answers each state
+//! (events due, state message, command or hold, saturation, RK4 step), with every row and notice
+//! going into the log ring, and live events queued mid-run.
 
-use plant::core::{Notice, PlantCore};
+use plant::core::{Notice, PlantCore, PlantPort, Reply, run_tick};
 use plant::integrator::StepConfig;
-use plant::log::{LogItem, Ring};
+use plant::log::{LogItem, LogSender, channel};
 use quad_wire::Vehicle;
-use quad_wire::ipc::{CommandV1, EVENT_FAULT, EVENT_REFERENCE, EventV1};
+use quad_wire::ipc::{CommandV1, EVENT_FAULT, EVENT_REFERENCE, EventV1, ReferenceV1, StateV1};
 
 #[global_allocator]
 static A: quad_wire::alloc_counter::CountingAllocator = quad_wire::alloc_counter::CountingAllocator;
@@ -25,31 +26,44 @@ fn event(kind: u32, tick: u64, seq: u64) -> EventV1 {
     }
 }
 
-#[test]
-fn the_tick_loop_body_allocates_nothing() {
-    let v = Vehicle::DRAGANFLY_X_PRO;
-    let n = 5000;
-    let mut core = PlantCore::new(v, StepConfig::default(), n);
-    core.push_event(&event(EVENT_FAULT, 1000, 1)).unwrap();
-    core.push_event(&event(EVENT_REFERENCE, 2000, 2)).unwrap();
-    let ring: std::sync::Arc<Ring<LogItem>> = Ring::new(n as usize + 16);
-    let mut notices = 0;
-    let before = allocations();
-    while !core.done() {
-        let k = core.tick;
-        if k == 3000 {
+/// Answers every state with hover plus a little feedback; misses every 100th tick.
+struct Answering {
+    log: LogSender,
+    state: Option<StateV1>,
+    u_hover: f64,
+    notices: u64,
+    references: u64,
+}
+
+impl PlantPort for Answering {
+    type Error = std::convert::Infallible;
+    fn receive_events(&mut self, core: &mut PlantCore) -> Result<(), Self::Error> {
+        if core.tick == 3000 {
             // A live event arriving mid-run is queued without allocating either.
-            core.push_event(&event(EVENT_FAULT, quad_wire::ipc::ASAP, 3))
+            core.receive_event(&event(EVENT_FAULT, quad_wire::ipc::ASAP, 3))
                 .unwrap();
         }
-        core.begin_tick(|m: Notice| {
-            notices += 1;
-            ring.push(LogItem::Notice(m))
-        });
-        let state = core.state_message(k, 0);
-        let cmd = CommandV1 {
-            tick: k,
-            u: [v.hover_squared_voltage() + state.x[8]; 4],
+        Ok(())
+    }
+    fn publish_reference(&mut self, _r: &ReferenceV1) -> Result<(), Self::Error> {
+        self.references += 1;
+        Ok(())
+    }
+    fn now_ns(&self) -> u64 {
+        0
+    }
+    fn publish_state(&mut self, s: &StateV1) -> Result<(), Self::Error> {
+        self.state = Some(*s);
+        Ok(())
+    }
+    fn command(&mut self, tick: u64) -> Result<Reply, Self::Error> {
+        let s = self.state.take().unwrap();
+        if tick % 100 == 99 {
+            return Ok(Reply::Missed);
+        }
+        let c = CommandV1 {
+            tick,
+            u: [self.u_hover + s.x[8]; 4],
             controller_id: 7,
             state_publish_ns: 0,
             receive_ns: 0,
@@ -60,13 +74,39 @@ fn the_tick_loop_body_allocates_nothing() {
             flags: 0,
             _pad: [0; 5],
         };
-        let miss = k % 100 == 99;
-        let row = core.finish_tick(if miss { None } else { Some(&cmd) }, (k, k, k));
-        ring.push(LogItem::Row(row));
+        Ok(Reply::Command(c, tick))
+    }
+    fn notice(&mut self, n: Notice) {
+        self.notices += 1;
+        self.log.push(LogItem::Notice(n));
+    }
+}
+
+#[test]
+fn the_plant_tick_allocates_nothing() {
+    let v = Vehicle::DRAGANFLY_X_PRO;
+    let n = 5000;
+    let mut core = PlantCore::new(v, StepConfig::default(), n);
+    core.receive_event(&event(EVENT_FAULT, 1000, 1)).unwrap();
+    core.receive_event(&event(EVENT_REFERENCE, 2000, 2))
+        .unwrap();
+    let (log, _rx) = channel(n as usize + 16);
+    let mut port = Answering {
+        log,
+        state: None,
+        u_hover: v.hover_squared_voltage(),
+        notices: 0,
+        references: 0,
+    };
+    let before = allocations();
+    while !core.done() {
+        let row = run_tick(&mut core, &mut port, 0).unwrap().unwrap();
+        port.log.push(LogItem::Row(row));
     }
     let after = allocations();
     assert_eq!(after - before, 0, "allocations in {n} ticks");
-    assert_eq!(notices, 3);
+    assert_eq!(port.notices, 3);
+    assert_eq!(port.references, 2, "tick 0 and the change at tick 2000");
     assert_eq!(core.misses, 50);
     assert_eq!(core.delta[0], 0.4);
 }

@@ -6,6 +6,7 @@
 //! holds only "with no misses", it is asserted only when the run had none, and reported
 //! otherwise.
 
+use controller::swap::SwapSchedule;
 use bench::cosim::{
     Binaries, CosimConfig, Outcome, Role, Session, first_difference, in_process, unique_domain,
 };
@@ -27,7 +28,7 @@ fn config(label: &str, algorithm: Algorithm, injector: &[&str]) -> CosimConfig {
         clock: "lockstep".into(),
         plant_args: Vec::new(),
         algorithm,
-        swaps: Vec::new(),
+        swaps: SwapSchedule::none(),
         controller_args: Vec::new(),
         injector_args: injector.iter().map(|s| s.to_string()).collect(),
         order: [Role::Plant, Role::Controller, Role::Injector],
@@ -73,7 +74,7 @@ fn lockstep_is_bit_identical_to_the_in_process_runner_for_every_controller() {
         let cfg = config(&format!("det-{a}"), a, &hover_fault("20"));
         let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
         assert_all_succeeded(&o);
-        let reference = in_process(&design(), &scenario, a, &[]).unwrap();
+        let reference = in_process(&design(), &scenario, a, &SwapSchedule::none()).unwrap();
         assert_eq!(o.rows.len(), 20_000);
         assert_eq!(
             first_difference(&o.rows, &reference),
@@ -95,7 +96,7 @@ fn every_start_order_gives_the_same_bits() {
         [Role::Injector, Role::Controller, Role::Plant],
     ];
     for a in Algorithm::ALL {
-        let reference = in_process(&design(), &scenario, a, &[]).unwrap();
+        let reference = in_process(&design(), &scenario, a, &SwapSchedule::none()).unwrap();
         for order in orders {
             let label = format!("order-{a}-{}", order.map(|r| &r.name()[..1]).concat());
             let mut cfg = config(&label, a, &hover_fault("3"));
@@ -117,7 +118,8 @@ fn every_start_order_gives_the_same_bits() {
 fn scheduled_swaps_match_the_runner_swaps() {
     let scenario = Scenario::intermittent(2, 0.5, 1.0, 3.0, 6.0).unwrap();
     let p = partner();
-    let swaps = vec![(2000, p), (4000, Algorithm::Lqri)];
+    // Given unsorted, as a user may type them (`--swap 4:lqri --swap 2:lqr`).
+    let swaps = SwapSchedule::from_ticks(&[(4000, Algorithm::Lqri), (2000, p)]).unwrap();
     let mut cfg = config(
         "sched-swap",
         Algorithm::Lqri,
@@ -146,6 +148,14 @@ fn scheduled_swaps_match_the_runner_swaps() {
         .filter(|l| l.contains("switched"))
         .count();
     assert_eq!(switches, 2, "{}", o.output("controller"));
+    let from_log: Vec<(u64, Algorithm)> = bench::cosim::log_events(&o.records())
+        .into_iter()
+        .filter_map(|e| match e {
+            bench::cosim::LogEvent::Switch { tick, to, .. } => Some((tick, to)),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(from_log, vec![(2000, p), (4000, Algorithm::Lqri)]);
 }
 
 #[test]
@@ -164,7 +174,7 @@ fn realtime_run_without_misses_matches_lockstep() {
         "the plant reports the misses its log shows ({misses}):\n{plant}"
     );
     assert!(plant.contains("2000 states published"), "{plant}");
-    let reference = in_process(&design(), &scenario, Algorithm::Lqri, &[]).unwrap();
+    let reference = in_process(&design(), &scenario, Algorithm::Lqri, &SwapSchedule::none()).unwrap();
     let diff = first_difference(&o.rows, &reference);
     if misses == 0 {
         assert_eq!(
@@ -273,7 +283,7 @@ fn live_swap_during_the_manoeuvre_stays_bounded() {
     );
     // ... and compared with the same manoeuvre without the swaps.
     let scenario = Scenario::intermittent(2, 0.5, 1.0, 3.0, 4.0).unwrap();
-    let plain = in_process(&design(), &scenario, Algorithm::Lqri, &[]).unwrap();
+    let plain = in_process(&design(), &scenario, Algorithm::Lqri, &SwapSchedule::none()).unwrap();
     let worst = o
         .rows
         .iter()
@@ -530,7 +540,7 @@ fn a_scenario_file_runs_as_the_in_process_runner_runs_it() {
         .finish(FINISH)
         .unwrap();
     assert_all_succeeded(&o);
-    let reference = in_process(&design(), &scenario, Algorithm::Lqri, &[]).unwrap();
+    let reference = in_process(&design(), &scenario, Algorithm::Lqri, &SwapSchedule::none()).unwrap();
     assert_eq!(first_difference(&o.rows, &reference), None);
     assert!(
         o.output("plant")
@@ -571,4 +581,85 @@ fn a_lockstep_plant_waits_for_a_replacement_controller() {
         "{second}"
     );
     assert!(!second.contains("never arrived"), "{second}");
+}
+
+/// A small deterministic generator for the random cases (xorshift64*).
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+    fn below(&mut self, n: u64) -> u64 {
+        self.next() % n
+    }
+    fn unit(&mut self) -> f64 {
+        (self.next() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// A random scenario file (faults and references at random ticks) and an unsorted swap list
+/// with distinct ticks.
+fn random_case(seed: u64, ticks: u64) -> (String, Vec<controller::swap::Swap>) {
+    let mut rng = Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
+    let mut toml = format!("name = \"random-{seed}\"\nduration = {}\n", ticks as f64 / 1000.0);
+    for _ in 0..1 + rng.below(4) {
+        let delta = 0.4 + 0.6 * rng.unit();
+        toml += &format!(
+            "[[fault]]\ntick = {}\nrotor = {}\ndelta = {delta}\n",
+            rng.below(ticks),
+            1 + rng.below(4)
+        );
+    }
+    for _ in 0..rng.below(3) {
+        toml += &format!(
+            "[[reference]]\ntick = {}\nx = {}\ny = {}\n",
+            rng.below(ticks),
+            rng.unit() - 0.5,
+            rng.unit() - 0.5
+        );
+    }
+    let mut swaps = Vec::new();
+    let mut used = std::collections::HashSet::new();
+    for _ in 0..rng.below(4) {
+        let tick = rng.below(ticks);
+        if used.insert(tick) {
+            swaps.push(controller::swap::Swap {
+                tick,
+                algorithm: Algorithm::ALL[rng.below(3) as usize],
+            });
+        }
+    }
+    swaps.sort_by_key(|s| std::cmp::Reverse(s.tick));
+    (toml, swaps)
+}
+
+#[test]
+fn random_cases_are_bit_identical_through_the_three_processes() {
+    let dir = std::env::temp_dir().join("quad-cosim-tests");
+    std::fs::create_dir_all(&dir).unwrap();
+    for seed in 1..=3u64 {
+        let (toml, swaps) = random_case(seed, 1500);
+        let file = dir.join(format!("random-{seed}-{}.toml", std::process::id()));
+        std::fs::write(&file, &toml).unwrap();
+        let scenario = fault_injector::file::load(&file).unwrap();
+        let initial = Algorithm::ALL[seed as usize % 3];
+        let path = file.display().to_string();
+        let mut cfg = config(&format!("random-{seed}"), initial, &["scenario", &path]);
+        cfg.swaps = SwapSchedule::new(swaps).unwrap();
+        let schedule = cfg.swaps.clone();
+        let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+        let _ = std::fs::remove_file(&file);
+        assert_all_succeeded(&o);
+        let reference = in_process(&design(), &scenario, initial, &schedule).unwrap();
+        assert_eq!(
+            first_difference(&o.rows, &reference),
+            None,
+            "seed {seed}: {toml}\nswaps {:?}",
+            schedule.swaps()
+        );
+    }
 }

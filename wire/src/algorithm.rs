@@ -39,8 +39,50 @@ impl Algorithm {
         Self::ALL.into_iter().find(|a| a.code() == code)
     }
 
+    /// The algorithm for a wire code, or an error that names the code.
+    ///
+    /// ```
+    /// use quad_wire::Algorithm;
+    /// assert_eq!(Algorithm::try_from_code(3), Ok(Algorithm::L1));
+    /// assert_eq!(
+    ///     Algorithm::try_from_code(0).unwrap_err().to_string(),
+    ///     "unknown algorithm code 0"
+    /// );
+    /// ```
+    pub fn try_from_code(code: u8) -> Result<Self, UnknownAlgorithmCode> {
+        Self::from_code(code).ok_or(UnknownAlgorithmCode(code))
+    }
+
     fn expected() -> String {
         Self::ALL.map(Algorithm::name).join(", ")
+    }
+}
+
+/// A wire code that names no [`Algorithm`] (see [`Algorithm::try_from_code`]).
+///
+/// Hand-written (no derive macro), like `quad_wire::InputError`, so that this part of the crate
+/// needs no dependency.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct UnknownAlgorithmCode(pub u8);
+
+impl fmt::Display for UnknownAlgorithmCode {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "unknown algorithm code {}", self.0)
+    }
+}
+
+impl std::error::Error for UnknownAlgorithmCode {}
+
+impl TryFrom<u8> for Algorithm {
+    type Error = UnknownAlgorithmCode;
+    fn try_from(code: u8) -> Result<Self, UnknownAlgorithmCode> {
+        Self::try_from_code(code)
+    }
+}
+
+impl From<Algorithm> for u8 {
+    fn from(a: Algorithm) -> u8 {
+        a.code()
     }
 }
 
@@ -62,5 +104,28 @@ impl FromStr for Algorithm {
                     Self::expected()
                 )
             })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn codes_round_trip_and_unknown_codes_are_named() {
+        for a in Algorithm::ALL {
+            assert_eq!(Algorithm::try_from_code(a.code()), Ok(a));
+            assert_eq!(Algorithm::try_from(u8::from(a)), Ok(a));
+        }
+        for code in [0, 4, u8::MAX] {
+            assert_eq!(
+                Algorithm::try_from_code(code),
+                Err(UnknownAlgorithmCode(code))
+            );
+        }
+        assert_eq!(
+            Algorithm::try_from(9).unwrap_err().to_string(),
+            "unknown algorithm code 9"
+        );
     }
 }

@@ -17,6 +17,7 @@ pub mod cli;
 pub mod ipc;
 pub mod record;
 pub mod state;
+pub mod stats;
 pub mod vehicle;
 
 pub use algorithm::Algorithm;
@@ -33,33 +34,76 @@ pub const TICKS_PER_SECOND: u64 = 1000;
 /// Number of rotors.
 pub const ROTORS: usize = 4;
 
+/// A rotor number or rotor-fault fraction that [`check_rotor`] or [`check_delta`] refused.
+///
+/// Hand-written (no derive macro) so that these checks need no dependency. The `Display` text
+/// is the one-line message the binaries print.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum InputError {
+    /// A rotor-fault fraction outside `(0, 1]` (eq. 20), or not a number.
+    Delta(f64),
+    /// A rotor number other than 1, 2, 3 or 4.
+    Rotor(usize),
+}
+
+impl std::fmt::Display for InputError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::Delta(delta) => {
+                write!(
+                    f,
+                    "rotor fault delta must be in (0, 1] (eq. 20), got {delta}"
+                )
+            }
+            Self::Rotor(rotor) => write!(f, "rotor must be 1, 2, 3 or 4, got {rotor}"),
+        }
+    }
+}
+
+impl std::error::Error for InputError {}
+
+/// So that `?` keeps working in functions that report errors as one-line strings.
+impl From<InputError> for String {
+    fn from(e: InputError) -> Self {
+        e.to_string()
+    }
+}
+
 /// Checks that a rotor-fault fraction is inside the paper's range `(0, 1]` (eq. 20).
 ///
 /// ```
+/// use quad_wire::InputError;
 /// assert!(quad_wire::check_delta(0.4).is_ok());
-/// assert!(quad_wire::check_delta(0.0).is_err());
+/// assert_eq!(quad_wire::check_delta(0.0), Err(InputError::Delta(0.0)));
 /// assert!(quad_wire::check_delta(f64::NAN).is_err());
+/// assert_eq!(
+///     quad_wire::check_delta(1.5).unwrap_err().to_string(),
+///     "rotor fault delta must be in (0, 1] (eq. 20), got 1.5"
+/// );
 /// ```
-pub fn check_delta(delta: f64) -> Result<f64, String> {
+pub fn check_delta(delta: f64) -> Result<f64, InputError> {
     if delta.is_finite() && delta > 0.0 && delta <= 1.0 {
         Ok(delta)
     } else {
-        Err(format!(
-            "rotor fault delta must be in (0, 1] (eq. 20), got {delta}"
-        ))
+        Err(InputError::Delta(delta))
     }
 }
 
 /// Checks a 1-based rotor number and returns its 0-based index.
 ///
 /// ```
+/// use quad_wire::InputError;
 /// assert_eq!(quad_wire::check_rotor(1), Ok(0));
-/// assert!(quad_wire::check_rotor(5).is_err());
+/// assert_eq!(quad_wire::check_rotor(5), Err(InputError::Rotor(5)));
+/// assert_eq!(
+///     quad_wire::check_rotor(0).unwrap_err().to_string(),
+///     "rotor must be 1, 2, 3 or 4, got 0"
+/// );
 /// ```
-pub fn check_rotor(rotor: usize) -> Result<usize, String> {
+pub fn check_rotor(rotor: usize) -> Result<usize, InputError> {
     if (1..=ROTORS).contains(&rotor) {
         Ok(rotor - 1)
     } else {
-        Err(format!("rotor must be 1, 2, 3 or 4, got {rotor}"))
+        Err(InputError::Rotor(rotor))
     }
 }

@@ -5,6 +5,7 @@
 //! Everything here runs once, with faer; [`L1Design`] carries fixed-size nalgebra matrices to
 //! the 1 kHz law in [`crate::l1`].
 
+use super::error::DesignError;
 use super::expm::zoh;
 use super::lyapunov;
 use super::matrix::{rows_fixed, to_fixed};
@@ -133,8 +134,9 @@ impl Default for L1Params {
 }
 
 impl L1Params {
-    /// Checks every parameter and names the first bad one.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks every parameter and names the first bad one
+    /// ([`DesignError::L1Parameter`] or [`DesignError::L1GainTooHigh`]).
+    pub fn validate(&self) -> Result<(), DesignError> {
         let positive = [
             ("k", self.k),
             ("gamma", self.gamma),
@@ -147,22 +149,30 @@ impl L1Params {
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!(
-                    "L1 parameter {name} must be a positive number, got {v}"
-                ));
+                return Err(DesignError::L1Parameter {
+                    name,
+                    value: v,
+                    requirement: "a positive number",
+                });
             }
         }
         if !(self.delta_min > 0.0 && self.delta_min < 1.0) {
-            return Err(format!(
-                "L1 parameter delta_min must be in (0, 1), got {}",
-                self.delta_min
-            ));
+            return Err(DesignError::L1Parameter {
+                name: "delta_min",
+                value: self.delta_min,
+                requirement: "in (0, 1)",
+            });
         }
-        if self.k * DT > 0.5 || self.gamma * DT > 1e3 {
-            return Err(format!(
-                "L1 gains too high for a 1 ms step: k = {} (k dt must be <= 0.5), gamma = {}",
-                self.k, self.gamma
-            ));
+        // Forward Euler over one tick: k dt <= 0.5 keeps the filter update well inside its
+        // stability limit; gamma dt <= 1e3 bounds one adaptation step.
+        for (name, value, per_tick) in [("k", self.k, 0.5), ("gamma", self.gamma, 1e3)] {
+            if value * DT > per_tick {
+                return Err(DesignError::L1GainTooHigh {
+                    name,
+                    value,
+                    max: per_tick / DT,
+                });
+            }
         }
         Ok(())
     }
@@ -216,13 +226,13 @@ impl L1Design {
         c: &Mat<f64>,
         kg: &Mat<f64>,
         params: L1Params,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, DesignError> {
         params.validate()?;
         let b_um = unmatched_input_matrix();
         // Conditions under eq. 52: B^T B_um = 0 and [B B_um] has full rank.
         let cross = (b.transpose() * &b_um).norm_max();
         if cross > 1e-12 {
-            return Err(format!("B^T B_um = {cross} is not zero"));
+            return Err(DesignError::UnmatchedNotOrthogonal(cross));
         }
         let q = Mat::from_fn(12, 12, |i, j| if i == j { params.lyapunov_q } else { 0.0 });
         let lyap = lyapunov::solve(a_m, &q)?;

@@ -1,6 +1,7 @@
 //! The fixed-gain designs of section 4: the LQR inner loop `K1` (section 4.1, eq. 50), the
 //! tracking gain `Kg` (section 4.2) and the LQR+I baseline (section 4.3, eqs. 57-62).
 
+use super::error::DesignError;
 use super::l1::{L1Design, L1Params};
 use super::linear::HoverModel;
 use super::matrix::{fro, put, rows, rows_fixed, spectral_abscissa, to_fixed};
@@ -32,21 +33,44 @@ impl Default for Weights {
     }
 }
 
-/// Why a design could not be made.
-#[derive(Debug)]
-pub struct DesignError(pub String);
+/// Smallest reciprocal condition number (smallest over largest singular value) accepted for
+/// the LQR+I integral gain `Ki`: below it, `Ki^-1` of the bumpless back-calculation would
+/// amplify rounding errors by more than 1e10.
+pub const KI_MIN_RCOND: f64 = 1e-10;
 
-impl std::fmt::Display for DesignError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "controller design failed: {}", self.0)
+/// `Ki^-1`, for the LQR+I back-calculation `e_i = -Ki^-1 (u + Kp x)` (standby tracking).
+///
+/// Fails with [`DesignError::SingularKi`] when `Ki` is singular, non-finite or its reciprocal
+/// condition number is below [`KI_MIN_RCOND`], instead of silently disabling bumpless transfer.
+///
+/// ```
+/// use controller::design::{DesignError, lqr::invert_ki};
+/// use nalgebra::Matrix4;
+/// let ki = Matrix4::from_diagonal(&nalgebra::Vector4::new(2.0, 4.0, 5.0, 10.0));
+/// assert!((invert_ki(&ki).unwrap() * ki - Matrix4::identity()).norm() < 1e-15);
+/// let singular = Matrix4::from_diagonal(&nalgebra::Vector4::new(2.0, 4.0, 0.0, 10.0));
+/// assert!(matches!(invert_ki(&singular), Err(DesignError::SingularKi { .. })));
+/// ```
+pub fn invert_ki(ki: &Matrix4<f64>) -> Result<Matrix4<f64>, DesignError> {
+    let singular = |rcond| DesignError::SingularKi {
+        rcond,
+        min_rcond: KI_MIN_RCOND,
+    };
+    if !ki.iter().all(|v| v.is_finite()) {
+        return Err(singular(f64::NAN));
     }
-}
-
-impl std::error::Error for DesignError {}
-
-impl From<String> for DesignError {
-    fn from(s: String) -> Self {
-        Self(s)
+    let sv = ki.singular_values();
+    let rcond = if sv.max() > 0.0 {
+        sv.min() / sv.max()
+    } else {
+        0.0
+    };
+    if rcond.is_nan() || rcond < KI_MIN_RCOND {
+        return Err(singular(rcond));
+    }
+    match ki.try_inverse() {
+        Some(inv) if inv.iter().all(|v| v.is_finite()) => Ok(inv),
+        _ => Err(singular(rcond)),
     }
 }
 
@@ -67,6 +91,9 @@ pub struct Design {
     pub kp: SMatrix<f64, 4, 12>,
     /// LQR+I integral gain `Ki` (eq. 62), `u = -Kp x - Ki e_i`, `e_i = int (r - y)`.
     pub ki: Matrix4<f64>,
+    /// `Ki^-1`, for bumpless standby tracking of LQR+I. A design only exists when `Ki` is
+    /// invertible and well conditioned (see [`invert_ki`]).
+    pub ki_inv: Matrix4<f64>,
     /// `A_m = A - B K1`, the closed inner loop (section 3.1).
     pub a_m: SMatrix<f64, 12, 12>,
     /// Input matrix `B = B_m Lambda` in V^2.
@@ -103,9 +130,7 @@ impl Design {
         l1: L1Params,
     ) -> Result<Self, DesignError> {
         if !(weights.q_state > 0.0 && weights.r_input > 0.0 && weights.q_integral > 0.0) {
-            return Err(DesignError(format!(
-                "LQR weights must be positive, got {weights:?}"
-            )));
+            return Err(DesignError::Weights(weights));
         }
         let model = HoverModel::new(vehicle);
         let (a, b, c) = (&model.a, &model.b, &model.c);
@@ -118,7 +143,10 @@ impl Design {
         let acl = a - b * &k1;
         let inner_loop_abscissa = spectral_abscissa(&acl)?;
         if inner_loop_abscissa >= 0.0 {
-            return Err(DesignError("A - B K1 is not Hurwitz".into()));
+            return Err(DesignError::NotHurwitz {
+                closed_loop: "A - B K1",
+                abscissa: inner_loop_abscissa,
+            });
         }
 
         // Section 4.2: Kg = -(C (A - B K1)^-1 B)^-1.
@@ -138,13 +166,20 @@ impl Design {
         let aug = riccati::solve(&a_aug, &b_aug, &q_aug, &r)?;
         let lqri_abscissa = spectral_abscissa(&(&a_aug - &b_aug * &aug.k))?;
         if lqri_abscissa >= 0.0 {
-            return Err(DesignError("the LQR+I closed loop is not Hurwitz".into()));
+            return Err(DesignError::NotHurwitz {
+                closed_loop: "the LQR+I closed loop",
+                abscissa: lqri_abscissa,
+            });
         }
         let kp = Mat::from_fn(4, 12, |i, j| aug.k[(i, j)]);
         let ki = Mat::from_fn(4, 4, |i, j| aug.k[(i, 12 + j)]);
-        if !(fro(&kg).is_finite() && fro(&kp).is_finite()) {
-            return Err(DesignError("non-finite gains".into()));
+        for (name, gain) in [("Kg", &kg), ("Kp", &kp), ("Ki", &ki)] {
+            if !fro(gain).is_finite() {
+                return Err(DesignError::NonFiniteGain(name));
+            }
         }
+        let ki = to_fixed(&ki);
+        let ki_inv = invert_ki(&ki)?;
 
         let l1 = L1Design::new(&acl, b, c, &kg, l1)?;
 
@@ -155,7 +190,8 @@ impl Design {
             k1: to_fixed(&k1),
             kg: to_fixed(&kg),
             kp: to_fixed(&kp),
-            ki: to_fixed(&ki),
+            ki,
+            ki_inv,
             a_m: to_fixed(&acl),
             b: to_fixed(b),
             u_hover: model.u_hover,
@@ -199,5 +235,63 @@ impl Design {
             "lqri_riccati_relative_residual": self.lqri_riccati_residual,
             "L1": self.l1.to_json(),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector4;
+
+    #[test]
+    fn a_singular_ki_is_refused_by_name() {
+        // Rank 3: the last row is the sum of the first two.
+        let mut ki = Matrix4::new(
+            3.0, 1.0, 0.0, 2.0, //
+            -1.0, 4.0, 1.0, 0.0, //
+            0.0, 2.0, 5.0, 1.0, //
+            0.0, 0.0, 0.0, 0.0,
+        );
+        let (r0, r1) = (ki.row(0).into_owned(), ki.row(1).into_owned());
+        ki.set_row(3, &(r0 + r1));
+        let e = invert_ki(&ki).unwrap_err();
+        assert!(
+            matches!(e, DesignError::SingularKi { rcond, .. } if rcond < KI_MIN_RCOND),
+            "{e:?}"
+        );
+        let msg = e.to_string();
+        assert!(msg.contains("Ki") && msg.contains("singular"), "{msg}");
+        // All zeros, non-finite, and merely badly conditioned are refused the same way.
+        for bad in [
+            Matrix4::zeros(),
+            Matrix4::from_element(f64::NAN),
+            Matrix4::from_diagonal(&Vector4::new(1.0, 1.0, 1.0, 1e-12)),
+        ] {
+            let e = invert_ki(&bad).unwrap_err();
+            assert!(matches!(e, DesignError::SingularKi { .. }), "{bad}: {e:?}");
+            assert!(e.to_string().contains("Ki"), "{e}");
+        }
+    }
+
+    #[test]
+    fn the_designed_ki_is_well_conditioned_and_inverted() {
+        let d = Design::new(&Vehicle::DRAGANFLY_X_PRO).unwrap();
+        assert!((d.ki_inv * d.ki - Matrix4::identity()).amax() < 1e-9);
+        let sv = d.ki.singular_values();
+        assert!(sv.min() / sv.max() >= KI_MIN_RCOND, "{sv}");
+    }
+
+    #[test]
+    fn bad_weights_are_refused_by_name() {
+        let w = Weights {
+            r_input: 0.0,
+            ..Weights::default()
+        };
+        let e = Design::with_weights(&Vehicle::DRAGANFLY_X_PRO, w).unwrap_err();
+        assert_eq!(e, DesignError::Weights(w));
+        assert!(
+            e.to_string().contains("LQR weights must be positive"),
+            "{e}"
+        );
     }
 }

@@ -5,6 +5,7 @@
 //! sizes here (n = 12 and 16, so 144 and 256 unknowns) this is a millisecond of design-time work
 //! and as accurate as Bartels-Stewart.
 
+use super::error::DesignError;
 use super::matrix::{fro, symmetrise};
 use faer::Mat;
 use faer::prelude::*;
@@ -34,16 +35,13 @@ pub fn residual(a: &Mat<f64>, p: &Mat<f64>, q: &Mat<f64>) -> Mat<f64> {
 /// let sol = controller::design::lyapunov::solve(&a, &q).unwrap();
 /// assert!(sol.relative_residual < 1e-12);
 /// ```
-pub fn solve(a: &Mat<f64>, q: &Mat<f64>) -> Result<Lyapunov, String> {
+pub fn solve(a: &Mat<f64>, q: &Mat<f64>) -> Result<Lyapunov, DesignError> {
     let n = a.nrows();
     if a.ncols() != n || q.nrows() != n || q.ncols() != n {
-        return Err(format!(
-            "Lyapunov: A is {}x{}, Q is {}x{}; both must be n x n",
-            a.nrows(),
-            a.ncols(),
-            q.nrows(),
-            q.ncols()
-        ));
+        return Err(DesignError::LyapunovShape {
+            a: (a.nrows(), a.ncols()),
+            q: (q.nrows(), q.ncols()),
+        });
     }
     // Column-major vec: vec(A^T P) = (I (x) A^T) vec(P), vec(P A) = (A^T (x) I) vec(P).
     let nn = n * n;
@@ -67,7 +65,7 @@ pub fn solve(a: &Mat<f64>, q: &Mat<f64>) -> Result<Lyapunov, String> {
     v = &v + lu.solve(&r);
     let p = symmetrise(&Mat::from_fn(n, n, |i, j| v[(j * n + i, 0)]));
     if !p.norm_l2().is_finite() {
-        return Err("Lyapunov: the equation is singular (eigenvalues of A sum to zero)".into());
+        return Err(DesignError::LyapunovSingular);
     }
     let relative_residual =
         fro(&residual(a, &p, q)) / (2.0 * fro(a) * fro(&p) + fro(q)).max(f64::MIN_POSITIVE);

@@ -1,6 +1,7 @@
 //! Small helpers between faer's dynamic matrices (design time) and nalgebra's fixed-size ones
 //! (hot path), plus the norms the solvers report.
 
+use super::error::DesignError;
 use faer::Mat;
 use nalgebra::SMatrix;
 
@@ -50,9 +51,9 @@ pub fn put(dst: &mut Mat<f64>, r: usize, c: usize, block: &Mat<f64>) {
 }
 
 /// Largest real part of the eigenvalues: negative means Hurwitz.
-pub fn spectral_abscissa(m: &Mat<f64>) -> Result<f64, String> {
+pub fn spectral_abscissa(m: &Mat<f64>) -> Result<f64, DesignError> {
     let ev = m
         .eigenvalues()
-        .map_err(|e| format!("eigenvalue solver failed: {e:?}"))?;
+        .map_err(|e| DesignError::Eigenvalues(format!("{e:?}")))?;
     Ok(ev.iter().map(|z| z.re).fold(f64::NEG_INFINITY, f64::max))
 }

@@ -2,6 +2,7 @@
 //! (eqs. 45-49), the continuous Riccati and Lyapunov solvers, and the gains of every controller.
 //! Nothing here runs in the 1 kHz loop; [`Design`] hands fixed-size nalgebra matrices to it.
 
+pub mod error;
 pub mod expm;
 pub mod l1;
 pub mod linear;
@@ -10,5 +11,6 @@ pub mod lyapunov;
 pub mod matrix;
 pub mod riccati;
 
+pub use error::DesignError;
 pub use l1::{Discretisation, Eta2m, L1Design, L1Params};
-pub use lqr::{Design, DesignError, Weights};
+pub use lqr::{Design, Weights};

@@ -13,9 +13,8 @@
 
 pub mod projection;
 
-use crate::bank::{Algorithm, ControlLaw};
 use crate::design::{Design, L1Design};
-use crate::lqr::to_rotors;
+use crate::law::{Algorithm, ControlLaw, to_rotors};
 use nalgebra::{SMatrix, SVector, Vector4};
 use projection::Projection;
 use quad_wire::{DT, Input, Reference, State};

@@ -198,6 +198,116 @@ pub struct SelectResponseV1 {
     pub _pad: [u8; 5],
 }
 
+/// A code in a message field that this binary does not know (`field` names it, e.g.
+/// `StateV1::clock`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("unknown {field} code {code}")]
+pub struct UnknownCode {
+    pub field: &'static str,
+    pub code: u64,
+}
+
+/// `StateV1::clock` as an enum: [`CLOCK_LOCKSTEP`] or [`CLOCK_REALTIME`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum ClockMode {
+    /// The plant waits for every command (deterministic).
+    Lockstep = CLOCK_LOCKSTEP,
+    /// The plant ticks on absolute 1 ms deadlines of the monotonic clock.
+    Realtime = CLOCK_REALTIME,
+}
+
+impl TryFrom<u8> for ClockMode {
+    type Error = UnknownCode;
+    fn try_from(code: u8) -> Result<Self, UnknownCode> {
+        match code {
+            CLOCK_LOCKSTEP => Ok(Self::Lockstep),
+            CLOCK_REALTIME => Ok(Self::Realtime),
+            _ => Err(UnknownCode {
+                field: "StateV1::clock",
+                code: code.into(),
+            }),
+        }
+    }
+}
+
+impl From<ClockMode> for u8 {
+    fn from(m: ClockMode) -> u8 {
+        m as u8
+    }
+}
+
+/// `EventV1::kind` as an enum: [`EVENT_FAULT`], [`EVENT_REFERENCE`] or
+/// [`EVENT_END_OF_SCHEDULE`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u32)]
+pub enum EventKind {
+    /// A rotor fault.
+    Fault = EVENT_FAULT,
+    /// A reference change.
+    Reference = EVENT_REFERENCE,
+    /// The end of the up-front schedule.
+    EndOfSchedule = EVENT_END_OF_SCHEDULE,
+}
+
+impl TryFrom<u32> for EventKind {
+    type Error = UnknownCode;
+    fn try_from(code: u32) -> Result<Self, UnknownCode> {
+        match code {
+            EVENT_FAULT => Ok(Self::Fault),
+            EVENT_REFERENCE => Ok(Self::Reference),
+            EVENT_END_OF_SCHEDULE => Ok(Self::EndOfSchedule),
+            _ => Err(UnknownCode {
+                field: "EventV1::kind",
+                code: code.into(),
+            }),
+        }
+    }
+}
+
+impl From<EventKind> for u32 {
+    fn from(k: EventKind) -> u32 {
+        k as u32
+    }
+}
+
+/// `SelectResponseV1::status` as an enum: [`SELECT_OK`], [`SELECT_UNKNOWN`], [`SELECT_LATE`]
+/// or [`SELECT_RUN_ENDED`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum SelectStatus {
+    /// Switched (or was already active).
+    Ok = SELECT_OK,
+    /// The controller does not host that algorithm.
+    Unknown = SELECT_UNKNOWN,
+    /// The requested tick had passed; switched at the next one.
+    Late = SELECT_LATE,
+    /// The run ended before the switch.
+    RunEnded = SELECT_RUN_ENDED,
+}
+
+impl TryFrom<u8> for SelectStatus {
+    type Error = UnknownCode;
+    fn try_from(code: u8) -> Result<Self, UnknownCode> {
+        match code {
+            SELECT_OK => Ok(Self::Ok),
+            SELECT_UNKNOWN => Ok(Self::Unknown),
+            SELECT_LATE => Ok(Self::Late),
+            SELECT_RUN_ENDED => Ok(Self::RunEnded),
+            _ => Err(UnknownCode {
+                field: "SelectResponseV1::status",
+                code: code.into(),
+            }),
+        }
+    }
+}
+
+impl From<SelectStatus> for u8 {
+    fn from(s: SelectStatus) -> u8 {
+        s as u8
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -214,7 +324,85 @@ mod tests {
     }
 
     #[test]
+    fn codes_round_trip_through_their_enums() {
+        for m in [ClockMode::Lockstep, ClockMode::Realtime] {
+            assert_eq!(ClockMode::try_from(u8::from(m)), Ok(m));
+        }
+        assert_eq!(u8::from(ClockMode::Lockstep), CLOCK_LOCKSTEP);
+        assert_eq!(u8::from(ClockMode::Realtime), CLOCK_REALTIME);
+        for k in [
+            EventKind::Fault,
+            EventKind::Reference,
+            EventKind::EndOfSchedule,
+        ] {
+            assert_eq!(EventKind::try_from(u32::from(k)), Ok(k));
+        }
+        assert_eq!(
+            [
+                EventKind::Fault,
+                EventKind::Reference,
+                EventKind::EndOfSchedule
+            ]
+            .map(u32::from),
+            [EVENT_FAULT, EVENT_REFERENCE, EVENT_END_OF_SCHEDULE]
+        );
+        let statuses = [
+            SelectStatus::Ok,
+            SelectStatus::Unknown,
+            SelectStatus::Late,
+            SelectStatus::RunEnded,
+        ];
+        for s in statuses {
+            assert_eq!(SelectStatus::try_from(u8::from(s)), Ok(s));
+        }
+        assert_eq!(
+            statuses.map(u8::from),
+            [SELECT_OK, SELECT_UNKNOWN, SELECT_LATE, SELECT_RUN_ENDED]
+        );
+    }
+
+    #[test]
+    fn unknown_codes_name_their_field() {
+        // Every code but the known ones is refused.
+        let known_clocks = (0..=u8::MAX)
+            .filter(|&c| ClockMode::try_from(c).is_ok())
+            .count();
+        assert_eq!(known_clocks, 2);
+        let known_statuses = (0..=u8::MAX)
+            .filter(|&c| SelectStatus::try_from(c).is_ok())
+            .count();
+        assert_eq!(known_statuses, 4);
+        let e = ClockMode::try_from(7).unwrap_err();
+        assert_eq!(
+            e,
+            UnknownCode {
+                field: "StateV1::clock",
+                code: 7
+            }
+        );
+        assert_eq!(e.to_string(), "unknown StateV1::clock code 7");
+        assert_eq!(ClockMode::try_from(0).unwrap_err().code, 0);
+        assert_eq!(
+            EventKind::try_from(0).unwrap_err().to_string(),
+            "unknown EventV1::kind code 0"
+        );
+        assert_eq!(
+            EventKind::try_from(u32::MAX).unwrap_err().code,
+            u64::from(u32::MAX)
+        );
+        assert_eq!(
+            SelectStatus::try_from(4).unwrap_err().to_string(),
+            "unknown SelectResponseV1::status code 4"
+        );
+        let as_ipc: crate::ipc::IpcError = e.into();
+        assert_eq!(as_ipc.to_string(), "unknown StateV1::clock code 7");
+    }
+
+    #[test]
     fn type_names_carry_a_version() {
+        // SAFETY: the contract of `type_name` is that every type sharing a name has the same
+        // layout, which the versioned names of this module keep; the names are only compared
+        // here, never used to reinterpret memory.
         let names = unsafe {
             [
                 <StateV1 as ZeroCopySend>::type_name(),

@@ -1,0 +1,176 @@
+//! [`IpcError`]: what can go wrong in the shared plumbing, one variant per cause, each with the
+//! one-line message the binaries print.
+
+use super::messages::UnknownCode;
+use iceoryx2::node::NodeCreationFailure;
+use iceoryx2::port::listener::ListenerCreateError;
+use iceoryx2::port::notifier::NotifierCreateError;
+use iceoryx2::prelude::SemanticStringError;
+use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError;
+use iceoryx2::service::service_name::ServiceNameError;
+use std::io;
+
+/// An error of the iceoryx2 plumbing (domains, nodes, services, ports, signals, process
+/// settings).
+#[derive(Debug, thiserror::Error)]
+pub enum IpcError {
+    /// A domain name that [`super::check_domain`] refused.
+    #[error("domain must be 1-64 characters of A-Z a-z 0-9 _ -, got '{domain}'")]
+    InvalidDomain { domain: String },
+
+    /// A service name iceoryx2 refused.
+    #[error("invalid service name '{name}': {source:?}")]
+    InvalidServiceName {
+        name: String,
+        source: ServiceNameError,
+    },
+
+    /// A node name iceoryx2 refused.
+    #[error("invalid node name '{name}': {source:?}")]
+    InvalidNodeName {
+        name: String,
+        source: SemanticStringError,
+    },
+
+    /// iceoryx2 could not create the node.
+    #[error("cannot create the iceoryx2 node '{name}': {source}")]
+    CreateNode {
+        name: String,
+        source: NodeCreationFailure,
+    },
+
+    /// The service exists with another payload type name (another message version): the
+    /// binaries were built from different sources.
+    #[error(
+        "service '{service}' carries a different message type or version than this binary's {type_name}: rebuild all three binaries from the same source"
+    )]
+    IncompatibleType {
+        service: String,
+        type_name: &'static str,
+    },
+
+    /// The request-response service exists with other request or response types.
+    #[error(
+        "service '{service}' carries a different message version than this binary's {request}/{response}: rebuild all binaries from the same source"
+    )]
+    IncompatibleRequestResponse {
+        service: String,
+        request: &'static str,
+        response: &'static str,
+    },
+
+    /// The publish-subscribe service exists with settings (publishers, subscribers, history,
+    /// buffer, pattern) this binary cannot use.
+    #[error(
+        "service '{service}' was created with other settings ({mismatch:?}): rebuild all three binaries from the same source"
+    )]
+    IncompatibleSettings {
+        service: String,
+        mismatch: PublishSubscribeOpenError,
+    },
+
+    /// Opening the service kept failing (it raced with peers creating or removing it, or
+    /// iceoryx2 failed); `reason` is iceoryx2's last error.
+    #[error("cannot open service '{service}': {reason}")]
+    Open { service: String, reason: String },
+
+    /// iceoryx2 could not create an event listener.
+    #[error("cannot create a listener: {0}")]
+    CreateListener(ListenerCreateError),
+
+    /// iceoryx2 could not create an event notifier.
+    #[error("cannot create a notifier: {0}")]
+    CreateNotifier(NotifierCreateError),
+
+    /// The SIGINT/SIGTERM handlers could not be installed.
+    #[error("cannot install the SIGINT/SIGTERM handlers: {0}")]
+    Signals(io::Error),
+
+    /// A SCHED_FIFO priority outside 1-99.
+    #[error("SCHED_FIFO priority must be 1-99, got {priority}")]
+    FifoPriorityRange { priority: i32 },
+
+    /// The kernel refused SCHED_FIFO.
+    #[error(
+        "SCHED_FIFO priority {priority} not permitted ({source}); running at normal priority (needs CAP_SYS_NICE or an rtprio limit)"
+    )]
+    FifoPriority { priority: i32, source: io::Error },
+
+    /// A CPU number the affinity mask cannot hold.
+    #[error("CPU {cpu} out of range")]
+    CpuOutOfRange { cpu: usize },
+
+    /// The kernel refused the CPU affinity.
+    #[error("cannot pin to CPU {cpu} ({source}); running unpinned")]
+    Affinity { cpu: usize, source: io::Error },
+
+    /// The kernel refused `mlockall`.
+    #[error(
+        "mlockall not permitted ({source}); memory not locked (needs CAP_IPC_LOCK or a memlock limit)"
+    )]
+    LockMemory { source: io::Error },
+
+    /// A message field carried a code this binary does not know.
+    #[error(transparent)]
+    UnknownCode(#[from] UnknownCode),
+}
+
+/// Transitional, to be removed once the process crates return typed errors: lets `?` carry an
+/// [`IpcError`] into the `Result<_, String>` those crates still return, as its message.
+impl From<IpcError> for String {
+    fn from(e: IpcError) -> Self {
+        e.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_keep_their_texts() {
+        let e = IpcError::IncompatibleType {
+            service: "quad/d/state".into(),
+            type_name: "quad::StateV1",
+        };
+        assert_eq!(
+            String::from(e),
+            "service 'quad/d/state' carries a different message type or version than this binary's quad::StateV1: rebuild all three binaries from the same source"
+        );
+        let e = IpcError::Open {
+            service: "quad/d/x".into(),
+            reason: "busy".into(),
+        };
+        assert_eq!(e.to_string(), "cannot open service 'quad/d/x': busy");
+        let e = IpcError::FifoPriority {
+            priority: 80,
+            source: io::Error::from_raw_os_error(libc::EPERM),
+        };
+        let text = e.to_string();
+        assert!(
+            text.starts_with("SCHED_FIFO priority 80 not permitted (")
+                && text.ends_with(
+                    "); running at normal priority (needs CAP_SYS_NICE or an rtprio limit)"
+                ),
+            "{text}"
+        );
+        assert!(std::error::Error::source(&e).is_some());
+    }
+
+    #[test]
+    fn errors_travel_between_threads_and_into_anyhow() {
+        // `anyhow::Error::msg` and `Box<dyn Error + Send + Sync>` need exactly these bounds.
+        fn bounds<T: std::error::Error + Send + Sync + 'static>() {}
+        bounds::<IpcError>();
+        bounds::<UnknownCode>();
+    }
+
+    #[test]
+    fn question_mark_still_reaches_string_errors() {
+        fn legacy() -> Result<(), String> {
+            Err(IpcError::CpuOutOfRange { cpu: 4096 })?;
+            Ok(())
+        }
+        assert_eq!(legacy(), Err("CPU 4096 out of range".to_string()));
+    }
+}

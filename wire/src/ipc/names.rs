@@ -1,0 +1,107 @@
+//! The domain and its service names: every service of a domain `D` is named
+//! `quad/D/<service>`.
+
+use super::error::IpcError;
+
+/// The domain used when `--domain` is not given.
+pub const DEFAULT_DOMAIN: &str = "quad";
+
+/// Checks a domain name: 1-64 characters of `A-Z a-z 0-9 _ -`.
+///
+/// ```
+/// assert!(quad_wire::ipc::check_domain("quad").is_ok());
+/// assert!(quad_wire::ipc::check_domain("a/b").is_err());
+/// ```
+pub fn check_domain(domain: &str) -> Result<String, IpcError> {
+    if !domain.is_empty()
+        && domain.len() <= 64
+        && domain
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+    {
+        Ok(domain.to_string())
+    } else {
+        Err(IpcError::InvalidDomain {
+            domain: domain.to_string(),
+        })
+    }
+}
+
+/// The service names of one domain.
+#[derive(Clone, Debug)]
+pub struct ServiceNames {
+    pub domain: String,
+}
+
+impl ServiceNames {
+    pub fn new(domain: &str) -> Self {
+        Self {
+            domain: domain.to_string(),
+        }
+    }
+    fn name(&self, s: &str) -> String {
+        format!("quad/{}/{s}", self.domain)
+    }
+    /// Plant -> controller: [`StateV1`](super::StateV1), every tick.
+    pub fn state(&self) -> String {
+        self.name("state")
+    }
+    /// Plant -> controller: [`ReferenceV1`](super::ReferenceV1), when it changes.
+    pub fn reference(&self) -> String {
+        self.name("reference")
+    }
+    /// Controller -> plant: [`CommandV1`](super::CommandV1), every tick.
+    pub fn command(&self) -> String {
+        self.name("command")
+    }
+    /// Fault injector -> plant: [`EventV1`](super::EventV1) (faults, reference changes,
+    /// schedules).
+    pub fn events(&self) -> String {
+        self.name("events")
+    }
+    /// `controller select` -> controller: request-response.
+    pub fn select(&self) -> String {
+        self.name("controller/select")
+    }
+    /// Event: a new state was published.
+    pub fn state_ready(&self) -> String {
+        self.name("state/ready")
+    }
+    /// Event: a new command was published.
+    pub fn command_ready(&self) -> String {
+        self.name("command/ready")
+    }
+    /// Every name, for documentation and tests.
+    pub fn all(&self) -> [String; 7] {
+        [
+            self.state(),
+            self.reference(),
+            self.command(),
+            self.events(),
+            self.select(),
+            self.state_ready(),
+            self.command_ready(),
+        ]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn domains_are_checked_and_named_into_every_service() {
+        assert!(check_domain("").is_err());
+        assert!(check_domain("has space").is_err());
+        assert!(check_domain(&"a".repeat(65)).is_err());
+        assert_eq!(check_domain("lab-2_B").unwrap(), "lab-2_B");
+        let e = check_domain("a/b").unwrap_err();
+        assert!(matches!(&e, IpcError::InvalidDomain { domain } if domain == "a/b"));
+        assert_eq!(
+            e.to_string(),
+            "domain must be 1-64 characters of A-Z a-z 0-9 _ -, got 'a/b'"
+        );
+        let n = ServiceNames::new("lab-2");
+        assert!(n.all().iter().all(|s| s.starts_with("quad/lab-2/")));
+    }
+}

@@ -1,0 +1,362 @@
+//! Joining a domain (node creation with the explicit built-in iceoryx2 configuration) and
+//! opening each service with the same QoS on every side, through one open-with-retry loop.
+
+use super::error::IpcError;
+use super::messages::{
+    CommandV1, EventV1, ReferenceV1, SelectRequestV1, SelectResponseV1, StateV1,
+};
+use super::names::{ServiceNames, check_domain};
+use super::signals::try_install_signal_handlers;
+use super::{EventService, Ipc, PubSub, SelectService};
+use iceoryx2::config::Config;
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::prelude::*;
+use iceoryx2::service::builder::publish_subscribe::{
+    PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
+};
+use iceoryx2::service::builder::request_response::{
+    RequestResponseOpenError, RequestResponseOpenOrCreateError,
+};
+use std::fmt::Debug;
+use std::time::Duration;
+
+/// Schedules longer than this are refused (the fault service keeps them all as history).
+pub const MAX_SCHEDULE_EVENTS: usize = 1000;
+
+/// iceoryx2's configuration: the built-in defaults, passed explicitly to every node so that
+/// iceoryx2 neither searches for a config file nor warns that it found none.
+pub fn config() -> Config {
+    Config::default()
+}
+
+/// One process's connection to a domain: its iceoryx2 node and the service names.
+pub struct Domain {
+    pub node: Node<Ipc>,
+    pub names: ServiceNames,
+}
+
+fn service_name(s: &str) -> Result<ServiceName, IpcError> {
+    ServiceName::new(s).map_err(|source| IpcError::InvalidServiceName {
+        name: s.to_string(),
+        source,
+    })
+}
+
+/// How many times to try an open that races with a peer creating or removing the service.
+const OPEN_ATTEMPTS: usize = 50;
+/// The pause between two tries.
+const OPEN_RETRY_DELAY: Duration = Duration::from_millis(20);
+
+/// Why one try to open a service failed.
+enum OpenFailure {
+    /// The service exists in a form this binary cannot use: trying again cannot help.
+    Fatal(IpcError),
+    /// A race with a peer that creates or removes the service (or a passing iceoryx2 error):
+    /// try again; iceoryx2's message is kept for the final error.
+    Transient(String),
+}
+
+/// Calls `attempt` until it opens the service, fails fatally, or [`OPEN_ATTEMPTS`] tries have
+/// failed transiently; the one retry loop of every opener.
+fn open_with_retry<S>(
+    service: &str,
+    mut attempt: impl FnMut() -> Result<S, OpenFailure>,
+) -> Result<S, IpcError> {
+    let mut last = String::new();
+    for _ in 0..OPEN_ATTEMPTS {
+        match attempt() {
+            Ok(s) => return Ok(s),
+            Err(OpenFailure::Fatal(e)) => return Err(e),
+            Err(OpenFailure::Transient(reason)) => {
+                last = reason;
+                std::thread::sleep(OPEN_RETRY_DELAY);
+            }
+        }
+    }
+    Err(IpcError::Open {
+        service: service.to_string(),
+        reason: last,
+    })
+}
+
+/// The payload type name iceoryx2 compares at open (`quad::StateV1`).
+fn type_name<T: ZeroCopySend>() -> &'static str {
+    // SAFETY: the contract of `type_name` is that every type sharing the name has the same
+    // layout. This crate's messages keep it (`#[repr(C)]`, and the version in the name is bumped
+    // with every layout change, see `messages`); and here the name is only put into an error
+    // message, never used to reinterpret memory.
+    unsafe { <T as ZeroCopySend>::type_name() }
+}
+
+impl Domain {
+    /// Creates the node `quad/<domain>/<role>`. Installs the SIGINT/SIGTERM handler first (see
+    /// [`super::shutdown_requested`]); iceoryx2's own handler is disabled.
+    pub fn join(domain: &str, role: &str) -> Result<Self, IpcError> {
+        let domain = check_domain(domain)?;
+        try_install_signal_handlers()?;
+        let node_name = format!("quad/{domain}/{role}");
+        let name = NodeName::new(&node_name).map_err(|source| IpcError::InvalidNodeName {
+            name: node_name.clone(),
+            source,
+        })?;
+        let node = NodeBuilder::new()
+            .name(&name)
+            .config(&config())
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<Ipc>()
+            .map_err(|source| IpcError::CreateNode {
+                name: node_name.clone(),
+                source,
+            })?;
+        Ok(Self {
+            node,
+            names: ServiceNames::new(&domain),
+        })
+    }
+
+    fn pubsub<T: Debug + ZeroCopySend + 'static>(
+        &self,
+        name: &str,
+        history: usize,
+        buffer: usize,
+        max_publishers: usize,
+    ) -> Result<PubSub<T>, IpcError> {
+        let sn = service_name(name)?;
+        open_with_retry(name, || {
+            self.node
+                .service_builder(&sn)
+                .publish_subscribe::<T>()
+                .history_size(history)
+                .subscriber_max_buffer_size(buffer)
+                .max_publishers(max_publishers)
+                .max_subscribers(8)
+                .max_nodes(16)
+                .open_or_create()
+                .map_err(|e| pubsub_failure::<T>(name, e))
+        })
+    }
+
+    /// [`ServiceNames::state`]: history 1, so a late controller gets the state it must answer.
+    pub fn state_service(&self) -> Result<PubSub<StateV1>, IpcError> {
+        self.pubsub(&self.names.state(), 1, 64, 2)
+    }
+    /// [`ServiceNames::reference`]: history 1, the reference in force.
+    pub fn reference_service(&self) -> Result<PubSub<ReferenceV1>, IpcError> {
+        self.pubsub(&self.names.reference(), 1, 16, 2)
+    }
+    /// [`ServiceNames::command`].
+    pub fn command_service(&self) -> Result<PubSub<CommandV1>, IpcError> {
+        self.pubsub(&self.names.command(), 0, 64, 4)
+    }
+    /// [`ServiceNames::events`]: history of a whole schedule, for a plant that starts later.
+    pub fn events_service(&self) -> Result<PubSub<EventV1>, IpcError> {
+        self.pubsub(
+            &self.names.events(),
+            MAX_SCHEDULE_EVENTS + 1,
+            MAX_SCHEDULE_EVENTS + 64,
+            8,
+        )
+    }
+
+    /// [`ServiceNames::select`].
+    pub fn select_service(&self) -> Result<SelectService, IpcError> {
+        let name = self.names.select();
+        let sn = service_name(&name)?;
+        open_with_retry(&name, || {
+            self.node
+                .service_builder(&sn)
+                .request_response::<SelectRequestV1, SelectResponseV1>()
+                .max_clients(8)
+                .max_servers(2)
+                .open_or_create()
+                .map_err(|e| match e {
+                    RequestResponseOpenOrCreateError::RequestResponseOpenError(
+                        RequestResponseOpenError::IncompatibleRequestOrResponseType,
+                    ) => OpenFailure::Fatal(IpcError::IncompatibleRequestResponse {
+                        service: name.clone(),
+                        request: type_name::<SelectRequestV1>(),
+                        response: type_name::<SelectResponseV1>(),
+                    }),
+                    e => OpenFailure::Transient(e.to_string()),
+                })
+        })
+    }
+
+    fn event(&self, name: &str) -> Result<EventService, IpcError> {
+        let sn = service_name(name)?;
+        open_with_retry(name, || {
+            self.node
+                .service_builder(&sn)
+                .event()
+                .max_notifiers(8)
+                .max_listeners(8)
+                .open_or_create()
+                .map_err(|e| OpenFailure::Transient(e.to_string()))
+        })
+    }
+
+    /// [`ServiceNames::state_ready`].
+    pub fn state_ready_service(&self) -> Result<EventService, IpcError> {
+        self.event(&self.names.state_ready())
+    }
+    /// [`ServiceNames::command_ready`].
+    pub fn command_ready_service(&self) -> Result<EventService, IpcError> {
+        self.event(&self.names.command_ready())
+    }
+}
+
+/// A publish-subscribe open error: another payload type or other settings are fatal, the rest
+/// (races with a peer) transient.
+fn pubsub_failure<T: ZeroCopySend>(
+    service: &str,
+    e: PublishSubscribeOpenOrCreateError,
+) -> OpenFailure {
+    use PublishSubscribeOpenError as E;
+    match e {
+        PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(E::IncompatibleTypes) => {
+            OpenFailure::Fatal(IpcError::IncompatibleType {
+                service: service.to_string(),
+                type_name: type_name::<T>(),
+            })
+        }
+        PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
+            mismatch @ (E::DoesNotSupportRequestedAmountOfPublishers
+            | E::DoesNotSupportRequestedAmountOfSubscribers
+            | E::DoesNotSupportRequestedMinHistorySize
+            | E::DoesNotSupportRequestedMinBufferSize
+            | E::IncompatibleMessagingPattern),
+        ) => OpenFailure::Fatal(IpcError::IncompatibleSettings {
+            service: service.to_string(),
+            mismatch,
+        }),
+        e => OpenFailure::Transient(e.to_string()),
+    }
+}
+
+/// A wake-up pair: the notifier the peer uses and the listener this process blocks on.
+pub fn listener(s: &EventService) -> Result<Listener<Ipc>, IpcError> {
+    s.listener_builder()
+        .create()
+        .map_err(IpcError::CreateListener)
+}
+
+/// See [`listener`].
+pub fn notifier(s: &EventService) -> Result<Notifier<Ipc>, IpcError> {
+    s.notifier_builder()
+        .create()
+        .map_err(IpcError::CreateNotifier)
+}
+
+/// Blocks on `l` for at most `timeout` and drains its notifications; errors count as a wake-up.
+pub fn wait_for(l: &Listener<Ipc>, timeout: Duration) {
+    if l.timed_wait(|_| {}, timeout).is_err() {
+        std::thread::yield_now();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ipc::{list_services, list_services_detailed};
+
+    /// Same field layout as an older plant might have, under an older version name.
+    #[derive(Clone, Copy, Debug, ZeroCopySend)]
+    #[repr(C)]
+    #[type_name("quad::StateV0")]
+    struct OldState {
+        tick: u64,
+        x: [f64; 12],
+    }
+
+    #[test]
+    fn a_mismatched_message_version_fails_at_open_with_a_clear_error() {
+        let domain = format!("wire-test-{}", std::process::id());
+        let d = Domain::join(&domain, "test").unwrap();
+        let _state = d.state_service().unwrap();
+        let err = match d.pubsub::<OldState>(&d.names.state(), 1, 64, 2) {
+            Ok(_) => panic!("opened a StateV1 service as StateV0"),
+            Err(e) => e,
+        };
+        assert!(
+            matches!(&err, IpcError::IncompatibleType { type_name, .. } if *type_name == "quad::StateV0"),
+            "{err:?}"
+        );
+        let err = err.to_string();
+        assert!(
+            err.contains("quad::StateV0") && err.contains("rebuild"),
+            "{err}"
+        );
+        // Other settings on the same service are refused just as clearly.
+        let err = match d.pubsub::<StateV1>(&d.names.state(), 1, 64, 100) {
+            Ok(_) => panic!("opened a 2-publisher service asking for 100"),
+            Err(e) => e,
+        };
+        assert!(
+            matches!(
+                err,
+                IpcError::IncompatibleSettings {
+                    mismatch: PublishSubscribeOpenError::DoesNotSupportRequestedAmountOfPublishers,
+                    ..
+                }
+            ),
+            "{err:?}"
+        );
+        assert!(err.to_string().contains("rebuild"), "{err}");
+        assert_eq!(list_services(&domain), vec![d.names.state()]);
+        assert_eq!(
+            list_services_detailed(Some(&domain)),
+            vec![(
+                d.names.state(),
+                "PublishSubscribe quad::StateV1 history 1".to_string()
+            )]
+        );
+    }
+
+    #[test]
+    fn open_with_retry_retries_races_and_stops_at_fatal_errors() {
+        let mut calls = 0;
+        let r = open_with_retry("quad/t/s", || {
+            calls += 1;
+            if calls < 3 {
+                Err(OpenFailure::Transient(format!("race {calls}")))
+            } else {
+                Ok(calls)
+            }
+        });
+        assert_eq!(r.unwrap(), 3);
+
+        let mut calls = 0;
+        let r: Result<(), _> = open_with_retry("quad/t/s", || {
+            calls += 1;
+            Err(OpenFailure::Fatal(IpcError::InvalidDomain {
+                domain: "x".into(),
+            }))
+        });
+        assert!(matches!(r, Err(IpcError::InvalidDomain { .. })));
+        assert_eq!(calls, 1);
+
+        let mut calls = 0;
+        let r: Result<(), _> = open_with_retry("quad/t/s", || {
+            calls += 1;
+            Err(OpenFailure::Transient(format!("race {calls}")))
+        });
+        assert_eq!(calls, OPEN_ATTEMPTS);
+        assert_eq!(
+            r.unwrap_err().to_string(),
+            format!("cannot open service 'quad/t/s': race {OPEN_ATTEMPTS}")
+        );
+    }
+
+    #[test]
+    fn bad_names_are_typed_errors() {
+        assert!(matches!(
+            Domain::join("a b", "test"),
+            Err(IpcError::InvalidDomain { .. })
+        ));
+        assert!(matches!(
+            Domain::join("ok", "bad\u{0}role"),
+            Err(IpcError::InvalidNodeName { .. })
+        ));
+    }
+}
