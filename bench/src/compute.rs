@@ -87,11 +87,18 @@ impl PlantPort for TimedPort {
     fn command(&mut self, _tick: u64) -> Result<Reply, DirectError> {
         let s = self.state.take().ok_or(DirectError::NoState)?;
         let t0 = Instant::now();
-        let answer = std::hint::black_box(self.controller.answer(std::hint::black_box(&s), |_| {}))?;
+        let answer =
+            std::hint::black_box(self.controller.answer(std::hint::black_box(&s), |_| {}))?;
         self.last_answer_ns = t0.elapsed().as_nanos() as u64;
         record(&mut self.answer, self.last_answer_ns);
         if let Some(l1) = self.l1.as_mut() {
-            time_adaptation(l1, &mut self.adaptation, &State::from(s.x), &self.reference, &answer.u);
+            time_adaptation(
+                l1,
+                &mut self.adaptation,
+                &State::from(s.x),
+                &self.reference,
+                &answer.u,
+            );
         }
         Ok(Reply::Command(answer.message(&Stamps::default()), 0))
     }
@@ -139,13 +146,16 @@ pub fn time_hot_path(design: &Design, ticks: u64) -> Result<Vec<Timing>, DirectE
     Ok(out)
 }
 
-/// One algorithm active for `ticks` ticks: (controller answer, rest of the tick, adaptation).
+/// Per-call times of one algorithm's run: controller answer, rest of the tick, adaptation step.
+type AlgorithmTimes = (Histogram<u64>, Histogram<u64>, Histogram<u64>);
+
+/// One algorithm active for `ticks` ticks.
 fn time_algorithm(
     design: &Design,
     scenario: &Scenario,
     a: Algorithm,
     ticks: u64,
-) -> Result<(Histogram<u64>, Histogram<u64>, Histogram<u64>), DirectError> {
+) -> Result<AlgorithmTimes, DirectError> {
     let mut port = TimedPort {
         controller: ControllerCore::new(design, a, SwapSchedule::none()),
         state: None,

@@ -417,7 +417,12 @@ impl LogLine {
                 x: quad_wire::State::from(x),
                 u: quad_wire::Input::new(self.U1, self.U2, self.U3, self.U4),
                 delta: [self.delta1, self.delta2, self.delta3, self.delta4],
-                reference: quad_wire::Reference::new(self.X_ref, self.Y_ref, self.Z_ref, self.psi_ref),
+                reference: quad_wire::Reference::new(
+                    self.X_ref,
+                    self.Y_ref,
+                    self.Z_ref,
+                    self.psi_ref,
+                ),
                 controller: controller.unwrap_or(initial),
             },
             answered: controller.is_some(),
@@ -506,12 +511,12 @@ pub fn log_events(records: &[TickRecord]) -> Vec<LogEvent> {
             Some(p) => (p.delta, p.reference, Some(p.controller)),
             None => ([1.0; 4], quad_wire::Reference::zeros(), None),
         };
-        for i in 0..4 {
-            if r.delta[i] != delta0[i] {
+        for (i, (&now, &was)) in r.delta.iter().zip(&delta0).enumerate() {
+            if now != was {
                 out.push(LogEvent::Fault {
                     tick: r.tick,
                     rotor: i + 1,
-                    delta: r.delta[i],
+                    delta: now,
                 });
             }
         }

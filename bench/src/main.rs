@@ -5,16 +5,16 @@ use bench::cosim::{
     Binaries, CosimConfig, Role, Session, first_difference, in_process, log_events, periods,
     round_trips, unique_domain,
 };
-use controller::swap::{Swap, SwapSchedule};
-use quad_wire::stats::Summary;
 use bench::metrics::{StabilityCriteria, summarise, verdict};
 use bench::runner::{RunConfig, run};
 use bench::threshold::{ThresholdSearch, search};
 use clap::{Parser, Subcommand, ValueEnum};
 use controller::cli::L1Args;
 use controller::design::Weights;
+use controller::swap::{Swap, SwapSchedule};
 use controller::{Algorithm, Design};
 use fault_injector::Scenario;
+use quad_wire::stats::Summary;
 use quad_wire::{TickRecord, Vehicle};
 use serde_json::json;
 use std::fs::File;

@@ -54,7 +54,9 @@ impl std::fmt::Display for Verdict {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             Self::Stable => f.write_str("stable"),
-            Self::NonFinite { t } => write!(f, "unstable: a state became non-finite at t = {t:.3} s"),
+            Self::NonFinite { t } => {
+                write!(f, "unstable: a state became non-finite at t = {t:.3} s")
+            }
             Self::Diverged { t } => write!(f, "unstable: diverged at t = {t:.3} s"),
             Self::NotSettled { final_error } => write!(
                 f,
@@ -148,9 +150,9 @@ pub fn summarise(records: &[TickRecord], from_tick: u64, u_max: f64) -> OutputSu
     for rec in records.iter().filter(|r| r.tick >= from_tick) {
         n += 1;
         let e = errors(rec);
-        for i in 0..4 {
-            s.peak_error[i] = s.peak_error[i].max(e[i].abs());
-            s.iae[i] += e[i].abs() * DT;
+        for (i, ei) in e.iter().enumerate() {
+            s.peak_error[i] = s.peak_error[i].max(ei.abs());
+            s.iae[i] += ei.abs() * DT;
             s.peak_voltage[i] = s.peak_voltage[i].max(rec.u[i].max(0.0).sqrt());
         }
         s.peak_tilt[0] = s.peak_tilt[0].max(rec.x[ix::PHI].abs());

@@ -81,10 +81,7 @@ pub enum DirectError {
     #[error(transparent)]
     Reference(#[from] controller::core::MissingReference),
     #[error("the plant refused event {seq} of the scenario: {why}")]
-    Event {
-        seq: u64,
-        why: plant::core::Refusal,
-    },
+    Event { seq: u64, why: plant::core::Refusal },
 }
 
 impl PlantPort for Direct<'_> {

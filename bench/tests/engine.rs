@@ -75,7 +75,12 @@ fn expected_at(tick: u64, faults: &Faults, references: &References) -> ([f64; 4]
 fn bits(records: &[TickRecord]) -> Vec<u64> {
     records
         .iter()
-        .flat_map(|r| r.x.iter().chain(r.u.iter()).map(|v| v.to_bits()).collect::<Vec<_>>())
+        .flat_map(|r| {
+            r.x.iter()
+                .chain(r.u.iter())
+                .map(|v| v.to_bits())
+                .collect::<Vec<_>>()
+        })
         .collect()
 }
 
@@ -131,11 +136,15 @@ proptest! {
 fn the_issue_s_unsorted_swaps_give_the_sorted_run() {
     // `bench cosim --controller l1 --scenario hover-fault --swap 10:lqri --swap 5:lqr`.
     let s = Scenario::hover_fault(1, 0.4, 1.0, 12.0).unwrap();
-    let list: Vec<Swap> = ["10:lqri", "5:lqr"].iter().map(|w| w.parse().unwrap()).collect();
+    let list: Vec<Swap> = ["10:lqri", "5:lqr"]
+        .iter()
+        .map(|w| w.parse().unwrap())
+        .collect();
     let mut cfg = RunConfig::new(Algorithm::L1);
     cfg.swaps = SwapSchedule::new(list).unwrap();
     let unsorted = run(design(), &s, &cfg).unwrap();
-    cfg.swaps = SwapSchedule::from_ticks(&[(5000, Algorithm::Lqr), (10_000, Algorithm::Lqri)]).unwrap();
+    cfg.swaps =
+        SwapSchedule::from_ticks(&[(5000, Algorithm::Lqr), (10_000, Algorithm::Lqri)]).unwrap();
     let sorted = run(design(), &s, &cfg).unwrap();
     assert!(bits(&unsorted) == bits(&sorted));
     assert_eq!(unsorted[4999].controller, Algorithm::L1);

@@ -70,7 +70,11 @@ fn a_bumpless_swap_at_hover_moves_the_vehicle_less_than_a_centimetre() {
     let d = design();
     let s = Scenario::hover(6.0).unwrap();
     let mut cfg = RunConfig::new(Algorithm::Lqri);
-    cfg.swaps = controller::swap::SwapSchedule::from_ticks(&[(2000, Algorithm::L1), (4000, Algorithm::Lqri)]).unwrap();
+    cfg.swaps = controller::swap::SwapSchedule::from_ticks(&[
+        (2000, Algorithm::L1),
+        (4000, Algorithm::Lqri),
+    ])
+    .unwrap();
     let recs = run(&d, &s, &cfg).unwrap();
     let peak = summarise(&recs, 0, d.vehicle.u_max()).peak_error;
     assert!(peak[0].max(peak[1]).max(peak[2]) < 0.01, "{peak:?}");
@@ -85,7 +89,11 @@ fn a_swap_during_a_fault_keeps_the_vehicle_stable() {
     let d = design();
     let s = Scenario::intermittent(2, 0.5, 1.0, 3.0, 15.0).unwrap();
     let mut cfg = RunConfig::new(Algorithm::Lqri);
-    cfg.swaps = controller::swap::SwapSchedule::from_ticks(&[(1500, Algorithm::L1), (6000, Algorithm::Lqri)]).unwrap();
+    cfg.swaps = controller::swap::SwapSchedule::from_ticks(&[
+        (1500, Algorithm::L1),
+        (6000, Algorithm::Lqri),
+    ])
+    .unwrap();
     let recs = run(&d, &s, &cfg).unwrap();
     assert!(verdict(&recs, &StabilityCriteria::default()).is_stable());
 }

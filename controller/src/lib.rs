@@ -34,5 +34,5 @@ pub mod select;
 pub mod swap;
 
 pub use bank::ControllerBank;
-pub use law::{Algorithm, ControlLaw};
 pub use design::Design;
+pub use law::{Algorithm, ControlLaw};

@@ -109,24 +109,20 @@ impl Ports {
                 .create()
                 .map_err(port("cannot create the state subscriber"))?,
             reference: d
-                .reference_service()
-                ?
+                .reference_service()?
                 .subscriber_builder()
                 .create()
                 .map_err(port("cannot create the reference subscriber"))?,
             command: d
-                .command_service()
-                ?
+                .command_service()?
                 .publisher_builder()
                 .create()
                 .map_err(port("cannot create the command publisher"))?,
             select: select_service.server_builder().create().map_err(port(
                 "cannot create the select server (is another controller serving this domain?)",
             ))?,
-            state_ready: ipc::listener(&d.state_ready_service()?)
-                ?,
-            command_ready: ipc::notifier(&d.command_ready_service()?)
-                ?,
+            state_ready: ipc::listener(&d.state_ready_service()?)?,
+            command_ready: ipc::notifier(&d.command_ready_service()?)?,
             state_service,
             domain: d,
         };
@@ -362,13 +358,7 @@ impl AnswerLoop<'_> {
             let (at_tick, code) = (req.at_tick, req.algorithm);
             let active = self.core.active().code();
             let Some(algorithm) = Algorithm::from_code(code) else {
-                let _ = req.send_copy(response(
-                    SELECT_UNKNOWN,
-                    NONE,
-                    None,
-                    (active, active),
-                    None,
-                ));
+                let _ = req.send_copy(response(SELECT_UNKNOWN, NONE, None, (active, active), None));
                 continue;
             };
             let at = (at_tick != ASAP).then_some(at_tick);

@@ -2,12 +2,12 @@
 //! service `quad/D/controller/select`, to switch algorithm at a tick boundary, and returns the
 //! answer once the switch has happened.
 
+use iceoryx2::prelude::PortFactory;
 use quad_wire::Algorithm;
 use quad_wire::ipc::{
     Domain, NONE, SELECT_LATE, SELECT_OK, SELECT_RUN_ENDED, SELECT_UNKNOWN, SelectRequestV1,
     SelectResponseV1, SelectService, shutdown_requested,
 };
-use iceoryx2::prelude::PortFactory;
 use std::time::{Duration, Instant};
 
 /// Why a switch was not confirmed.
@@ -22,9 +22,15 @@ pub enum SelectError {
     #[error("no answer from the controller within {0:?}")]
     NoAnswer(Duration),
     #[error("the controller on domain {domain} does not host {algorithm}")]
-    Unknown { domain: String, algorithm: Algorithm },
+    Unknown {
+        domain: String,
+        algorithm: Algorithm,
+    },
     #[error("the run on domain {domain} ended before the switch to {algorithm}")]
-    RunEnded { domain: String, algorithm: Algorithm },
+    RunEnded {
+        domain: String,
+        algorithm: Algorithm,
+    },
     #[error("the controller on domain {0} went away before answering")]
     Gone(String),
     #[error("interrupted while waiting for {0}")]
@@ -64,9 +70,7 @@ pub fn select(
             message: e.to_string(),
         })?;
     loop {
-        let answer = pending
-            .receive()
-            .map_err(|e| SelectError::Port {
+        let answer = pending.receive().map_err(|e| SelectError::Port {
             what: "receiving the answer",
             message: e.to_string(),
         })?;

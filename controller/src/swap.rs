@@ -152,8 +152,11 @@ mod tests {
 
     #[test]
     fn an_unsorted_list_is_ordered_and_a_tie_refused() {
-        let s = SwapSchedule::new(vec![swap(10_000, Algorithm::Lqri), swap(5000, Algorithm::Lqr)])
-            .unwrap();
+        let s = SwapSchedule::new(vec![
+            swap(10_000, Algorithm::Lqri),
+            swap(5000, Algorithm::Lqr),
+        ])
+        .unwrap();
         assert_eq!(
             s.swaps(),
             &[swap(5000, Algorithm::Lqr), swap(10_000, Algorithm::Lqri)]

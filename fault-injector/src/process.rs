@@ -7,9 +7,8 @@ use crate::scenario::Scenario;
 use crate::schedule::event;
 pub use crate::schedule::schedule_events;
 use quad_wire::ipc::{
-    self, ASAP, Domain, EVENT_FAULT, EVENT_REFERENCE, EventV1,
-    MAX_SCHEDULE_EVENTS, PortFactory, PubSub, STATE_FINAL, StateV1, UpdateConnections,
-    shutdown_requested,
+    self, ASAP, Domain, EVENT_FAULT, EVENT_REFERENCE, EventV1, MAX_SCHEDULE_EVENTS, PortFactory,
+    PubSub, STATE_FINAL, StateV1, UpdateConnections, shutdown_requested,
 };
 use std::time::Duration;
 
@@ -36,7 +35,6 @@ fn port<E: std::fmt::Display>(what: &'static str) -> impl Fn(E) -> InjectorError
         message: e.to_string(),
     }
 }
-
 
 fn describe_faults(s: &StateV1) -> String {
     let faulty: Vec<String> = s
@@ -173,7 +171,11 @@ fn wait_for_plant(
 }
 
 /// Sends one live event and waits until the plant has applied it; returns the tick.
-fn one_shot(domain: &str, mut e: EventV1, timeout: Duration) -> Result<(StateV1, u64), InjectorError> {
+fn one_shot(
+    domain: &str,
+    mut e: EventV1,
+    timeout: Duration,
+) -> Result<(StateV1, u64), InjectorError> {
     let link = join(domain, "fault-injector-live")?;
     let events = link.d.events_service()?;
     let publisher = events

@@ -44,4 +44,3 @@ pub fn schedule_events(s: &Scenario, source: u64) -> Vec<EventV1> {
     out.push(end);
     out
 }
-

@@ -203,11 +203,7 @@ pub enum Notice {
         seq: u64,
     },
     /// An event was refused.
-    Refused {
-        source: u64,
-        seq: u64,
-        why: Refusal,
-    },
+    Refused { source: u64, seq: u64, why: Refusal },
     /// A command carried an algorithm code this plant does not know: it was not applied.
     UnknownAlgorithm { tick: u64, code: u8 },
 }
@@ -546,9 +542,7 @@ pub fn run_tick<P: PlantPort>(
         Reply::Stopped => return Ok(None),
     };
     let times = (tick_start_ns, publish_ns, receive_ns);
-    Ok(Some(core.finish_tick(
-        command.as_ref(),
-        times,
-        |n| port.notice(n),
-    )))
+    Ok(Some(
+        core.finish_tick(command.as_ref(), times, |n| port.notice(n)),
+    ))
 }

@@ -146,8 +146,7 @@ impl Ports {
                 .create()
                 .map_err(port("cannot create the state publisher"))?,
             reference: d
-                .reference_service()
-                ?
+                .reference_service()?
                 .publisher_builder()
                 .create()
                 .map_err(port("cannot create the reference publisher"))?,
@@ -156,15 +155,12 @@ impl Ports {
                 .create()
                 .map_err(port("cannot create the command subscriber"))?,
             events: d
-                .events_service()
-                ?
+                .events_service()?
                 .subscriber_builder()
                 .create()
                 .map_err(port("cannot create the events subscriber"))?,
-            state_ready: ipc::notifier(&d.state_ready_service()?)
-                ?,
-            command_ready: ipc::listener(&d.command_ready_service()?)
-                ?,
+            state_ready: ipc::notifier(&d.state_ready_service()?)?,
+            command_ready: ipc::listener(&d.command_ready_service()?)?,
             command_service,
             domain: d,
         };
@@ -244,9 +240,7 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, PlantError> {
         .state
         .send_copy(core.state_message(monotonic_ns(), STATE_FINAL));
     let _ = port.ports.state_ready.notify();
-    let IpcPort {
-        log, published, ..
-    } = port;
+    let IpcPort { log, published, .. } = port;
     let log_stalls = log.stalls();
     log.close();
     let stats = writer

@@ -6,11 +6,11 @@
 //! holds only "with no misses", it is asserted only when the run had none, and reported
 //! otherwise.
 
-use controller::swap::SwapSchedule;
 use bench::cosim::{
     Binaries, CosimConfig, Outcome, Role, Session, first_difference, in_process, unique_domain,
 };
 use controller::Algorithm;
+use controller::swap::SwapSchedule;
 use fault_injector::Scenario;
 use quad_wire::state::ix;
 use std::time::Duration;
@@ -174,7 +174,8 @@ fn realtime_run_without_misses_matches_lockstep() {
         "the plant reports the misses its log shows ({misses}):\n{plant}"
     );
     assert!(plant.contains("2000 states published"), "{plant}");
-    let reference = in_process(&design(), &scenario, Algorithm::Lqri, &SwapSchedule::none()).unwrap();
+    let reference =
+        in_process(&design(), &scenario, Algorithm::Lqri, &SwapSchedule::none()).unwrap();
     let diff = first_difference(&o.rows, &reference);
     if misses == 0 {
         assert_eq!(
@@ -395,6 +396,8 @@ fn sigint_stops_a_waiting_controller() {
         list: vec![("controller".into(), child)],
     };
     std::thread::sleep(Duration::from_millis(500));
+    // SAFETY: kill(2) takes plain integers and touches no memory; the pid is our child's, not
+    // yet reaped, so it cannot name another process.
     unsafe {
         libc::kill(guard.list[0].1.id() as i32, libc::SIGINT);
     }
@@ -540,7 +543,8 @@ fn a_scenario_file_runs_as_the_in_process_runner_runs_it() {
         .finish(FINISH)
         .unwrap();
     assert_all_succeeded(&o);
-    let reference = in_process(&design(), &scenario, Algorithm::Lqri, &SwapSchedule::none()).unwrap();
+    let reference =
+        in_process(&design(), &scenario, Algorithm::Lqri, &SwapSchedule::none()).unwrap();
     assert_eq!(first_difference(&o.rows, &reference), None);
     assert!(
         o.output("plant")
@@ -605,7 +609,10 @@ impl Rng {
 /// with distinct ticks.
 fn random_case(seed: u64, ticks: u64) -> (String, Vec<controller::swap::Swap>) {
     let mut rng = Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
-    let mut toml = format!("name = \"random-{seed}\"\nduration = {}\n", ticks as f64 / 1000.0);
+    let mut toml = format!(
+        "name = \"random-{seed}\"\nduration = {}\n",
+        ticks as f64 / 1000.0
+    );
     for _ in 0..1 + rng.below(4) {
         let delta = 0.4 + 0.6 * rng.unit();
         toml += &format!(

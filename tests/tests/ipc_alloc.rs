@@ -27,7 +27,10 @@ fn the_ipc_calls_of_a_tick_allocate_one_block_per_publish_and_nothing_else() {
     let ready = d.state_ready_service().unwrap();
     let notifier = ipc::notifier(&ready).unwrap();
     let listener = ipc::listener(&ready).unwrap();
+    // SAFETY: StateV1 and CommandV1 are #[repr(C)] plain data (integers, floats and byte
+    // arrays), for which all-zero bytes are a valid value.
     let s0: StateV1 = unsafe { std::mem::zeroed() };
+    // SAFETY: as above.
     let c0: CommandV1 = unsafe { std::mem::zeroed() };
     let tick = |k: u64| {
         let mut s = s0;

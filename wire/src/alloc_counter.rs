@@ -25,20 +25,27 @@ fn count() {
     let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
 }
 
+// SAFETY: every method forwards to `System` with the caller's arguments unchanged, so this
+// allocator upholds exactly the contract `System` does; counting touches only a thread-local
+// `Cell` and never allocates.
 unsafe impl GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         count();
+        // SAFETY: forwarded unchanged; the caller upholds `GlobalAlloc`'s contract for it.
         unsafe { System.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: forwarded unchanged; the caller upholds `GlobalAlloc`'s contract for it.
         unsafe { System.dealloc(ptr, layout) }
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
         count();
+        // SAFETY: forwarded unchanged; the caller upholds `GlobalAlloc`'s contract for it.
         unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         count();
+        // SAFETY: forwarded unchanged; the caller upholds `GlobalAlloc`'s contract for it.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
 }
