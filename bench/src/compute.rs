@@ -7,8 +7,8 @@
 //! law, so it sees the states and applied commands of the run). Beside them, the cost of
 //! reading the clock itself (the baseline, same run).
 
-use crate::runner::{DirectError, plant_for};
-use controller::core::{ControllerCore, Stamps};
+use crate::runner::{Direct, DirectError, plant_for};
+use controller::core::ControllerCore;
 use controller::l1::L1;
 use controller::swap::SwapSchedule;
 use controller::{Algorithm, ControlLaw, Design};
@@ -55,9 +55,10 @@ fn record(h: &mut Histogram<u64>, ns: u64) {
     let _ = h.record(ns.max(1));
 }
 
-/// The direct transport of [`crate::runner`], with a stopwatch around the controller's answer.
-struct TimedPort {
-    controller: ControllerCore,
+/// The direct transport of [`crate::runner`], with a stopwatch around its command (the
+/// controller's answer).
+struct TimedPort<'a> {
+    direct: Direct<'a>,
     state: Option<StateV1>,
     /// A stand-alone L1 law fed the same states and applied commands, for the adaptation step.
     l1: Option<L1>,
@@ -67,42 +68,42 @@ struct TimedPort {
     last_answer_ns: u64,
 }
 
-impl PlantPort for TimedPort {
+impl PlantPort for TimedPort<'_> {
     type Error = DirectError;
-    fn receive_events(&mut self, _core: &mut PlantCore) -> Result<(), DirectError> {
-        Ok(())
+    fn receive_events(&mut self, core: &mut PlantCore) -> Result<(), DirectError> {
+        self.direct.receive_events(core)
     }
     fn publish_reference(&mut self, r: &ReferenceV1) -> Result<(), DirectError> {
         self.reference = Reference::from(r.r);
-        self.controller.add_reference(r);
-        Ok(())
+        self.direct.publish_reference(r)
     }
     fn now_ns(&self) -> u64 {
-        0
+        self.direct.now_ns()
     }
     fn publish_state(&mut self, s: &StateV1) -> Result<(), DirectError> {
         self.state = Some(*s);
-        Ok(())
+        self.direct.publish_state(s)
     }
-    fn command(&mut self, _tick: u64) -> Result<Reply, DirectError> {
-        let s = self.state.take().ok_or(DirectError::NoState)?;
+    fn command(&mut self, tick: u64) -> Result<Reply, DirectError> {
         let t0 = Instant::now();
-        let answer =
-            std::hint::black_box(self.controller.answer(std::hint::black_box(&s), |_| {}))?;
+        let reply = std::hint::black_box(self.direct.command(tick)?);
         self.last_answer_ns = t0.elapsed().as_nanos() as u64;
         record(&mut self.answer, self.last_answer_ns);
-        if let Some(l1) = self.l1.as_mut() {
+        if let (Some(l1), Some(s), Reply::Command(c, _)) = (self.l1.as_mut(), self.state, reply) {
+            let x = State::from(s.x);
             time_adaptation(
                 l1,
                 &mut self.adaptation,
-                &State::from(s.x),
+                &x,
                 &self.reference,
-                &answer.u,
+                &Input::from(c.u),
             );
         }
-        Ok(Reply::Command(answer.message(&Stamps::default()), 0))
+        Ok(reply)
     }
-    fn notice(&mut self, _n: Notice) {}
+    fn notice(&mut self, n: Notice) {
+        self.direct.notice(n);
+    }
 }
 
 /// Times the adaptation step on a copy of `l1` (what `l1` itself computes this tick), then
@@ -156,8 +157,9 @@ fn time_algorithm(
     a: Algorithm,
     ticks: u64,
 ) -> Result<AlgorithmTimes, DirectError> {
+    let mut controller = ControllerCore::new(design, a, SwapSchedule::none());
     let mut port = TimedPort {
-        controller: ControllerCore::new(design, a, SwapSchedule::none()),
+        direct: Direct::new(&mut controller, 0),
         state: None,
         l1: (a == Algorithm::L1).then(|| L1::new(design)),
         reference: Reference::zeros(),
@@ -170,7 +172,7 @@ fn time_algorithm(
     for _ in 0..ticks {
         if plant.done() {
             plant = plant_for(design, scenario, StepConfig::default())?;
-            port.controller.restart();
+            port.direct.controller_mut().restart();
             if let Some(l1) = port.l1.as_mut() {
                 l1.reset();
             }

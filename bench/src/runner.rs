@@ -51,7 +51,9 @@ pub const IN_PROCESS_SOURCE: u64 = 0;
 /// a call, and its command back, optionally through a delay line.
 pub struct Direct<'a> {
     controller: &'a mut ControllerCore,
-    state: Option<StateV1>,
+    /// The answer to the state just published (computed at publish time, so the state message
+    /// is not copied again).
+    answered: Option<Result<CommandV1, DirectError>>,
     /// The last `delay` commands, oldest first at `next` (allocated once, before the loop).
     delayed: Vec<Option<CommandV1>>,
     next: usize,
@@ -64,11 +66,16 @@ impl<'a> Direct<'a> {
     pub fn new(controller: &'a mut ControllerCore, delay_ticks: usize) -> Self {
         Self {
             controller,
-            state: None,
+            answered: None,
             delayed: vec![None; delay_ticks],
             next: 0,
             notices: 0,
         }
+    }
+
+    /// The controller's core behind the transport (to restart it between runs).
+    pub fn controller_mut(&mut self) -> &mut ControllerCore {
+        self.controller
     }
 }
 
@@ -102,14 +109,17 @@ impl PlantPort for Direct<'_> {
     }
 
     fn publish_state(&mut self, s: &StateV1) -> Result<(), DirectError> {
-        self.state = Some(*s);
+        let answer = self.controller.answer(s, |_| {});
+        self.answered = Some(
+            answer
+                .map(|a| a.message(&Stamps::default()))
+                .map_err(DirectError::from),
+        );
         Ok(())
     }
 
     fn command(&mut self, _tick: u64) -> Result<Reply, DirectError> {
-        let s = self.state.take().ok_or(DirectError::NoState)?;
-        let answer = self.controller.answer(&s, |_| {})?;
-        let command = answer.message(&Stamps::default());
+        let command = self.answered.take().ok_or(DirectError::NoState)??;
         if self.delayed.is_empty() {
             return Ok(Reply::Command(command, 0));
         }

@@ -88,6 +88,7 @@ pub struct Stamps {
 
 impl Answer {
     /// The command message for the plant.
+    #[inline]
     pub fn message(&self, s: &Stamps) -> CommandV1 {
         CommandV1 {
             tick: self.tick,
@@ -204,6 +205,7 @@ impl ControllerCore {
         self.reference_seq = seq;
     }
 
+    #[inline]
     fn use_reference(&mut self, seq: u64) -> bool {
         if seq == self.reference_seq {
             return true;
@@ -248,6 +250,7 @@ impl ControllerCore {
     /// then each request due, the last one winning), the bank's command (the active law
     /// commands, the others track it). Calls `granted` for each request carried out. Changes
     /// nothing if the named reference has not arrived.
+    #[inline]
     pub fn answer(
         &mut self,
         s: &StateV1,
@@ -290,6 +293,7 @@ impl ControllerCore {
     }
 
     /// The bank's command, switching to `switch_to` first if it is not already active.
+    #[inline]
     fn command(
         &mut self,
         tick: u64,

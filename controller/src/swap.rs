@@ -118,6 +118,7 @@ impl SwapSchedule {
     /// The swap due at `tick` for a reader that has consumed `*next` swaps (advances `*next`).
     /// A swap whose tick has passed (a late joiner) is due at the first tick seen after it; of
     /// several passed ones, the last wins, as if each had been applied in turn.
+    #[inline]
     pub fn due(&self, next: &mut usize, tick: u64) -> Option<Algorithm> {
         let mut due = None;
         while let Some(s) = self.swaps.get(*next).filter(|s| s.tick <= tick) {

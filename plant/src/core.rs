@@ -172,6 +172,7 @@ pub struct LogRow {
 impl LogRow {
     /// The `bench run` columns of the row; `initial` names the algorithm of ticks at which no
     /// command had arrived yet.
+    #[inline]
     pub fn record(&self, initial: Algorithm) -> quad_wire::TickRecord {
         quad_wire::TickRecord {
             tick: self.tick,
@@ -325,6 +326,7 @@ impl PlantCore {
 
     /// Starts the current tick: applies every event due at it (calling `notice` for each) and
     /// says whether the reference must be published before the state.
+    #[inline]
     pub fn begin_tick(&mut self, mut notice: impl FnMut(Notice)) -> TickStart {
         let due = self.pending.partition_point(|p| p.tick <= self.tick);
         let mut reference_changed = self.tick == 0;
@@ -342,6 +344,7 @@ impl PlantCore {
     }
 
     /// Applies one event now; true if it changed the reference.
+    #[inline]
     fn apply(&mut self, e: &Event) -> bool {
         self.events_applied += 1;
         self.last_event = (e.source, e.seq);
@@ -359,6 +362,7 @@ impl PlantCore {
         }
     }
 
+    #[inline]
     fn applied_notice(&self, e: &Event) -> Notice {
         let (tick, source, seq) = (self.tick, e.source, e.seq);
         match e.change {
@@ -379,6 +383,7 @@ impl PlantCore {
     }
 
     /// The state message for the current tick.
+    #[inline]
     pub fn state_message(&self, publish_ns: u64, flags: u8) -> StateV1 {
         let mut f = flags;
         if self.last_missed {
@@ -408,6 +413,7 @@ impl PlantCore {
     }
 
     /// The reference message for the reference in force.
+    #[inline]
     pub fn reference_message(&self) -> ReferenceV1 {
         ReferenceV1 {
             seq: self.reference_seq,
@@ -421,6 +427,7 @@ impl PlantCore {
     /// algorithm, reported through `notice`), holds the last one and counts a deadline miss;
     /// integrates one tick (RK4, eqs. 5-10 with `Gamma = Lambda Delta U`, eqs. 18-21); returns
     /// the log row. `times` = (tick start, state publish, command receive) in monotonic ns.
+    #[inline]
     pub fn finish_tick(
         &mut self,
         command: Option<&CommandV1>,
@@ -475,6 +482,7 @@ impl PlantCore {
         row
     }
 
+    #[inline]
     fn take_command(&mut self, c: &CommandV1) {
         self.last_u = saturate(&self.vehicle, &Input::from(c.u));
         self.last_algorithm = Algorithm::from_code(c.algorithm);
@@ -484,6 +492,7 @@ impl PlantCore {
     }
 
     /// Whether every tick of the run has been done.
+    #[inline]
     pub fn done(&self) -> bool {
         self.tick >= self.duration_ticks
     }
@@ -524,6 +533,7 @@ pub trait PlantPort {
 /// 4. the command is saturated, `x_{k+1}` integrated, and the row returned for the log.
 ///
 /// Returns `None` if the port stopped the run before the tick's command.
+#[inline]
 pub fn run_tick<P: PlantPort>(
     core: &mut PlantCore,
     port: &mut P,
