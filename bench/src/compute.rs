@@ -55,8 +55,8 @@ fn record(h: &mut Histogram<u64>, ns: u64) {
     let _ = h.record(ns.max(1));
 }
 
-/// The direct transport of [`crate::runner`], with a stopwatch around its command (the
-/// controller's answer).
+/// The direct transport of [`crate::runner`], with a stopwatch around the controller's answer
+/// (which the direct transport computes when the state is published).
 struct TimedPort<'a> {
     direct: Direct<'a>,
     state: Option<StateV1>,
@@ -66,6 +66,8 @@ struct TimedPort<'a> {
     answer: Histogram<u64>,
     adaptation: Histogram<u64>,
     last_answer_ns: u64,
+    /// Time spent this tick on the measurement itself (the adaptation copy), ns.
+    last_side_ns: u64,
 }
 
 impl PlantPort for TimedPort<'_> {
@@ -166,6 +168,7 @@ fn time_algorithm(
         answer: histogram(),
         adaptation: histogram(),
         last_answer_ns: 0,
+        last_side_ns: 0,
     };
     let mut rest = histogram();
     let mut plant = plant_for(design, scenario, StepConfig::default())?;
@@ -180,7 +183,8 @@ fn time_algorithm(
         let t0 = Instant::now();
         std::hint::black_box(run_tick(&mut plant, &mut port, 0)?);
         let total = t0.elapsed().as_nanos() as u64;
-        record(&mut rest, total.saturating_sub(port.last_answer_ns));
+        let measured = port.last_answer_ns + port.last_side_ns;
+        record(&mut rest, total.saturating_sub(measured));
     }
     Ok((port.answer, rest, port.adaptation))
 }
