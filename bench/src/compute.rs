@@ -84,23 +84,22 @@ impl PlantPort for TimedPort<'_> {
     }
     fn publish_state(&mut self, s: &StateV1) -> Result<(), DirectError> {
         self.state = Some(*s);
-        self.direct.publish_state(s)
-    }
-    fn command(&mut self, tick: u64) -> Result<Reply, DirectError> {
         let t0 = Instant::now();
-        let reply = std::hint::black_box(self.direct.command(tick)?);
+        self.direct.publish_state(std::hint::black_box(s))?;
+        // The answer is kept in the transport: make it count as used before the clock is read.
+        std::hint::black_box(&mut self.direct);
         self.last_answer_ns = t0.elapsed().as_nanos() as u64;
         record(&mut self.answer, self.last_answer_ns);
+        Ok(())
+    }
+    fn command(&mut self, tick: u64) -> Result<Reply, DirectError> {
+        let reply = self.direct.command(tick)?;
+        let t0 = Instant::now();
         if let (Some(l1), Some(s), Reply::Command(c, _)) = (self.l1.as_mut(), self.state, reply) {
-            let x = State::from(s.x);
-            time_adaptation(
-                l1,
-                &mut self.adaptation,
-                &x,
-                &self.reference,
-                &Input::from(c.u),
-            );
+            let (x, u) = (State::from(s.x), Input::from(c.u));
+            time_adaptation(l1, &mut self.adaptation, &x, &self.reference, &u);
         }
+        self.last_side_ns = t0.elapsed().as_nanos() as u64;
         Ok(reply)
     }
     fn notice(&mut self, n: Notice) {

@@ -345,7 +345,7 @@ fn cmd_threshold(a: ThresholdArgs) -> Result<()> {
         delay_ticks: a.delay_ticks,
         ..RunConfig::new(a.controller)
     };
-    let t = search(&d, &cfg, &s).map_err(anyhow::Error::msg)?;
+    let t = search(&d, &cfg, &s)?;
     let (c, rotor) = (a.controller, a.rotor);
     if a.json {
         let j = json!({
@@ -437,7 +437,7 @@ fn cmd_compute(ticks: u64, json: bool, l1: &L1Args) -> Result<()> {
 fn cmd_compare(sweep: bool, json: Option<PathBuf>, l1: &L1Args) -> Result<()> {
     let out = create(&json, "JSON")?;
     let d = design(l1)?;
-    let report = bench::report::compare(&d, sweep).map_err(anyhow::Error::msg)?;
+    let report = bench::report::compare(&d, sweep)?;
     print!("{}", report.markdown());
     if let (Some(f), Some(p)) = (out, &json) {
         serde_json::to_writer_pretty(f, &report)

@@ -31,7 +31,7 @@ impl Default for StabilityCriteria {
 }
 
 /// The verdict on one run.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub enum Verdict {
     /// Finite, bounded and settled.
     Stable,

@@ -3,6 +3,7 @@
 //! intermittent fault during the step (section 5.2, Figs. 12-13) on every rotor, the fault
 //! thresholds, and optionally the L1 threshold's sensitivity to its unpublished tunables.
 
+use crate::error::ExperimentError;
 use crate::metrics::{StabilityCriteria, errors, step_response, summarise, verdict};
 use crate::runner::{RunConfig, run};
 use crate::threshold::{ThresholdSearch, search};
@@ -121,11 +122,11 @@ fn sign_changes(series: impl Iterator<Item = f64>) -> usize {
     n
 }
 
-fn step_rows(d: &Design) -> Result<Vec<StepRow>, String> {
-    let s = Scenario::step(10.0).map_err(|e| e.to_string())?;
+fn step_rows(d: &Design) -> Result<Vec<StepRow>, ExperimentError> {
+    let s = Scenario::step(10.0)?;
     PAIR.iter()
         .map(|&a| {
-            let recs = run(d, &s, &RunConfig::new(a)).map_err(|e| e.to_string())?;
+            let recs = run(d, &s, &RunConfig::new(a))?;
             let (sx, sy) = (
                 step_response(&recs, ix::X, 1.0),
                 step_response(&recs, ix::Y, 1.0),
@@ -144,14 +145,14 @@ fn step_rows(d: &Design) -> Result<Vec<StepRow>, String> {
         .collect()
 }
 
-fn hover_fault_rows(d: &Design) -> Result<Vec<HoverFaultRow>, String> {
+fn hover_fault_rows(d: &Design) -> Result<Vec<HoverFaultRow>, ExperimentError> {
     let crit = StabilityCriteria::default();
     let mut rows = Vec::new();
     for rotor in 1..=4 {
         for &delta in &HOVER_FAULT_DELTAS {
             let s = Scenario::hover_fault(rotor, delta, 1.0, 20.0)?;
             for &a in &PAIR {
-                let recs = run(d, &s, &RunConfig::new(a)).map_err(|e| e.to_string())?;
+                let recs = run(d, &s, &RunConfig::new(a))?;
                 let sum = summarise(&recs, 1000, d.vehicle.u_max());
                 rows.push(HoverFaultRow {
                     rotor,
@@ -167,7 +168,7 @@ fn hover_fault_rows(d: &Design) -> Result<Vec<HoverFaultRow>, String> {
     Ok(rows)
 }
 
-fn intermittent_rows(d: &Design) -> Result<Vec<IntermittentRow>, String> {
+fn intermittent_rows(d: &Design) -> Result<Vec<IntermittentRow>, ExperimentError> {
     let crit = StabilityCriteria::default();
     let mut rows = Vec::new();
     for rotor in 1..=4 {
@@ -175,8 +176,8 @@ fn intermittent_rows(d: &Design) -> Result<Vec<IntermittentRow>, String> {
         let clean = Scenario::step(15.0)?;
         for &a in &PAIR {
             let cfg = RunConfig::new(a);
-            let rf = run(d, &faulty, &cfg).map_err(|e| e.to_string())?;
-            let rc = run(d, &clean, &cfg).map_err(|e| e.to_string())?;
+            let rf = run(d, &faulty, &cfg)?;
+            let rc = run(d, &clean, &cfg)?;
             let mut peak = [0.0f64; 4];
             let mut iae = [0.0f64; 4];
             let mut iae_error = [0.0f64; 4];
@@ -206,7 +207,7 @@ fn intermittent_rows(d: &Design) -> Result<Vec<IntermittentRow>, String> {
     Ok(rows)
 }
 
-fn threshold_rows(d: &Design, rotors: &[usize]) -> Result<Vec<ThresholdRow>, String> {
+fn threshold_rows(d: &Design, rotors: &[usize]) -> Result<Vec<ThresholdRow>, ExperimentError> {
     let mut rows = Vec::new();
     for &rotor in rotors {
         for &a in &PAIR {
@@ -226,9 +227,8 @@ fn threshold_rows(d: &Design, rotors: &[usize]) -> Result<Vec<ThresholdRow>, Str
     Ok(rows)
 }
 
-fn l1_threshold(d: &Design, params: L1Params) -> Result<SweepRow, String> {
-    let d =
-        Design::with_params(&d.vehicle, Weights::default(), params).map_err(|e| e.to_string())?;
+fn l1_threshold(d: &Design, params: L1Params) -> Result<SweepRow, ExperimentError> {
+    let d = Design::with_params(&d.vehicle, Weights::default(), params)?;
     let t = search(
         &d,
         &RunConfig::new(Algorithm::L1),
@@ -244,7 +244,7 @@ fn l1_threshold(d: &Design, params: L1Params) -> Result<SweepRow, String> {
     })
 }
 
-fn sweep_rows(d: &Design) -> Result<Vec<SweepRow>, String> {
+fn sweep_rows(d: &Design) -> Result<Vec<SweepRow>, ExperimentError> {
     let base = d.l1.params;
     let mut rows = Vec::new();
     for &k in &[2.0, 5.0, 10.0, 20.0, 50.0] {
@@ -266,7 +266,7 @@ fn sweep_rows(d: &Design) -> Result<Vec<SweepRow>, String> {
 }
 
 /// Runs every comparison (and the sweep if asked).
-pub fn compare(d: &Design, sweep: bool) -> Result<Report, String> {
+pub fn compare(d: &Design, sweep: bool) -> Result<Report, ExperimentError> {
     let step = step_rows(d)?;
     let hover_fault = hover_fault_rows(d)?;
     let intermittent = intermittent_rows(d)?;

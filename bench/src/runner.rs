@@ -53,7 +53,7 @@ pub struct Direct<'a> {
     controller: &'a mut ControllerCore,
     /// The answer to the state just published (computed at publish time, so the state message
     /// is not copied again).
-    answered: Option<Result<CommandV1, DirectError>>,
+    answered: Option<CommandV1>,
     /// The last `delay` commands, oldest first at `next` (allocated once, before the loop).
     delayed: Vec<Option<CommandV1>>,
     next: usize,
@@ -109,17 +109,13 @@ impl PlantPort for Direct<'_> {
     }
 
     fn publish_state(&mut self, s: &StateV1) -> Result<(), DirectError> {
-        let answer = self.controller.answer(s, |_| {});
-        self.answered = Some(
-            answer
-                .map(|a| a.message(&Stamps::default()))
-                .map_err(DirectError::from),
-        );
+        let answer = self.controller.answer(s, |_| {})?;
+        self.answered = Some(answer.message(&Stamps::default()));
         Ok(())
     }
 
     fn command(&mut self, _tick: u64) -> Result<Reply, DirectError> {
-        let command = self.answered.take().ok_or(DirectError::NoState)??;
+        let command = self.answered.take().ok_or(DirectError::NoState)?;
         if self.delayed.is_empty() {
             return Ok(Reply::Command(command, 0));
         }

@@ -1,6 +1,7 @@
 //! The deepest rotor fault a controller tolerates: bisection on `delta` for the section-5.1
 //! case (rotor fault from hover), each candidate judged by [`metrics::verdict`].
 
+use crate::error::ExperimentError;
 use crate::metrics::{StabilityCriteria, Verdict, verdict};
 use crate::runner::{RunConfig, run};
 use controller::Design;
@@ -64,12 +65,9 @@ pub fn trial(
     cfg: &RunConfig,
     s: &ThresholdSearch,
     delta: f64,
-) -> Result<Trial, String> {
+) -> Result<Trial, ExperimentError> {
     let scenario = Scenario::hover_fault(s.rotor, delta, s.at, s.duration)?;
-    let v = verdict(
-        &run(design, &scenario, cfg).map_err(|e| e.to_string())?,
-        &s.criteria,
-    );
+    let v = verdict(&run(design, &scenario, cfg)?, &s.criteria);
     Ok(Trial {
         delta,
         stable: v.is_stable(),
@@ -78,22 +76,27 @@ pub fn trial(
 }
 
 /// Bisects for the stability boundary, assuming stability is monotone in delta.
-pub fn search(design: &Design, cfg: &RunConfig, s: &ThresholdSearch) -> Result<Threshold, String> {
+pub fn search(
+    design: &Design,
+    cfg: &RunConfig,
+    s: &ThresholdSearch,
+) -> Result<Threshold, ExperimentError> {
     if !(s.resolution > 0.0 && s.delta_lo < s.delta_hi) {
-        return Err(format!(
-            "need resolution > 0 and delta_lo < delta_hi, got {} and [{}, {}]",
-            s.resolution, s.delta_lo, s.delta_hi
-        ));
+        return Err(ExperimentError::Bracket {
+            resolution: s.resolution,
+            lo: s.delta_lo,
+            hi: s.delta_hi,
+        });
     }
     let mut trials = Vec::new();
     let hi = trial(design, cfg, s, s.delta_hi)?;
     let hi_stable = hi.stable;
     trials.push(hi);
     if !hi_stable {
-        return Err(format!(
-            "the run is not stable even at delta = {} ({:?})",
-            s.delta_hi, trials[0].verdict
-        ));
+        return Err(ExperimentError::UnstableAtTop {
+            delta: s.delta_hi,
+            verdict: trials[0].verdict,
+        });
     }
     let lo = trial(design, cfg, s, s.delta_lo)?;
     if lo.stable {

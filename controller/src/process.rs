@@ -10,9 +10,9 @@ use crate::swap::SwapSchedule;
 use quad_wire::Algorithm;
 use quad_wire::Vehicle;
 use quad_wire::ipc::{
-    self, ASAP, ActiveSelect, CLOCK_REALTIME, CommandV1, Domain, Ipc, NONE, PortFactory, PubSub,
-    ReferenceV1, SELECT_LATE, SELECT_OK, SELECT_RUN_ENDED, SELECT_UNKNOWN, STATE_FINAL,
-    SelectResponseV1, StateV1, monotonic_ns, shutdown_requested,
+    self, ASAP, ActiveSelect, ClockMode, CommandV1, Domain, Ipc, NONE, PortFactory, PubSub,
+    ReferenceV1, STATE_FINAL, SelectResponseV1, SelectStatus, StateV1, failed, monotonic_ns,
+    shutdown_requested,
 };
 use std::time::{Duration, Instant};
 
@@ -64,16 +64,12 @@ pub enum ProcessError {
     Ipc(#[from] quad_wire::ipc::IpcError),
     #[error("another controller is already running on domain {0}; use another --domain")]
     AnotherController(String),
-    #[error("{what}: {message}")]
-    Port { what: &'static str, message: String },
 }
 
-fn port<E: std::fmt::Display>(what: &'static str) -> impl Fn(E) -> ProcessError {
-    move |e| ProcessError::Port {
-        what,
-        message: e.to_string(),
-    }
-}
+/// How long a state may wait for the reference it names (the plant publishes the reference
+/// first; only a late joiner waits, for the history): tries, and the pause between them.
+const REFERENCE_TRIES: u32 = 2000;
+const REFERENCE_POLL: Duration = Duration::from_micros(50);
 
 /// The one-line report of a switch.
 pub fn describe_switch(s: &Switch) -> String {
@@ -107,18 +103,18 @@ impl Ports {
             state: state_service
                 .subscriber_builder()
                 .create()
-                .map_err(port("cannot create the state subscriber"))?,
+                .map_err(failed("cannot create the state subscriber"))?,
             reference: d
                 .reference_service()?
                 .subscriber_builder()
                 .create()
-                .map_err(port("cannot create the reference subscriber"))?,
+                .map_err(failed("cannot create the reference subscriber"))?,
             command: d
                 .command_service()?
                 .publisher_builder()
                 .create()
-                .map_err(port("cannot create the command publisher"))?,
-            select: select_service.server_builder().create().map_err(port(
+                .map_err(failed("cannot create the command publisher"))?,
+            select: select_service.server_builder().create().map_err(failed(
                 "cannot create the select server (is another controller serving this domain?)",
             ))?,
             state_ready: ipc::listener(&d.state_ready_service()?)?,
@@ -227,7 +223,7 @@ impl AnswerLoop<'_> {
                 .ports
                 .state
                 .receive()
-                .map_err(port("receiving the state"))?;
+                .map_err(failed("receiving the state"))?;
             let Some(sample) = sample else {
                 if self.idle()? == Next::Exit {
                     return Ok(());
@@ -281,7 +277,7 @@ impl AnswerLoop<'_> {
         self.core.take_requests(|r| {
             if let Some(reply) = find_reply(&requests, r.id) {
                 let _ = reply.send_copy(response(
-                    SELECT_RUN_ENDED,
+                    SelectStatus::RunEnded,
                     NONE,
                     r.requested_after,
                     (active, active),
@@ -322,10 +318,10 @@ impl AnswerLoop<'_> {
             self.core.restart();
         }
         self.plant = Some(s.plant_id);
-        let clock = if s.clock == CLOCK_REALTIME {
-            "realtime"
-        } else {
-            "lockstep"
+        let clock = match ClockMode::try_from(s.clock) {
+            Ok(ClockMode::Realtime) => "realtime clock".to_string(),
+            Ok(ClockMode::Lockstep) => "lockstep clock".to_string(),
+            Err(e) => e.to_string(),
         };
         println!(
             "controller: answering plant {} on domain {} from tick {} ({clock})",
@@ -340,7 +336,7 @@ impl AnswerLoop<'_> {
             .ports
             .reference
             .receive()
-            .map_err(port("receiving the reference"))?
+            .map_err(failed("receiving the reference"))?
         {
             self.core.add_reference(&r);
         }
@@ -353,12 +349,18 @@ impl AnswerLoop<'_> {
             .ports
             .select
             .receive()
-            .map_err(port("receiving select requests"))?
+            .map_err(failed("receiving select requests"))?
         {
             let (at_tick, code) = (req.at_tick, req.algorithm);
             let active = self.core.active().code();
             let Some(algorithm) = Algorithm::from_code(code) else {
-                let _ = req.send_copy(response(SELECT_UNKNOWN, NONE, None, (active, active), None));
+                let _ = req.send_copy(response(
+                    SelectStatus::Unknown,
+                    NONE,
+                    None,
+                    (active, active),
+                    None,
+                ));
                 continue;
             };
             let at = (at_tick != ASAP).then_some(at_tick);
@@ -390,7 +392,7 @@ impl AnswerLoop<'_> {
         self.ports
             .command
             .send_copy(answer.message(&stamps))
-            .map_err(port("publishing the command"))?;
+            .map_err(failed("publishing the command"))?;
         let _ = self.ports.command_ready.notify();
         if let Some(sw) = answer.switch {
             println!("{}", describe_switch(&sw));
@@ -405,33 +407,26 @@ impl AnswerLoop<'_> {
     /// Returns the answer and the time the core took for it, ns.
     fn answer_with_reference(&mut self, s: &StateV1) -> Result<(Answer, u64), ProcessError> {
         self.granted.clear();
-        for _ in 0..2000 {
+        let mut tries = 0;
+        loop {
             let granted = &mut self.granted;
             let t0 = monotonic_ns();
-            if let Ok(a) = self.core.answer(s, |g| granted.push(g)) {
-                return Ok((a, monotonic_ns() - t0));
+            match self.core.answer(s, |g| granted.push(g)) {
+                Ok(a) => return Ok((a, monotonic_ns() - t0)),
+                Err(missing) if tries == REFERENCE_TRIES || shutdown_requested() => {
+                    println!(
+                        "controller: reference {} named by tick {} never arrived; keeping the last one",
+                        missing.seq, missing.tick
+                    );
+                    self.core.keep_reference(missing.seq);
+                }
+                Err(_) => {
+                    tries += 1;
+                    std::thread::sleep(REFERENCE_POLL);
+                    self.receive_references()?;
+                }
             }
-            if shutdown_requested() {
-                break;
-            }
-            std::thread::sleep(Duration::from_micros(50));
-            self.receive_references()?;
         }
-        println!(
-            "controller: reference {} named by tick {} never arrived; keeping the last one",
-            s.reference_seq, s.tick
-        );
-        self.core.keep_reference(s.reference_seq);
-        let granted = &mut self.granted;
-        let t0 = monotonic_ns();
-        let a = self
-            .core
-            .answer(s, |g| granted.push(g))
-            .map_err(|e| ProcessError::Port {
-                what: "answering the state",
-                message: e.to_string(),
-            })?;
-        Ok((a, monotonic_ns() - t0))
     }
 
     fn reply_granted(&mut self, answer: &Answer) {
@@ -441,7 +436,11 @@ impl AnswerLoop<'_> {
             };
             let (_, reply) = self.replies.swap_remove(i);
             let previous = answer.switch.map_or(g.request.algorithm, |w| w.from);
-            let status = if g.late { SELECT_LATE } else { SELECT_OK };
+            let status = if g.late {
+                SelectStatus::Late
+            } else {
+                SelectStatus::Ok
+            };
             let _ = reply.send_copy(response(
                 status,
                 g.tick,
@@ -459,7 +458,7 @@ fn find_reply(replies: &[(u64, ActiveSelect)], id: u64) -> Option<&ActiveSelect>
 
 /// A `select` answer; `codes` = (active, previous) algorithm codes.
 fn response(
-    status: u8,
+    status: SelectStatus,
     effective_tick: u64,
     requested_after: Option<u64>,
     codes: (u8, u8),
@@ -470,7 +469,7 @@ fn response(
         requested_after_tick: requested_after.unwrap_or(NONE),
         jump: switch.map_or(0.0, |w| w.jump),
         step: switch.map_or(0.0, |w| w.step),
-        status,
+        status: status.into(),
         active: codes.0,
         previous: codes.1,
         _pad: [0; 5],

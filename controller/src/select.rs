@@ -5,8 +5,8 @@
 use iceoryx2::prelude::PortFactory;
 use quad_wire::Algorithm;
 use quad_wire::ipc::{
-    Domain, NONE, SELECT_LATE, SELECT_OK, SELECT_RUN_ENDED, SELECT_UNKNOWN, SelectRequestV1,
-    SelectResponseV1, SelectService, shutdown_requested,
+    Domain, NONE, SelectRequestV1, SelectResponseV1, SelectService, SelectStatus, failed,
+    shutdown_requested,
 };
 use std::time::{Duration, Instant};
 
@@ -15,8 +15,6 @@ use std::time::{Duration, Instant};
 pub enum SelectError {
     #[error(transparent)]
     Ipc(#[from] quad_wire::ipc::IpcError),
-    #[error("{what}: {message}")]
-    Port { what: &'static str, message: String },
     #[error("no controller on domain {domain} within {timeout:?}")]
     NoController { domain: String, timeout: Duration },
     #[error("no answer from the controller within {0:?}")]
@@ -35,8 +33,8 @@ pub enum SelectError {
     Gone(String),
     #[error("interrupted while waiting for {0}")]
     Interrupted(&'static str),
-    #[error("unexpected answer status {0}")]
-    Status(u8),
+    #[error("the controller's answer: {0}")]
+    Status(#[from] quad_wire::ipc::UnknownCode),
 }
 
 /// Asks the controller of `domain` to switch to `algorithm` at `at_tick` (or
@@ -53,10 +51,7 @@ pub fn select(
     let client = svc
         .client_builder()
         .create()
-        .map_err(|e| SelectError::Port {
-            what: "cannot create the select client",
-            message: e.to_string(),
-        })?;
+        .map_err(failed("cannot create the select client"))?;
     let started = Instant::now();
     wait_for_controller(&svc, &dom, started, timeout)?;
     let pending = client
@@ -65,15 +60,9 @@ pub fn select(
             algorithm: algorithm.code(),
             _pad: [0; 7],
         })
-        .map_err(|e| SelectError::Port {
-            what: "sending the select request",
-            message: e.to_string(),
-        })?;
+        .map_err(failed("sending the select request"))?;
     loop {
-        let answer = pending.receive().map_err(|e| SelectError::Port {
-            what: "receiving the answer",
-            message: e.to_string(),
-        })?;
+        let answer = pending.receive().map_err(failed("receiving the answer"))?;
         if let Some(r) = answer {
             return describe(&dom, algorithm, &r);
         }
@@ -127,19 +116,20 @@ fn describe(
     r: &SelectResponseV1,
 ) -> Result<String, SelectError> {
     let dom = domain.to_string();
-    match r.status {
-        SELECT_OK | SELECT_LATE if r.active == r.previous => Ok(format!(
+    let status = SelectStatus::try_from(r.status)?;
+    match status {
+        SelectStatus::Ok | SelectStatus::Late if r.active == r.previous => Ok(format!(
             "controller on domain {dom}: {} already active at tick {}",
             name(r.active),
             r.effective_tick
         )),
-        SELECT_OK | SELECT_LATE => {
+        SelectStatus::Ok | SelectStatus::Late => {
             let after = if r.requested_after_tick == NONE {
                 String::new()
             } else {
                 format!("; requested after tick {}", r.requested_after_tick)
             };
-            let late = if r.status == SELECT_LATE {
+            let late = if status == SelectStatus::Late {
                 " (the requested tick had passed)"
             } else {
                 ""
@@ -154,14 +144,13 @@ fn describe(
                 r.step
             ))
         }
-        SELECT_UNKNOWN => Err(SelectError::Unknown {
+        SelectStatus::Unknown => Err(SelectError::Unknown {
             domain: dom,
             algorithm,
         }),
-        SELECT_RUN_ENDED => Err(SelectError::RunEnded {
+        SelectStatus::RunEnded => Err(SelectError::RunEnded {
             domain: dom,
             algorithm,
         }),
-        s => Err(SelectError::Status(s)),
     }
 }

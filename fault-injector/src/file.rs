@@ -116,13 +116,6 @@ impl ScenarioFileError {
     }
 }
 
-/// So that `?` keeps working in functions that report errors as one-line strings.
-impl From<ScenarioFileError> for String {
-    fn from(e: ScenarioFileError) -> Self {
-        e.to_string()
-    }
-}
-
 fn line_prefix(line: Option<usize>) -> String {
     line.map(|l| format!("line {l}: ")).unwrap_or_default()
 }
@@ -419,7 +412,5 @@ mod tests {
             msg.starts_with(&format!("cannot read scenario file {}: ", path.display())),
             "{msg}"
         );
-        let s: String = e.into();
-        assert_eq!(s, msg);
     }
 }

@@ -7,8 +7,8 @@ use crate::scenario::Scenario;
 use crate::schedule::event;
 pub use crate::schedule::schedule_events;
 use quad_wire::ipc::{
-    self, ASAP, Domain, EVENT_FAULT, EVENT_REFERENCE, EventV1, MAX_SCHEDULE_EVENTS, PortFactory,
-    PubSub, STATE_FINAL, StateV1, UpdateConnections, shutdown_requested,
+    self, ASAP, Domain, EventKind, EventV1, MAX_SCHEDULE_EVENTS, PortFactory, PubSub, STATE_FINAL,
+    StateV1, UpdateConnections, failed, shutdown_requested,
 };
 use std::time::Duration;
 
@@ -17,8 +17,6 @@ use std::time::Duration;
 pub enum InjectorError {
     #[error(transparent)]
     Ipc(#[from] quad_wire::ipc::IpcError),
-    #[error("{what}: {message}")]
-    Port { what: &'static str, message: String },
     #[error("the scenario has {0} events, at most {MAX_SCHEDULE_EVENTS} fit in a schedule")]
     TooManyEvents(usize),
     #[error("interrupted {0}")]
@@ -27,13 +25,6 @@ pub enum InjectorError {
     RunEnded(u64),
     #[error("the plant did not apply the event within {0:?} (is its run still going?)")]
     NotApplied(Duration),
-}
-
-fn port<E: std::fmt::Display>(what: &'static str) -> impl Fn(E) -> InjectorError {
-    move |e| InjectorError::Port {
-        what,
-        message: e.to_string(),
-    }
 }
 
 fn describe_faults(s: &StateV1) -> String {
@@ -76,17 +67,17 @@ pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), InjectorErr
     let publisher = events
         .publisher_builder()
         .create()
-        .map_err(port("cannot create the events publisher"))?;
+        .map_err(failed("cannot create the events publisher"))?;
     let states = link
         .state_svc
         .subscriber_builder()
         .create()
-        .map_err(port("cannot create the state subscriber"))?;
+        .map_err(failed("cannot create the state subscriber"))?;
     let id = std::process::id() as u64;
     for e in schedule_events(scenario, id) {
         publisher
             .send_copy(e)
-            .map_err(port("publishing the schedule"))?;
+            .map_err(failed("publishing the schedule"))?;
     }
     println!(
         "fault-injector: {} schedule ({} fault and {} reference events, {} ticks) on domain {dom}; waiting for a plant",
@@ -104,7 +95,7 @@ pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), InjectorErr
         }
         // A late-joining plant gets the history when the publisher updates its connections.
         let _ = publisher.update_connections();
-        while let Some(s) = states.receive().map_err(port("receiving the state"))? {
+        while let Some(s) = states.receive().map_err(failed("receiving the state"))? {
             if s.flags & STATE_FINAL != 0 {
                 if plant == Some(s.plant_id) {
                     println!(
@@ -148,7 +139,7 @@ fn wait_for_plant(
     let mut said = false;
     loop {
         let mut last = None;
-        while let Some(s) = states.receive().map_err(port("receiving the state"))? {
+        while let Some(s) = states.receive().map_err(failed("receiving the state"))? {
             last = Some(*s);
         }
         if let Some(s) = last
@@ -181,19 +172,21 @@ fn one_shot(
     let publisher = events
         .publisher_builder()
         .create()
-        .map_err(port("cannot create the events publisher"))?;
+        .map_err(failed("cannot create the events publisher"))?;
     let states = link
         .state_svc
         .subscriber_builder()
         .create()
-        .map_err(port("cannot create the state subscriber"))?;
+        .map_err(failed("cannot create the state subscriber"))?;
     let before = wait_for_plant(&link, &states, "fault-injector")?;
     e.source = std::process::id() as u64;
     e.seq = 1;
-    publisher.send_copy(e).map_err(port("sending the event"))?;
+    publisher
+        .send_copy(e)
+        .map_err(failed("sending the event"))?;
     let started = std::time::Instant::now();
     loop {
-        while let Some(s) = states.receive().map_err(port("receiving the state"))? {
+        while let Some(s) = states.receive().map_err(failed("receiving the state"))? {
             if s.plant_id != before.plant_id {
                 continue;
             }
@@ -218,7 +211,7 @@ fn one_shot(
 }
 
 fn applied(s: &StateV1, e: &EventV1) -> bool {
-    e.kind == EVENT_FAULT && s.delta[e.rotor as usize] == e.delta
+    e.kind == u32::from(EventKind::Fault) && s.delta[e.rotor as usize] == e.delta
 }
 
 /// `fault-injector set`: rotor `rotor` (0-based) at `delta`, at `at_tick` or [`ASAP`].
@@ -229,7 +222,7 @@ pub fn set_fault(
     at_tick: Option<u64>,
     timeout: Duration,
 ) -> Result<String, InjectorError> {
-    let mut e = event(EVENT_FAULT, at_tick.unwrap_or(ASAP), 0, 0);
+    let mut e = event(EventKind::Fault, at_tick.unwrap_or(ASAP), 0, 0);
     e.rotor = rotor as u32;
     e.delta = delta;
     let (s, tick) = one_shot(domain, e, timeout)?;
@@ -248,7 +241,7 @@ pub fn set_reference(
     at_tick: Option<u64>,
     timeout: Duration,
 ) -> Result<String, InjectorError> {
-    let mut e = event(EVENT_REFERENCE, at_tick.unwrap_or(ASAP), 0, 0);
+    let mut e = event(EventKind::Reference, at_tick.unwrap_or(ASAP), 0, 0);
     e.r = r;
     let (_, tick) = one_shot(domain, e, timeout)?;
     Ok(format!(
@@ -269,7 +262,7 @@ pub fn status(domain: &str) -> Result<String, InjectorError> {
         .state_svc
         .subscriber_builder()
         .create()
-        .map_err(port("cannot create the state subscriber"))?;
+        .map_err(failed("cannot create the state subscriber"))?;
     let s = wait_for_plant(&link, &states, "fault-injector")?;
     Ok(format!(
         "fault-injector: plant {} on domain {domain} at tick {}: {} (delta = {:?}), {} events applied, {} deadline misses",

@@ -1,7 +1,7 @@
 //! Scenarios: an initial state, a duration, and timed fault and reference events, addressed by
 //! tick number so that every consumer applies them at the same tick boundary.
 
-use quad_wire::{InputError, Reference, State, TICKS_PER_SECOND, check_delta, check_rotor};
+use quad_wire::{InputError, Reference, TICKS_PER_SECOND, check_delta, check_rotor};
 
 /// Why a scenario could not be built. The `Display` text is a complete one-line message.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
@@ -19,13 +19,6 @@ pub enum ScenarioError {
     /// A bad rotor number or fault fraction.
     #[error(transparent)]
     Input(#[from] InputError),
-}
-
-/// So that `?` keeps working in functions that report errors as one-line strings.
-impl From<ScenarioError> for String {
-    fn from(e: ScenarioError) -> Self {
-        e.to_string()
-    }
 }
 
 /// Converts a time in seconds to the tick at which it takes effect (nearest tick).
@@ -55,10 +48,9 @@ pub struct ReferenceEvent {
 /// A complete, reproducible test case.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Scenario {
-    /// Short name for logs.
+    /// Short name for logs. Every scenario starts at hover at the origin (the plant's state
+    /// at tick 0, in-process and in the plant process alike).
     pub name: String,
-    /// State at tick 0.
-    pub x0: State,
     /// Number of ticks to run.
     pub duration_ticks: u64,
     /// Fault events, sorted by tick.
@@ -80,7 +72,6 @@ impl Scenario {
         }
         Ok(Self {
             name: "hover".into(),
-            x0: State::zeros(),
             duration_ticks,
             faults: Vec::new(),
             references: Vec::new(),
@@ -289,12 +280,11 @@ mod tests {
             Scenario::intermittent(1, 0.5, 2.0, 2.0, 5.0).unwrap_err(),
             ScenarioError::IntermittentOrder { from: 2.0, to: 2.0 }
         );
-        // `?` into a string error still works, with the same text.
-        fn as_string() -> Result<Scenario, String> {
-            Ok(Scenario::hover_fault(1, 0.0, 1.0, 5.0)?)
-        }
+        // The input error's text comes through unchanged.
         assert_eq!(
-            as_string().unwrap_err(),
+            Scenario::hover_fault(1, 0.0, 1.0, 5.0)
+                .unwrap_err()
+                .to_string(),
             "rotor fault delta must be in (0, 1] (eq. 20), got 0"
         );
     }

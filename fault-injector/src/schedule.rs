@@ -4,12 +4,12 @@
 //! so both paths apply the same events at the same ticks.
 
 use crate::scenario::Scenario;
-use quad_wire::ipc::{EVENT_END_OF_SCHEDULE, EVENT_FAULT, EVENT_REFERENCE, EventV1};
+use quad_wire::ipc::{EventKind, EventV1};
 
 /// A message with no payload yet.
-pub fn event(kind: u32, tick: u64, source: u64, seq: u64) -> EventV1 {
+pub fn event(kind: EventKind, tick: u64, source: u64, seq: u64) -> EventV1 {
     EventV1 {
-        kind,
+        kind: kind.into(),
         rotor: 0,
         tick,
         delta: 1.0,
@@ -27,18 +27,18 @@ pub fn schedule_events(s: &Scenario, source: u64) -> Vec<EventV1> {
     let mut seq = 0;
     for f in &s.faults {
         seq += 1;
-        let mut e = event(EVENT_FAULT, f.tick, source, seq);
+        let mut e = event(EventKind::Fault, f.tick, source, seq);
         e.rotor = f.rotor as u32;
         e.delta = f.delta;
         out.push(e);
     }
     for r in &s.references {
         seq += 1;
-        let mut e = event(EVENT_REFERENCE, r.tick, source, seq);
+        let mut e = event(EventKind::Reference, r.tick, source, seq);
         e.r = r.r.into();
         out.push(e);
     }
-    let mut end = event(EVENT_END_OF_SCHEDULE, 0, source, seq + 1);
+    let mut end = event(EventKind::EndOfSchedule, 0, source, seq + 1);
     end.schedule_len = seq;
     end.duration_ticks = s.duration_ticks;
     out.push(end);

@@ -16,8 +16,8 @@
 use crate::actuator::saturate;
 use crate::integrator::{StepConfig, step};
 use quad_wire::ipc::{
-    ASAP, CLOCK_LOCKSTEP, CommandV1, EVENT_END_OF_SCHEDULE, EVENT_FAULT, EVENT_REFERENCE, EventV1,
-    NONE, ReferenceV1, STATE_PREVIOUS_MISSED, StateV1,
+    ASAP, ClockMode, CommandV1, EventKind, EventV1, NONE, ReferenceV1, STATE_PREVIOUS_MISSED,
+    StateV1,
 };
 use quad_wire::{Algorithm, Input, Reference, State, Vehicle};
 
@@ -97,8 +97,9 @@ impl Event {
         } else {
             Due::At(e.tick)
         };
-        let change = match e.kind {
-            EVENT_FAULT => {
+        let kind = EventKind::try_from(e.kind).map_err(|_| Refusal::UnknownKind(e.kind))?;
+        let change = match kind {
+            EventKind::Fault => {
                 if e.rotor as usize >= quad_wire::ROTORS {
                     return Err(Refusal::Rotor(e.rotor));
                 }
@@ -110,20 +111,19 @@ impl Event {
                     delta: e.delta,
                 }
             }
-            EVENT_REFERENCE => {
+            EventKind::Reference => {
                 if !e.r.iter().all(|v| v.is_finite()) {
                     return Err(Refusal::Reference);
                 }
                 Change::Reference(Reference::from(e.r))
             }
-            EVENT_END_OF_SCHEDULE => {
+            EventKind::EndOfSchedule => {
                 return Ok(Message::EndOfSchedule(ScheduleEnd {
                     source: e.source,
                     len: e.schedule_len,
                     duration_ticks: e.duration_ticks,
                 }));
             }
-            k => return Err(Refusal::UnknownKind(k)),
         };
         Ok(Message::Event(Event {
             due,
@@ -240,7 +240,7 @@ pub struct PlantCore {
     pub events_applied: u64,
     last_event: (u64, u64),
     pub plant_id: u64,
-    pub clock: u8,
+    pub clock: ClockMode,
 }
 
 /// Most events that may wait for their tick at once.
@@ -271,7 +271,7 @@ impl PlantCore {
             events_applied: 0,
             last_event: (NONE, NONE),
             plant_id: std::process::id() as u64,
-            clock: CLOCK_LOCKSTEP,
+            clock: ClockMode::Lockstep,
         }
     }
 
@@ -406,7 +406,7 @@ impl PlantCore {
             reference_seq: self.reference_seq,
             duration_ticks: self.duration_ticks,
             applied_algorithm: self.last_algorithm.map_or(0, Algorithm::code),
-            clock: self.clock,
+            clock: self.clock.into(),
             flags: f,
             _pad: [0; 5],
         }
@@ -434,19 +434,19 @@ impl PlantCore {
         times: (u64, u64, u64),
         mut notice: impl FnMut(Notice),
     ) -> LogRow {
-        let command = command.filter(|c| {
-            let known = Algorithm::from_code(c.algorithm).is_some();
-            if !known {
+        let command = command.and_then(|c| match Algorithm::try_from_code(c.algorithm) {
+            Ok(a) => Some((c, a)),
+            Err(_) => {
                 notice(Notice::UnknownAlgorithm {
                     tick: self.tick,
                     code: c.algorithm,
                 });
+                None
             }
-            known
         });
         let (cpub, compute, receive) = match command {
-            Some(c) => {
-                self.take_command(c);
+            Some((c, algorithm)) => {
+                self.take_command(c, algorithm);
                 (c.publish_ns, c.compute_ns, times.2)
             }
             None => {
@@ -483,9 +483,9 @@ impl PlantCore {
     }
 
     #[inline]
-    fn take_command(&mut self, c: &CommandV1) {
+    fn take_command(&mut self, c: &CommandV1, algorithm: Algorithm) {
         self.last_u = saturate(&self.vehicle, &Input::from(c.u));
-        self.last_algorithm = Algorithm::from_code(c.algorithm);
+        self.last_algorithm = Some(algorithm);
         self.last_controller = c.controller_id;
         self.last_command_tick = c.tick;
         self.last_missed = false;

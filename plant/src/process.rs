@@ -17,8 +17,8 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use quad_wire::Vehicle;
 use quad_wire::ipc::{
-    self, CLOCK_LOCKSTEP, CLOCK_REALTIME, CommandV1, Domain, EventV1, Ipc, PortFactory, PubSub,
-    ReferenceV1, STATE_FINAL, StateV1, UpdateConnections, monotonic_ns, shutdown_requested,
+    self, ClockMode, CommandV1, Domain, EventV1, Ipc, PortFactory, PubSub, ReferenceV1,
+    STATE_FINAL, StateV1, UpdateConnections, failed, monotonic_ns, shutdown_requested,
 };
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -108,19 +108,10 @@ pub enum PlantError {
     Ipc(#[from] quad_wire::ipc::IpcError),
     #[error("another plant is already running on domain {0}; use another --domain")]
     AnotherPlant(String),
-    #[error("{what}: {message}")]
-    Port { what: &'static str, message: String },
     #[error("writing the log: {0}")]
     Writer(std::io::Error),
     #[error("the log writer thread panicked")]
     WriterPanicked,
-}
-
-fn port<E: std::fmt::Display>(what: &'static str) -> impl Fn(E) -> PlantError {
-    move |e| PlantError::Port {
-        what,
-        message: e.to_string(),
-    }
 }
 
 /// The plant's iceoryx2 ports on one domain.
@@ -144,21 +135,21 @@ impl Ports {
             state: state_service
                 .publisher_builder()
                 .create()
-                .map_err(port("cannot create the state publisher"))?,
+                .map_err(failed("cannot create the state publisher"))?,
             reference: d
                 .reference_service()?
                 .publisher_builder()
                 .create()
-                .map_err(port("cannot create the reference publisher"))?,
+                .map_err(failed("cannot create the reference publisher"))?,
             command: command_service
                 .subscriber_builder()
                 .create()
-                .map_err(port("cannot create the command subscriber"))?,
+                .map_err(failed("cannot create the command subscriber"))?,
             events: d
                 .events_service()?
                 .subscriber_builder()
                 .create()
-                .map_err(port("cannot create the events subscriber"))?,
+                .map_err(failed("cannot create the events subscriber"))?,
             state_ready: ipc::notifier(&d.state_ready_service()?)?,
             command_ready: ipc::listener(&d.command_ready_service()?)?,
             command_service,
@@ -187,7 +178,7 @@ impl Ports {
         while let Some(s) = self
             .events
             .receive()
-            .map_err(port("receiving fault events"))?
+            .map_err(failed("receiving fault events"))?
         {
             if let Err(n) = core.receive_event(&s) {
                 notice(n);
@@ -208,8 +199,8 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, PlantError> {
         cfg.duration_ticks.unwrap_or(0),
     );
     core.clock = match cfg.clock {
-        Clock::Lockstep { .. } => CLOCK_LOCKSTEP,
-        Clock::Realtime => CLOCK_REALTIME,
+        Clock::Lockstep { .. } => ClockMode::Lockstep,
+        Clock::Realtime => ClockMode::Realtime,
     };
     let mut early = Vec::new();
     if !wait_for_peers(cfg, &ports, &mut core, &mut early)? {
@@ -451,7 +442,7 @@ impl IpcPort {
             .ports
             .command
             .receive()
-            .map_err(port("receiving commands"))?
+            .map_err(failed("receiving commands"))?
         {
             if s.tick == tick && found.is_none() && s.publish_ns < self.deadline_ns {
                 found = Some((*s, monotonic_ns()));
@@ -503,7 +494,7 @@ impl PlantPort for IpcPort {
         self.ports
             .reference
             .send_copy(*r)
-            .map_err(port("publishing the reference"))?;
+            .map_err(failed("publishing the reference"))?;
         Ok(())
     }
 
@@ -518,7 +509,7 @@ impl PlantPort for IpcPort {
         self.ports
             .state
             .send_copy(*s)
-            .map_err(port("publishing the state"))?;
+            .map_err(failed("publishing the state"))?;
         self.published += 1;
         let _ = self.ports.state_ready.notify();
         Ok(())

@@ -62,13 +62,6 @@ impl std::fmt::Display for InputError {
 
 impl std::error::Error for InputError {}
 
-/// So that `?` keeps working in functions that report errors as one-line strings.
-impl From<InputError> for String {
-    fn from(e: InputError) -> Self {
-        e.to_string()
-    }
-}
-
 /// Checks that a rotor-fault fraction is inside the paper's range `(0, 1]` (eq. 20).
 ///
 /// ```

@@ -113,13 +113,18 @@ pub enum IpcError {
     /// A message field carried a code this binary does not know.
     #[error(transparent)]
     UnknownCode(#[from] UnknownCode),
+
+    /// An iceoryx2 port operation failed: creating a publisher, subscriber, server or client,
+    /// or sending or receiving on one. `what` says which, in the process's words.
+    #[error("{what}: {message}")]
+    Port { what: &'static str, message: String },
 }
 
-/// Transitional, to be removed once the process crates return typed errors: lets `?` carry an
-/// [`IpcError`] into the `Result<_, String>` those crates still return, as its message.
-impl From<IpcError> for String {
-    fn from(e: IpcError) -> Self {
-        e.to_string()
+/// The error mapper for one port operation: `.map_err(failed("publishing the state"))?`.
+pub fn failed<E: std::fmt::Display>(what: &'static str) -> impl Fn(E) -> IpcError {
+    move |e| IpcError::Port {
+        what,
+        message: e.to_string(),
     }
 }
 
@@ -134,7 +139,7 @@ mod tests {
             type_name: "quad::StateV1",
         };
         assert_eq!(
-            String::from(e),
+            e.to_string(),
             "service 'quad/d/state' carries a different message type or version than this binary's quad::StateV1: rebuild all three binaries from the same source"
         );
         let e = IpcError::Open {
@@ -163,14 +168,5 @@ mod tests {
         fn bounds<T: std::error::Error + Send + Sync + 'static>() {}
         bounds::<IpcError>();
         bounds::<UnknownCode>();
-    }
-
-    #[test]
-    fn question_mark_still_reaches_string_errors() {
-        fn legacy() -> Result<(), String> {
-            Err(IpcError::CpuOutOfRange { cpu: 4096 })?;
-            Ok(())
-        }
-        assert_eq!(legacy(), Err("CPU 4096 out of range".to_string()));
     }
 }

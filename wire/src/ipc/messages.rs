@@ -207,104 +207,78 @@ pub struct UnknownCode {
     pub code: u64,
 }
 
-/// `StateV1::clock` as an enum: [`CLOCK_LOCKSTEP`] or [`CLOCK_REALTIME`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(u8)]
-pub enum ClockMode {
-    /// The plant waits for every command (deterministic).
-    Lockstep = CLOCK_LOCKSTEP,
-    /// The plant ticks on absolute 1 ms deadlines of the monotonic clock.
-    Realtime = CLOCK_REALTIME,
-}
-
-impl TryFrom<u8> for ClockMode {
-    type Error = UnknownCode;
-    fn try_from(code: u8) -> Result<Self, UnknownCode> {
-        match code {
-            CLOCK_LOCKSTEP => Ok(Self::Lockstep),
-            CLOCK_REALTIME => Ok(Self::Realtime),
-            _ => Err(UnknownCode {
-                field: "StateV1::clock",
-                code: code.into(),
-            }),
+/// Defines an enum over existing wire code constants, with `TryFrom<repr>` (an [`UnknownCode`]
+/// naming the field for any other value) and `From<enum> for repr`.
+macro_rules! wire_code {
+    (
+        $(#[$doc:meta])*
+        $name:ident: $repr:ident, $field:literal {
+            $($(#[$vdoc:meta])* $variant:ident = $code:ident,)+
         }
-    }
-}
-
-impl From<ClockMode> for u8 {
-    fn from(m: ClockMode) -> u8 {
-        m as u8
-    }
-}
-
-/// `EventV1::kind` as an enum: [`EVENT_FAULT`], [`EVENT_REFERENCE`] or
-/// [`EVENT_END_OF_SCHEDULE`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(u32)]
-pub enum EventKind {
-    /// A rotor fault.
-    Fault = EVENT_FAULT,
-    /// A reference change.
-    Reference = EVENT_REFERENCE,
-    /// The end of the up-front schedule.
-    EndOfSchedule = EVENT_END_OF_SCHEDULE,
-}
-
-impl TryFrom<u32> for EventKind {
-    type Error = UnknownCode;
-    fn try_from(code: u32) -> Result<Self, UnknownCode> {
-        match code {
-            EVENT_FAULT => Ok(Self::Fault),
-            EVENT_REFERENCE => Ok(Self::Reference),
-            EVENT_END_OF_SCHEDULE => Ok(Self::EndOfSchedule),
-            _ => Err(UnknownCode {
-                field: "EventV1::kind",
-                code: code.into(),
-            }),
+    ) => {
+        $(#[$doc])*
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        #[repr($repr)]
+        pub enum $name {
+            $($(#[$vdoc])* $variant = $code,)+
         }
-    }
-}
 
-impl From<EventKind> for u32 {
-    fn from(k: EventKind) -> u32 {
-        k as u32
-    }
-}
-
-/// `SelectResponseV1::status` as an enum: [`SELECT_OK`], [`SELECT_UNKNOWN`], [`SELECT_LATE`]
-/// or [`SELECT_RUN_ENDED`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-#[repr(u8)]
-pub enum SelectStatus {
-    /// Switched (or was already active).
-    Ok = SELECT_OK,
-    /// The controller does not host that algorithm.
-    Unknown = SELECT_UNKNOWN,
-    /// The requested tick had passed; switched at the next one.
-    Late = SELECT_LATE,
-    /// The run ended before the switch.
-    RunEnded = SELECT_RUN_ENDED,
-}
-
-impl TryFrom<u8> for SelectStatus {
-    type Error = UnknownCode;
-    fn try_from(code: u8) -> Result<Self, UnknownCode> {
-        match code {
-            SELECT_OK => Ok(Self::Ok),
-            SELECT_UNKNOWN => Ok(Self::Unknown),
-            SELECT_LATE => Ok(Self::Late),
-            SELECT_RUN_ENDED => Ok(Self::RunEnded),
-            _ => Err(UnknownCode {
-                field: "SelectResponseV1::status",
-                code: code.into(),
-            }),
+        impl TryFrom<$repr> for $name {
+            type Error = UnknownCode;
+            fn try_from(code: $repr) -> Result<Self, UnknownCode> {
+                match code {
+                    $($code => Ok(Self::$variant),)+
+                    _ => Err(UnknownCode {
+                        field: $field,
+                        code: code.into(),
+                    }),
+                }
+            }
         }
+
+        impl From<$name> for $repr {
+            fn from(v: $name) -> $repr {
+                v as $repr
+            }
+        }
+    };
+}
+
+wire_code! {
+    /// `StateV1::clock` as an enum: [`CLOCK_LOCKSTEP`] or [`CLOCK_REALTIME`].
+    ClockMode: u8, "StateV1::clock" {
+        /// The plant waits for every command (deterministic).
+        Lockstep = CLOCK_LOCKSTEP,
+        /// The plant ticks on absolute 1 ms deadlines of the monotonic clock.
+        Realtime = CLOCK_REALTIME,
     }
 }
 
-impl From<SelectStatus> for u8 {
-    fn from(s: SelectStatus) -> u8 {
-        s as u8
+wire_code! {
+    /// `EventV1::kind` as an enum: [`EVENT_FAULT`], [`EVENT_REFERENCE`] or
+    /// [`EVENT_END_OF_SCHEDULE`].
+    EventKind: u32, "EventV1::kind" {
+        /// A rotor fault.
+        Fault = EVENT_FAULT,
+        /// A reference change.
+        Reference = EVENT_REFERENCE,
+        /// The end of the up-front schedule.
+        EndOfSchedule = EVENT_END_OF_SCHEDULE,
+    }
+}
+
+wire_code! {
+    /// `SelectResponseV1::status` as an enum: [`SELECT_OK`], [`SELECT_UNKNOWN`], [`SELECT_LATE`]
+    /// or [`SELECT_RUN_ENDED`].
+    SelectStatus: u8, "SelectResponseV1::status" {
+        /// Switched (or was already active).
+        Ok = SELECT_OK,
+        /// The controller does not host that algorithm.
+        Unknown = SELECT_UNKNOWN,
+        /// The requested tick had passed; switched at the next one.
+        Late = SELECT_LATE,
+        /// The run ended before the switch.
+        RunEnded = SELECT_RUN_ENDED,
     }
 }
 

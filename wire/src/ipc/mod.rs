@@ -23,7 +23,7 @@ use iceoryx2::service::port_factory::{event, publish_subscribe, request_response
 
 pub use cleanup::{cleanup_dead_nodes, list_services, list_services_detailed};
 pub use clock::monotonic_ns;
-pub use error::IpcError;
+pub use error::{IpcError, failed};
 pub use iceoryx2::port::update_connections::UpdateConnections;
 pub use iceoryx2::prelude::PortFactory;
 pub use messages::*;
