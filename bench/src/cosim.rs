@@ -9,7 +9,9 @@ use crate::runner::{RunConfig, run};
 use controller::swap::SwapSchedule;
 use controller::{Algorithm, Design};
 use fault_injector::Scenario;
+use plant::core::LogRow;
 use quad_wire::TickRecord;
+use quad_wire::ipc::NONE;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
@@ -43,9 +45,8 @@ pub struct Binaries {
 impl Binaries {
     /// The directory of the running executable, or its parent (test executables live in
     /// `target/<profile>/deps`, the binaries in `target/<profile>`).
-    pub fn next_to_current_exe() -> Result<Self, String> {
-        let exe =
-            std::env::current_exe().map_err(|e| format!("cannot find this executable: {e}"))?;
+    pub fn next_to_current_exe() -> Result<Self, CosimError> {
+        let exe = std::env::current_exe().map_err(CosimError::CurrentExe)?;
         let mut dir = exe.parent().map(Path::to_path_buf);
         while let Some(d) = dir {
             if d.join("plant").is_file()
@@ -59,14 +60,46 @@ impl Binaries {
                 break;
             }
         }
-        Err(format!(
-            "cannot find the plant, controller and fault-injector executables next to {}: build them first (cargo build --release --workspace)",
-            exe.display()
-        ))
+        Err(CosimError::NoBinaries(exe))
     }
 
     pub fn path(&self, role: Role) -> PathBuf {
         self.dir.join(role.name())
+    }
+}
+
+/// Why a co-simulation could not be started or finished.
+#[derive(Debug, thiserror::Error)]
+pub enum CosimError {
+    #[error("cannot find this executable: {0}")]
+    CurrentExe(std::io::Error),
+    #[error(
+        "cannot find the plant, controller and fault-injector executables next to {}: build them first (cargo build --release --workspace)",
+        .0.display()
+    )]
+    NoBinaries(PathBuf),
+    #[error("cannot write {}: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("cannot start {}: {source}", program.display())]
+    Start {
+        program: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("the co-simulation did not finish within {seconds} s: {report}")]
+    Timeout { seconds: f64, report: String },
+    #[error(transparent)]
+    Log(#[from] LogError),
+}
+
+impl CosimError {
+    fn write(path: &Path, source: std::io::Error) -> Self {
+        Self::Write {
+            path: path.to_path_buf(),
+            source,
+        }
     }
 }
 
@@ -172,24 +205,28 @@ pub struct Session {
     roles: Vec<Role>,
 }
 
-fn spawn(program: &Path, args: &[String], out: &Path) -> Result<Child, String> {
-    let f = File::create(out).map_err(|e| format!("cannot write {}: {e}", out.display()))?;
-    let g = f
-        .try_clone()
-        .map_err(|e| format!("cannot write {}: {e}", out.display()))?;
+fn spawn(program: &Path, args: &[String], out: &Path) -> Result<Child, CosimError> {
+    let f = File::create(out).map_err(|e| CosimError::write(out, e))?;
+    let g = f.try_clone().map_err(|e| CosimError::write(out, e))?;
     Command::new(program)
         .args(args)
         .stdin(Stdio::null())
         .stdout(f)
         .stderr(g)
         .spawn()
-        .map_err(|e| format!("cannot start {}: {e}", program.display()))
+        .map_err(|source| CosimError::Start {
+            program: program.to_path_buf(),
+            source,
+        })
 }
 
 /// What a finished co-simulation left.
 #[derive(Clone, Debug)]
 pub struct Outcome {
-    pub rows: Vec<PlantRow>,
+    /// The plant's log, row by row, as the plant wrote it.
+    pub rows: Vec<LogRow>,
+    /// The algorithm active at tick 0 (named in the records of ticks before the first command).
+    pub initial: Algorithm,
     /// Exit status and output of each process, by name.
     pub processes: Vec<(String, Option<ExitStatus>, String)>,
 }
@@ -203,7 +240,7 @@ impl Outcome {
             .unwrap_or("")
     }
     pub fn records(&self) -> Vec<TickRecord> {
-        self.rows.iter().map(|r| r.record).collect()
+        self.rows.iter().map(|r| r.record(self.initial)).collect()
     }
     pub fn misses(&self) -> usize {
         self.rows.iter().filter(|r| r.miss).count()
@@ -212,9 +249,8 @@ impl Outcome {
 
 impl Session {
     /// Starts the three processes in `cfg.order`.
-    pub fn start(cfg: CosimConfig) -> Result<Self, String> {
-        std::fs::create_dir_all(&cfg.dir)
-            .map_err(|e| format!("cannot create {}: {e}", cfg.dir.display()))?;
+    pub fn start(cfg: CosimConfig) -> Result<Self, CosimError> {
+        std::fs::create_dir_all(&cfg.dir).map_err(|e| CosimError::write(&cfg.dir, e))?;
         let _ = std::fs::remove_file(cfg.log_path());
         let mut s = Session {
             cfg,
@@ -237,12 +273,15 @@ impl Session {
     }
 
     /// Runs one more tool to completion (e.g. `controller select ...`) and returns its output.
-    pub fn tool(&self, role: Role, args: &[&str]) -> Result<(ExitStatus, String), String> {
+    pub fn tool(&self, role: Role, args: &[&str]) -> Result<(ExitStatus, String), CosimError> {
         let out = Command::new(self.cfg.bins.path(role))
             .args(args)
             .stdin(Stdio::null())
             .output()
-            .map_err(|e| format!("cannot start {}: {e}", role.name()))?;
+            .map_err(|source| CosimError::Start {
+                program: self.cfg.bins.path(role),
+                source,
+            })?;
         let mut text = String::from_utf8_lossy(&out.stdout).to_string();
         text.push_str(&String::from_utf8_lossy(&out.stderr));
         Ok((out.status, text))
@@ -278,7 +317,7 @@ impl Session {
     }
 
     /// Waits for every process to exit (at most `timeout` in all), then reads the plant's log.
-    pub fn finish(mut self, timeout: Duration) -> Result<Outcome, String> {
+    pub fn finish(mut self, timeout: Duration) -> Result<Outcome, CosimError> {
         let t0 = Instant::now();
         let mut statuses: Vec<Option<ExitStatus>> = vec![None; self.children.list.len()];
         loop {
@@ -309,41 +348,31 @@ impl Session {
         if statuses.iter().any(Option::is_none) {
             let report: Vec<String> = processes
                 .iter()
-                .map(|(n, s, o)| format!("{n} {s:?}: {}", o.trim().replace('\n', " | ")))
+                .map(|(n, s, o)| {
+                    let how = s.map_or("still running".to_string(), |s| s.to_string());
+                    format!("{n} ({how}): {}", o.trim().replace('\n', " | "))
+                })
                 .collect();
-            return Err(format!(
-                "the co-simulation did not finish within {timeout:?}: {}",
-                report.join("; ")
-            ));
+            return Err(CosimError::Timeout {
+                seconds: timeout.as_secs_f64(),
+                report: report.join("; "),
+            });
         }
-        let rows = read_log(&self.cfg.log_path(), self.cfg.algorithm).map_err(|e| e.to_string())?;
+        let rows = read_log(&self.cfg.log_path())?;
         if let Some(p) = &self.cfg.keep_log {
-            std::fs::copy(self.cfg.log_path(), p)
-                .map_err(|e| format!("cannot write {}: {e}", p.display()))?;
+            std::fs::copy(self.cfg.log_path(), p).map_err(|e| CosimError::write(p, e))?;
         }
         // Everything is in memory now; leave nothing behind.
         let _ = std::fs::remove_file(self.cfg.log_path());
         for (n, _, _) in &processes {
             let _ = std::fs::remove_file(self.cfg.output_path(n));
         }
-        Ok(Outcome { rows, processes })
+        Ok(Outcome {
+            rows,
+            initial: self.cfg.algorithm,
+            processes,
+        })
     }
-}
-
-/// One row of the plant's CSV log, read back.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PlantRow {
-    /// The `bench run` columns. `controller` is the algorithm of the command applied (the
-    /// run's first algorithm where the plant held the hover voltage before any command).
-    pub record: TickRecord,
-    pub answered: bool,
-    pub miss: bool,
-    pub command_tick: i64,
-    pub tick_start_ns: u64,
-    pub state_publish_ns: u64,
-    pub command_publish_ns: u64,
-    pub command_receive_ns: u64,
-    pub compute_ns: u64,
 }
 
 /// One line of the plant's log as the `csv` crate reads it, keyed by header name
@@ -377,6 +406,7 @@ struct LogLine {
     Y_ref: f64,
     Z_ref: f64,
     psi_ref: f64,
+    source: String,
     miss: u8,
     command_tick: i64,
     tick_start_ns: u64,
@@ -393,8 +423,8 @@ pub enum LogError {
     Open { path: PathBuf, source: csv::Error },
     #[error("{path}: {source}")]
     Row { path: PathBuf, source: csv::Error },
-    #[error("{path} line {line}: unknown controller '{name}'")]
-    Controller {
+    #[error("{path} line {line}: bad controller or source '{name}'")]
+    Value {
         path: PathBuf,
         line: u64,
         name: String,
@@ -402,32 +432,31 @@ pub enum LogError {
 }
 
 impl LogLine {
-    fn row(self, initial: Algorithm) -> Result<PlantRow, String> {
-        let controller = match self.controller.as_str() {
+    /// The row the plant wrote (`plant::log::write_row` is the inverse); `Err` names a bad
+    /// `controller` or `source` value.
+    fn row(self) -> Result<LogRow, String> {
+        let algorithm = match self.controller.as_str() {
             "none" => None,
             name => Some(name.parse::<Algorithm>().map_err(|_| name.to_string())?),
+        };
+        let controller_id = match self.source.as_str() {
+            "none" => NONE,
+            id => id.parse().map_err(|_| id.to_string())?,
         };
         let x = [
             self.U, self.V, self.W, self.P, self.Q, self.R, self.X, self.Y, self.Z, self.phi,
             self.theta, self.psi,
         ];
-        Ok(PlantRow {
-            record: TickRecord {
-                tick: (self.t * 1000.0).round() as u64,
-                x: quad_wire::State::from(x),
-                u: quad_wire::Input::new(self.U1, self.U2, self.U3, self.U4),
-                delta: [self.delta1, self.delta2, self.delta3, self.delta4],
-                reference: quad_wire::Reference::new(
-                    self.X_ref,
-                    self.Y_ref,
-                    self.Z_ref,
-                    self.psi_ref,
-                ),
-                controller: controller.unwrap_or(initial),
-            },
-            answered: controller.is_some(),
+        Ok(LogRow {
+            tick: (self.t * 1000.0).round() as u64,
+            x: quad_wire::State::from(x),
+            u: quad_wire::Input::new(self.U1, self.U2, self.U3, self.U4),
+            delta: [self.delta1, self.delta2, self.delta3, self.delta4],
+            reference: quad_wire::Reference::new(self.X_ref, self.Y_ref, self.Z_ref, self.psi_ref),
+            algorithm,
+            controller_id,
+            command_tick: u64::try_from(self.command_tick).unwrap_or(NONE),
             miss: self.miss == 1,
-            command_tick: self.command_tick,
             tick_start_ns: self.tick_start_ns,
             state_publish_ns: self.state_publish_ns,
             command_publish_ns: self.command_publish_ns,
@@ -437,8 +466,8 @@ impl LogLine {
     }
 }
 
-/// Reads the plant's CSV log; `initial` names the controller of rows before the first command.
-pub fn read_log(path: &Path, initial: Algorithm) -> Result<Vec<PlantRow>, LogError> {
+/// Reads the plant's CSV log back into the rows the plant wrote.
+pub fn read_log(path: &Path) -> Result<Vec<LogRow>, LogError> {
     let mut reader = csv::Reader::from_path(path).map_err(|source| LogError::Open {
         path: path.to_path_buf(),
         source,
@@ -450,7 +479,7 @@ pub fn read_log(path: &Path, initial: Algorithm) -> Result<Vec<PlantRow>, LogErr
             source,
         })?;
         let n = rows.len() as u64 + 2;
-        rows.push(line.row(initial).map_err(|name| LogError::Controller {
+        rows.push(line.row().map_err(|name| LogError::Value {
             path: path.to_path_buf(),
             line: n,
             name,
@@ -540,10 +569,9 @@ pub fn log_events(records: &[TickRecord]) -> Vec<LogEvent> {
 
 /// The first tick at which the co-simulation's state or command differs in any bit from the
 /// in-process runner's (`None`: identical over every tick, and the same number of ticks).
-pub fn first_difference(rows: &[PlantRow], reference: &[TickRecord]) -> Option<u64> {
+pub fn first_difference(rows: &[TickRecord], reference: &[TickRecord]) -> Option<u64> {
     let same_bits = |a: &[f64], b: &[f64]| a.iter().zip(b).all(|(p, q)| p.to_bits() == q.to_bits());
     for (i, (a, b)) in rows.iter().zip(reference).enumerate() {
-        let a = &a.record;
         let same = a.tick == b.tick
             && same_bits(a.x.as_slice(), b.x.as_slice())
             && same_bits(a.u.as_slice(), b.u.as_slice())
@@ -573,14 +601,14 @@ pub fn in_process(
 }
 
 /// Tick period (ns) between consecutive tick starts.
-pub fn periods(rows: &[PlantRow]) -> Vec<f64> {
+pub fn periods(rows: &[LogRow]) -> Vec<f64> {
     rows.windows(2)
         .map(|w| w[1].tick_start_ns as f64 - w[0].tick_start_ns as f64)
         .collect()
 }
 
 /// State publish to command receipt (ns), over the ticks that were answered in time.
-pub fn round_trips(rows: &[PlantRow]) -> Vec<f64> {
+pub fn round_trips(rows: &[LogRow]) -> Vec<f64> {
     rows.iter()
         .filter(|r| !r.miss && r.command_receive_ns > 0)
         .map(|r| r.command_receive_ns as f64 - r.state_publish_ns as f64)
@@ -595,4 +623,48 @@ pub fn unique_domain(label: &str) -> String {
         .take(40)
         .collect();
     format!("{clean}-{}", std::process::id())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    fn row(tick: u64, algorithm: Option<Algorithm>, controller_id: u64) -> LogRow {
+        LogRow {
+            tick,
+            x: quad_wire::State::from_fn(|i, _| (i as f64 + 0.1) * 1e-3 + 1e-17),
+            u: quad_wire::Input::new(52.5, 1.0 / 3.0, 0.0, 219.04),
+            delta: [1.0, 0.4, 1.0, 1.0],
+            reference: quad_wire::Reference::new(1.0, -1.0, 0.0, 0.25),
+            algorithm,
+            controller_id,
+            command_tick: if algorithm.is_some() { tick } else { NONE },
+            miss: algorithm.is_none(),
+            tick_start_ns: 10 + tick,
+            state_publish_ns: 20 + tick,
+            command_publish_ns: 30,
+            command_receive_ns: 40,
+            compute_ns: 50,
+        }
+    }
+
+    #[test]
+    fn the_log_reads_back_to_the_rows_the_plant_wrote() {
+        let rows = [
+            row(0, None, NONE),
+            row(1, Some(Algorithm::L1), 4242),
+            row(2, Some(Algorithm::Lqri), 4242),
+        ];
+        let path = std::env::temp_dir().join(format!("log-roundtrip-{}.csv", std::process::id()));
+        let mut f = std::fs::File::create(&path).unwrap();
+        writeln!(f, "{}", plant::log::csv_header()).unwrap();
+        for r in &rows {
+            plant::log::write_row(&mut f, r).unwrap();
+        }
+        drop(f);
+        let back = read_log(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(back, rows);
+    }
 }

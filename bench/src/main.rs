@@ -543,7 +543,7 @@ fn cosim_config(a: &CosimArgs, injector_args: Vec<String>) -> Result<CosimConfig
         plant_args.extend(["--rate".to_string(), a.rate.to_string()]);
     }
     Ok(CosimConfig {
-        bins: Binaries::next_to_current_exe().map_err(anyhow::Error::msg)?,
+        bins: Binaries::next_to_current_exe()?,
         domain: a.domain.clone().unwrap_or_else(|| unique_domain("cosim")),
         clock: a.clock.clone(),
         plant_args,
@@ -596,10 +596,8 @@ fn cmd_cosim(a: CosimArgs) -> Result<()> {
     }
     let domain = cfg.domain.clone();
     let started = Instant::now();
-    let session = Session::start(cfg).map_err(anyhow::Error::msg)?;
-    let outcome = session
-        .finish(Duration::from_secs_f64(a.timeout.min(1e6)))
-        .map_err(anyhow::Error::msg)?;
+    let session = Session::start(cfg)?;
+    let outcome = session.finish(Duration::from_secs_f64(a.timeout.min(1e6)))?;
     let wall = started.elapsed().as_secs_f64();
     for (name, status, out) in &outcome.processes {
         if !status.is_some_and(|s| s.success()) {
@@ -610,7 +608,7 @@ fn cmd_cosim(a: CosimArgs) -> Result<()> {
     let records = outcome.records();
     let identical = if a.check {
         let reference = in_process(&d, &scenario, a.controller, &swaps)?;
-        Some(first_difference(&outcome.rows, &reference))
+        Some(first_difference(&records, &reference))
     } else {
         None
     };

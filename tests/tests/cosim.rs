@@ -77,7 +77,7 @@ fn lockstep_is_bit_identical_to_the_in_process_runner_for_every_controller() {
         let reference = in_process(&design(), &scenario, a, &SwapSchedule::none()).unwrap();
         assert_eq!(o.rows.len(), 20_000);
         assert_eq!(
-            first_difference(&o.rows, &reference),
+            first_difference(&o.records(), &reference),
             None,
             "{a}: three-process lockstep differs from bench::runner::run"
         );
@@ -104,7 +104,7 @@ fn every_start_order_gives_the_same_bits() {
             let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
             assert_all_succeeded(&o);
             assert_eq!(
-                first_difference(&o.rows, &reference),
+                first_difference(&o.records(), &reference),
                 None,
                 "{a}, start order {order:?}"
             );
@@ -141,7 +141,7 @@ fn scheduled_swaps_match_the_runner_swaps() {
     let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
     assert_all_succeeded(&o);
     let reference = in_process(&design(), &scenario, Algorithm::Lqri, &swaps).unwrap();
-    assert_eq!(first_difference(&o.rows, &reference), None);
+    assert_eq!(first_difference(&o.records(), &reference), None);
     let switches = o
         .output("controller")
         .lines()
@@ -176,7 +176,7 @@ fn realtime_run_without_misses_matches_lockstep() {
     assert!(plant.contains("2000 states published"), "{plant}");
     let reference =
         in_process(&design(), &scenario, Algorithm::Lqri, &SwapSchedule::none()).unwrap();
-    let diff = first_difference(&o.rows, &reference);
+    let diff = first_difference(&o.records(), &reference);
     if misses == 0 {
         assert_eq!(
             diff, None,
@@ -188,7 +188,7 @@ fn realtime_run_without_misses_matches_lockstep() {
         );
         // A missed tick holds the previous command and is flagged.
         for r in o.rows.iter().filter(|r| r.miss) {
-            assert!(r.command_tick < r.record.tick as i64);
+            assert!(r.command_tick == quad_wire::ipc::NONE || r.command_tick < r.tick);
         }
     }
 }
@@ -196,10 +196,10 @@ fn realtime_run_without_misses_matches_lockstep() {
 fn max_displacement(o: &Outcome, from_tick: u64) -> f64 {
     o.rows
         .iter()
-        .filter(|r| r.record.tick >= from_tick)
+        .filter(|r| r.tick >= from_tick)
         .map(|r| {
-            let x = &r.record.x;
-            let e = &r.record.reference;
+            let x = &r.x;
+            let e = &r.reference;
             (x[ix::X] - e[0])
                 .abs()
                 .max((x[ix::Y] - e[1]).abs())
@@ -251,8 +251,8 @@ fn live_swap_at_hover_moves_the_vehicle_less_than_a_centimetre() {
     assert!(d < 0.01, "moved {d} m");
     // The log shows which algorithm answered each tick.
     let p = partner();
-    assert!(o.rows.iter().any(|r| r.record.controller == p));
-    assert_eq!(o.rows.last().unwrap().record.controller, Algorithm::Lqri);
+    assert!(o.rows.iter().any(|r| r.algorithm == Some(p)));
+    assert_eq!(o.rows.last().unwrap().algorithm, Some(Algorithm::Lqri));
 }
 
 #[test]
@@ -291,7 +291,7 @@ fn live_swap_during_the_manoeuvre_stays_bounded() {
         .zip(&plain)
         .map(|(a, b)| {
             (0..3)
-                .map(|i| (a.record.x[ix::X + i] - b.x[ix::X + i]).abs())
+                .map(|i| (a.x[ix::X + i] - b.x[ix::X + i]).abs())
                 .fold(0.0, f64::max)
         })
         .fold(0.0, f64::max);
@@ -344,10 +344,10 @@ fn live_fault_and_reference_take_effect_at_a_tick_and_late_joiners_learn_them() 
         o.output("plant")
     );
     for r in &o.rows {
-        let expected = if r.record.tick >= tick { 0.5 } else { 1.0 };
-        assert_eq!(r.record.delta[1], expected, "tick {}", r.record.tick);
+        let expected = if r.tick >= tick { 0.5 } else { 1.0 };
+        assert_eq!(r.delta[1], expected, "tick {}", r.tick);
     }
-    assert_eq!(o.rows.last().unwrap().record.reference[2], -0.5);
+    assert_eq!(o.rows.last().unwrap().reference[2], -0.5);
 }
 
 #[test]
@@ -545,7 +545,7 @@ fn a_scenario_file_runs_as_the_in_process_runner_runs_it() {
     assert_all_succeeded(&o);
     let reference =
         in_process(&design(), &scenario, Algorithm::Lqri, &SwapSchedule::none()).unwrap();
-    assert_eq!(first_difference(&o.rows, &reference), None);
+    assert_eq!(first_difference(&o.records(), &reference), None);
     assert!(
         o.output("plant")
             .contains("reference took effect at tick 1000")
@@ -663,7 +663,7 @@ fn random_cases_are_bit_identical_through_the_three_processes() {
         assert_all_succeeded(&o);
         let reference = in_process(&design(), &scenario, initial, &schedule).unwrap();
         assert_eq!(
-            first_difference(&o.rows, &reference),
+            first_difference(&o.records(), &reference),
             None,
             "seed {seed}: {toml}\nswaps {:?}",
             schedule.swaps()
