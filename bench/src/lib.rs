@@ -7,6 +7,8 @@
 //! - [`report`]: the claim-by-claim comparison of section 5 (`bench compare`);
 //! - [`compute`]: per-call timing of the hot path, on the engine's own code (`bench compute`);
 //! - [`error`]: why an in-process experiment could not be carried out;
+//! - [`latency`]: latency histograms, their summary (the keys of every timing `--json`) and
+//!   `.hgrm` files;
 //! - [`cosim`]: starts the `plant`, `controller` and `fault-injector` processes as a user would,
 //!   reads the plant's log back (csv, by header name) and derives the faults and switches from it.
 //!
@@ -25,6 +27,7 @@
 pub mod compute;
 pub mod cosim;
 pub mod error;
+pub mod latency;
 pub mod metrics;
 pub mod report;
 pub mod runner;

@@ -22,6 +22,11 @@ use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+/// Counts heap allocations per thread, so the timing benches can report allocations per call.
+#[global_allocator]
+static ALLOCATOR: quad_wire::alloc_counter::CountingAllocator =
+    quad_wire::alloc_counter::CountingAllocator;
+
 /// Experiments on the L1 fault-tolerant quadrotor.
 #[derive(Parser)]
 #[command(
