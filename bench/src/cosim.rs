@@ -153,6 +153,30 @@ pub struct CosimConfig {
 }
 
 impl CosimConfig {
+    /// A lockstep run of `algorithm` on `domain`, the scenario given as `fault-injector`
+    /// arguments, started plant, controller, fault injector, 50 ms apart; no extra arguments.
+    pub fn new(
+        bins: Binaries,
+        domain: &str,
+        algorithm: Algorithm,
+        injector_args: Vec<String>,
+    ) -> Self {
+        Self {
+            bins,
+            domain: domain.into(),
+            clock: "lockstep".into(),
+            plant_args: Vec::new(),
+            algorithm,
+            swaps: SwapSchedule::none(),
+            controller_args: Vec::new(),
+            injector_args,
+            order: [Role::Plant, Role::Controller, Role::Injector],
+            stagger: Duration::from_millis(50),
+            dir: std::env::temp_dir().join("quad-cosim"),
+            keep_log: None,
+        }
+    }
+
     pub fn log_path(&self) -> PathBuf {
         self.dir.join(format!("{}-plant.csv", self.domain))
     }
@@ -411,6 +435,8 @@ struct LogLine {
     command_tick: i64,
     tick_start_ns: u64,
     state_publish_ns: u64,
+    tick_deadline_ns: u64,
+    state_receive_ns: u64,
     command_publish_ns: u64,
     command_receive_ns: u64,
     compute_ns: u64,
@@ -459,6 +485,8 @@ impl LogLine {
             miss: self.miss == 1,
             tick_start_ns: self.tick_start_ns,
             state_publish_ns: self.state_publish_ns,
+            tick_deadline_ns: self.tick_deadline_ns,
+            state_receive_ns: self.state_receive_ns,
             command_publish_ns: self.command_publish_ns,
             command_receive_ns: self.command_receive_ns,
             compute_ns: self.compute_ns,
@@ -643,6 +671,8 @@ mod tests {
             miss: algorithm.is_none(),
             tick_start_ns: 10 + tick,
             state_publish_ns: 20 + tick,
+            tick_deadline_ns: 5 + tick,
+            state_receive_ns: 25 + tick,
             command_publish_ns: 30,
             command_receive_ns: 40,
             compute_ns: 50,

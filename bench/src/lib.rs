@@ -10,7 +10,13 @@
 //! - [`latency`]: latency histograms, their summary (the keys of every timing `--json`) and
 //!   `.hgrm` files;
 //! - [`cosim`]: starts the `plant`, `controller` and `fault-injector` processes as a user would,
-//!   reads the plant's log back (csv, by header name) and derives the faults and switches from it.
+//!   reads the plant's log back (csv, by header name) and derives the faults and switches from it;
+//! - [`lockstep`]: real-time factor of the deterministic loop, blocking and spinning, beside
+//!   the in-process runner (`bench lockstep`);
+//! - [`loop_timing`]: the realtime loop's lateness, latency, compute and attributed misses,
+//!   from the plant log's stamps, beside the machine's limits (`bench loop`);
+//! - [`settings`]: how the plant and the controller wait and where they run, checked before a
+//!   run (refusals with the reason) and named beside every timing figure.
 //!
 //! The `bench` binary is a thin command line over them.
 //!
@@ -28,7 +34,10 @@ pub mod compute;
 pub mod cosim;
 pub mod error;
 pub mod latency;
+pub mod lockstep;
+pub mod loop_timing;
 pub mod metrics;
 pub mod report;
 pub mod runner;
+pub mod settings;
 pub mod threshold;

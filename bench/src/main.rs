@@ -22,6 +22,8 @@ use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
+mod cli;
+
 /// Counts heap allocations per thread, so the timing benches can report allocations per call.
 #[global_allocator]
 static ALLOCATOR: quad_wire::alloc_counter::CountingAllocator =
@@ -218,6 +220,21 @@ enum Command {
         #[command(flatten)]
         l1: L1Args,
     },
+    /// Real-time factor of the lockstep loop: three processes blocking, three processes
+    /// busy-polling, and the in-process runner, on the same scenario; each three-process run
+    /// checked bit for bit against the in-process one.
+    #[command(
+        after_help = "Example:\n  bench lockstep --controller l1 --scenario hover-fault --rotor 1 --delta 0.4\n  bench lockstep --json --hgrm hgrm/"
+    )]
+    Lockstep(cli::timing::LockstepArgs),
+    /// Timing of the real 1 kHz loop (three processes, realtime clock, a rotor fault so that L1
+    /// adapts): tick lateness, loop latency, compute, misses by stage, each beside the
+    /// machine's limit measured in the same invocation with the same settings (bare timer, raw
+    /// iceoryx2 ping-pong).
+    #[command(
+        after_help = "Examples:\n  bench loop --seconds 10\n  bench loop --seconds 60 --fifo 80 --plant-cpu 1 --controller-cpu 1 --json --hgrm hgrm/"
+    )]
+    Loop(cli::timing::LoopArgs),
     /// Reproduce the paper's section-5 comparisons in-process: claim-by-claim tables for the
     /// step, hover-fault and intermittent cases on every rotor, and the fault thresholds.
     #[command(after_help = "Example:\n  bench compare --sweep --json compare.json")]
@@ -277,6 +294,8 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Speed(a) => cmd_speed(a),
         Command::Compute { ticks, json, l1 } => cmd_compute(ticks, json, &l1),
         Command::Compare { sweep, json, l1 } => cmd_compare(sweep, json, &l1),
+        Command::Lockstep(a) => cli::timing::cmd_lockstep(a),
+        Command::Loop(a) => cli::timing::cmd_loop(a),
     }
 }
 
@@ -460,6 +479,60 @@ fn write_csv(w: &mut impl Write, records: &[TickRecord]) -> std::io::Result<()> 
     w.flush()
 }
 
+/// How the plant and the controller wait and where they run (bench::settings::LoopSettings).
+#[derive(clap::Args, Clone)]
+struct RtArgs {
+    /// How the plant waits. Realtime: for each deadline and command. Lockstep: spin
+    /// busy-polls for each command, sleep and hybrid block on the controller's event.
+    #[arg(long, default_value = "hybrid", value_parser = ["sleep", "hybrid", "spin"])]
+    wait: String,
+    /// Realtime, hybrid wait: spin this many microseconds before each deadline.
+    #[arg(long, default_value_t = 300)]
+    spin_margin_us: u64,
+    /// The controller busy-polls for states instead of blocking.
+    #[arg(long)]
+    spin_controller: bool,
+    /// Realtime: SCHED_FIFO priority of the plant (1-99); the controller gets one less unless
+    /// --controller-fifo says otherwise.
+    #[arg(long)]
+    fifo: Option<i32>,
+    /// SCHED_FIFO priority of the controller (1-99).
+    #[arg(long)]
+    controller_fifo: Option<i32>,
+    /// Pin the plant's tick loop to this CPU (realtime).
+    #[arg(long)]
+    plant_cpu: Option<usize>,
+    /// Pin the controller's answer loop to this CPU.
+    #[arg(long)]
+    controller_cpu: Option<usize>,
+    /// Realtime: lock the plant's memory (mlockall).
+    #[arg(long)]
+    mlockall: bool,
+}
+
+impl RtArgs {
+    fn settings(&self) -> Result<bench::settings::LoopSettings> {
+        Ok(bench::settings::LoopSettings {
+            plant_wait: self.wait.parse().map_err(anyhow::Error::msg)?,
+            spin_margin_us: self.spin_margin_us.min(1000),
+            controller_spin: self.spin_controller,
+            plant_fifo: self.fifo,
+            controller_fifo: self.controller_fifo.or(self.fifo.map(|p| (p - 1).max(1))),
+            plant_cpu: self.plant_cpu,
+            controller_cpu: self.controller_cpu,
+            mlockall: self.mlockall,
+        })
+    }
+}
+
+/// Checks `settings` for a run on `clock`, printing each warning; refuses what cannot work.
+fn checked(settings: &bench::settings::LoopSettings, realtime: bool) -> Result<()> {
+    for w in settings.check(realtime)? {
+        eprintln!("bench: warning: {w}");
+    }
+    Ok(())
+}
+
 #[derive(clap::Args)]
 struct CosimArgs {
     /// Control algorithm active at t = 0.
@@ -473,9 +546,8 @@ struct CosimArgs {
     /// The plant's clock.
     #[arg(long, default_value = "lockstep", value_parser = ["lockstep", "realtime"])]
     clock: String,
-    /// Realtime: how the plant waits for deadlines.
-    #[arg(long, default_value = "hybrid", value_parser = ["sleep", "hybrid", "spin"])]
-    wait: String,
+    #[command(flatten)]
+    rt: RtArgs,
     /// Lockstep: pace at this real-time factor (0 = as fast as possible).
     #[arg(long, default_value_t = 0.0)]
     rate: f64,
@@ -495,12 +567,6 @@ struct CosimArgs {
     /// Also run the in-process runner and compare every tick bit for bit.
     #[arg(long)]
     check: bool,
-    /// Realtime: SCHED_FIFO priority for the plant (the controller gets one less), where permitted.
-    #[arg(long)]
-    fifo: Option<i32>,
-    /// Realtime: the controller busy-polls for states instead of blocking.
-    #[arg(long)]
-    spin_controller: bool,
     /// Give up after this many seconds.
     #[arg(long, default_value_t = 300.0)]
     timeout: f64,
@@ -533,18 +599,13 @@ fn cosim_config(a: &CosimArgs, injector_args: Vec<String>) -> Result<CosimConfig
     if !(a.rate.is_finite() && a.rate >= 0.0) {
         bail!("--rate must be >= 0, got {}", a.rate);
     }
-    let mut plant_args = Vec::new();
+    let realtime = a.clock == "realtime";
+    let settings = a.rt.settings()?;
+    checked(&settings, realtime)?;
+    let mut plant_args = settings.plant_args(realtime);
     let mut controller_args = a.l1.to_args();
-    if a.clock == "realtime" {
-        plant_args.extend(["--wait".to_string(), a.wait.clone()]);
-        if let Some(p) = a.fifo {
-            plant_args.extend(["--fifo".to_string(), p.to_string()]);
-            controller_args.extend(["--fifo".to_string(), (p - 1).max(1).to_string()]);
-        }
-        if a.spin_controller {
-            controller_args.push("--spin".to_string());
-        }
-    } else if a.rate > 0.0 {
+    controller_args.extend(settings.controller_args());
+    if !realtime && a.rate > 0.0 {
         plant_args.extend(["--rate".to_string(), a.rate.to_string()]);
     }
     Ok(CosimConfig {

@@ -55,6 +55,25 @@ impl ControllerConfig {
     }
 }
 
+impl ControllerConfig {
+    /// Checks the real-time settings before anything starts: `--fifo` in 1-99, `--cpu` one
+    /// this process may use, and no busy-polling (`--spin`) at SCHED_FIFO while the kernel
+    /// throttles real-time threads (it would stop the answers for 50 ms each second).
+    pub fn check(&self) -> Result<(), ProcessError> {
+        if let Some(p) = self.fifo_priority {
+            ipc::rt::check_fifo_priority(p)?;
+        }
+        if let Some(c) = self.cpu {
+            ipc::rt::check_cpu(c)?;
+        }
+        if let (true, Some(p)) = (self.spin, self.fifo_priority) {
+            let who = format!("controller (--spin, --fifo {p})");
+            ipc::rt::RtThrottling::check_busy_poll(ipc::rt::RtThrottling::current(), &who)?;
+        }
+        Ok(())
+    }
+}
+
 /// Why the controller process could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum ProcessError {
@@ -70,6 +89,10 @@ pub enum ProcessError {
 /// first; only a late joiner waits, for the history): tries, and the pause between them.
 const REFERENCE_TRIES: u32 = 2000;
 const REFERENCE_POLL: Duration = Duration::from_micros(50);
+
+/// `--spin`: how long after the last state the loop busy-polls before it blocks (more than a
+/// realtime period, so a 1 kHz plant keeps it spinning).
+const SPIN_BUDGET: Duration = Duration::from_millis(2);
 
 /// The one-line report of a switch.
 pub fn describe_switch(s: &Switch) -> String {
@@ -165,6 +188,7 @@ enum Next {
 pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, ProcessError> {
     let design = Design::with_params(&Vehicle::DRAGANFLY_X_PRO, Default::default(), cfg.l1)
         .map_err(|e| ProcessError::Design(e.to_string()))?;
+    cfg.check()?;
     let ports = Ports::open(&cfg.domain)?;
     apply_settings(cfg, ports.name());
     let mut l = AnswerLoop {
@@ -259,7 +283,9 @@ impl AnswerLoop<'_> {
                 return Ok(self.next_run());
             }
         }
-        if self.cfg.spin {
+        // Busy-polling stops while the plant is quiet (stalled, descheduled, between runs),
+        // leaving the CPU to it; its next state's event wakes this loop.
+        if self.cfg.spin && self.last_state.elapsed() < SPIN_BUDGET {
             std::hint::spin_loop();
         } else {
             ipc::wait_for(&self.ports.state_ready, Duration::from_millis(20));

@@ -160,16 +160,33 @@ pub struct LogRow {
     pub command_tick: u64,
     /// The command for this tick did not arrive in time: the last one was held.
     pub miss: bool,
-    /// Monotonic ns: tick start, state publish, command publish (controller), command taken (plant).
+    /// Monotonic ns (CLOCK_MONOTONIC, one clock for all processes): tick start and state
+    /// publish (plant).
     pub tick_start_ns: u64,
     pub state_publish_ns: u64,
+    /// The tick's absolute deadline `t0 + k * period` (realtime and paced lockstep; 0 when
+    /// the clock has no period): `tick_start_ns - tick_deadline_ns` is the tick's lateness.
+    pub tick_deadline_ns: u64,
+    /// The answer to this tick's state, monotonic ns: taken by the controller, published by it,
+    /// taken by the plant; and the controller's compute time. After a miss these describe the
+    /// late answer if it arrived during the next tick (it was not applied), else 0.
+    pub state_receive_ns: u64,
     pub command_publish_ns: u64,
     pub command_receive_ns: u64,
-    /// Controller compute time, ns (0 if held).
     pub compute_ns: u64,
 }
 
 impl LogRow {
+    /// Records the stamps of `c`, the answer to this row's state, taken by the plant at
+    /// `receive_ns`: the applied command's, or after a miss the late one's.
+    #[inline]
+    pub fn answer_stamps(&mut self, c: &CommandV1, receive_ns: u64) {
+        self.state_receive_ns = c.receive_ns;
+        self.command_publish_ns = c.publish_ns;
+        self.command_receive_ns = receive_ns;
+        self.compute_ns = c.compute_ns;
+    }
+
     /// The `bench run` columns of the row; `initial` names the algorithm of ticks at which no
     /// command had arrived yet.
     #[inline]
@@ -444,18 +461,14 @@ impl PlantCore {
                 None
             }
         });
-        let (cpub, compute, receive) = match command {
-            Some((c, algorithm)) => {
-                self.take_command(c, algorithm);
-                (c.publish_ns, c.compute_ns, times.2)
-            }
+        match command {
+            Some((c, algorithm)) => self.take_command(c, algorithm),
             None => {
                 self.misses += 1;
                 self.last_missed = true;
-                (0, 0, 0)
             }
-        };
-        let row = LogRow {
+        }
+        let mut row = LogRow {
             tick: self.tick,
             x: self.x,
             u: self.last_u,
@@ -467,10 +480,15 @@ impl PlantCore {
             miss: command.is_none(),
             tick_start_ns: times.0,
             state_publish_ns: times.1,
-            command_publish_ns: cpub,
-            command_receive_ns: receive,
-            compute_ns: compute,
+            tick_deadline_ns: 0,
+            state_receive_ns: 0,
+            command_publish_ns: 0,
+            command_receive_ns: 0,
+            compute_ns: 0,
         };
+        if let Some((c, _)) = command {
+            row.answer_stamps(c, times.2);
+        }
         self.x = step(
             &self.vehicle,
             &self.x,

@@ -98,8 +98,11 @@ impl LogReceiver {
 /// `controller`, `X_ref..psi_ref`), then `source` (controller instance that answered, `none`
 /// before the first command), `miss` (1: the command for this tick was late and the previous one
 /// was held), `command_tick`, and monotonic timestamps in ns: `tick_start_ns`,
-/// `state_publish_ns`, `command_publish_ns`, `command_receive_ns`, and the controller's
-/// `compute_ns`.
+/// `state_publish_ns`, `tick_deadline_ns` (the tick's absolute deadline; 0 without a period),
+/// then the answer to this tick's state (`state_receive_ns` by the
+/// controller, `command_publish_ns`, `command_receive_ns` by the plant) and the controller's
+/// `compute_ns`; after a miss these describe the late answer if it came within the next tick
+/// (not applied), else 0.
 pub fn csv_header() -> String {
     let mut h = vec![TickRecord::csv_header()];
     for s in [
@@ -108,6 +111,8 @@ pub fn csv_header() -> String {
         "command_tick",
         "tick_start_ns",
         "state_publish_ns",
+        "tick_deadline_ns",
+        "state_receive_ns",
         "command_publish_ns",
         "command_receive_ns",
         "compute_ns",
@@ -133,11 +138,13 @@ pub fn write_row(w: &mut impl Write, r: &LogRow) -> io::Result<()> {
     };
     writeln!(
         w,
-        ",{},{},{},{},{},{},{}",
+        ",{},{},{},{},{},{},{},{},{}",
         u8::from(r.miss),
         ct,
         r.tick_start_ns,
         r.state_publish_ns,
+        r.tick_deadline_ns,
+        r.state_receive_ns,
         r.command_publish_ns,
         r.command_receive_ns,
         r.compute_ns
@@ -364,6 +371,8 @@ mod tests {
             miss: false,
             tick_start_ns: 1,
             state_publish_ns: 2,
+            tick_deadline_ns: 7,
+            state_receive_ns: 6,
             command_publish_ns: 3,
             command_receive_ns: 4,
             compute_ns: 5,

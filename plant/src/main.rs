@@ -42,7 +42,8 @@ struct Cli {
     /// Lockstep: pace at this real-time factor (0 = as fast as possible).
     #[arg(long, default_value_t = 0.0)]
     rate: f64,
-    /// Realtime: how to wait for deadlines.
+    /// How to wait. Realtime: for each deadline and command. Lockstep: spin busy-polls for
+    /// each command (IPC speed, one core busy); sleep and hybrid block on the controller's event.
     #[arg(long, value_enum, default_value = "hybrid")]
     wait: WaitArg,
     /// Realtime, hybrid wait: spin for this many microseconds before each deadline.
@@ -54,7 +55,7 @@ struct Cli {
     /// Realtime: run the tick loop at this SCHED_FIFO priority (1-99), where permitted.
     #[arg(long)]
     fifo: Option<i32>,
-    /// Realtime: pin the tick loop to this CPU.
+    /// Pin the tick loop to this CPU.
     #[arg(long)]
     cpu: Option<usize>,
     /// Realtime: lock memory (mlockall), where permitted.

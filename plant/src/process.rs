@@ -7,7 +7,7 @@
 //! clock and holds the last command (a deadline miss, counted and logged) if the answer was not
 //! published before tick k+1 starts.
 
-use crate::core::{Notice, PlantCore, PlantPort, Reply, run_tick};
+use crate::core::{LogRow, Notice, PlantCore, PlantPort, Reply, run_tick};
 use crate::integrator::StepConfig;
 use crate::log::{LogItem, LogSender, channel, spawn_writer};
 use crate::realtime::{self, WaitStrategy, wait_until};
@@ -39,7 +39,8 @@ pub enum Clock {
 pub struct PlantConfig {
     pub domain: String,
     pub clock: Clock,
-    /// Realtime waits (tick start and command wait).
+    /// How to wait: realtime, for the tick start and the command; lockstep, `spin` busy-polls
+    /// for the command (the others block on the controller's wake-up event).
     pub wait: WaitStrategy,
     /// Hybrid: spin for this long before each deadline, ns.
     pub spin_margin_ns: u64,
@@ -69,9 +70,31 @@ impl PlantConfig {
         }
     }
 
+    /// Checks the real-time settings before anything starts: `--fifo` in 1-99, `--cpu` one
+    /// this process may use, and no busy-polling SCHED_FIFO loop while the kernel throttles
+    /// real-time threads (it would stop the clock for 50 ms each second).
+    pub fn check(&self) -> Result<(), PlantError> {
+        if let Some(p) = self.fifo_priority {
+            ipc::rt::check_fifo_priority(p)?;
+        }
+        if let Some(c) = self.cpu {
+            ipc::rt::check_cpu(c)?;
+        }
+        if let (Clock::Realtime, WaitStrategy::Spin, Some(p)) =
+            (self.clock, self.wait, self.fifo_priority)
+        {
+            let who = format!("plant (--wait spin, --fifo {p})");
+            ipc::rt::RtThrottling::check_busy_poll(ipc::rt::RtThrottling::current(), &who)?;
+        }
+        Ok(())
+    }
+
     fn clock_text(&self) -> String {
         match self.clock {
             Clock::Lockstep { rate } if rate > 0.0 => format!("lockstep clock paced at {rate}x"),
+            Clock::Lockstep { .. } if self.wait == WaitStrategy::Spin => {
+                "lockstep clock (spinning: busy-polls for each command)".to_string()
+            }
             Clock::Lockstep { .. } => "lockstep clock".to_string(),
             Clock::Realtime => format!("realtime clock ({} wait)", self.wait),
         }
@@ -190,6 +213,7 @@ impl Ports {
 
 /// Runs the plant until the end of the run or SIGINT / SIGTERM.
 pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, PlantError> {
+    cfg.check()?;
     // Open the log first so a bad path fails before anything waits.
     let log_out = open_log(cfg)?;
     let ports = Ports::open(&cfg.domain)?;
@@ -231,6 +255,7 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, PlantError> {
         .state
         .send_copy(core.state_message(monotonic_ns(), STATE_FINAL));
     let _ = port.ports.state_ready.notify();
+    port.flush_late();
     let IpcPort { log, published, .. } = port;
     let log_stalls = log.stalls();
     log.close();
@@ -301,11 +326,11 @@ fn wait_for_peers(
 /// Applies the realtime settings and says what the run will be.
 fn announce(cfg: &PlantConfig, core: &PlantCore, domain: &str) {
     let mut settings = Vec::new();
+    settings.extend(cfg.cpu.map(realtime::set_affinity));
     if cfg.clock == Clock::Realtime {
         if cfg.mlockall {
             settings.push(realtime::lock_memory());
         }
-        settings.extend(cfg.cpu.map(realtime::set_affinity));
         settings.extend(cfg.fifo_priority.map(realtime::set_fifo_priority));
     }
     let mut applied = String::new();
@@ -364,7 +389,7 @@ fn tick_loop(
             t.interrupted = true;
             break;
         }
-        let start_ns = wait_for_tick(cfg, &mut t, core.tick);
+        let (start_ns, deadline_ns) = wait_for_tick(cfg, &mut t, core.tick);
         if t.starts.len() < t.starts.capacity() {
             t.starts.push(start_ns);
         }
@@ -373,7 +398,10 @@ fn tick_loop(
             Clock::Lockstep { .. } => u64::MAX,
         };
         match run_tick(core, port, start_ns)? {
-            Some(row) => port.log.push(LogItem::Row(row)),
+            Some(mut row) => {
+                row.tick_deadline_ns = deadline_ns;
+                port.log_row(row)
+            }
             None => {
                 t.interrupted = true;
                 break;
@@ -383,10 +411,11 @@ fn tick_loop(
     Ok(t)
 }
 
-/// Waits for the start of tick `k` (if the clock has a period) and returns the start time.
-fn wait_for_tick(cfg: &PlantConfig, t: &mut TickTimes, k: u64) -> u64 {
+/// Waits for the start of tick `k` (if the clock has a period) and returns the start time
+/// and the deadline it waited for (0 without a period).
+fn wait_for_tick(cfg: &PlantConfig, t: &mut TickTimes, k: u64) -> (u64, u64) {
     if t.period_ns == 0 {
-        return monotonic_ns();
+        return (monotonic_ns(), 0);
     }
     let deadline = t.t0 + k * t.period_ns;
     let strategy = match cfg.clock {
@@ -400,7 +429,7 @@ fn wait_for_tick(cfg: &PlantConfig, t: &mut TickTimes, k: u64) -> u64 {
         // the pace from here instead of racing to catch up.
         t.t0 += start - deadline;
     }
-    start
+    (start, deadline)
 }
 
 /// The plant's side of the iceoryx2 transport, as [`run_tick`] sees it.
@@ -414,7 +443,15 @@ struct IpcPort {
     deadline_ns: u64,
     published: u64,
     controller_gone_said: bool,
+    /// When the state of the current tick was published (monotonic ns).
+    published_ns: u64,
+    /// The row of a missed tick, held back one tick so that it can carry the stamps of the
+    /// late answer (which says which stage was late) if that arrives during the next tick.
+    late: Option<LogRow>,
 }
+
+/// Spinning lockstep: how long the plant busy-polls for a command before it blocks.
+const SPIN_BUDGET_NS: u64 = 2_000_000;
 
 /// How often a lockstep plant that waits for a command checks for a controller.
 const PRESENCE_CHECK_NS: u64 = 200_000_000;
@@ -430,6 +467,26 @@ impl IpcPort {
             deadline_ns: u64::MAX,
             published: 0,
             controller_gone_said: false,
+            published_ns: 0,
+            late: None,
+        }
+    }
+
+    /// Logs the row of a tick; the row of a miss waits one tick for its late answer. Rows
+    /// stay in tick order.
+    fn log_row(&mut self, row: LogRow) {
+        self.flush_late();
+        if row.miss {
+            self.late = Some(row);
+        } else {
+            self.log.push(LogItem::Row(row));
+        }
+    }
+
+    /// Logs the held row of a miss, if any.
+    fn flush_late(&mut self) {
+        if let Some(held) = self.late.take() {
+            self.log.push(LogItem::Row(held));
         }
     }
 
@@ -446,6 +503,11 @@ impl IpcPort {
         {
             if s.tick == tick && found.is_none() && s.publish_ns < self.deadline_ns {
                 found = Some((*s, monotonic_ns()));
+            } else if let Some(row) = self.late.as_mut()
+                && s.tick == row.tick
+                && row.command_receive_ns == 0
+            {
+                row.answer_stamps(&s, monotonic_ns());
             }
         }
         Ok(found)
@@ -470,6 +532,17 @@ impl IpcPort {
         let left = self.deadline_ns.saturating_sub(now);
         let l = &self.ports.command_ready;
         match (self.clock, self.wait) {
+            // Spinning lockstep: both ends busy-poll, so a tick costs the IPC, not a wake-up;
+            // past the spin budget the controller is not running (descheduled, gone), and the
+            // plant blocks instead, leaving the CPU to it.
+            (Clock::Lockstep { .. }, WaitStrategy::Spin)
+                if now.saturating_sub(self.published_ns) < SPIN_BUDGET_NS =>
+            {
+                std::hint::spin_loop()
+            }
+            (Clock::Lockstep { .. }, WaitStrategy::Spin) => {
+                ipc::wait_for(l, Duration::from_millis(1))
+            }
             (Clock::Lockstep { .. }, _) => ipc::wait_for(l, Duration::from_millis(50)),
             (Clock::Realtime, WaitStrategy::Spin) => std::hint::spin_loop(),
             (Clock::Realtime, WaitStrategy::Sleep) => ipc::wait_for(l, Duration::from_nanos(left)),
@@ -511,6 +584,7 @@ impl PlantPort for IpcPort {
             .send_copy(*s)
             .map_err(failed("publishing the state"))?;
         self.published += 1;
+        self.published_ns = s.publish_ns;
         let _ = self.ports.state_ready.notify();
         Ok(())
     }

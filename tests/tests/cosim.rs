@@ -85,6 +85,24 @@ fn lockstep_is_bit_identical_to_the_in_process_runner_for_every_controller() {
 }
 
 #[test]
+fn spinning_lockstep_is_bit_identical_to_the_in_process_runner() {
+    // Both ends busy-poll (plant --wait spin, controller --spin): the IPC-speed lockstep of
+    // `bench lockstep`; the wait changes the speed, never the bits.
+    let scenario = Scenario::hover_fault(1, 0.4, 1.0, 5.0).unwrap();
+    let reference = in_process(&design(), &scenario, Algorithm::L1, &SwapSchedule::none()).unwrap();
+    let mut cfg = config("spin-lockstep", Algorithm::L1, &hover_fault("5"));
+    let settings = bench::lockstep::mode_settings(true, None, None);
+    cfg.plant_args = settings.plant_args(false);
+    cfg.controller_args = settings.controller_args();
+    let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+    assert_all_succeeded(&o);
+    assert!(o.output("plant").contains("spinning"), "{}", o.output("plant"));
+    assert!(o.output("controller").contains("busy-polling"), "{}", o.output("controller"));
+    assert_eq!(o.rows.len(), 5000);
+    assert_eq!(first_difference(&o.records(), &reference), None);
+}
+
+#[test]
 fn every_start_order_gives_the_same_bits() {
     let scenario = Scenario::hover_fault(1, 0.4, 1.0, 3.0).unwrap();
     let orders = [
@@ -174,6 +192,20 @@ fn realtime_run_without_misses_matches_lockstep() {
         "the plant reports the misses its log shows ({misses}):\n{plant}"
     );
     assert!(plant.contains("2000 states published"), "{plant}");
+    // The stamps `bench loop` reads: rows in tick order, each with its deadline, every answer
+    // stamped in causal order on the one monotonic clock, and every miss attributed.
+    for (k, r) in o.rows.iter().enumerate() {
+        assert_eq!(r.tick, k as u64);
+        assert!(r.tick_deadline_ns > 0 && r.tick_start_ns >= r.tick_deadline_ns, "{r:?}");
+        if !r.miss {
+            assert!(r.state_publish_ns <= r.state_receive_ns, "{r:?}");
+            assert!(r.state_receive_ns + r.compute_ns <= r.command_publish_ns, "{r:?}");
+            assert!(r.command_publish_ns <= r.command_receive_ns, "{r:?}");
+        }
+    }
+    let figures = bench::loop_timing::loop_figures(&o.rows);
+    assert_eq!(figures.deadline_misses, misses as u64);
+    assert_eq!(figures.misses_by_stage.total(), misses as u64);
     let reference =
         in_process(&design(), &scenario, Algorithm::Lqri, &SwapSchedule::none()).unwrap();
     let diff = first_difference(&o.records(), &reference);

@@ -100,6 +100,22 @@ pub enum IpcError {
     #[error("CPU {cpu} out of range")]
     CpuOutOfRange { cpu: usize },
 
+    /// A CPU this process may not run on (not online, or outside its affinity mask).
+    #[error("--cpu {cpu}: this process may run only on CPUs {allowed}")]
+    CpuNotAllowed { cpu: usize, allowed: String },
+
+    /// A busy-polling thread at SCHED_FIFO while the kernel throttles real-time threads.
+    #[error(
+        "{who} would busy-poll at SCHED_FIFO while RT throttling is on (kernel.sched_rt_runtime_us = {runtime_us} of sched_rt_period_us = {period_us}): the kernel stops such a thread for {stop_ms} ms every {period_ms} ms, a stall of {stop_ms} ticks. Drop the SCHED_FIFO priority of the spinning side, use a blocking or hybrid wait, or turn throttling off (sysctl -w kernel.sched_rt_runtime_us=-1)"
+    )]
+    BusyPollThrottled {
+        who: String,
+        runtime_us: i64,
+        period_us: i64,
+        stop_ms: i64,
+        period_ms: i64,
+    },
+
     /// The kernel refused the CPU affinity.
     #[error("cannot pin to CPU {cpu} ({source}); running unpinned")]
     Affinity { cpu: usize, source: io::Error },

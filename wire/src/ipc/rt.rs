@@ -61,6 +61,91 @@ pub fn lock_memory() -> Result<String, IpcError> {
     }
 }
 
+/// The kernel's real-time throttling: SCHED_FIFO threads of a CPU may run `runtime_us` of
+/// each `period_us` (`/proc/sys/kernel/sched_rt_{runtime,period}_us`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RtThrottling {
+    pub runtime_us: i64,
+    pub period_us: i64,
+}
+
+impl RtThrottling {
+    /// The throttling in force, `None` if it is off (`-1`) or cannot be read.
+    pub fn current() -> Option<Self> {
+        let read = |name: &str| -> Option<i64> {
+            std::fs::read_to_string(format!("/proc/sys/kernel/{name}"))
+                .ok()?
+                .trim()
+                .parse()
+                .ok()
+        };
+        Self::from_values(read("sched_rt_runtime_us")?, read("sched_rt_period_us")?)
+    }
+
+    /// The throttling that `runtime_us` and `period_us` mean (`None`: off).
+    pub fn from_values(runtime_us: i64, period_us: i64) -> Option<Self> {
+        (runtime_us >= 0 && runtime_us < period_us).then_some(Self {
+            runtime_us,
+            period_us,
+        })
+    }
+
+    /// Refuses a thread that would busy-poll at SCHED_FIFO under this throttling: it would be
+    /// stopped for `period - runtime` of every period (50 ms each second by default).
+    pub fn check_busy_poll(throttling: Option<Self>, who: &str) -> Result<(), IpcError> {
+        match throttling {
+            None => Ok(()),
+            Some(t) => Err(IpcError::BusyPollThrottled {
+                who: who.into(),
+                runtime_us: t.runtime_us,
+                period_us: t.period_us,
+                stop_ms: (t.period_us - t.runtime_us) / 1000,
+                period_ms: t.period_us / 1000,
+            }),
+        }
+    }
+}
+
+/// The CPUs this process may run on (its affinity mask), in order.
+pub fn allowed_cpus() -> Vec<usize> {
+    // SAFETY: all-zero bytes are the valid empty `cpu_set_t` (a plain bit array).
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    // SAFETY: `set` is a valid `cpu_set_t` that outlives the call and the size passed is its
+    // size, so the kernel writes only inside it; pid 0 is the calling thread.
+    if unsafe { libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) } != 0
+    {
+        let n = std::thread::available_parallelism().map_or(1, |n| n.get());
+        return (0..n).collect();
+    }
+    (0..libc::CPU_SETSIZE as usize)
+        // SAFETY: `CPU_ISSET` only reads the bit array, and `i < CPU_SETSIZE` keeps it inside.
+        .filter(|&i| unsafe { libc::CPU_ISSET(i, &set) })
+        .collect()
+}
+
+/// Checks `--cpu` before a run starts: the CPU must be one this process may run on.
+pub fn check_cpu(cpu: usize) -> Result<(), IpcError> {
+    let allowed = allowed_cpus();
+    if allowed.contains(&cpu) {
+        return Ok(());
+    }
+    let list = allowed
+        .iter()
+        .map(|c| c.to_string())
+        .collect::<Vec<_>>()
+        .join(",");
+    Err(IpcError::CpuNotAllowed { cpu, allowed: list })
+}
+
+/// Checks a SCHED_FIFO priority before a run starts.
+pub fn check_fifo_priority(priority: i32) -> Result<(), IpcError> {
+    if (1..=99).contains(&priority) {
+        Ok(())
+    } else {
+        Err(IpcError::FifoPriorityRange { priority })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -75,10 +160,27 @@ mod tests {
             set_fifo_priority(100).unwrap_err().to_string(),
             "SCHED_FIFO priority must be 1-99, got 100"
         );
+        assert!(check_fifo_priority(100).is_err() && check_fifo_priority(80).is_ok());
+        let first = allowed_cpus()[0];
+        assert!(check_cpu(first).is_ok());
+        let e = check_cpu(4095).unwrap_err().to_string();
+        assert!(e.starts_with("--cpu 4095: this process may run only on CPUs"), "{e}");
         let cpu = libc::CPU_SETSIZE as usize;
         assert_eq!(
             set_affinity(cpu).unwrap_err().to_string(),
             format!("CPU {cpu} out of range")
         );
+    }
+
+    #[test]
+    fn busy_polling_at_fifo_is_refused_only_while_throttling_is_on() {
+        assert_eq!(RtThrottling::from_values(-1, 1_000_000), None);
+        assert!(RtThrottling::check_busy_poll(None, "plant").is_ok());
+        let on = RtThrottling::from_values(950_000, 1_000_000);
+        let e = RtThrottling::check_busy_poll(on, "plant (--wait spin, --fifo 80)")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("plant (--wait spin, --fifo 80) would busy-poll"), "{e}");
+        assert!(e.contains("stops such a thread for 50 ms every 1000 ms"), "{e}");
     }
 }

@@ -1,0 +1,4 @@
+//! The `bench` binary's timing subcommands (`bench lockstep`, `bench loop`): their arguments
+//! and tables, over the library's `bench::lockstep` and `bench::loop_timing`.
+
+pub mod timing;

@@ -1,0 +1,231 @@
+//! The real-time settings of one co-simulation loop, in one place: how the plant and the
+//! controller wait (block, hybrid, busy-poll), at which SCHED_FIFO priority and on which CPU
+//! each runs. `bench cosim`, `bench loop` and `bench lockstep` turn them into the processes'
+//! arguments, check them before anything starts (refusing combinations that cannot work on
+//! this machine, with the reason), and name them beside every figure they print.
+//!
+//! ```
+//! use bench::settings::LoopSettings;
+//! let mut s = LoopSettings::default();
+//! s.plant_cpu = Some(0);
+//! assert!(s.plant_args(true).join(" ").contains("--cpu 0"));
+//! assert!(s.describe(true).contains("plant hybrid wait"));
+//! ```
+
+use plant::realtime::WaitStrategy;
+use quad_wire::ipc::IpcError;
+use quad_wire::ipc::rt::{RtThrottling, allowed_cpus, check_cpu, check_fifo_priority};
+use serde::Serialize;
+
+/// How the plant and the controller wait, and where they run.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct LoopSettings {
+    /// Realtime: how the plant waits for each deadline and command; lockstep: `spin`
+    /// busy-polls for the command, the others block on the controller's event.
+    #[serde(serialize_with = "display")]
+    pub plant_wait: WaitStrategy,
+    /// Hybrid: spin this long before each deadline, us.
+    pub spin_margin_us: u64,
+    /// The controller busy-polls for states instead of blocking on the plant's event.
+    pub controller_spin: bool,
+    /// SCHED_FIFO priorities (realtime clock only; the plant applies none in lockstep).
+    pub plant_fifo: Option<i32>,
+    pub controller_fifo: Option<i32>,
+    pub plant_cpu: Option<usize>,
+    pub controller_cpu: Option<usize>,
+    /// Lock the plant's memory (mlockall).
+    pub mlockall: bool,
+}
+
+fn display<T: std::fmt::Display, S: serde::Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
+    s.collect_str(v)
+}
+
+impl Default for LoopSettings {
+    fn default() -> Self {
+        Self {
+            plant_wait: WaitStrategy::Hybrid,
+            spin_margin_us: 300,
+            controller_spin: false,
+            plant_fifo: None,
+            controller_fifo: None,
+            plant_cpu: None,
+            controller_cpu: None,
+            mlockall: false,
+        }
+    }
+}
+
+/// Why a combination of settings was refused before the run.
+#[derive(Debug, thiserror::Error)]
+pub enum SettingsError {
+    #[error(transparent)]
+    Refused(#[from] IpcError),
+    #[error(
+        "plant and controller would both busy-poll pinned to CPU {0}: two spinning threads on one CPU take turns by scheduler time slice (milliseconds), not by message; pin them to different CPUs or let one of them block"
+    )]
+    SpinnersShareCpu(usize),
+}
+
+impl LoopSettings {
+    /// Whether the plant busy-polls (for the whole tick, not just a hybrid margin).
+    pub fn plant_spins(&self) -> bool {
+        self.plant_wait == WaitStrategy::Spin
+    }
+
+    /// The plant's arguments for these settings (`realtime`: the clock is realtime; the
+    /// priority and mlockall only apply there).
+    pub fn plant_args(&self, realtime: bool) -> Vec<String> {
+        let mut a = vec!["--wait".to_string(), self.plant_wait.to_string()];
+        push_opt(&mut a, "--cpu", self.plant_cpu);
+        if realtime {
+            a.extend(["--spin-margin-us".into(), self.spin_margin_us.to_string()]);
+            push_opt(&mut a, "--fifo", self.plant_fifo);
+            if self.mlockall {
+                a.push("--mlockall".into());
+            }
+        }
+        a
+    }
+
+    /// The controller's `run` arguments for these settings.
+    pub fn controller_args(&self) -> Vec<String> {
+        let mut a = Vec::new();
+        if self.controller_spin {
+            a.push("--spin".to_string());
+        }
+        push_opt(&mut a, "--fifo", self.controller_fifo);
+        push_opt(&mut a, "--cpu", self.controller_cpu);
+        a
+    }
+
+    /// Checks the settings before anything starts. Refuses what cannot work (a priority
+    /// outside 1-99, a CPU this process may not use, a busy-polling SCHED_FIFO thread under RT
+    /// throttling, two spinners pinned to one CPU); returns warnings for what works badly.
+    pub fn check(&self, realtime: bool) -> Result<Vec<String>, SettingsError> {
+        for p in [self.plant_fifo, self.controller_fifo].into_iter().flatten() {
+            check_fifo_priority(p)?;
+        }
+        for c in [self.plant_cpu, self.controller_cpu].into_iter().flatten() {
+            check_cpu(c)?;
+        }
+        let throttling = RtThrottling::current();
+        if realtime && self.plant_spins() && self.plant_fifo.is_some() {
+            RtThrottling::check_busy_poll(throttling, "the plant (--wait spin with --fifo)")?;
+        }
+        if self.controller_spin && self.controller_fifo.is_some() {
+            RtThrottling::check_busy_poll(throttling, "the controller (--spin with --fifo)")?;
+        }
+        if let (true, true, Some(a), Some(b)) = (
+            self.plant_spins(),
+            self.controller_spin,
+            self.plant_cpu,
+            self.controller_cpu,
+        ) && a == b
+        {
+            return Err(SettingsError::SpinnersShareCpu(a));
+        }
+        Ok(self.warnings(allowed_cpus().len()))
+    }
+
+    /// What works but badly on a machine with `cpus` CPUs.
+    fn warnings(&self, cpus: usize) -> Vec<String> {
+        let spinners = usize::from(self.plant_spins()) + usize::from(self.controller_spin);
+        let mut w = Vec::new();
+        if spinners > 0 && spinners >= cpus {
+            w.push(format!(
+                "{spinners} busy-polling process(es) on {cpus} CPU(s): no CPU is left for the plant's log writer, the fault injector and the system, which take their turn by preempting a spinner (stalls of a scheduler time slice)"
+            ));
+        }
+        w
+    }
+
+    /// One line naming the configuration a figure was taken in.
+    pub fn describe(&self, realtime: bool) -> String {
+        let fifo = |p: Option<i32>| p.map_or("SCHED_OTHER".to_string(), |p| format!("FIFO {p}"));
+        let cpu = |c: Option<usize>| c.map_or("any CPU".to_string(), |c| format!("CPU {c}"));
+        let plant_wait = match (realtime, self.plant_wait) {
+            (true, WaitStrategy::Hybrid) => format!("hybrid wait ({} us spin)", self.spin_margin_us),
+            (true, w) => format!("{w} wait"),
+            (false, WaitStrategy::Spin) => "busy-polls for commands".to_string(),
+            (false, _) => "blocks for commands".to_string(),
+        };
+        let controller_wait = if self.controller_spin {
+            "busy-polls"
+        } else {
+            "blocks"
+        };
+        let (pf, cf) = if realtime {
+            (fifo(self.plant_fifo), fifo(self.controller_fifo))
+        } else {
+            ("SCHED_OTHER".to_string(), fifo(self.controller_fifo))
+        };
+        format!(
+            "plant {plant_wait}, {pf}, {}; controller {controller_wait}, {cf}, {}; CLOCK_MONOTONIC",
+            cpu(self.plant_cpu),
+            cpu(self.controller_cpu)
+        )
+    }
+}
+
+fn push_opt<T: ToString>(a: &mut Vec<String>, flag: &str, v: Option<T>) {
+    if let Some(v) = v {
+        a.push(flag.to_string());
+        a.push(v.to_string());
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn settings_become_the_processes_arguments() {
+        let s = LoopSettings {
+            plant_wait: WaitStrategy::Sleep,
+            controller_spin: true,
+            plant_fifo: Some(80),
+            controller_fifo: None,
+            plant_cpu: Some(1),
+            controller_cpu: Some(0),
+            ..Default::default()
+        };
+        assert_eq!(
+            s.plant_args(true).join(" "),
+            "--wait sleep --cpu 1 --spin-margin-us 300 --fifo 80"
+        );
+        assert_eq!(s.plant_args(false).join(" "), "--wait sleep --cpu 1");
+        assert_eq!(s.controller_args().join(" "), "--spin --cpu 0");
+    }
+
+    #[test]
+    fn combinations_that_cannot_work_are_refused_with_the_reason() {
+        let first = allowed_cpus()[0];
+        let s = LoopSettings {
+            plant_wait: WaitStrategy::Spin,
+            controller_spin: true,
+            plant_cpu: Some(first),
+            controller_cpu: Some(first),
+            ..Default::default()
+        };
+        let e = s.check(false).unwrap_err().to_string();
+        assert!(e.contains("both busy-poll pinned to CPU"), "{e}");
+        let bad = LoopSettings {
+            plant_fifo: Some(100),
+            ..Default::default()
+        };
+        assert!(bad.check(true).unwrap_err().to_string().contains("1-99"));
+    }
+
+    #[test]
+    fn two_spinners_on_two_cpus_are_warned_about() {
+        let s = LoopSettings {
+            plant_wait: WaitStrategy::Spin,
+            controller_spin: true,
+            ..Default::default()
+        };
+        assert_eq!(s.warnings(2).len(), 1);
+        assert!(s.warnings(16).is_empty());
+        assert!(LoopSettings::default().warnings(1).is_empty());
+    }
+}
