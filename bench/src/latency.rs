@@ -151,14 +151,16 @@ mod tests {
         let text = String::from_utf8(out).unwrap();
         let last = text
             .lines()
-            .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
-            .last()
+            .rfind(|l| !l.starts_with('#') && !l.trim().is_empty())
             .unwrap();
         // The last line reaches percentile 1 with every sample counted, at the max (in us).
         let cols: Vec<&str> = last.split_whitespace().collect();
         assert_eq!(cols[1].parse::<f64>().unwrap(), 1.0, "{last}");
         assert_eq!(cols[2], "10000", "{last}");
-        assert!((cols[0].parse::<f64>().unwrap() - 1000.0).abs() < 1.0, "{last}");
+        assert!(
+            (cols[0].parse::<f64>().unwrap() - 1000.0).abs() < 1.0,
+            "{last}"
+        );
         assert!(text.contains("Total count    =        10000"), "{text}");
     }
 

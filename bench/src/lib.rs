@@ -5,8 +5,9 @@
 //!   paper's claims;
 //! - [`threshold`]: the bisection for the deepest tolerable rotor fault;
 //! - [`report`]: the claim-by-claim comparison of section 5 (`bench compare`);
-//! - [`compute`]: per-call timing of the hot path, on the engine's own code (`bench compute`);
 //! - [`error`]: why an in-process experiment could not be carried out;
+//! - [`step`]: per-call timing of the hot path on the engine's own code, with allocations per
+//!   call (`bench step`);
 //! - [`latency`]: latency histograms, their summary (the keys of every timing `--json`) and
 //!   `.hgrm` files;
 //! - [`cosim`]: starts the `plant`, `controller` and `fault-injector` processes as a user would,
@@ -24,11 +25,11 @@
 //! assert_eq!(records.len(), 5000);
 //! ```
 
-pub mod compute;
 pub mod cosim;
 pub mod error;
 pub mod latency;
 pub mod metrics;
 pub mod report;
 pub mod runner;
+pub mod step;
 pub mod threshold;

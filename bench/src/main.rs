@@ -178,6 +178,27 @@ struct SpeedArgs {
     l1: L1Args,
 }
 
+#[derive(clap::Args)]
+struct StepArgs {
+    /// Timed calls per entry.
+    #[arg(long, alias = "ticks", default_value_t = 1_000_000)]
+    calls: u64,
+    /// Print one JSON object (an entry per key, and the configuration).
+    #[arg(long)]
+    json: bool,
+    /// Write one <key>.hgrm per entry (HdrHistogram percentiles, microseconds) into DIR.
+    #[arg(long, value_name = "DIR")]
+    hgrm: Option<PathBuf>,
+    /// Pin the measuring thread to this CPU.
+    #[arg(long)]
+    cpu: Option<usize>,
+    /// Run the measuring thread at this SCHED_FIFO priority (1-99), where permitted.
+    #[arg(long)]
+    fifo: Option<i32>,
+    #[command(flatten)]
+    l1: L1Args,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run one scenario in-process and print a summary (optionally write every tick as CSV).
@@ -205,19 +226,14 @@ enum Command {
     /// Time in-process runs of a scenario (median and percentiles of wall time).
     #[command(after_help = "Example:\n  bench speed --controller lqri --runs 50")]
     Speed(SpeedArgs),
-    /// Time the hot path per call: the L1 adaptation step, each algorithm's command, the plant
-    /// step, beside the cost of reading the clock (HdrHistogram percentiles, ns).
-    #[command(after_help = "Example:\n  bench compute --ticks 200000")]
-    Compute {
-        /// Ticks to time.
-        #[arg(long, default_value_t = 100_000)]
-        ticks: u64,
-        /// Print JSON.
-        #[arg(long)]
-        json: bool,
-        #[command(flatten)]
-        l1: L1Args,
-    },
+    /// Time the hot path per call on the engine's own code, in the section-5.1 hover fault:
+    /// the L1 adaptation step, each algorithm's whole answer, the plant's part of the tick,
+    /// beside the cost of reading the clock (HdrHistogram percentiles, ns; allocations per call).
+    #[command(
+        alias = "compute",
+        after_help = "Examples:\n  bench step\n  bench step --calls 2000000 --cpu 1 --fifo 50 --json\n  bench step --hgrm hgrm/"
+    )]
+    Step(StepArgs),
     /// Reproduce the paper's section-5 comparisons in-process: claim-by-claim tables for the
     /// step, hover-fault and intermittent cases on every rotor, and the fault thresholds.
     #[command(after_help = "Example:\n  bench compare --sweep --json compare.json")]
@@ -275,7 +291,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Cosim(a) => cmd_cosim(a),
         Command::Services { domain } => cmd_services(domain),
         Command::Speed(a) => cmd_speed(a),
-        Command::Compute { ticks, json, l1 } => cmd_compute(ticks, json, &l1),
+        Command::Step(a) => cmd_step(a),
         Command::Compare { sweep, json, l1 } => cmd_compare(sweep, json, &l1),
     }
 }
@@ -416,25 +432,39 @@ fn cmd_speed(a: SpeedArgs) -> Result<()> {
     Ok(())
 }
 
-fn cmd_compute(ticks: u64, json: bool, l1: &L1Args) -> Result<()> {
-    if ticks == 0 {
-        bail!("--ticks must be at least 1");
+fn cmd_step(a: StepArgs) -> Result<()> {
+    if a.calls == 0 {
+        bail!("--calls must be at least 1 (got 0)");
     }
-    let d = design(l1)?;
-    let timings = bench::compute::time_hot_path(&d, ticks)?;
-    if json {
-        println!("{}", serde_json::to_string_pretty(&timings)?);
+    let d = design(&a.l1)?;
+    if let Some(dir) = &a.hgrm {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create --hgrm directory {}", dir.display()))?;
+    }
+    let placement = bench::step::place(a.cpu, a.fifo)?;
+    for p in placement.iter().filter(|p| !p.applied) {
+        eprintln!("bench step: {}", p.what);
+    }
+    let cpu_start = bench::step::current_cpu();
+    let hot = bench::step::time_hot_path(&d, a.calls)?;
+    let config = bench::step::Config::current(a.calls, cpu_start, placement);
+    let report = hot.report(config);
+    let mut written = Vec::new();
+    if let Some(dir) = &a.hgrm {
+        for (key, t, _) in hot.entries() {
+            let path = bench::latency::save_hgrm(dir, key, &t.histogram)
+                .with_context(|| format!("writing {key}.hgrm in {}", dir.display()))?;
+            written.push(path.display().to_string());
+        }
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
     }
-    println!(
-        "{:<56} {:>8} {:>8} {:>8} {:>8} {:>10}",
-        "ns per call", "p50", "p90", "p99", "p99.9", "max"
-    );
-    for t in &timings {
-        println!(
-            "{:<56} {:>8} {:>8} {:>8} {:>8} {:>10}",
-            t.what, t.p50_ns, t.p90_ns, t.p99_ns, t.p999_ns, t.max_ns
-        );
+    println!("{}", report.config.header());
+    print!("{}", bench::step::table(&report));
+    if !written.is_empty() {
+        println!("wrote {}", written.join(", "));
     }
     Ok(())
 }

@@ -109,6 +109,43 @@ fn bad_input_is_refused_clearly() {
         "/nonexistent-dir/x.csv",
     );
     assert_refused(&bench(&["threshold", "--rotor", "0"]), "rotor");
+    assert_refused(
+        &bench(&["step", "--calls", "0"]),
+        "--calls must be at least 1",
+    );
+    assert_refused(
+        &bench(&["compute", "--ticks", "0"]),
+        "--calls must be at least 1",
+    );
+    assert_refused(&bench(&["step", "--fifo", "100"]), "1-99");
+}
+
+#[test]
+fn step_json_is_one_object_with_every_entry_and_hgrm_files() {
+    let dir = std::env::temp_dir().join(format!("bench-step-{}", std::process::id()));
+    let out = bench(&[
+        "step",
+        "--calls",
+        "2000",
+        "--json",
+        "--hgrm",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in bench::step::KEYS {
+        assert_eq!(j[key]["samples"], 2000, "{key}: {}", j[key]);
+        assert!(j[key]["p999_ns"].is_u64() && j[key]["allocs_per_step"].is_f64());
+        let hgrm = std::fs::read_to_string(dir.join(format!("{key}.hgrm"))).unwrap();
+        assert!(hgrm.contains("Total count    =         2000"), "{hgrm}");
+    }
+    assert_eq!(j["config"]["calls"], 2000);
+    assert_eq!(j["config"]["allocations_counted"], true);
+    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]

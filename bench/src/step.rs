@@ -1,0 +1,542 @@
+//! Per-call timing of the hot path (`bench step`), on the code the loop runs: the in-process
+//! engine ([`crate::runner`]: [`plant::core::run_tick`] over the [`Direct`] transport) drives the
+//! section-5.1 hover fault (rotor 1, delta 0.4) closed loop, restarted as needed, so every call
+//! sees the states of a real fault scenario. Each call is timed with the monotonic clock
+//! ([`Instant`], `CLOCK_MONOTONIC`) into an HdrHistogram ([`crate::latency`]), and the heap
+//! allocations made inside it are counted (per thread, by
+//! [`quad_wire::alloc_counter::CountingAllocator`] where it is the global allocator).
+//!
+//! The entries ([`KEYS`]):
+//! - `l1_adaptation`: the L1 adaptation step on its own, on a copy of a stand-alone L1 law fed
+//!   the run's states and applied commands (so it computes what the controller's L1 computes
+//!   that tick);
+//! - `l1_step`, `lqri_step`, `lqr_step`: the controller core's whole answer with that algorithm
+//!   active ([`ControllerCore::answer`] where the direct transport calls it, with the command
+//!   message it keeps), the others tracking;
+//! - `plant_step`: the plant's part of the tick under the `l1` run (events, state message,
+//!   saturation, RK4, log row): the tick up to the controller's answer plus the tick after it;
+//! - `clock`: two clock reads with nothing between, the cost every figure includes.
+//!
+//! Nothing is subtracted: each figure includes one clock pair ([`Entry::clock_pairs`]; two for
+//! `plant_step`, timed as two intervals), and the allocation counter is read outside the
+//! intervals.
+
+use crate::latency::{self, Latency};
+use crate::runner::{Direct, DirectError, plant_for};
+use controller::core::ControllerCore;
+use controller::l1::L1;
+use controller::swap::SwapSchedule;
+use controller::{Algorithm, ControlLaw, Design};
+use fault_injector::Scenario;
+use hdrhistogram::Histogram;
+use plant::core::{Notice, PlantCore, PlantPort, Reply, run_tick};
+use plant::integrator::StepConfig;
+use quad_wire::alloc_counter::allocations;
+use quad_wire::ipc::{IpcError, ReferenceV1, StateV1};
+use quad_wire::{Input, Reference, State};
+use serde::Serialize;
+use std::hint::black_box;
+use std::ops::Add;
+use std::time::Instant;
+
+/// The entries, in output order (the `--json` keys and the `.hgrm` file names).
+pub const KEYS: [&str; 6] = [
+    "l1_adaptation",
+    "l1_step",
+    "lqri_step",
+    "lqr_step",
+    "plant_step",
+    "clock",
+];
+
+/// The clock source, as the header and `config.clock` name it.
+pub const CLOCK: &str = "CLOCK_MONOTONIC via std::time::Instant";
+
+/// The scenario every timed call runs in.
+pub const SCENARIO: &str = "section-5.1 hover fault: rotor 1 at delta 0.4 from 1 s, 20 s runs";
+
+/// Why the hot path could not be timed.
+#[derive(Debug, thiserror::Error)]
+pub enum StepError {
+    #[error("the number of calls must be at least 1, got 0")]
+    NoCalls,
+    #[error(transparent)]
+    Run(#[from] DirectError),
+}
+
+/// One timed section: its clock interval and the allocations made in it.
+#[derive(Clone, Copy, Debug, Default)]
+struct Section {
+    ns: u64,
+    allocations: u64,
+}
+
+impl Add for Section {
+    type Output = Section;
+    fn add(self, o: Section) -> Section {
+        Section {
+            ns: self.ns + o.ns,
+            allocations: self.allocations + o.allocations,
+        }
+    }
+}
+
+/// The start of a timed section.
+#[derive(Clone, Copy, Debug)]
+struct Mark {
+    allocations: u64,
+    at: Instant,
+}
+
+impl Mark {
+    /// Reads the allocation count, then the clock (the count's read stays out of the interval).
+    #[inline(always)]
+    fn now() -> Self {
+        let allocations = allocations();
+        Self {
+            allocations,
+            at: Instant::now(),
+        }
+    }
+
+    /// The section from the mark to now: the clock, then the allocation count.
+    #[inline(always)]
+    fn section(self) -> Section {
+        let ns = self.at.elapsed().as_nanos() as u64;
+        Section {
+            ns,
+            allocations: allocations() - self.allocations,
+        }
+    }
+}
+
+/// The calls of one entry: their times (ns) and the allocations made inside them.
+pub struct Timed {
+    pub histogram: Histogram<u64>,
+    pub allocations: u64,
+}
+
+impl Timed {
+    fn new() -> Self {
+        Self {
+            histogram: latency::histogram(),
+            allocations: 0,
+        }
+    }
+
+    fn add(&mut self, s: Section) {
+        latency::record(&mut self.histogram, s.ns);
+        self.allocations += s.allocations;
+    }
+
+    /// The summary, with `clock_pairs` clock pairs in each figure.
+    pub fn entry(&self, clock_pairs: u32) -> Entry {
+        Entry {
+            latency: Latency::of(&self.histogram),
+            allocs_per_step: self.allocations as f64 / self.histogram.len().max(1) as f64,
+            clock_pairs,
+        }
+    }
+}
+
+/// The summary of one entry: the latency fields (ns), allocations per call, clock pairs.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Entry {
+    #[serde(flatten)]
+    pub latency: Latency,
+    /// Heap allocations per call, inside the timed section (expected 0).
+    pub allocs_per_step: f64,
+    /// Clock pairs included in each figure (see the `clock` entry for their cost).
+    pub clock_pairs: u32,
+}
+
+/// Times `calls` calls of `f`, each as one section (one clock pair, allocations counted): the
+/// measurement every entry uses, on its own (the `clock` baseline is `f` = nothing).
+pub fn time_calls(calls: u64, mut f: impl FnMut()) -> Timed {
+    let mut t = Timed::new();
+    for _ in 0..calls {
+        let m = Mark::now();
+        f();
+        t.add(m.section());
+    }
+    t
+}
+
+/// Every entry's calls, in [`KEYS`] order.
+pub struct HotPath {
+    pub l1_adaptation: Timed,
+    pub l1_step: Timed,
+    pub lqri_step: Timed,
+    pub lqr_step: Timed,
+    pub plant_step: Timed,
+    pub clock: Timed,
+}
+
+impl HotPath {
+    /// The entries with their keys and clock pairs, in [`KEYS`] order.
+    pub fn entries(&self) -> [(&'static str, &Timed, u32); 6] {
+        [
+            ("l1_adaptation", &self.l1_adaptation, 1),
+            ("l1_step", &self.l1_step, 1),
+            ("lqri_step", &self.lqri_step, 1),
+            ("lqr_step", &self.lqr_step, 1),
+            ("plant_step", &self.plant_step, 2),
+            ("clock", &self.clock, 1),
+        ]
+    }
+
+    /// The summaries, with the configuration they were measured in.
+    pub fn report(&self, config: Config) -> Report {
+        let [a, l1, lqri, lqr, plant, clock] = self.entries().map(|(_, t, n)| t.entry(n));
+        Report {
+            l1_adaptation: a,
+            l1_step: l1,
+            lqri_step: lqri,
+            lqr_step: lqr,
+            plant_step: plant,
+            clock,
+            config,
+        }
+    }
+}
+
+/// What `bench step --json` prints: one [`Entry`] per key, and the configuration.
+#[derive(Clone, Debug, Serialize)]
+pub struct Report {
+    pub l1_adaptation: Entry,
+    pub l1_step: Entry,
+    pub lqri_step: Entry,
+    pub lqr_step: Entry,
+    pub plant_step: Entry,
+    pub clock: Entry,
+    pub config: Config,
+}
+
+impl Report {
+    /// The entries with their keys, in [`KEYS`] order.
+    pub fn entries(&self) -> [(&'static str, &Entry); 6] {
+        [
+            ("l1_adaptation", &self.l1_adaptation),
+            ("l1_step", &self.l1_step),
+            ("lqri_step", &self.lqri_step),
+            ("lqr_step", &self.lqr_step),
+            ("plant_step", &self.plant_step),
+            ("clock", &self.clock),
+        ]
+    }
+}
+
+/// Times `calls` calls of every entry: the clock baseline, then one closed-loop run of
+/// `calls` ticks per algorithm (the scenario restarted as needed).
+pub fn time_hot_path(design: &Design, calls: u64) -> Result<HotPath, StepError> {
+    if calls == 0 {
+        return Err(StepError::NoCalls);
+    }
+    let scenario =
+        Scenario::hover_fault(1, 0.4, 1.0, 20.0).expect("the section-5.1 preset is valid");
+    let clock = time_calls(calls, || {});
+    let l1 = time_algorithm(design, &scenario, Algorithm::L1, calls)?;
+    let lqri = time_algorithm(design, &scenario, Algorithm::Lqri, calls)?;
+    let lqr = time_algorithm(design, &scenario, Algorithm::Lqr, calls)?;
+    Ok(HotPath {
+        l1_adaptation: l1.adaptation,
+        l1_step: l1.answer,
+        lqri_step: lqri.answer,
+        lqr_step: lqr.answer,
+        plant_step: l1.plant,
+        clock,
+    })
+}
+
+/// The calls of one algorithm's run.
+struct RunTimes {
+    answer: Timed,
+    plant: Timed,
+    adaptation: Timed,
+}
+
+/// One tick's sections, as the port saw them.
+#[derive(Default)]
+struct TickSections {
+    /// The tick up to the state's publication.
+    plant_before: Section,
+    answer: Section,
+    adaptation: Option<Section>,
+}
+
+/// The direct transport of [`crate::runner`], marking the plant's part of the tick and timing
+/// the controller's answer (which the direct transport computes when the state is published).
+struct TimedPort<'a> {
+    direct: Direct<'a>,
+    /// A stand-alone L1 law fed the same states and applied commands, for the adaptation step.
+    l1: Option<L1>,
+    state: Option<StateV1>,
+    reference: Reference,
+    /// Where the plant's current part of the tick began.
+    mark: Mark,
+    sections: TickSections,
+}
+
+impl PlantPort for TimedPort<'_> {
+    type Error = DirectError;
+    fn receive_events(&mut self, core: &mut PlantCore) -> Result<(), DirectError> {
+        self.direct.receive_events(core)
+    }
+    fn publish_reference(&mut self, r: &ReferenceV1) -> Result<(), DirectError> {
+        self.reference = Reference::from(r.r);
+        self.direct.publish_reference(r)
+    }
+    fn now_ns(&self) -> u64 {
+        self.direct.now_ns()
+    }
+    fn publish_state(&mut self, s: &StateV1) -> Result<(), DirectError> {
+        self.sections.plant_before = self.mark.section();
+        let m = Mark::now();
+        self.direct.publish_state(black_box(s))?;
+        // The answer is kept in the transport: make it count as used before the clock is read.
+        black_box(&mut self.direct);
+        self.sections.answer = m.section();
+        self.state = Some(*s);
+        Ok(())
+    }
+    fn command(&mut self, tick: u64) -> Result<Reply, DirectError> {
+        let reply = self.direct.command(tick)?;
+        self.sections.adaptation = None;
+        if let (Some(l1), Some(s), Reply::Command(c, _)) = (self.l1.as_mut(), self.state, reply) {
+            let (x, u) = (State::from(s.x), Input::from(c.u));
+            self.sections.adaptation = Some(time_adaptation(l1, &x, &self.reference, &u));
+        }
+        self.mark = Mark::now();
+        Ok(reply)
+    }
+    fn notice(&mut self, n: Notice) {
+        self.direct.notice(n);
+    }
+}
+
+/// Times the adaptation step on a copy of `l1` (what `l1` itself computes this tick), then
+/// advances `l1` with the command that was applied.
+fn time_adaptation(l1: &mut L1, x: &State, r: &Reference, u: &Input) -> Section {
+    let mut copy = l1.clone();
+    let m = Mark::now();
+    black_box(copy.adaptation_step(black_box(x), r));
+    let s = m.section();
+    l1.track(x, r, u);
+    s
+}
+
+/// One algorithm active for `ticks` ticks; the scenario restarted (outside the timed sections)
+/// whenever it ends.
+fn time_algorithm(
+    design: &Design,
+    scenario: &Scenario,
+    a: Algorithm,
+    ticks: u64,
+) -> Result<RunTimes, DirectError> {
+    let mut controller = ControllerCore::new(design, a, SwapSchedule::none());
+    let mut port = TimedPort {
+        direct: Direct::new(&mut controller, 0),
+        l1: (a == Algorithm::L1).then(|| L1::new(design)),
+        state: None,
+        reference: Reference::zeros(),
+        mark: Mark::now(),
+        sections: TickSections::default(),
+    };
+    let mut times = RunTimes {
+        answer: Timed::new(),
+        plant: Timed::new(),
+        adaptation: Timed::new(),
+    };
+    let mut plant = plant_for(design, scenario, StepConfig::default())?;
+    for _ in 0..ticks {
+        if plant.done() {
+            plant = plant_for(design, scenario, StepConfig::default())?;
+            port.direct.controller_mut().restart();
+            if let Some(l1) = port.l1.as_mut() {
+                l1.reset();
+            }
+        }
+        port.mark = Mark::now();
+        black_box(run_tick(&mut plant, &mut port, 0)?);
+        let plant_after = port.mark.section();
+        times.plant.add(port.sections.plant_before + plant_after);
+        times.answer.add(port.sections.answer);
+        if let Some(s) = port.sections.adaptation {
+            times.adaptation.add(s);
+        }
+    }
+    Ok(times)
+}
+
+/// Where and how the measuring thread ran, and how the figures are to be read.
+#[derive(Clone, Debug, Serialize)]
+pub struct Config {
+    /// Timed calls per entry.
+    pub calls: u64,
+    pub scenario: &'static str,
+    pub clock: &'static str,
+    /// The CPU the thread ran on (`sched_getcpu`) before and after the measurement.
+    pub cpu_start: Option<u32>,
+    pub cpu_end: Option<u32>,
+    /// The thread's scheduling policy and priority (`sched_getscheduler`, `sched_getparam`).
+    pub policy: String,
+    pub priority: i32,
+    /// What `--cpu` / `--fifo` applied, or why not.
+    pub placement: Vec<Placed>,
+    /// Whether allocations are counted here (the counting allocator is the global allocator);
+    /// without it every `allocs_per_step` reads 0 and means nothing.
+    pub allocations_counted: bool,
+    pub note: &'static str,
+}
+
+/// How every figure is to be read.
+pub const NOTE: &str = "figures include one clock pair each (plant_step: two, timed as two \
+     intervals around the controller's answer); nothing is subtracted, see clock for its cost";
+
+impl Config {
+    /// The configuration of the calling thread now, `cpu_start` from before the measurement.
+    pub fn current(calls: u64, cpu_start: Option<u32>, placement: Vec<Placed>) -> Self {
+        let (policy, priority) = scheduling();
+        Self {
+            calls,
+            scenario: SCENARIO,
+            clock: CLOCK,
+            cpu_start,
+            cpu_end: current_cpu(),
+            policy,
+            priority,
+            placement,
+            allocations_counted: allocations_counted(),
+            note: NOTE,
+        }
+    }
+
+    /// The one-line header of the human table.
+    pub fn header(&self) -> String {
+        let cpu = |c: Option<u32>| c.map_or("?".to_string(), |c| c.to_string());
+        let placement = if self.placement.is_empty() {
+            "no --cpu/--fifo".to_string()
+        } else {
+            let lines: Vec<&str> = self.placement.iter().map(|p| p.what.as_str()).collect();
+            lines.join("; ")
+        };
+        format!(
+            "bench step: {} calls per entry; CPU {} (at the end {}); {} priority {}; clock {}; {placement}; allocations {}",
+            self.calls,
+            cpu(self.cpu_start),
+            cpu(self.cpu_end),
+            self.policy,
+            self.priority,
+            self.clock,
+            if self.allocations_counted {
+                "counted"
+            } else {
+                "NOT counted (no counting allocator)"
+            }
+        )
+    }
+}
+
+/// The CPU the calling thread runs on now, if the system says.
+pub fn current_cpu() -> Option<u32> {
+    // SAFETY: `sched_getcpu` takes no arguments and only returns a number (-1 on error).
+    let cpu = unsafe { libc::sched_getcpu() };
+    u32::try_from(cpu).ok()
+}
+
+/// The calling thread's scheduling policy (by name) and priority.
+pub fn scheduling() -> (String, i32) {
+    // SAFETY: pid 0 is the calling thread; the call takes no pointers.
+    let policy = unsafe { libc::sched_getscheduler(0) };
+    let mut p = libc::sched_param { sched_priority: 0 };
+    // SAFETY: `p` is a valid, initialised `sched_param` that outlives the call, which only
+    // writes it; pid 0 is the calling thread.
+    let priority = if unsafe { libc::sched_getparam(0, &mut p) } == 0 {
+        p.sched_priority
+    } else {
+        -1
+    };
+    let name = match policy {
+        libc::SCHED_OTHER => "SCHED_OTHER".to_string(),
+        libc::SCHED_FIFO => "SCHED_FIFO".to_string(),
+        libc::SCHED_RR => "SCHED_RR".to_string(),
+        libc::SCHED_BATCH => "SCHED_BATCH".to_string(),
+        libc::SCHED_IDLE => "SCHED_IDLE".to_string(),
+        -1 => format!("unknown policy ({})", std::io::Error::last_os_error()),
+        n => format!("policy {n}"),
+    };
+    (name, priority)
+}
+
+/// Whether the calling thread's allocations are counted (the counting allocator is installed).
+pub fn allocations_counted() -> bool {
+    let before = allocations();
+    drop(black_box(Box::new(black_box(0u64))));
+    allocations() > before
+}
+
+/// One placement setting of the measuring thread: what was applied, or why not.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Placed {
+    pub applied: bool,
+    pub what: String,
+}
+
+/// Places the calling thread: pinned to `cpu`, then at SCHED_FIFO `fifo`. Returns one line per
+/// setting, what was applied or why not (where the system refuses one, the measurement goes on
+/// as the thread is, and the line says so). A value out of range is an error.
+pub fn place(cpu: Option<usize>, fifo: Option<i32>) -> Result<Vec<Placed>, IpcError> {
+    let mut out = Vec::new();
+    if let Some(c) = cpu {
+        out.push(placed(
+            quad_wire::ipc::rt::set_affinity(c),
+            &format!("--cpu {c}"),
+        )?);
+    }
+    if let Some(p) = fifo {
+        out.push(placed(
+            quad_wire::ipc::rt::set_fifo_priority(p),
+            &format!("--fifo {p}"),
+        )?);
+    }
+    Ok(out)
+}
+
+/// The outcome of one setting: an error if its value is out of range, else what was done.
+fn placed(r: Result<String, IpcError>, setting: &str) -> Result<Placed, IpcError> {
+    match r {
+        Ok(what) => Ok(Placed {
+            applied: true,
+            what,
+        }),
+        Err(e @ (IpcError::CpuOutOfRange { .. } | IpcError::FifoPriorityRange { .. })) => Err(e),
+        Err(e) => Ok(Placed {
+            applied: false,
+            what: format!("{setting} not applied: {e}"),
+        }),
+    }
+}
+
+/// The human table: one row per entry (ns), then the note on clock pairs.
+pub fn table(r: &Report) -> String {
+    let mut out = format!(
+        "{:<14} {:>7} {:>7} {:>7} {:>7} {:>8} {:>8} {:>9} {:>9} {:>12}\n",
+        "ns per call", "min", "p50", "p90", "p99", "p99.9", "p99.99", "max", "mean", "allocs/call"
+    );
+    for (key, e) in r.entries() {
+        let l = &e.latency;
+        out += &format!(
+            "{key:<14} {:>7} {:>7} {:>7} {:>7} {:>8} {:>8} {:>9} {:>9.1} {:>12}\n",
+            l.min_ns,
+            l.p50_ns,
+            l.p90_ns,
+            l.p99_ns,
+            l.p999_ns,
+            l.p9999_ns,
+            l.max_ns,
+            l.mean_ns,
+            e.allocs_per_step
+        );
+    }
+    out + &format!("({})\n", r.config.note)
+}
