@@ -157,7 +157,10 @@ mod tests {
         let cols: Vec<&str> = last.split_whitespace().collect();
         assert_eq!(cols[1].parse::<f64>().unwrap(), 1.0, "{last}");
         assert_eq!(cols[2], "10000", "{last}");
-        assert!((cols[0].parse::<f64>().unwrap() - 1000.0).abs() < 1.0, "{last}");
+        assert!(
+            (cols[0].parse::<f64>().unwrap() - 1000.0).abs() < 1.0,
+            "{last}"
+        );
         assert!(text.contains("Total count    =        10000"), "{text}");
     }
 
