@@ -5,6 +5,8 @@
 //!   paper's claims;
 //! - [`threshold`]: the bisection for the deepest tolerable rotor fault;
 //! - [`report`]: the claim-by-claim comparison of section 5 (`bench compare`);
+//! - [`baseline`]: the machine's own timing limits, measured as the loop measures itself: bare
+//!   timer lateness and raw iceoryx2 ping-pong with the loop's messages (the `ipc-echo` binary);
 //! - [`error`]: why an in-process experiment could not be carried out;
 //! - [`step`]: per-call timing of the hot path on the engine's own code, with allocations per
 //!   call (`bench step`);
@@ -31,6 +33,7 @@
 //! assert_eq!(records.len(), 5000);
 //! ```
 
+pub mod baseline;
 pub mod cosim;
 pub mod error;
 pub mod latency;

@@ -180,27 +180,6 @@ struct SpeedArgs {
     l1: L1Args,
 }
 
-#[derive(clap::Args)]
-struct StepArgs {
-    /// Timed calls per entry.
-    #[arg(long, alias = "ticks", default_value_t = 1_000_000)]
-    calls: u64,
-    /// Print one JSON object (an entry per key, and the configuration).
-    #[arg(long)]
-    json: bool,
-    /// Write one <key>.hgrm per entry (HdrHistogram percentiles, microseconds) into DIR.
-    #[arg(long, value_name = "DIR")]
-    hgrm: Option<PathBuf>,
-    /// Pin the measuring thread to this CPU.
-    #[arg(long)]
-    cpu: Option<usize>,
-    /// Run the measuring thread at this SCHED_FIFO priority (1-99), where permitted.
-    #[arg(long)]
-    fifo: Option<i32>,
-    #[command(flatten)]
-    l1: L1Args,
-}
-
 #[derive(Subcommand)]
 enum Command {
     /// Run one scenario in-process and print a summary (optionally write every tick as CSV).
@@ -235,7 +214,7 @@ enum Command {
         alias = "compute",
         after_help = "Examples:\n  bench step\n  bench step --calls 2000000 --cpu 1 --fifo 50 --json\n  bench step --hgrm hgrm/"
     )]
-    Step(StepArgs),
+    Step(cli::timing::StepArgs),
     /// Real-time factor of the lockstep loop: three processes blocking, three processes
     /// busy-polling, and the in-process runner, on the same scenario; each three-process run
     /// checked bit for bit against the in-process one.
@@ -308,7 +287,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Cosim(a) => cmd_cosim(a),
         Command::Services { domain } => cmd_services(domain),
         Command::Speed(a) => cmd_speed(a),
-        Command::Step(a) => cmd_step(a),
+        Command::Step(a) => cli::timing::cmd_step(a),
         Command::Compare { sweep, json, l1 } => cmd_compare(sweep, json, &l1),
         Command::Lockstep(a) => cli::timing::cmd_lockstep(a),
         Command::Loop(a) => cli::timing::cmd_loop(a),
@@ -448,43 +427,6 @@ fn cmd_speed(a: SpeedArgs) -> Result<()> {
         scenario.duration_ticks as f64 / s.median,
         sink
     );
-    Ok(())
-}
-
-fn cmd_step(a: StepArgs) -> Result<()> {
-    if a.calls == 0 {
-        bail!("--calls must be at least 1 (got 0)");
-    }
-    let d = design(&a.l1)?;
-    if let Some(dir) = &a.hgrm {
-        std::fs::create_dir_all(dir)
-            .with_context(|| format!("cannot create --hgrm directory {}", dir.display()))?;
-    }
-    let placement = bench::step::place(a.cpu, a.fifo)?;
-    for p in placement.iter().filter(|p| !p.applied) {
-        eprintln!("bench step: {}", p.what);
-    }
-    let cpu_start = bench::step::current_cpu();
-    let hot = bench::step::time_hot_path(&d, a.calls)?;
-    let config = bench::step::Config::current(a.calls, cpu_start, placement);
-    let report = hot.report(config);
-    let mut written = Vec::new();
-    if let Some(dir) = &a.hgrm {
-        for (key, t, _) in hot.entries() {
-            let path = bench::latency::save_hgrm(dir, key, &t.histogram)
-                .with_context(|| format!("writing {key}.hgrm in {}", dir.display()))?;
-            written.push(path.display().to_string());
-        }
-    }
-    if a.json {
-        println!("{}", serde_json::to_string_pretty(&report)?);
-        return Ok(());
-    }
-    println!("{}", report.config.header());
-    print!("{}", bench::step::table(&report));
-    if !written.is_empty() {
-        println!("wrote {}", written.join(", "));
-    }
     Ok(())
 }
 

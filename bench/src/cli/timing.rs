@@ -1,7 +1,8 @@
-//! `bench lockstep` (and `bench loop`): arguments, the human table, `--json` and `--hgrm`.
+//! `bench step`, `bench lockstep` and `bench loop`: arguments, the human tables, `--json` and
+//! `--hgrm`.
 
 use crate::{ScenarioArgs, design};
-use anyhow::Result;
+use anyhow::{Context, Result};
 use bench::cosim::Binaries;
 use bench::baseline::{
     PingPongConfig, PingPongResult, Placement, TimerConfig, TimerRun, bare_timer_run, ping_pong,
@@ -15,6 +16,64 @@ use bench::settings::LoopSettings;
 use controller::Algorithm;
 use controller::cli::L1Args;
 use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub struct StepArgs {
+    /// Timed calls per entry.
+    #[arg(long, alias = "ticks", default_value_t = 1_000_000)]
+    calls: u64,
+    /// Print one JSON object (an entry per key, and the configuration).
+    #[arg(long)]
+    json: bool,
+    /// Write one <key>.hgrm per entry (HdrHistogram percentiles, microseconds) into DIR.
+    #[arg(long, value_name = "DIR")]
+    hgrm: Option<PathBuf>,
+    /// Pin the measuring thread to this CPU.
+    #[arg(long)]
+    cpu: Option<usize>,
+    /// Run the measuring thread at this SCHED_FIFO priority (1-99), where permitted.
+    #[arg(long)]
+    fifo: Option<i32>,
+    #[command(flatten)]
+    l1: L1Args,
+}
+
+pub fn cmd_step(a: StepArgs) -> Result<()> {
+    if a.calls == 0 {
+        anyhow::bail!("--calls must be at least 1 (got 0)");
+    }
+    let d = design(&a.l1)?;
+    if let Some(dir) = &a.hgrm {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("cannot create --hgrm directory {}", dir.display()))?;
+    }
+    let placement = bench::step::place(a.cpu, a.fifo)?;
+    for p in placement.iter().filter(|p| !p.applied) {
+        eprintln!("bench step: {}", p.what);
+    }
+    let cpu_start = bench::step::current_cpu();
+    let hot = bench::step::time_hot_path(&d, a.calls)?;
+    let config = bench::step::Config::current(a.calls, cpu_start, placement);
+    let report = hot.report(config);
+    let mut written = Vec::new();
+    if let Some(dir) = &a.hgrm {
+        for (key, t, _) in hot.entries() {
+            let path = bench::latency::save_hgrm(dir, key, &t.histogram)
+                .with_context(|| format!("writing {key}.hgrm in {}", dir.display()))?;
+            written.push(path.display().to_string());
+        }
+    }
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+        return Ok(());
+    }
+    println!("{}", report.config.header());
+    print!("{}", bench::step::table(&report));
+    if !written.is_empty() {
+        println!("wrote {}", written.join(", "));
+    }
+    Ok(())
+}
 
 #[derive(clap::Args)]
 pub struct LockstepArgs {
