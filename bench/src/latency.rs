@@ -151,8 +151,7 @@ mod tests {
         let text = String::from_utf8(out).unwrap();
         let last = text
             .lines()
-            .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
-            .last()
+            .rfind(|l| !l.starts_with('#') && !l.trim().is_empty())
             .unwrap();
         // The last line reaches percentile 1 with every sample counted, at the max (in us).
         let cols: Vec<&str> = last.split_whitespace().collect();

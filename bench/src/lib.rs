@@ -10,7 +10,9 @@
 //! - [`latency`]: latency histograms, their summary (the keys of every timing `--json`) and
 //!   `.hgrm` files;
 //! - [`cosim`]: starts the `plant`, `controller` and `fault-injector` processes as a user would,
-//!   reads the plant's log back (csv, by header name) and derives the faults and switches from it.
+//!   reads the plant's log back (csv, by header name) and derives the faults and switches from it;
+//! - [`baseline`]: the machine's own timing limits, measured as the loop measures itself: bare
+//!   timer lateness and raw iceoryx2 ping-pong with the loop's messages (the `ipc-echo` binary).
 //!
 //! The `bench` binary is a thin command line over them.
 //!
@@ -24,6 +26,7 @@
 //! assert_eq!(records.len(), 5000);
 //! ```
 
+pub mod baseline;
 pub mod compute;
 pub mod cosim;
 pub mod error;
