@@ -129,7 +129,11 @@ fn time_in_process(
 }
 
 /// The settings of one mode: both ends block, or both busy-poll.
-pub fn mode_settings(spin: bool, plant_cpu: Option<usize>, controller_cpu: Option<usize>) -> LoopSettings {
+pub fn mode_settings(
+    spin: bool,
+    plant_cpu: Option<usize>,
+    controller_cpu: Option<usize>,
+) -> LoopSettings {
     LoopSettings {
         plant_wait: if spin {
             WaitStrategy::Spin
@@ -172,9 +176,13 @@ fn mode(
             what: "the plant logged fewer than two ticks".into(),
         })?;
         r.loop_ms.push(loop_ns as f64 / 1e6);
-        r.rt_factors.push(outcome.rows.len() as f64 * 1e6 / loop_ns as f64);
+        r.rt_factors
+            .push(outcome.rows.len() as f64 * 1e6 / loop_ns as f64);
         for w in outcome.rows.windows(2) {
-            record(&mut r.tick_histogram, w[1].tick_start_ns - w[0].tick_start_ns);
+            record(
+                &mut r.tick_histogram,
+                w[1].tick_start_ns - w[0].tick_start_ns,
+            );
         }
         let diff = first_difference(&outcome.records(), reference);
         if diff.is_some() && r.identical {

@@ -57,7 +57,11 @@ impl MissesByStage {
         }
     }
     pub fn total(&self) -> u64 {
-        self.tick_start + self.state_delivery + self.compute + self.command_delivery + self.no_answer
+        self.tick_start
+            + self.state_delivery
+            + self.compute
+            + self.command_delivery
+            + self.no_answer
     }
 }
 
@@ -133,17 +137,26 @@ fn histograms(rows: &[LogRow]) -> LoopHistograms {
         period: histogram(),
     };
     for w in rows.windows(2) {
-        record(&mut h.period, w[1].tick_start_ns.saturating_sub(w[0].tick_start_ns));
+        record(
+            &mut h.period,
+            w[1].tick_start_ns.saturating_sub(w[0].tick_start_ns),
+        );
     }
     for r in rows {
         if r.tick_deadline_ns > 0 {
-            record(&mut h.tick_lateness, r.tick_start_ns.saturating_sub(r.tick_deadline_ns));
+            record(
+                &mut h.tick_lateness,
+                r.tick_start_ns.saturating_sub(r.tick_deadline_ns),
+            );
         }
         if r.miss {
             continue;
         }
         if let Some([_, state, compute, command]) = stages(r) {
-            record(&mut h.loop_latency, r.command_receive_ns - r.state_publish_ns);
+            record(
+                &mut h.loop_latency,
+                r.command_receive_ns - r.state_publish_ns,
+            );
             record(&mut h.state_delivery, state);
             record(&mut h.compute, compute);
             record(&mut h.command_delivery, command);
@@ -229,10 +242,34 @@ pub fn compare(loop_: &LoopFigures, timer: &Latency, ipc: &Latency) -> Vec<Compa
             ipc.p99_ns + compute.p99_ns,
             f64::INFINITY,
         ),
-        Comparison::new("tick lateness p50", late.p50_ns, "bare timer p50", timer.p50_ns, f64::INFINITY),
-        Comparison::new("tick lateness p99", late.p99_ns, "bare timer p99", timer.p99_ns, 1.2),
-        Comparison::new("tick lateness p99.9", late.p999_ns, "bare timer p99.9", timer.p999_ns, f64::INFINITY),
-        Comparison::new("tick lateness max", late.max_ns, "bare timer max", timer.max_ns, f64::INFINITY),
+        Comparison::new(
+            "tick lateness p50",
+            late.p50_ns,
+            "bare timer p50",
+            timer.p50_ns,
+            f64::INFINITY,
+        ),
+        Comparison::new(
+            "tick lateness p99",
+            late.p99_ns,
+            "bare timer p99",
+            timer.p99_ns,
+            1.2,
+        ),
+        Comparison::new(
+            "tick lateness p99.9",
+            late.p999_ns,
+            "bare timer p99.9",
+            timer.p999_ns,
+            f64::INFINITY,
+        ),
+        Comparison::new(
+            "tick lateness max",
+            late.max_ns,
+            "bare timer max",
+            timer.max_ns,
+            f64::INFINITY,
+        ),
     ]
 }
 
@@ -317,15 +354,21 @@ mod tests {
             compute_ns: compute,
         };
         if command == u64::MAX {
-            (r.state_receive_ns, r.command_publish_ns, r.command_receive_ns, r.compute_ns) =
-                (0, 0, 0, 0);
+            (
+                r.state_receive_ns,
+                r.command_publish_ns,
+                r.command_receive_ns,
+                r.compute_ns,
+            ) = (0, 0, 0, 0);
         }
         r
     }
 
     #[test]
     fn each_miss_goes_to_the_stage_that_was_late() {
-        let mut rows: Vec<LogRow> = (0..100).map(|k| row(k, 10_000, 20_000, 500, 5_000, false)).collect();
+        let mut rows: Vec<LogRow> = (0..100)
+            .map(|k| row(k, 10_000, 20_000, 500, 5_000, false))
+            .collect();
         rows[10] = row(10, 1_200_000, 20_000, 500, 5_000, true);
         rows[20] = row(20, 10_000, 1_500_000, 500, 5_000, true);
         rows[30] = row(30, 10_000, 20_000, 1_100_000, 5_000, true);

@@ -103,7 +103,10 @@ impl LoopSettings {
     /// outside 1-99, a CPU this process may not use, a busy-polling SCHED_FIFO thread under RT
     /// throttling, two spinners pinned to one CPU); returns warnings for what works badly.
     pub fn check(&self, realtime: bool) -> Result<Vec<String>, SettingsError> {
-        for p in [self.plant_fifo, self.controller_fifo].into_iter().flatten() {
+        for p in [self.plant_fifo, self.controller_fifo]
+            .into_iter()
+            .flatten()
+        {
             check_fifo_priority(p)?;
         }
         for c in [self.plant_cpu, self.controller_cpu].into_iter().flatten() {
@@ -145,7 +148,9 @@ impl LoopSettings {
         let fifo = |p: Option<i32>| p.map_or("SCHED_OTHER".to_string(), |p| format!("FIFO {p}"));
         let cpu = |c: Option<usize>| c.map_or("any CPU".to_string(), |c| format!("CPU {c}"));
         let plant_wait = match (realtime, self.plant_wait) {
-            (true, WaitStrategy::Hybrid) => format!("hybrid wait ({} us spin)", self.spin_margin_us),
+            (true, WaitStrategy::Hybrid) => {
+                format!("hybrid wait ({} us spin)", self.spin_margin_us)
+            }
             (true, w) => format!("{w} wait"),
             (false, WaitStrategy::Spin) => "busy-polls for commands".to_string(),
             (false, _) => "blocks for commands".to_string(),

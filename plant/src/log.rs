@@ -19,8 +19,10 @@ use rtrb::{Consumer, Producer, RingBuffer};
 use std::io::{self, Write};
 use std::sync::atomic::{Ordering, fence};
 
-/// One item of the log.
+/// One item of the log. Rows are by far the most items, and the ring is preallocated: boxing
+/// the row to shrink the enum would allocate on the tick.
 #[derive(Clone, Copy, Debug)]
+#[allow(clippy::large_enum_variant)]
 pub enum LogItem {
     Row(LogRow),
     Notice(Notice),
@@ -396,7 +398,7 @@ mod tests {
         write_row(&mut b, &row).unwrap();
         let (a, b) = (String::from_utf8(a).unwrap(), String::from_utf8(b).unwrap());
         assert!(
-            b.starts_with(&format!("{a},77,0,1234,1,2,3,4,5")),
+            b.starts_with(&format!("{a},77,0,1234,1,2,7,6,3,4,5")),
             "{a}\n{b}"
         );
         assert!(csv_header().starts_with(&TickRecord::csv_header()));

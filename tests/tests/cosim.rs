@@ -96,8 +96,16 @@ fn spinning_lockstep_is_bit_identical_to_the_in_process_runner() {
     cfg.controller_args = settings.controller_args();
     let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
     assert_all_succeeded(&o);
-    assert!(o.output("plant").contains("spinning"), "{}", o.output("plant"));
-    assert!(o.output("controller").contains("busy-polling"), "{}", o.output("controller"));
+    assert!(
+        o.output("plant").contains("spinning"),
+        "{}",
+        o.output("plant")
+    );
+    assert!(
+        o.output("controller").contains("busy-polling"),
+        "{}",
+        o.output("controller")
+    );
     assert_eq!(o.rows.len(), 5000);
     assert_eq!(first_difference(&o.records(), &reference), None);
 }
@@ -196,10 +204,16 @@ fn realtime_run_without_misses_matches_lockstep() {
     // stamped in causal order on the one monotonic clock, and every miss attributed.
     for (k, r) in o.rows.iter().enumerate() {
         assert_eq!(r.tick, k as u64);
-        assert!(r.tick_deadline_ns > 0 && r.tick_start_ns >= r.tick_deadline_ns, "{r:?}");
+        assert!(
+            r.tick_deadline_ns > 0 && r.tick_start_ns >= r.tick_deadline_ns,
+            "{r:?}"
+        );
         if !r.miss {
             assert!(r.state_publish_ns <= r.state_receive_ns, "{r:?}");
-            assert!(r.state_receive_ns + r.compute_ns <= r.command_publish_ns, "{r:?}");
+            assert!(
+                r.state_receive_ns + r.compute_ns <= r.command_publish_ns,
+                "{r:?}"
+            );
             assert!(r.command_publish_ns <= r.command_receive_ns, "{r:?}");
         }
     }

@@ -3,10 +3,10 @@
 
 use crate::{ScenarioArgs, design};
 use anyhow::{Context, Result};
-use bench::cosim::Binaries;
 use bench::baseline::{
     PingPongConfig, PingPongResult, Placement, TimerConfig, TimerRun, bare_timer_run, ping_pong,
 };
+use bench::cosim::Binaries;
 use bench::latency::{Latency, save_hgrm, us_row};
 use bench::lockstep::{LockstepConfig, LockstepReport, ModeResult, lockstep};
 use bench::loop_timing::{
@@ -247,8 +247,15 @@ pub fn cmd_loop(a: LoopArgs) -> Result<()> {
     crate::checked(&settings, true)?;
     let scenario = fault_injector::Scenario::hover_fault(a.rotor, a.delta, a.at, a.seconds)?;
     let injector_args: Vec<String> = [
-        "hover-fault", "--rotor", &a.rotor.to_string(), "--delta", &a.delta.to_string(),
-        "--at", &a.at.to_string(), "--duration", &a.seconds.to_string(),
+        "hover-fault",
+        "--rotor",
+        &a.rotor.to_string(),
+        "--delta",
+        &a.delta.to_string(),
+        "--at",
+        &a.at.to_string(),
+        "--duration",
+        &a.seconds.to_string(),
     ]
     .map(String::from)
     .to_vec();
@@ -261,7 +268,11 @@ pub fn cmd_loop(a: LoopArgs) -> Result<()> {
         timeout: std::time::Duration::from_secs_f64(a.seconds * 3.0 + 60.0),
     };
     if !a.json {
-        eprintln!("bench loop: {} s realtime loop, then the bare timer and the ping-pong for as long ({})", a.seconds, settings.describe(true));
+        eprintln!(
+            "bench loop: {} s realtime loop, then the bare timer and the ping-pong for as long ({})",
+            a.seconds,
+            settings.describe(true)
+        );
     }
     let (figures, _) = run_loop(&cfg)?;
     let ticks = scenario.duration_ticks;
@@ -280,7 +291,11 @@ pub fn cmd_loop(a: LoopArgs) -> Result<()> {
 }
 
 fn placement(fifo: Option<i32>, cpu: Option<usize>, mlockall: bool) -> Placement {
-    Placement { fifo, cpu, mlockall }
+    Placement {
+        fifo,
+        cpu,
+        mlockall,
+    }
 }
 
 /// The bare timer with the plant's wait strategy, priority and CPU.
@@ -329,7 +344,12 @@ fn loop_report(
         ipc_state_delivery: Latency::of(&ipc.state_delivery),
         ipc_command_delivery: Latency::of(&ipc.command_delivery),
         comparisons: compare(f, &timer_l, &ipc_l),
-        first_misses: f.misses.iter().take(50).map(|(k, s)| (*k, format!("{s:?}"))).collect(),
+        first_misses: f
+            .misses
+            .iter()
+            .take(50)
+            .map(|(k, s)| (*k, format!("{s:?}")))
+            .collect(),
         config: LoopConfigReport {
             settings: settings.clone(),
             described: settings.describe(true),
@@ -382,15 +402,30 @@ fn print_loop(r: &LoopReport) {
         c.cpus,
         c.rt_throttling.as_deref().unwrap_or("off")
     );
-    println!("{:<44} {:>9} {:>9} {:>9} {:>10}", "us", "p50", "p99", "p99.9", "max");
+    println!(
+        "{:<44} {:>9} {:>9} {:>9} {:>10}",
+        "us", "p50", "p99", "p99.9", "max"
+    );
     let rows = [
-        ("tick lateness (CO-free: own deadline each tick)", &r.tick_lateness),
-        ("  limit: bare timer, same wait/priority/CPU", &r.timer_baseline),
+        (
+            "tick lateness (CO-free: own deadline each tick)",
+            &r.tick_lateness,
+        ),
+        (
+            "  limit: bare timer, same wait/priority/CPU",
+            &r.timer_baseline,
+        ),
         ("loop latency (state out -> command in)", &r.loop_latency),
-        ("  limit: raw iceoryx2 ping-pong round trip", &r.ipc_baseline),
+        (
+            "  limit: raw iceoryx2 ping-pong round trip",
+            &r.ipc_baseline,
+        ),
         ("  state delivery (loop)", &r.state_delivery),
         ("  state delivery (ping-pong)", &r.ipc_state_delivery),
-        ("  command delivery (loop, after compute)", &r.command_delivery),
+        (
+            "  command delivery (loop, after compute)",
+            &r.command_delivery,
+        ),
         ("  command delivery (ping-pong)", &r.ipc_command_delivery),
         ("controller compute (in the loop)", &r.compute),
         ("tick period", &r.period),
@@ -400,7 +435,11 @@ fn print_loop(r: &LoopReport) {
     }
     for cmp in &r.comparisons {
         let target = if cmp.target.is_finite() {
-            format!(" (target <= {:.1}x: {})", cmp.target, if cmp.met() { "met" } else { "MISSED" })
+            format!(
+                " (target <= {:.1}x: {})",
+                cmp.target,
+                if cmp.met() { "met" } else { "MISSED" }
+            )
         } else {
             String::new()
         };
@@ -423,6 +462,10 @@ fn print_loop(r: &LoopReport) {
         m.command_delivery,
         m.no_answer,
         r.timer_excursions,
-        if r.deadline_misses <= r.timer_excursions { " (target met)" } else { " (target MISSED)" }
+        if r.deadline_misses <= r.timer_excursions {
+            " (target met)"
+        } else {
+            " (target MISSED)"
+        }
     );
 }

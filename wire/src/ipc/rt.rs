@@ -164,7 +164,10 @@ mod tests {
         let first = allowed_cpus()[0];
         assert!(check_cpu(first).is_ok());
         let e = check_cpu(4095).unwrap_err().to_string();
-        assert!(e.starts_with("--cpu 4095: this process may run only on CPUs"), "{e}");
+        assert!(
+            e.starts_with("--cpu 4095: this process may run only on CPUs"),
+            "{e}"
+        );
         let cpu = libc::CPU_SETSIZE as usize;
         assert_eq!(
             set_affinity(cpu).unwrap_err().to_string(),
@@ -180,7 +183,13 @@ mod tests {
         let e = RtThrottling::check_busy_poll(on, "plant (--wait spin, --fifo 80)")
             .unwrap_err()
             .to_string();
-        assert!(e.starts_with("plant (--wait spin, --fifo 80) would busy-poll"), "{e}");
-        assert!(e.contains("stops such a thread for 50 ms every 1000 ms"), "{e}");
+        assert!(
+            e.starts_with("plant (--wait spin, --fifo 80) would busy-poll"),
+            "{e}"
+        );
+        assert!(
+            e.contains("stops such a thread for 50 ms every 1000 ms"),
+            "{e}"
+        );
     }
 }
