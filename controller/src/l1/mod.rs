@@ -47,13 +47,56 @@ impl Estimates {
     }
 }
 
+/// The matrices of the 1 kHz law, laid out for it once in [`L1::new`] from the design: one
+/// matrix-vector product for the predictor and one for the adaptation gradients.
+///
+/// Aligned to 16 bytes: every column here is 32 or 96 bytes long, so every pair of elements
+/// the products read is 16-byte aligned, and the compiler can feed it to packed SSE2
+/// arithmetic straight from memory instead of loading it into a register first.
+#[derive(Clone, Debug)]
+#[repr(align(16))]
+struct Gains {
+    /// `[Phi Gamma_m Gamma_um]` (12 x 24): the predictor of eq. 29 over one tick as a single
+    /// product with the stacked `[x_hat; Delta_hat u2 + eta1_hat; eta2_hat]`.
+    predictor: SMatrix<f64, 12, 24>,
+    /// `[B B_um]^T P` (12 x 12): rows 0-3 are `B^T P` (matched laws, eqs. 31-33), rows 4-11
+    /// `B_um^T P` (unmatched laws, eqs. 34-35).
+    gradient: SMatrix<f64, 12, 12>,
+    /// Static part of `eta_2m = G eta_2` (eq. 40).
+    eta2m_gain: SMatrix<f64, 4, 8>,
+    /// `Kg` (section 4.2).
+    kg: SMatrix<f64, 4, 4>,
+}
+
+impl Gains {
+    fn new(d: &L1Design) -> Self {
+        let mut predictor = SMatrix::<f64, 12, 24>::zeros();
+        predictor.fixed_columns_mut::<12>(0).copy_from(&d.phi);
+        predictor.fixed_columns_mut::<4>(12).copy_from(&d.gamma_m);
+        predictor.fixed_columns_mut::<8>(16).copy_from(&d.gamma_um);
+        let mut gradient = SMatrix::<f64, 12, 12>::zeros();
+        gradient.fixed_rows_mut::<4>(0).copy_from(&d.bt_p);
+        gradient.fixed_rows_mut::<8>(4).copy_from(&d.bumt_p);
+        Self {
+            predictor,
+            gradient,
+            eta2m_gain: d.eta2m_gain,
+            kg: d.kg,
+        }
+    }
+}
+
 /// The L1 controller and its state.
 #[derive(Clone, Debug)]
 pub struct L1 {
-    d: L1Design,
+    m: Gains,
     k1: SMatrix<f64, 4, 12>,
     u_hover: f64,
     u_max: f64,
+    /// Forward-Euler step of the adaptive laws, `Gamma dt`.
+    adapt_h: f64,
+    /// Forward-Euler step of the filter, `k dt`.
+    filter_h: f64,
     theta1: Projection,
     sigma1: Projection,
     theta2: Projection,
@@ -79,7 +122,7 @@ pub struct L1 {
 impl L1 {
     /// From a design.
     pub fn new(design: &Design) -> Self {
-        let d = design.l1.clone();
+        let d = &design.l1;
         let p = d.params;
         let half = 0.5 * (1.0 - p.delta_min);
         let eta2m_decay = match p.eta2m {
@@ -87,9 +130,12 @@ impl L1 {
             _ => 0.0,
         };
         Self {
+            m: Gains::new(d),
             k1: design.k1,
             u_hover: design.u_hover,
             u_max: design.vehicle.u_max(),
+            adapt_h: p.gamma * DT,
+            filter_h: p.k * DT,
             theta1: Projection::new(p.theta1_max, p.epsilon),
             sigma1: Projection::new(p.sigma1_max, p.epsilon),
             theta2: Projection::new(p.theta2_max, p.epsilon),
@@ -97,7 +143,6 @@ impl L1 {
             delta: Projection::new(half, p.epsilon),
             delta_center: p.delta_min + half,
             eta2m_decay,
-            d,
             started: false,
             x_hat: State::zeros(),
             x_linf: 0.0,
@@ -140,53 +185,70 @@ impl L1 {
     ///
     /// Returns `u2_k`. A non-finite measurement freezes the adaptation for the tick.
     pub fn adaptation_step(&mut self, x: &State, r: &Reference) -> Vector4<f64> {
-        if !x.iter().all(|v| v.is_finite()) || !r.iter().all(|v| v.is_finite()) {
+        if !all_finite(x, r) {
             return self.u2;
         }
-        let d = &self.d;
-        let p = d.params;
+        let m = &self.m;
 
-        // 1. Predictor, eq. 29.
+        // What does not depend on the predictor is evaluated first, so that the processor can
+        // overlap it with the predictor's chain of dependent additions: the estimates' side of
+        // the projections of step 3 (the factor `min(1 - f(p), 1)` of eqs. 65-66, from the
+        // estimates of k-1), `||x||_{L_inf}` of eq. 30 and `Kg r` of step 4.
+        let dc = self.est.delta.add_scalar(-self.delta_center);
+        let delta = self.delta.prepare(&dc);
+        let theta1 = self.theta1.prepare(&self.est.theta1);
+        let sigma1 = self.sigma1.prepare(&self.est.sigma1);
+        let theta2 = self.theta2.prepare(&self.est.theta2);
+        let sigma2 = self.sigma2.prepare(&self.est.sigma2);
+        let kg_r = mul_vec(&m.kg, r);
+        let x_linf = self.x_linf.max(linf(x));
+
+        // 1. Predictor, eq. 29: x_hat <- Phi x_hat + Gamma_m (Delta_hat u2 + eta1_hat)
+        //    + Gamma_um eta2_hat, as [Phi Gamma_m Gamma_um] [x_hat; matched; eta2_hat].
         if self.started {
             let matched = self.est.delta.component_mul(&self.u2_applied) + self.eta1;
-            self.x_hat = d.phi * self.x_hat + d.gamma_m * matched + d.gamma_um * self.eta2;
+            let mut stacked = SVector::<f64, 24>::zeros();
+            stacked.fixed_rows_mut::<12>(0).copy_from(&self.x_hat);
+            stacked.fixed_rows_mut::<4>(12).copy_from(&matched);
+            stacked.fixed_rows_mut::<8>(16).copy_from(&self.eta2);
+            self.x_hat = mul_vec(&m.predictor, &stacked);
         } else {
             self.x_hat = *x;
             self.started = true;
         }
 
         // 2. Eq. 30 and the prediction error.
-        self.x_linf = self.x_linf.max(x.amax());
+        self.x_linf = x_linf;
         let x_tilde = self.x_hat - x;
-        let g_m = d.bt_p * x_tilde; // (x_tilde^T P B)^T
-        let g_um = d.bumt_p * x_tilde; // (x_tilde^T P B_um)^T
+        // [g_m; g_um] = [B B_um]^T P x_tilde = ((x_tilde^T P B)^T; (x_tilde^T P B_um)^T).
+        let g = mul_vec(&m.gradient, &x_tilde);
+        let g_m: Vector4<f64> = g.fixed_rows::<4>(0).into_owned();
+        let g_um: SVector<f64, 8> = g.fixed_rows::<8>(4).into_owned();
 
-        // 3. Adaptive laws, eqs. 31-35.
-        let h = p.gamma * DT;
-        let norm = self.x_linf;
-        for i in 0..4 {
-            let dc = self.est.delta[i] - self.delta_center;
-            self.est.delta[i] =
-                self.delta_center + self.delta.step_scalar(dc, -g_m[i] * self.u2_applied[i], h);
-            self.est.theta1[i] = self
-                .theta1
-                .step_scalar(self.est.theta1[i], -g_m[i] * norm, h);
-            self.est.sigma1[i] = self.sigma1.step_scalar(self.est.sigma1[i], -g_m[i], h);
-        }
-        for j in 0..8 {
-            self.est.theta2[j] = self
-                .theta2
-                .step_scalar(self.est.theta2[j], -g_um[j] * norm, h);
-            self.est.sigma2[j] = self.sigma2.step_scalar(self.est.sigma2[j], -g_um[j], h);
-        }
+        // 3. Adaptive laws, eqs. 31-35, each element projected on its own bound (eq. 65).
+        let h = self.adapt_h;
+        let norm = x_linf;
+        let (neg_g_m, neg_g_um) = (-g_m, -g_um);
+        // Eq. 31 (delta_hat in [delta_min, 1], eq. 55: a bound about the centre of the range).
+        let z = neg_g_m.component_mul(&self.u2_applied);
+        self.est.delta = self
+            .delta
+            .step_each(&delta, &z, h)
+            .add_scalar(self.delta_center);
+        // Eqs. 32-33.
+        self.est.theta1 = self.theta1.step_each(&theta1, &(neg_g_m * norm), h);
+        self.est.sigma1 = self.sigma1.step_each(&sigma1, &neg_g_m, h);
+        // Eqs. 34-35.
+        self.est.theta2 = self.theta2.step_each(&theta2, &(neg_g_um * norm), h);
+        self.est.sigma2 = self.sigma2.step_each(&sigma2, &neg_g_um, h);
 
         // 4. eta estimates, eq. 40, and the low-pass filter, eqs. 38-39 (H_D = 1/s, K = k I).
         self.eta1 = self.est.theta1 * norm + self.est.sigma1;
         self.eta2 = self.est.theta2 * norm + self.est.sigma2;
-        let eta2m_target = d.eta2m_gain * self.eta2;
+        let eta2m_target = mul_vec(&m.eta2m_gain, &self.eta2);
         self.eta2m = self.eta2m * self.eta2m_decay + eta2m_target * (1.0 - self.eta2m_decay);
-        let eta_hat = self.est.delta.component_mul(&self.u2) + self.eta1 + self.eta2m - d.kg * r;
-        self.u2 -= eta_hat * (p.k * DT);
+        let eta_hat = self.est.delta.component_mul(&self.u2) + self.eta1 + self.eta2m - kg_r;
+        self.u2 -= eta_hat * self.filter_h;
         self.u2
     }
 
@@ -194,6 +256,48 @@ impl L1 {
     fn applied_u2(&self, x: &State, applied: &Input) -> Vector4<f64> {
         applied.add_scalar(-self.u_hover) + self.k1 * x
     }
+}
+
+/// Whether every element of `x` and `r` is finite, without a branch per element: `v * 0` is
+/// zero (of either sign) for a finite `v` and NaN for an infinite or NaN one, and a sum is NaN
+/// as soon as one of its terms is. Summed in two lanes, so that it compiles to packed SSE2.
+#[inline(always)]
+fn all_finite(x: &State, r: &Reference) -> bool {
+    let (mut even, mut odd) = (r[0] * 0.0 + r[2] * 0.0, r[1] * 0.0 + r[3] * 0.0);
+    for k in 0..6 {
+        even += x[2 * k] * 0.0;
+        odd += x[2 * k + 1] * 0.0;
+    }
+    even + odd == 0.0
+}
+
+/// `a v`, column by column as nalgebra's `a * v` sums it (`a_0 v_0 + a_1 v_1 + ...`), written
+/// out so that the accumulator stays in registers whatever surrounds the call.
+#[inline(always)]
+fn mul_vec<const R: usize, const C: usize>(
+    a: &SMatrix<f64, R, C>,
+    v: &SVector<f64, C>,
+) -> SVector<f64, R> {
+    let mut acc = a.column(0) * v[0];
+    for j in 1..C {
+        acc += a.column(j) * v[j];
+    }
+    acc
+}
+
+/// `max_i |x_i|` of a finite state, in two lanes (even and odd elements) joined at the end, so
+/// that it compiles to packed `maxpd`. Exact: `max` is associative and commutative on the
+/// non-negative `|x_i|`, so the order does not change the result.
+#[inline]
+fn linf(x: &State) -> f64 {
+    // `a.max(b)` for non-NaN `a`, `b`, without `f64::max`'s NaN handling.
+    let max = |a: f64, b: f64| if a > b { a } else { b };
+    let (mut even, mut odd) = (x[0].abs(), x[1].abs());
+    for k in 1..6 {
+        even = max(even, x[2 * k].abs());
+        odd = max(odd, x[2 * k + 1].abs());
+    }
+    max(even, odd)
 }
 
 impl ControlLaw for L1 {
@@ -230,5 +334,51 @@ impl ControlLaw for L1 {
         self.eta2m = Vector4::zeros();
         self.u2 = Vector4::zeros();
         self.u2_applied = Vector4::zeros();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mul_vec_is_nalgebras_product_bit_for_bit() {
+        let a = SMatrix::<f64, 12, 24>::from_fn(|i, j| ((i * 31 + j * 17) as f64).sin() * 1e3);
+        let v = SVector::<f64, 24>::from_fn(|j, _| ((j * 7) as f64).cos() / 3.0);
+        let (got, want) = (mul_vec(&a, &v), a * v);
+        assert!(
+            got.iter()
+                .zip(want.iter())
+                .all(|(g, w)| g.to_bits() == w.to_bits())
+        );
+    }
+
+    #[test]
+    fn all_finite_sees_every_element() {
+        let (x, r) = (
+            State::from_fn(|i, _| 1e300 * (i as f64 - 5.5)),
+            Reference::repeat(-2.0),
+        );
+        assert!(all_finite(&x, &r));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for i in 0..12 {
+                let mut y = x;
+                y[i] = bad;
+                assert!(!all_finite(&y, &r), "x[{i}] = {bad}");
+            }
+            for i in 0..4 {
+                let mut s = r;
+                s[i] = bad;
+                assert!(!all_finite(&x, &s), "r[{i}] = {bad}");
+            }
+        }
+    }
+
+    #[test]
+    fn linf_is_the_largest_magnitude() {
+        for k in 0..12 {
+            let x = State::from_fn(|i, _| if i == k { -7.5 } else { (i as f64).sin() });
+            assert_eq!(linf(&x), x.amax());
+        }
     }
 }
