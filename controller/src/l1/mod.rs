@@ -90,6 +90,9 @@ impl Gains {
 #[derive(Clone, Debug)]
 pub struct L1 {
     m: Gains,
+    /// Whether this CPU has AVX, for the code path of [`L1::adaptation_step`].
+    #[cfg(target_arch = "x86_64")]
+    avx: bool,
     k1: SMatrix<f64, 4, 12>,
     u_hover: f64,
     u_max: f64,
@@ -131,6 +134,8 @@ impl L1 {
         };
         Self {
             m: Gains::new(d),
+            #[cfg(target_arch = "x86_64")]
+            avx: std::arch::is_x86_feature_detected!("avx"),
             k1: design.k1,
             u_hover: design.u_hover,
             u_max: design.vehicle.u_max(),
@@ -184,7 +189,31 @@ impl L1 {
     /// 4. `eta_1`, `eta_2`, `eta_2m` (eq. 40) and the filter update (eqs. 38-39).
     ///
     /// Returns `u2_k`. A non-finite measurement freezes the adaptation for the tick.
+    ///
+    /// On an x86-64 CPU with AVX (checked once, in [`L1::new`]) the step runs as code compiled
+    /// for AVX: 4-wide instead of 2-wide packed arithmetic, and no FMA, so it performs the same
+    /// IEEE operations in the same order and gives the same result bit for bit.
     pub fn adaptation_step(&mut self, x: &State, r: &Reference) -> Vector4<f64> {
+        #[cfg(target_arch = "x86_64")]
+        if self.avx {
+            // SAFETY: calling a function compiled with `target_feature(enable = "avx")` needs
+            // a CPU that has AVX, and `self.avx` is true only where `L1::new` found it does
+            // (`is_x86_feature_detected!`, which also checks that the OS saves the registers).
+            return unsafe { self.adaptation_step_avx(x, r) };
+        }
+        self.step(x, r)
+    }
+
+    /// [`L1::step`] compiled for AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn adaptation_step_avx(&mut self, x: &State, r: &Reference) -> Vector4<f64> {
+        self.step(x, r)
+    }
+
+    /// The body of [`L1::adaptation_step`], inlined into each of its code paths.
+    #[inline(always)]
+    fn step(&mut self, x: &State, r: &Reference) -> Vector4<f64> {
         if !all_finite(x, r) {
             return self.u2;
         }
@@ -371,6 +400,44 @@ mod tests {
                 s[i] = bad;
                 assert!(!all_finite(&x, &s), "r[{i}] = {bad}");
             }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx_path_gives_the_same_bits() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            return;
+        }
+        let d = Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap();
+        let mut wide = L1::new(&d);
+        let mut plain = wide.clone();
+        (wide.avx, plain.avx) = (true, false);
+        let bits = |v: &[f64]| v.iter().map(|e| e.to_bits()).collect::<Vec<_>>();
+        let state = |l: &L1| {
+            let e = l.estimates();
+            [
+                bits(l.x_hat.as_slice()),
+                bits(l.u2.as_slice()),
+                bits(e.delta.as_slice()),
+                bits(e.theta1.as_slice()),
+                bits(e.sigma1.as_slice()),
+                bits(e.theta2.as_slice()),
+                bits(e.sigma2.as_slice()),
+            ]
+        };
+        let r = Reference::new(2.0, -1.0, 0.5, 0.3);
+        let mut x = State::zeros();
+        for k in 0..5000u32 {
+            // A measurement the model does not explain: every estimate moves, some to a bound.
+            let t = f64::from(k) * 1e-3;
+            x[0] = 3.0 * (7.0 * t).sin();
+            x[4] = 0.4 * (13.0 * t).cos();
+            x[8] = -2.0 * (3.0 * t).cos();
+            x[11] = 0.5 * (11.0 * t).sin();
+            let (a, b) = (wide.command(&x, &r), plain.command(&x, &r));
+            assert_eq!(bits(a.as_slice()), bits(b.as_slice()), "tick {k}");
+            assert_eq!(state(&wide), state(&plain), "tick {k}");
         }
     }
 
