@@ -7,6 +7,8 @@
 //! - [`report`]: the claim-by-claim comparison of section 5 (`bench compare`);
 //! - [`baseline`]: the machine's own timing limits, measured as the loop measures itself: bare
 //!   timer lateness and raw iceoryx2 ping-pong with the loop's messages (the `ipc-echo` binary);
+//! - [`canary`]: a sleeping thread on another CPU that records stalls of the whole machine, to
+//!   tell the loop's own misses from the VM's;
 //! - [`error`]: why an in-process experiment could not be carried out;
 //! - [`step`]: per-call timing of the hot path on the engine's own code, with allocations per
 //!   call (`bench step`);
@@ -34,6 +36,7 @@
 //! ```
 
 pub mod baseline;
+pub mod canary;
 pub mod cosim;
 pub mod error;
 pub mod latency;

@@ -84,6 +84,8 @@ pub struct LoopFigures {
     pub misses_by_stage: MissesByStage,
     /// Ticks `(tick, stage)` of every miss, in order.
     pub misses: Vec<(u64, Stage)>,
+    /// Each tick's deadline, monotonic ns (by tick number).
+    pub deadlines: Vec<u64>,
     pub histograms: LoopHistograms,
 }
 
@@ -123,6 +125,7 @@ pub fn loop_figures(rows: &[LogRow]) -> LoopFigures {
         deadline_misses: misses.len() as u64,
         misses_by_stage: by_stage,
         misses,
+        deadlines: rows.iter().map(|r| r.tick_deadline_ns).collect(),
         histograms: h,
     }
 }

@@ -118,6 +118,33 @@ fn bad_input_is_refused_clearly() {
         "--calls must be at least 1",
     );
     assert_refused(&bench(&["step", "--fifo", "100"]), "1-99");
+    assert_refused(&bench(&["loop", "--seconds", "0"]), "--seconds");
+    assert_refused(&bench(&["lockstep", "--runs", "0"]), "--runs");
+}
+
+#[test]
+fn real_time_settings_that_cannot_work_are_refused_before_anything_starts() {
+    assert_refused(&bench(&["loop", "--fifo", "100"]), "1-99");
+    assert_refused(&bench(&["cosim", "--plant-cpu", "4095"]), "--cpu 4095");
+    assert_refused(
+        &bench(&[
+            "cosim",
+            "--wait",
+            "spin",
+            "--spin-controller",
+            "--plant-cpu",
+            "0",
+            "--controller-cpu",
+            "0",
+        ]),
+        "both busy-poll pinned to CPU 0",
+    );
+    // Busy-polling at SCHED_FIFO is refused exactly while the kernel throttles RT threads.
+    let throttled = quad_wire::ipc::rt::RtThrottling::current().is_some();
+    let out = bench(&["loop", "--seconds", "0.2", "--spin-controller", "--fifo", "80"]);
+    if throttled {
+        assert_refused(&out, "RT throttling is on");
+    }
 }
 
 #[test]

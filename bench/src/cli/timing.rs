@@ -3,6 +3,7 @@
 
 use crate::{ScenarioArgs, design};
 use anyhow::{Context, Result};
+use bench::canary::{Canary, CanaryConfig, Stalls};
 use bench::baseline::{
     PingPongConfig, PingPongResult, Placement, TimerConfig, TimerRun, bare_timer_run, ping_pong,
 };
@@ -222,7 +223,21 @@ struct LoopReport {
     comparisons: Vec<Comparison>,
     /// The first misses, `(tick, stage)`.
     first_misses: Vec<(u64, String)>,
+    /// What the canary on each CPU saw while the loop ran.
+    machine_stalls: Vec<MachineStalls>,
     config: LoopConfigReport,
+}
+
+/// Stalls of one CPU during the loop, seen by its canary.
+#[derive(serde::Serialize, Default)]
+struct MachineStalls {
+    canary: String,
+    canary_ticks: u64,
+    /// Canary wake-ups later than 200 us.
+    stalls: u64,
+    longest_ns: u64,
+    /// Misses within 1 ms of a stall of this CPU: the CPU was taken away, not held by the loop.
+    misses_during_stalls: u64,
 }
 
 #[derive(serde::Serialize)]
@@ -274,11 +289,18 @@ pub fn cmd_loop(a: LoopArgs) -> Result<()> {
             settings.describe(true)
         );
     }
-    let (figures, _) = run_loop(&cfg)?;
+    let canaries = canary_configs()
+        .into_iter()
+        .map(Canary::start)
+        .collect::<Result<Vec<_>, _>>()?;
+    let run = run_loop(&cfg);
+    let stalls: Vec<Stalls> = canaries.into_iter().map(Canary::stop).collect();
+    let (figures, _) = run?;
     let ticks = scenario.duration_ticks;
     let timer = timer_baseline(&settings, ticks)?;
     let ipc = ipc_baseline(&settings, ticks)?;
-    let report = loop_report(&a, &scenario.name, &settings, &figures, &timer, &ipc);
+    let mut report = loop_report(&a, &scenario.name, &settings, &figures, &timer, &ipc);
+    report.machine_stalls = stalls.iter().map(|s| machine_stalls(&figures, s)).collect();
     if let Some(dir) = &a.hgrm {
         save_loop_hgrm(dir, &figures, &timer.lateness, &ipc.round_trip)?;
     }
@@ -288,6 +310,37 @@ pub fn cmd_loop(a: LoopArgs) -> Result<()> {
         print_loop(&report);
     }
     Ok(())
+}
+
+/// One canary per CPU, at SCHED_FIFO 99: it sleeps almost all the time, and nothing of the loop
+/// (at most FIFO 80) can delay its wake-up, so a late one means the CPU itself was taken away
+/// (the VM's host, or the kernel), not the loop.
+fn canary_configs() -> Vec<CanaryConfig> {
+    quad_wire::ipc::rt::allowed_cpus()
+        .into_iter()
+        .take(8)
+        .map(|cpu| CanaryConfig {
+            placement: placement(Some(99), Some(cpu), false),
+            ..CanaryConfig::default()
+        })
+        .collect()
+}
+
+/// Which misses fell within 1 ms of a stall of this canary's CPU.
+fn machine_stalls(f: &LoopFigures, stalls: &Stalls) -> MachineStalls {
+    let deadline = |tick: u64| f.deadlines.get(tick as usize).copied().unwrap_or_default();
+    let during = f
+        .misses
+        .iter()
+        .filter(|(k, _)| stalls.covers(deadline(*k), 1_000_000))
+        .count() as u64;
+    MachineStalls {
+        canary: stalls.placement.clone(),
+        canary_ticks: stalls.ticks,
+        stalls: stalls.windows.len() as u64,
+        longest_ns: stalls.windows.iter().map(|w| w.1 - w.0).max().unwrap_or(0),
+        misses_during_stalls: during,
+    }
 }
 
 fn placement(fifo: Option<i32>, cpu: Option<usize>, mlockall: bool) -> Placement {
@@ -350,6 +403,7 @@ fn loop_report(
             .take(50)
             .map(|(k, s)| (*k, format!("{s:?}")))
             .collect(),
+        machine_stalls: Vec::new(),
         config: LoopConfigReport {
             settings: settings.clone(),
             described: settings.describe(true),
@@ -468,4 +522,15 @@ fn print_loop(r: &LoopReport) {
             " (target MISSED)"
         }
     );
+    for s in &r.machine_stalls {
+        println!(
+            "machine stalls: a FIFO 99 canary ({}) woke more than 200 us late {} times in {} ticks, longest {:.1} ms; {} of the {} misses fell within 1 ms of a stall of that CPU",
+            s.canary,
+            s.stalls,
+            s.canary_ticks,
+            s.longest_ns as f64 / 1e6,
+            s.misses_during_stalls,
+            r.deadline_misses
+        );
+    }
 }
