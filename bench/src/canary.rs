@@ -50,9 +50,7 @@ impl Stalls {
     /// Whether the instant `t_ns` lies in a stall (within `slack_ns` of one).
     pub fn covers(&self, t_ns: u64, slack_ns: u64) -> bool {
         let i = self.windows.partition_point(|w| w.1 + slack_ns < t_ns);
-        self.windows
-            .get(i)
-            .is_some_and(|w| w.0 <= t_ns + slack_ns)
+        self.windows.get(i).is_some_and(|w| w.0 <= t_ns + slack_ns)
     }
 }
 

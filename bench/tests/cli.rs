@@ -141,7 +141,14 @@ fn real_time_settings_that_cannot_work_are_refused_before_anything_starts() {
     );
     // Busy-polling at SCHED_FIFO is refused exactly while the kernel throttles RT threads.
     let throttled = quad_wire::ipc::rt::RtThrottling::current().is_some();
-    let out = bench(&["loop", "--seconds", "0.2", "--spin-controller", "--fifo", "80"]);
+    let out = bench(&[
+        "loop",
+        "--seconds",
+        "0.2",
+        "--spin-controller",
+        "--fifo",
+        "80",
+    ]);
     if throttled {
         assert_refused(&out, "RT throttling is on");
     }

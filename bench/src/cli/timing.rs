@@ -3,10 +3,10 @@
 
 use crate::{ScenarioArgs, design};
 use anyhow::{Context, Result};
-use bench::canary::{Canary, CanaryConfig, Stalls};
 use bench::baseline::{
     PingPongConfig, PingPongResult, Placement, TimerConfig, TimerRun, bare_timer_run, ping_pong,
 };
+use bench::canary::{Canary, CanaryConfig, Stalls};
 use bench::cosim::Binaries;
 use bench::latency::{Latency, save_hgrm, us_row};
 use bench::lockstep::{LockstepConfig, LockstepReport, ModeResult, lockstep};
@@ -487,7 +487,13 @@ fn print_loop(r: &LoopReport) {
     for (name, l) in rows {
         println!("{name:<44} {}", us_row(l));
     }
-    for cmp in &r.comparisons {
+    print_comparisons(&r.comparisons);
+    print_misses(r);
+}
+
+/// Each loop figure against its limit, with the target's verdict.
+fn print_comparisons(comparisons: &[Comparison]) {
+    for cmp in comparisons {
         let target = if cmp.target.is_finite() {
             format!(
                 " (target <= {:.1}x: {})",
@@ -506,6 +512,10 @@ fn print_loop(r: &LoopReport) {
             cmp.ratio
         );
     }
+}
+
+/// The misses by stage, the timer's excursions, and the canaries' stalls.
+fn print_misses(r: &LoopReport) {
     let m = &r.misses_by_stage;
     println!(
         "deadline misses: {} (tick start {}, state delivery {}, compute {}, command delivery {}, no answer {}); the bare timer woke later than 1 ms - loop latency p99 {} times over an equal run{}",
