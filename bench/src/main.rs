@@ -571,6 +571,8 @@ fn cosim_config(a: &CosimArgs, injector_args: Vec<String>) -> Result<CosimConfig
     if !(a.rate.is_finite() && a.rate >= 0.0) {
         bail!("--rate must be >= 0, got {}", a.rate);
     }
+    // An unwritable --csv fails now, not after the run.
+    drop(create(&a.csv, "CSV")?);
     let realtime = a.clock == "realtime";
     let settings = a.rt.settings()?;
     checked(&settings, realtime)?;

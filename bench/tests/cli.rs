@@ -125,6 +125,14 @@ fn bad_input_is_refused_clearly() {
 #[test]
 fn real_time_settings_that_cannot_work_are_refused_before_anything_starts() {
     assert_refused(&bench(&["loop", "--fifo", "100"]), "1-99");
+    // Checked before the run (nothing printed, no process started), not after it.
+    let out = bench(&["cosim", "--csv", "/nonexistent-dir/x.csv"]);
+    assert_refused(&out, "cannot write CSV file /nonexistent-dir/x.csv");
+    assert!(
+        out.stdout.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
     assert_refused(&bench(&["cosim", "--plant-cpu", "4095"]), "--cpu 4095");
     assert_refused(
         &bench(&[

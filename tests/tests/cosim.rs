@@ -473,6 +473,18 @@ fn bad_input_gets_a_one_line_error() {
             "domain",
         ),
         (Role::Plant, vec!["--clock", "sometimes"], "sometimes"),
+        // A usage error names what was missing, not only "were not provided:".
+        (Role::Plant, vec![], "not provided: --clock <CLOCK>"),
+        (
+            Role::Plant,
+            vec!["--fifo", "100", "--clock", "realtime"],
+            "1-99",
+        ),
+        (
+            Role::Plant,
+            vec!["--cpu", "4095", "--clock", "realtime"],
+            "--cpu 4095",
+        ),
         (
             Role::Injector,
             vec!["set", "--rotor", "1", "--delta", "1.5"],
