@@ -40,12 +40,11 @@ use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
-use iceoryx2::prelude::{NodeBuilder, NodeName, SignalHandlingMode};
 use plant::realtime::{WaitStrategy, wait_until};
 use quad_wire::alloc_counter::allocations;
 use quad_wire::ipc::{
-    self, CLOCK_REALTIME, CommandV1, Domain, IpcError, NONE, STATE_FINAL, ServiceNames, StateV1,
-    check_domain, failed, monotonic_ns, rt,
+    self, CLOCK_REALTIME, CommandV1, Domain, IpcError, NONE, STATE_FINAL, StateV1, check_domain,
+    failed, monotonic_ns, rt,
 };
 use std::fmt;
 use std::io::{self, BufRead, BufReader, Read};
@@ -755,30 +754,6 @@ struct PingRun {
     loop_allocations: u64,
 }
 
-/// Joins `domain` as `quad/<domain>/baseline-pinger`, with the processes' iceoryx2
-/// configuration but without installing signal handlers in the caller's process.
-fn join_quietly(domain: &str) -> Result<Domain, IpcError> {
-    let domain = check_domain(domain)?;
-    let node_name = format!("quad/{domain}/baseline-pinger");
-    let name = NodeName::new(&node_name).map_err(|source| IpcError::InvalidNodeName {
-        name: node_name.clone(),
-        source,
-    })?;
-    let node = NodeBuilder::new()
-        .name(&name)
-        .config(&ipc::config())
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Ipc>()
-        .map_err(|source| IpcError::CreateNode {
-            name: node_name,
-            source,
-        })?;
-    Ok(Domain {
-        node,
-        names: ServiceNames::new(&domain),
-    })
-}
-
 fn pinger_thread(cfg: &PingPongConfig, domain: &str) -> Result<PingRun, BaselineError> {
     let placement = cfg.pinger.apply();
     let mut p = Pinger::open(cfg, domain)?;
@@ -806,7 +781,8 @@ fn pinger_thread(cfg: &PingPongConfig, domain: &str) -> Result<PingRun, Baseline
 
 impl<'a> Pinger<'a> {
     fn open(cfg: &'a PingPongConfig, domain: &str) -> Result<Self, BaselineError> {
-        let d = join_quietly(domain)?;
+        // The caller's process keeps its own reaction to signals.
+        let d = Domain::join_quietly(domain, "baseline-pinger")?;
         Ok(Self {
             cfg,
             id: u64::from(std::process::id()),

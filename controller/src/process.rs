@@ -60,17 +60,8 @@ impl ControllerConfig {
     /// this process may use, and no busy-polling (`--spin`) at SCHED_FIFO while the kernel
     /// throttles real-time threads (it would stop the answers for 50 ms each second).
     pub fn check(&self) -> Result<(), ProcessError> {
-        if let Some(p) = self.fifo_priority {
-            ipc::rt::check_fifo_priority(p)?;
-        }
-        if let Some(c) = self.cpu {
-            ipc::rt::check_cpu(c)?;
-        }
-        if let (true, Some(p)) = (self.spin, self.fifo_priority) {
-            let who = format!("controller (--spin, --fifo {p})");
-            ipc::rt::RtThrottling::check_busy_poll(ipc::rt::RtThrottling::current(), &who)?;
-        }
-        Ok(())
+        let who = self.spin.then_some("controller (--spin)");
+        Ok(ipc::rt::check_settings(self.fifo_priority, self.cpu, who)?)
     }
 }
 

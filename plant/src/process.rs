@@ -74,19 +74,9 @@ impl PlantConfig {
     /// this process may use, and no busy-polling SCHED_FIFO loop while the kernel throttles
     /// real-time threads (it would stop the clock for 50 ms each second).
     pub fn check(&self) -> Result<(), PlantError> {
-        if let Some(p) = self.fifo_priority {
-            ipc::rt::check_fifo_priority(p)?;
-        }
-        if let Some(c) = self.cpu {
-            ipc::rt::check_cpu(c)?;
-        }
-        if let (Clock::Realtime, WaitStrategy::Spin, Some(p)) =
-            (self.clock, self.wait, self.fifo_priority)
-        {
-            let who = format!("plant (--wait spin, --fifo {p})");
-            ipc::rt::RtThrottling::check_busy_poll(ipc::rt::RtThrottling::current(), &who)?;
-        }
-        Ok(())
+        let spins = self.clock == Clock::Realtime && self.wait == WaitStrategy::Spin;
+        let who = spins.then_some("plant (--wait spin)");
+        Ok(ipc::rt::check_settings(self.fifo_priority, self.cpu, who)?)
     }
 
     fn clock_text(&self) -> String {

@@ -93,8 +93,15 @@ impl Domain {
     /// Creates the node `quad/<domain>/<role>`. Installs the SIGINT/SIGTERM handler first (see
     /// [`super::shutdown_requested`]); iceoryx2's own handler is disabled.
     pub fn join(domain: &str, role: &str) -> Result<Self, IpcError> {
-        let domain = check_domain(domain)?;
+        check_domain(domain)?;
         try_install_signal_handlers()?;
+        Self::join_quietly(domain, role)
+    }
+
+    /// [`Domain::join`] without installing the signal handlers: for a library caller (the
+    /// bench's baselines) whose process keeps its own reaction to SIGINT / SIGTERM.
+    pub fn join_quietly(domain: &str, role: &str) -> Result<Self, IpcError> {
+        let domain = check_domain(domain)?;
         let node_name = format!("quad/{domain}/{role}");
         let name = NodeName::new(&node_name).map_err(|source| IpcError::InvalidNodeName {
             name: node_name.clone(),

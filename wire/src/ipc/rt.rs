@@ -137,6 +137,27 @@ pub fn check_cpu(cpu: usize) -> Result<(), IpcError> {
     Err(IpcError::CpuNotAllowed { cpu, allowed: list })
 }
 
+/// Checks a process's real-time settings before a run starts: the priority, the CPU, and (if
+/// `busy_polls` names the thread that would spin) no busy-polling at SCHED_FIFO under RT
+/// throttling.
+pub fn check_settings(
+    fifo: Option<i32>,
+    cpu: Option<usize>,
+    busy_polls: Option<&str>,
+) -> Result<(), IpcError> {
+    if let Some(p) = fifo {
+        check_fifo_priority(p)?;
+    }
+    if let Some(c) = cpu {
+        check_cpu(c)?;
+    }
+    if let (Some(who), Some(p)) = (busy_polls, fifo) {
+        let who = format!("{who} at --fifo {p}");
+        RtThrottling::check_busy_poll(RtThrottling::current(), &who)?;
+    }
+    Ok(())
+}
+
 /// Checks a SCHED_FIFO priority before a run starts.
 pub fn check_fifo_priority(priority: i32) -> Result<(), IpcError> {
     if (1..=99).contains(&priority) {
