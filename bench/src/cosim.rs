@@ -266,6 +266,21 @@ impl Outcome {
     pub fn records(&self) -> Vec<TickRecord> {
         self.rows.iter().map(|r| r.record(self.initial)).collect()
     }
+    /// The first process that did not exit successfully, in one line: name, how it ended, and
+    /// its output.
+    pub fn failure(&self) -> Option<String> {
+        self.processes.iter().find_map(|(name, status, out)| {
+            if status.is_some_and(|s| s.success()) {
+                return None;
+            }
+            let how = status.map_or("did not exit".to_string(), |s| s.to_string());
+            Some(format!(
+                "{name} failed ({how}): {}",
+                out.trim().replace('\n', " | ")
+            ))
+        })
+    }
+
     pub fn misses(&self) -> usize {
         self.rows.iter().filter(|r| r.miss).count()
     }

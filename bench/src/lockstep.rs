@@ -211,15 +211,13 @@ fn one_run(
     c.controller_args = cfg.controller_args.clone();
     c.controller_args.extend(settings.controller_args());
     let outcome = Session::start(c)?.finish(Duration::from_secs(300))?;
-    for (name, status, out) in &outcome.processes {
-        if !status.is_some_and(|s| s.success()) {
-            return Err(LockstepError::Run {
-                mode: label.into(),
-                what: format!("{name}: {}", out.trim().replace('\n', " | ")),
-            });
-        }
+    match outcome.failure() {
+        Some(what) => Err(LockstepError::Run {
+            mode: label.into(),
+            what,
+        }),
+        None => Ok(outcome),
     }
-    Ok(outcome)
 }
 
 /// Wall time of the tick loop: first tick start to the last command taken, ns.

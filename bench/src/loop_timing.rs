@@ -310,13 +310,8 @@ pub fn run_loop(cfg: &LoopConfig) -> Result<(LoopFigures, crate::cosim::Outcome)
     c.controller_args = cfg.controller_args.clone();
     c.controller_args.extend(cfg.settings.controller_args());
     let outcome = Session::start(c)?.finish(cfg.timeout)?;
-    for (name, status, out) in &outcome.processes {
-        if !status.is_some_and(|s| s.success()) {
-            return Err(LoopError::Process {
-                name: name.clone(),
-                output: out.trim().replace('\n', " | "),
-            });
-        }
+    if let Some(what) = outcome.failure() {
+        return Err(LoopError::Process(what));
     }
     Ok((loop_figures(&outcome.rows), outcome))
 }
@@ -326,8 +321,9 @@ pub fn run_loop(cfg: &LoopConfig) -> Result<(LoopFigures, crate::cosim::Outcome)
 pub enum LoopError {
     #[error(transparent)]
     Cosim(#[from] crate::cosim::CosimError),
-    #[error("{name} failed: {output}")]
-    Process { name: String, output: String },
+    /// A process did not exit successfully (its name, how it ended, its output).
+    #[error("{0}")]
+    Process(String),
 }
 
 #[cfg(test)]

@@ -639,11 +639,8 @@ fn cmd_cosim(a: CosimArgs) -> Result<()> {
     let session = Session::start(cfg)?;
     let outcome = session.finish(Duration::from_secs_f64(a.timeout.min(1e6)))?;
     let wall = started.elapsed().as_secs_f64();
-    for (name, status, out) in &outcome.processes {
-        if !status.is_some_and(|s| s.success()) {
-            let how = status.map_or("did not exit".to_string(), |s| s.to_string());
-            bail!("{name} failed ({how}): {}", out.trim().replace('\n', " | "));
-        }
+    if let Some(what) = outcome.failure() {
+        bail!("{what}");
     }
     let records = outcome.records();
     let identical = if a.check {

@@ -14,7 +14,7 @@
 
 use plant::realtime::WaitStrategy;
 use quad_wire::ipc::IpcError;
-use quad_wire::ipc::rt::{RtThrottling, allowed_cpus, check_cpu, check_fifo_priority};
+use quad_wire::ipc::rt::{allowed_cpus, check_settings};
 use serde::Serialize;
 
 /// How the plant and the controller wait, and where they run.
@@ -103,22 +103,12 @@ impl LoopSettings {
     /// outside 1-99, a CPU this process may not use, a busy-polling SCHED_FIFO thread under RT
     /// throttling, two spinners pinned to one CPU); returns warnings for what works badly.
     pub fn check(&self, realtime: bool) -> Result<Vec<String>, SettingsError> {
-        for p in [self.plant_fifo, self.controller_fifo]
-            .into_iter()
-            .flatten()
-        {
-            check_fifo_priority(p)?;
-        }
-        for c in [self.plant_cpu, self.controller_cpu].into_iter().flatten() {
-            check_cpu(c)?;
-        }
-        let throttling = RtThrottling::current();
-        if realtime && self.plant_spins() && self.plant_fifo.is_some() {
-            RtThrottling::check_busy_poll(throttling, "the plant (--wait spin with --fifo)")?;
-        }
-        if self.controller_spin && self.controller_fifo.is_some() {
-            RtThrottling::check_busy_poll(throttling, "the controller (--spin with --fifo)")?;
-        }
+        // The same checks the processes make at their start (the plant applies its priority
+        // only on the realtime clock, but a bad one is refused on either).
+        let plant_spins = (realtime && self.plant_spins()).then_some("the plant (--wait spin)");
+        check_settings(self.plant_fifo, self.plant_cpu, plant_spins)?;
+        let controller_spins = self.controller_spin.then_some("the controller (--spin)");
+        check_settings(self.controller_fifo, self.controller_cpu, controller_spins)?;
         if let (true, true, Some(a), Some(b)) = (
             self.plant_spins(),
             self.controller_spin,
