@@ -455,6 +455,8 @@ struct LogLine {
     command_publish_ns: u64,
     command_receive_ns: u64,
     compute_ns: u64,
+    #[serde(default)]
+    failsafe: u8,
 }
 
 /// The plant's log could not be read.
@@ -505,6 +507,7 @@ impl LogLine {
             command_publish_ns: self.command_publish_ns,
             command_receive_ns: self.command_receive_ns,
             compute_ns: self.compute_ns,
+            failsafe: self.failsafe == 1,
         })
     }
 }
@@ -684,6 +687,7 @@ mod tests {
             controller_id,
             command_tick: if algorithm.is_some() { tick } else { NONE },
             miss: algorithm.is_none(),
+            failsafe: tick % 3 == 1,
             tick_start_ns: 10 + tick,
             state_publish_ns: 20 + tick,
             tick_deadline_ns: 5 + tick,

@@ -344,6 +344,7 @@ mod tests {
             controller_id: 1,
             command_tick: k,
             miss,
+            failsafe: false,
             tick_start_ns: publish,
             state_publish_ns: publish,
             tick_deadline_ns: deadline,

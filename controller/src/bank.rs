@@ -59,6 +59,16 @@ impl ControllerBank {
         u
     }
 
+    /// Advances every law by one tick as if `applied` had been its output: what a warm-standby
+    /// process does for a tick whose command came from another controller (or the plant's
+    /// failsafe), so that its own command, when it is applied, continues from what the vehicle
+    /// received.
+    pub fn track(&mut self, x: &State, r: &Reference, applied: &Input) {
+        for a in Algorithm::ALL {
+            self.law(a).track(x, r, applied);
+        }
+    }
+
     /// Resets every law.
     pub fn reset(&mut self) {
         for a in Algorithm::ALL {

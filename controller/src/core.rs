@@ -128,8 +128,22 @@ pub const MAX_REQUESTS: usize = 16;
 /// References kept for lookup by sequence number.
 const REFERENCES_KEPT: usize = 64;
 
+/// The bank as it was before a tick's command, to redo that tick as tracking if the plant
+/// applied another command (warm standby). Plain fixed-size data: no heap.
+#[derive(Clone)]
+struct Rewind {
+    bank: ControllerBank,
+    x: State,
+    r: Reference,
+    tick: u64,
+}
+
 /// The controller between two states: the bank, the switches to come, the references.
 pub struct ControllerCore {
+    /// This controller's instance id, as stamped on its commands (`CommandV1::controller_id`;
+    /// 0 in-process): a state whose applied command is not this one's makes it a standby.
+    pub id: u64,
+    rewind: Option<Rewind>,
     design: Design,
     initial: Algorithm,
     bank: ControllerBank,
@@ -148,6 +162,8 @@ impl ControllerCore {
     /// `algorithm` active at tick 0, then the swaps of `swaps`.
     pub fn new(design: &Design, algorithm: Algorithm, swaps: SwapSchedule) -> Self {
         Self {
+            id: 0,
+            rewind: None,
             bank: ControllerBank::new(design, algorithm),
             design: design.clone(),
             initial: algorithm,
@@ -167,6 +183,7 @@ impl ControllerCore {
     /// answer with [`Self::take_requests`]).
     pub fn restart(&mut self) {
         self.bank = ControllerBank::new(&self.design, self.initial);
+        self.rewind = None;
         self.next_swap = 0;
         self.last_u = None;
         self.last_tick = None;
@@ -239,6 +256,14 @@ impl ControllerCore {
         Ok(())
     }
 
+    /// Removes the waiting request `id` (its caller gave up): it will not be carried out.
+    /// Returns whether it was waiting.
+    pub fn cancel_request(&mut self, id: u64) -> bool {
+        let before = self.requests.len();
+        self.requests.retain(|r| r.id != id);
+        self.requests.len() != before
+    }
+
     /// Removes every waiting request (the run ended) and passes each to `f`.
     pub fn take_requests(&mut self, mut f: impl FnMut(SwitchRequest)) {
         for r in self.requests.drain(..) {
@@ -280,7 +305,9 @@ impl ControllerCore {
             });
         }
         let x = State::from(s.x);
-        let (u, switch) = self.command(tick, &x, switch_to);
+        self.follow_applied(s);
+        let standby = s.applied_controller_id != self.id;
+        let (u, switch) = self.command(tick, &x, switch_to, standby);
         self.last_u = Some(u);
         self.last_tick = Some(tick);
         self.answered += 1;
@@ -292,6 +319,38 @@ impl ControllerCore {
         })
     }
 
+    /// Warm standby: if the plant applied another controller's command (or its failsafe) over
+    /// the previous tick instead of this one's, redo that tick from the bank as it was, as
+    /// tracking of what was applied (`StateV1::u_applied`), so that every law continues from
+    /// what the vehicle received, as the standby laws of one bank do.
+    #[inline]
+    fn follow_applied(&mut self, s: &StateV1) {
+        let Some(prev) = self.rewind.take() else {
+            return;
+        };
+        if prev.tick + 1 != s.tick || s.applied_controller_id == self.id {
+            return;
+        }
+        let applied = Input::from(s.u_applied);
+        self.bank = prev.bank;
+        self.bank.track(&prev.x, &prev.r, &applied);
+        self.last_u = Some(applied);
+    }
+
+    /// Keeps the bank before this tick's command when this controller is a standby (its last
+    /// command was not the one applied), for [`Self::follow_applied`] at the next tick.
+    #[inline]
+    fn keep_for_rewind(&mut self, standby: bool, tick: u64, x: &State) {
+        if standby {
+            self.rewind = Some(Rewind {
+                bank: self.bank.clone(),
+                x: *x,
+                r: self.reference,
+                tick,
+            });
+        }
+    }
+
     /// The bank's command, switching to `switch_to` first if it is not already active.
     #[inline]
     fn command(
@@ -299,9 +358,11 @@ impl ControllerCore {
         tick: u64,
         x: &State,
         switch_to: Option<Algorithm>,
+        standby: bool,
     ) -> (Input, Option<Switch>) {
         let r = self.reference;
         let Some(to) = switch_to.filter(|&to| to != self.bank.active()) else {
+            self.keep_for_rewind(standby, tick, x);
             return (self.bank.command(x, &r), None);
         };
         let from = self.bank.active();
@@ -309,6 +370,7 @@ impl ControllerCore {
         // fixed-size data, no heap; only at a switch).
         let u_old = self.bank.clone().command(x, &r);
         self.bank.select(to);
+        self.keep_for_rewind(standby, tick, x);
         let u = self.bank.command(x, &r);
         let switch = Switch {
             tick,

@@ -24,7 +24,8 @@ pub struct ControllerConfig {
     pub algorithm: Algorithm,
     /// Scheduled swaps (the same semantics as `bench::runner::RunConfig::swaps`).
     pub swaps: SwapSchedule,
-    /// Priority written into every command (higher wins; for later failover).
+    /// Priority written into every command: the plant applies the highest-priority live
+    /// controller's (warm standby); distinct per domain.
     pub priority: u8,
     /// Keep serving after the plant's run ends (wait for the next plant) instead of exiting.
     pub persist: bool,
@@ -72,8 +73,10 @@ pub enum ProcessError {
     Design(String),
     #[error(transparent)]
     Ipc(#[from] quad_wire::ipc::IpcError),
-    #[error("another controller is already running on domain {0}; use another --domain")]
-    AnotherController(String),
+    #[error(
+        "another controller with priority {priority} is already running on domain {domain}; give this one another --priority"
+    )]
+    PriorityTaken { domain: String, priority: u8 },
 }
 
 /// How long a state may wait for the reference it names (the plant publishes the reference
@@ -106,11 +109,24 @@ struct Ports {
     >,
     state_ready: iceoryx2::port::listener::Listener<Ipc>,
     command_ready: iceoryx2::port::notifier::Notifier<Ipc>,
+    /// The claim on this controller's priority on the domain (held, never sent on).
+    _priority: iceoryx2::port::publisher::Publisher<Ipc, u64, ()>,
 }
 
 impl Ports {
-    fn open(domain: &str) -> Result<Self, ProcessError> {
+    fn open(domain: &str, priority: u8) -> Result<Self, ProcessError> {
         let d = Domain::join(domain, "controller")?;
+        // A controller killed with -9 still holds its priority claim until iceoryx2's dead-node
+        // cleanup removes it: clean first, so that it can be restarted at once.
+        let _ = d.node.try_cleanup_dead_nodes();
+        let claim = d
+            .priority_service(priority)?
+            .publisher_builder()
+            .create()
+            .map_err(|_| ProcessError::PriorityTaken {
+                domain: d.names.domain.clone(),
+                priority,
+            })?;
         let state_service = d.state_service()?;
         let select_service = d.select_service()?;
         let ports = Self {
@@ -128,17 +144,16 @@ impl Ports {
                 .publisher_builder()
                 .create()
                 .map_err(failed("cannot create the command publisher"))?,
-            select: select_service.server_builder().create().map_err(failed(
-                "cannot create the select server (is another controller serving this domain?)",
-            ))?,
+            select: select_service
+                .server_builder()
+                .create()
+                .map_err(failed("cannot create the select server"))?,
             state_ready: ipc::listener(&d.state_ready_service()?)?,
             command_ready: ipc::notifier(&d.command_ready_service()?)?,
             state_service,
             domain: d,
+            _priority: claim,
         };
-        if select_service.dynamic_config().number_of_servers() > 1 {
-            return Err(ProcessError::AnotherController(ports.name().to_string()));
-        }
         Ok(ports)
     }
 
@@ -180,10 +195,12 @@ pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, ProcessError> {
     let design = Design::with_params(&Vehicle::DRAGANFLY_X_PRO, Default::default(), cfg.l1)
         .map_err(|e| ProcessError::Design(e.to_string()))?;
     cfg.check()?;
-    let ports = Ports::open(&cfg.domain)?;
+    let ports = Ports::open(&cfg.domain, cfg.priority)?;
     apply_settings(cfg, ports.name());
+    let mut core = ControllerCore::new(&design, cfg.algorithm, cfg.swaps.clone());
+    core.id = std::process::id() as u64;
     let mut l = AnswerLoop {
-        core: ControllerCore::new(&design, cfg.algorithm, cfg.swaps.clone()),
+        core,
         cfg,
         ports,
         replies: Vec::with_capacity(MAX_REQUESTS),
@@ -256,6 +273,7 @@ impl AnswerLoop<'_> {
                 continue;
             }
             self.follow_plant(&s);
+            self.drop_abandoned();
             self.answer(&s, receive_ns)?;
         }
     }
@@ -358,6 +376,24 @@ impl AnswerLoop<'_> {
             self.core.add_reference(&r);
         }
         Ok(())
+    }
+
+    /// Forgets the `select` requests whose caller has gone (it gave up waiting and said so):
+    /// they are never carried out.
+    fn drop_abandoned(&mut self) {
+        if self.replies.is_empty() {
+            return;
+        }
+        let core = &mut self.core;
+        self.replies.retain(|(id, reply)| {
+            let connected = reply.is_connected();
+            if !connected && core.cancel_request(*id) {
+                println!(
+                    "controller: a select request was abandoned by its caller; not carried out"
+                );
+            }
+            connected
+        });
     }
 
     /// Queues each new `select` request with the core (an unknown algorithm is answered now).

@@ -17,8 +17,15 @@ pub enum SelectError {
     Ipc(#[from] quad_wire::ipc::IpcError),
     #[error("no controller on domain {domain} within {timeout:?}")]
     NoController { domain: String, timeout: Duration },
-    #[error("no answer from the controller within {0:?}")]
-    NoAnswer(Duration),
+    #[error(
+        "no answer from {} within {timeout:?} (the request is dropped, never carried out later)",
+        if *expected == 1 { "the controller".to_string() } else { format!("{} of the {expected} controllers", expected - answered) }
+    )]
+    NoAnswer {
+        timeout: Duration,
+        answered: usize,
+        expected: usize,
+    },
     #[error("the controller on domain {domain} does not host {algorithm}")]
     Unknown {
         domain: String,
@@ -61,10 +68,16 @@ pub fn select(
             _pad: [0; 7],
         })
         .map_err(failed("sending the select request"))?;
+    // Every controller of the domain (the active one and its warm standbys) gets the request
+    // and answers once it has switched.
+    let expected = pending.number_of_server_connections().max(1);
+    let mut lines = Vec::with_capacity(expected);
     loop {
-        let answer = pending.receive().map_err(failed("receiving the answer"))?;
-        if let Some(r) = answer {
-            return describe(&dom, algorithm, &r);
+        while let Some(r) = pending.receive().map_err(failed("receiving the answer"))? {
+            lines.push(describe(&dom, algorithm, &r)?);
+        }
+        if lines.len() >= expected {
+            return Ok(lines.join("\n"));
         }
         if !pending.is_connected() {
             return Err(SelectError::Gone(dom));
@@ -73,7 +86,11 @@ pub fn select(
             return Err(SelectError::Interrupted("the answer"));
         }
         if started.elapsed() > timeout {
-            return Err(SelectError::NoAnswer(timeout));
+            return Err(SelectError::NoAnswer {
+                timeout,
+                answered: lines.len(),
+                expected,
+            });
         }
         std::thread::sleep(Duration::from_millis(1));
     }

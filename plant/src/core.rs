@@ -16,8 +16,8 @@
 use crate::actuator::saturate;
 use crate::integrator::{StepConfig, step};
 use quad_wire::ipc::{
-    ASAP, ClockMode, CommandV1, EventKind, EventV1, NONE, ReferenceV1, STATE_PREVIOUS_MISSED,
-    StateV1,
+    ASAP, ClockMode, CommandV1, EventKind, EventV1, NONE, ReferenceV1, STATE_FAILSAFE,
+    STATE_PREVIOUS_MISSED, StateV1,
 };
 use quad_wire::{Algorithm, Input, Reference, State, Vehicle};
 
@@ -74,6 +74,11 @@ pub enum Refusal {
     Delta,
     Reference,
     TooManyPending,
+    /// The event's tick is at or after the end of the run: it could never take effect.
+    AfterEnd {
+        tick: u64,
+        duration_ticks: u64,
+    },
 }
 
 impl std::fmt::Display for Refusal {
@@ -84,6 +89,13 @@ impl std::fmt::Display for Refusal {
             Self::Delta => f.write_str("rotor fault delta outside (0, 1] (eq. 20)"),
             Self::Reference => f.write_str("reference with a non-finite entry"),
             Self::TooManyPending => write!(f, "more than {MAX_PENDING} events waiting"),
+            Self::AfterEnd {
+                tick,
+                duration_ticks,
+            } => write!(
+                f,
+                "due at tick {tick}, at or after the end of the run ({duration_ticks} ticks)"
+            ),
         }
     }
 }
@@ -154,12 +166,15 @@ pub struct LogRow {
     pub reference: Reference,
     /// Algorithm of the command applied (`None`: no command yet, hover voltage held).
     pub algorithm: Option<Algorithm>,
-    /// Controller instance of the command applied ([`NONE`] if none).
+    /// Controller instance of the command applied ([`NONE`] if none, and under the failsafe).
     pub controller_id: u64,
     /// Tick the applied command answered (`tick` unless held; [`NONE`] before any command).
     pub command_tick: u64,
     /// The command for this tick did not arrive in time: the last one was held.
     pub miss: bool,
+    /// The watchdog's failsafe input was applied over this tick (the applied command was older
+    /// than the command timeout).
+    pub failsafe: bool,
     /// Monotonic ns (CLOCK_MONOTONIC, one clock for all processes): tick start and state
     /// publish (plant).
     pub tick_start_ns: u64,
@@ -222,8 +237,120 @@ pub enum Notice {
     },
     /// An event was refused.
     Refused { source: u64, seq: u64, why: Refusal },
-    /// A command carried an algorithm code this plant does not know: it was not applied.
-    UnknownAlgorithm { tick: u64, code: u8 },
+    /// A command was refused (not applied; the last valid one is held).
+    RejectedCommand {
+        tick: u64,
+        controller: u64,
+        why: CommandRefusal,
+    },
+    /// The watchdog fired: the applied command answered `command_tick` (or none had come), older
+    /// than the timeout; `action` is applied from `tick` on.
+    Failsafe {
+        tick: u64,
+        command_tick: u64,
+        action: FailsafeAction,
+    },
+    /// A controller's answers count from this tick: its first, or its first after it had
+    /// stopped answering.
+    ControllerJoined {
+        tick: u64,
+        controller: u64,
+        priority: u8,
+    },
+    /// A controller stopped answering at this tick: found dead (`dead`), or no answer before
+    /// the deadline (realtime) or long after the others' (lockstep).
+    ControllerLeft {
+        tick: u64,
+        controller: u64,
+        dead: bool,
+    },
+    /// A controller's answers are ignored: another answering controller has its priority.
+    PriorityTaken {
+        tick: u64,
+        controller: u64,
+        priority: u8,
+        holder: u64,
+    },
+    /// The applied command comes from controller `to` from this tick on (`from` before).
+    SourceChanged { tick: u64, from: u64, to: u64 },
+    /// A valid command was applied again after the failsafe since `since`.
+    Resumed {
+        tick: u64,
+        since: u64,
+        controller: u64,
+    },
+}
+
+/// Why a command was refused.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum CommandRefusal {
+    /// A squared voltage is NaN or infinite.
+    NonFinite,
+    /// The algorithm code is not one this plant knows.
+    UnknownAlgorithm(u8),
+}
+
+impl std::fmt::Display for CommandRefusal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::NonFinite => f.write_str("a squared voltage is NaN or infinite"),
+            Self::UnknownAlgorithm(c) => write!(f, "unknown algorithm code {c}"),
+        }
+    }
+}
+
+/// Checks a command before it may reach a rotor: every squared voltage finite and a known
+/// algorithm. (Finite values outside `[0, v_max^2]` are saturated, eq. 18, not refused.)
+#[inline]
+pub fn check_command(c: &CommandV1) -> Result<Algorithm, CommandRefusal> {
+    if !c.u.iter().all(|u| u.is_finite()) {
+        return Err(CommandRefusal::NonFinite);
+    }
+    Algorithm::try_from_code(c.algorithm).map_err(|_| CommandRefusal::UnknownAlgorithm(c.algorithm))
+}
+
+/// What the plant applies once the applied command is older than the timeout. The plant holds
+/// no control law: these are actuator-level inputs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FailsafeAction {
+    /// Keep the last command (what a plant without a watchdog does).
+    HoldLast,
+    /// Every rotor at the hover squared voltage `v_h^2` (eq. 49): what the plant applies before
+    /// the first command; keeps a fault-free vehicle at rest.
+    Hover,
+    /// Every rotor at 0 V.
+    MotorsOff,
+}
+
+impl FailsafeAction {
+    /// The name used on the command line and in the log.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::HoldLast => "hold-last",
+            Self::Hover => "hover",
+            Self::MotorsOff => "motors-off",
+        }
+    }
+}
+
+/// The command watchdog: past `timeout_ticks` ticks without a new valid command the plant
+/// applies `action` until a valid command comes again.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Watchdog {
+    pub timeout_ticks: u64,
+    pub action: FailsafeAction,
+}
+
+/// The default command timeout, ticks (ms).
+pub const DEFAULT_COMMAND_TIMEOUT_TICKS: u64 = 10;
+
+impl Default for Watchdog {
+    fn default() -> Self {
+        Self {
+            timeout_ticks: DEFAULT_COMMAND_TIMEOUT_TICKS,
+            action: FailsafeAction::Hover,
+        }
+    }
 }
 
 /// What the transport must deliver at the start of a tick.
@@ -254,6 +381,14 @@ pub struct PlantCore {
     last_command_tick: u64,
     last_missed: bool,
     pub misses: u64,
+    /// Commands refused (NaN, infinite, unknown algorithm).
+    pub rejected_commands: u64,
+    /// The command watchdog.
+    pub watchdog: Watchdog,
+    /// The tick from which the failsafe is applied, while it is.
+    failsafe_since: Option<u64>,
+    /// Times the watchdog fired.
+    pub failsafes: u64,
     pub events_applied: u64,
     last_event: (u64, u64),
     pub plant_id: u64,
@@ -285,6 +420,10 @@ impl PlantCore {
             last_command_tick: NONE,
             last_missed: false,
             misses: 0,
+            rejected_commands: 0,
+            watchdog: Watchdog::default(),
+            failsafe_since: None,
+            failsafes: 0,
             events_applied: 0,
             last_event: (NONE, NONE),
             plant_id: std::process::id() as u64,
@@ -326,6 +465,12 @@ impl PlantCore {
             Due::NextTick => self.tick,
             Due::At(t) => t.max(self.tick),
         };
+        if self.duration_ticks > 0 && tick >= self.duration_ticks {
+            return Err(Refusal::AfterEnd {
+                tick,
+                duration_ticks: self.duration_ticks,
+            });
+        }
         let at = self.pending.partition_point(|p| p.tick <= tick);
         self.pending.insert(at, Pending { tick, event });
         Ok(())
@@ -406,6 +551,9 @@ impl PlantCore {
         if self.last_missed {
             f |= STATE_PREVIOUS_MISSED;
         }
+        if self.failsafe_since.is_some() {
+            f |= STATE_FAILSAFE;
+        }
         StateV1 {
             tick: self.tick,
             sim_time_ns: self.tick * 1_000_000,
@@ -440,8 +588,9 @@ impl PlantCore {
         }
     }
 
-    /// Ends the current tick: applies `command` or, if `None` (or if it names an unknown
-    /// algorithm, reported through `notice`), holds the last one and counts a deadline miss;
+    /// Ends the current tick: applies `command` if it is valid ([`check_command`]; a refusal
+    /// is reported through `notice` and counted), else holds the last valid one (no command at
+    /// all is a deadline miss); past the watchdog's timeout applies its failsafe instead;
     /// integrates one tick (RK4, eqs. 5-10 with `Gamma = Lambda Delta U`, eqs. 18-21); returns
     /// the log row. `times` = (tick start, state publish, command receive) in monotonic ns.
     #[inline]
@@ -451,22 +600,21 @@ impl PlantCore {
         times: (u64, u64, u64),
         mut notice: impl FnMut(Notice),
     ) -> LogRow {
-        let command = command.and_then(|c| match Algorithm::try_from_code(c.algorithm) {
+        let valid = command.and_then(|c| match check_command(c) {
             Ok(a) => Some((c, a)),
-            Err(_) => {
-                notice(Notice::UnknownAlgorithm {
+            Err(why) => {
+                self.rejected_commands += 1;
+                notice(Notice::RejectedCommand {
                     tick: self.tick,
-                    code: c.algorithm,
+                    controller: c.controller_id,
+                    why,
                 });
                 None
             }
         });
-        match command {
-            Some((c, algorithm)) => self.take_command(c, algorithm),
-            None => {
-                self.misses += 1;
-                self.last_missed = true;
-            }
+        match valid {
+            Some((c, algorithm)) => self.take_command(c, algorithm, &mut notice),
+            None => self.hold(command.is_none(), &mut notice),
         }
         let mut row = LogRow {
             tick: self.tick,
@@ -478,6 +626,7 @@ impl PlantCore {
             controller_id: self.last_controller,
             command_tick: self.last_command_tick,
             miss: command.is_none(),
+            failsafe: self.failsafe_since.is_some(),
             tick_start_ns: times.0,
             state_publish_ns: times.1,
             tick_deadline_ns: 0,
@@ -486,7 +635,7 @@ impl PlantCore {
             command_receive_ns: 0,
             compute_ns: 0,
         };
-        if let Some((c, _)) = command {
+        if let Some((c, _)) = valid {
             row.answer_stamps(c, times.2);
         }
         self.x = step(
@@ -500,13 +649,64 @@ impl PlantCore {
         row
     }
 
+    /// No valid command for this tick: hold the last one (`missed`: none came in time, a
+    /// deadline miss), or apply the failsafe once the held command is older than the timeout.
     #[inline]
-    fn take_command(&mut self, c: &CommandV1, algorithm: Algorithm) {
+    fn hold(&mut self, missed: bool, notice: &mut impl FnMut(Notice)) {
+        if missed {
+            self.misses += 1;
+            self.last_missed = true;
+        }
+        let age = match self.last_command_tick {
+            NONE => self.tick + 1,
+            t => self.tick - t,
+        };
+        if self.failsafe_since.is_some() || age <= self.watchdog.timeout_ticks {
+            return;
+        }
+        self.failsafe_since = Some(self.tick);
+        self.failsafes += 1;
+        let action = self.watchdog.action;
+        match action {
+            FailsafeAction::HoldLast => {}
+            FailsafeAction::Hover => {
+                self.last_u = Input::repeat(self.vehicle.hover_squared_voltage());
+            }
+            FailsafeAction::MotorsOff => self.last_u = Input::zeros(),
+        }
+        self.last_algorithm = None;
+        self.last_controller = NONE;
+        notice(Notice::Failsafe {
+            tick: self.tick,
+            command_tick: self.last_command_tick,
+            action,
+        });
+    }
+
+    #[inline]
+    fn take_command(
+        &mut self,
+        c: &CommandV1,
+        algorithm: Algorithm,
+        notice: &mut impl FnMut(Notice),
+    ) {
+        if let Some(since) = self.failsafe_since.take() {
+            notice(Notice::Resumed {
+                tick: self.tick,
+                since,
+                controller: c.controller_id,
+            });
+        }
         self.last_u = saturate(&self.vehicle, &Input::from(c.u));
         self.last_algorithm = Some(algorithm);
         self.last_controller = c.controller_id;
         self.last_command_tick = c.tick;
         self.last_missed = false;
+    }
+
+    /// Whether the failsafe is applied (from the returned tick on).
+    pub fn failsafe_since(&self) -> Option<u64> {
+        self.failsafe_since
     }
 
     /// Whether every tick of the run has been done.

@@ -9,7 +9,8 @@
 //! plant process, which is what makes their trajectories bit-identical.
 //!
 //! With the default `process` feature, [`core`] holds the plant process's per-tick logic
-//! (events by tick number, state message, command or hold, step), [`log`] its off-tick CSV log,
+//! (events by tick number, state message, command or hold, the command watchdog, step),
+//! [`arbiter`] the choice among warm-standby controllers, [`log`] its off-tick CSV log,
 //! [`realtime`] the clock and scheduling settings, and [`process`] the loop over iceoryx2.
 //!
 //! ```
@@ -22,6 +23,8 @@
 //! ```
 
 pub mod actuator;
+#[cfg(feature = "process")]
+pub mod arbiter;
 #[cfg(feature = "process")]
 pub mod core;
 pub mod integrator;

@@ -104,7 +104,7 @@ impl LogReceiver {
 /// then the answer to this tick's state (`state_receive_ns` by the
 /// controller, `command_publish_ns`, `command_receive_ns` by the plant) and the controller's
 /// `compute_ns`; after a miss these describe the late answer if it came within the next tick
-/// (not applied), else 0.
+/// (not applied), else 0; last `failsafe` (1: the watchdog's failsafe input was applied).
 pub fn csv_header() -> String {
     let mut h = vec![TickRecord::csv_header()];
     for s in [
@@ -118,6 +118,7 @@ pub fn csv_header() -> String {
         "command_publish_ns",
         "command_receive_ns",
         "compute_ns",
+        "failsafe",
     ] {
         h.push(s.into());
     }
@@ -140,7 +141,7 @@ pub fn write_row(w: &mut impl Write, r: &LogRow) -> io::Result<()> {
     };
     writeln!(
         w,
-        ",{},{},{},{},{},{},{},{},{}",
+        ",{},{},{},{},{},{},{},{},{},{}",
         u8::from(r.miss),
         ct,
         r.tick_start_ns,
@@ -149,7 +150,8 @@ pub fn write_row(w: &mut impl Write, r: &LogRow) -> io::Result<()> {
         r.state_receive_ns,
         r.command_publish_ns,
         r.command_receive_ns,
-        r.compute_ns
+        r.compute_ns,
+        u8::from(r.failsafe)
     )
 }
 
@@ -183,8 +185,77 @@ pub fn notice_line(n: &Notice) -> String {
         Notice::Refused { source, seq, why } => {
             format!("plant: refused event {seq} from injector {source}: {why}")
         }
-        Notice::UnknownAlgorithm { tick, code } => format!(
-            "plant: command for tick {tick} names unknown algorithm code {code}; the last command is held"
+        Notice::RejectedCommand {
+            tick,
+            controller,
+            why,
+        } => format!(
+            "plant: refused the command of controller {controller} for tick {tick}: {why}; the last valid command is held"
+        ),
+        Notice::Failsafe {
+            tick,
+            command_tick,
+            action,
+        } => {
+            let last = if command_tick == NONE {
+                "no command has come".to_string()
+            } else {
+                format!("the last command answered tick {command_tick}")
+            };
+            format!(
+                "plant: command watchdog fired at tick {tick} (t = {:.3} s): {last}; failsafe {} applied until a controller answers",
+                tick as f64 / 1000.0,
+                action.name()
+            )
+        }
+        Notice::ControllerJoined {
+            tick,
+            controller,
+            priority,
+        } => format!(
+            "plant: controller {controller} (priority {priority}) answering from tick {tick} (t = {:.3} s)",
+            tick as f64 / 1000.0
+        ),
+        Notice::ControllerLeft {
+            tick,
+            controller,
+            dead,
+        } => format!(
+            "plant: controller {controller} {} at tick {tick} (t = {:.3} s); not waited for until it answers again",
+            if dead {
+                "is dead (iceoryx2 dead-node detection)"
+            } else {
+                "stopped answering"
+            },
+            tick as f64 / 1000.0
+        ),
+        Notice::PriorityTaken {
+            tick,
+            controller,
+            priority,
+            holder,
+        } => format!(
+            "plant: ignoring controller {controller} from tick {tick}: priority {priority} is held by controller {holder}"
+        ),
+        Notice::SourceChanged { tick, from, to } => {
+            let from = if from == NONE {
+                "none".to_string()
+            } else {
+                from.to_string()
+            };
+            format!(
+                "plant: applied command from controller {to} from tick {tick} (t = {:.3} s), was {from}",
+                tick as f64 / 1000.0
+            )
+        }
+        Notice::Resumed {
+            tick,
+            since,
+            controller,
+        } => format!(
+            "plant: commands resumed at tick {tick} (t = {:.3} s) from controller {controller}, after {} ticks of failsafe",
+            tick as f64 / 1000.0,
+            tick - since
         ),
     }
 }
@@ -196,60 +267,113 @@ pub struct WriterStats {
     pub notices: u64,
 }
 
+/// How often the writer hands what it has written to the kernel (at the latest): after a
+/// kill -9 of the plant the file holds every row up to about this long before the kill.
+pub const FLUSH_INTERVAL: std::time::Duration = std::time::Duration::from_millis(50);
+
 /// Starts the writer thread: drains `rx` into `out` (CSV) and prints notices to stdout, until
 /// the sender is gone and the ring is empty; then flushes.
+///
+/// Each row is formatted whole, then written in one piece, and the buffer is flushed at least
+/// every [`FLUSH_INTERVAL`] (and whenever the ring is empty): a write never ends inside a row,
+/// so a file cut by kill -9 holds whole rows only.
 pub fn spawn_writer(
-    mut rx: LogReceiver,
-    mut out: Option<Box<dyn Write + Send>>,
+    rx: LogReceiver,
+    out: Option<Box<dyn Write + Send>>,
 ) -> std::thread::JoinHandle<io::Result<WriterStats>> {
     std::thread::Builder::new()
         .name("plant-log".into())
         .spawn(move || {
-            // The writer only uses CPU time nobody else wants, so it never delays the tick
-            // loop or the controller (SCHED_IDLE needs no privilege).
-            let p = libc::sched_param { sched_priority: 0 };
-            // SAFETY: `sched_setscheduler` only reads the `sched_param` it is given, which is a
-            // valid, initialised local that outlives the call; pid 0 is the calling thread. A
-            // failure (ignored) leaves the thread at its normal policy.
-            unsafe {
-                libc::sched_setscheduler(0, libc::SCHED_IDLE, &p);
-            }
-            let mut stats = WriterStats::default();
-            if let Some(w) = out.as_mut() {
-                writeln!(w, "{}", csv_header())?;
-            }
-            loop {
-                // Read before draining: if the sender was already gone, this drain takes its
-                // last items, and an empty ring afterwards means the log is complete.
-                let closed = rx.is_abandoned();
-                let mut any = false;
-                while let Some(item) = rx.pop() {
-                    any = true;
-                    match item {
-                        LogItem::Row(r) => {
-                            stats.rows += 1;
-                            if let Some(w) = out.as_mut() {
-                                write_row(w, &r)?;
-                            }
-                        }
-                        LogItem::Notice(n) => {
-                            stats.notices += 1;
-                            println!("{}", notice_line(&n));
-                        }
-                    }
-                }
-                if closed {
-                    if let Some(w) = out.as_mut() {
-                        w.flush()?;
-                    }
-                    return Ok(stats);
-                }
-                if !any {
-                    std::thread::sleep(std::time::Duration::from_millis(2));
-                }
-            }
+            lower_priority();
+            Writer::new(out).run(rx)
         })
         .expect("spawn the log writer thread")
+}
+
+/// The writer only uses CPU time nobody else wants, so it never delays the tick loop or the
+/// controller (SCHED_IDLE needs no privilege).
+fn lower_priority() {
+    let p = libc::sched_param { sched_priority: 0 };
+    // SAFETY: `sched_setscheduler` only reads the `sched_param` it is given, which is a valid,
+    // initialised local that outlives the call; pid 0 is the calling thread. A failure
+    // (ignored) leaves the thread at its normal policy.
+    unsafe {
+        libc::sched_setscheduler(0, libc::SCHED_IDLE, &p);
+    }
+}
+
+/// The writer thread's state: the file, one formatted row, and when it last flushed.
+struct Writer {
+    out: Option<Box<dyn Write + Send>>,
+    line: Vec<u8>,
+    stats: WriterStats,
+    flushed: std::time::Instant,
+}
+
+impl Writer {
+    fn new(out: Option<Box<dyn Write + Send>>) -> Self {
+        Self {
+            out,
+            line: Vec::with_capacity(1024),
+            stats: WriterStats::default(),
+            flushed: std::time::Instant::now(),
+        }
+    }
+
+    fn run(mut self, mut rx: LogReceiver) -> io::Result<WriterStats> {
+        if let Some(w) = self.out.as_mut() {
+            writeln!(w, "{}", csv_header())?;
+            w.flush()?;
+        }
+        loop {
+            // Read before draining: if the sender was already gone, this drain takes its last
+            // items, and an empty ring afterwards means the log is complete.
+            let closed = rx.is_abandoned();
+            let mut any = false;
+            while let Some(item) = rx.pop() {
+                any = true;
+                self.take(item)?;
+                if self.flushed.elapsed() >= FLUSH_INTERVAL {
+                    self.flush()?;
+                }
+            }
+            if any || closed {
+                self.flush()?;
+            }
+            if closed {
+                return Ok(self.stats);
+            }
+            if !any {
+                std::thread::sleep(std::time::Duration::from_millis(2));
+            }
+        }
+    }
+
+    fn take(&mut self, item: LogItem) -> io::Result<()> {
+        match item {
+            LogItem::Row(r) => {
+                self.stats.rows += 1;
+                if let Some(w) = self.out.as_mut() {
+                    self.line.clear();
+                    write_row(&mut self.line, &r)?;
+                    w.write_all(&self.line)?;
+                }
+            }
+            LogItem::Notice(n) => {
+                self.stats.notices += 1;
+                println!("{}", notice_line(&n));
+            }
+        }
+        Ok(())
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        self.flushed = std::time::Instant::now();
+        match self.out.as_mut() {
+            Some(w) => w.flush(),
+            None => Ok(()),
+        }
+    }
 }
 
 #[cfg(test)]
@@ -371,6 +495,7 @@ mod tests {
             controller_id: 77,
             command_tick: 1234,
             miss: false,
+            failsafe: false,
             tick_start_ns: 1,
             state_publish_ns: 2,
             tick_deadline_ns: 7,

@@ -15,6 +15,16 @@ enum ClockArg {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
+enum FailsafeArg {
+    /// Keep applying the last command.
+    HoldLast,
+    /// Every rotor at the hover voltage v_h (eq. 49), as before the first command.
+    Hover,
+    /// Every rotor at 0 V.
+    MotorsOff,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
 enum WaitArg {
     Sleep,
     Hybrid,
@@ -61,6 +71,21 @@ struct Cli {
     /// Realtime: lock memory (mlockall), where permitted.
     #[arg(long)]
     mlockall: bool,
+    /// Realtime: the command watchdog fires when the applied command is older than this many
+    /// milliseconds (ticks); then --failsafe is applied until a controller answers again.
+    #[arg(long, default_value_t = plant::core::DEFAULT_COMMAND_TIMEOUT_TICKS)]
+    command_timeout: u64,
+    /// What the watchdog applies (the plant holds no control law).
+    #[arg(long, value_enum, default_value = "hover")]
+    failsafe: FailsafeArg,
+    /// A returning higher-priority controller takes over after answering this many ticks in a
+    /// row (it tracks the applied command meanwhile).
+    #[arg(long, default_value_t = plant::arbiter::DEFAULT_TAKEOVER_TICKS)]
+    takeover_ticks: u64,
+    /// Start without a fault injector's schedule; the run lasts --duration (or until stopped).
+    /// Live `fault-injector set` / `reference` events are still applied.
+    #[arg(long)]
+    no_injector: bool,
     /// RK4 substeps per 1 ms tick.
     #[arg(long, default_value_t = 1)]
     substeps: u32,
@@ -98,6 +123,19 @@ fn main() {
     cfg.fifo_priority = cli.fifo;
     cfg.cpu = cli.cpu;
     cfg.mlockall = cli.mlockall;
+    if cli.command_timeout == 0 {
+        quad_wire::cli::fail("plant", &"--command-timeout must be at least 1 ms");
+    }
+    cfg.watchdog = plant::core::Watchdog {
+        timeout_ticks: cli.command_timeout,
+        action: match cli.failsafe {
+            FailsafeArg::HoldLast => plant::core::FailsafeAction::HoldLast,
+            FailsafeArg::Hover => plant::core::FailsafeAction::Hover,
+            FailsafeArg::MotorsOff => plant::core::FailsafeAction::MotorsOff,
+        },
+    };
+    cfg.takeover_ticks = cli.takeover_ticks;
+    cfg.no_injector = cli.no_injector;
     match run(&cfg) {
         Ok(s) => println!("{}", report(&s)),
         Err(e) => quad_wire::cli::fail("plant", &e),

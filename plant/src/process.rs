@@ -7,7 +7,8 @@
 //! clock and holds the last command (a deadline miss, counted and logged) if the answer was not
 //! published before tick k+1 starts.
 
-use crate::core::{LogRow, Notice, PlantCore, PlantPort, Reply, run_tick};
+use crate::arbiter::{Arbiter, Offer};
+use crate::core::{LogRow, Notice, PlantCore, PlantPort, Reply, Watchdog, check_command, run_tick};
 use crate::integrator::StepConfig;
 use crate::log::{LogItem, LogSender, channel, spawn_writer};
 use crate::realtime::{self, WaitStrategy, wait_until};
@@ -17,7 +18,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use quad_wire::Vehicle;
 use quad_wire::ipc::{
-    self, ClockMode, CommandV1, Domain, EventV1, Ipc, PortFactory, PubSub, ReferenceV1,
+    self, ClockMode, CommandV1, Domain, EventV1, Ipc, NONE, PortFactory, PubSub, ReferenceV1,
     STATE_FINAL, StateV1, UpdateConnections, failed, monotonic_ns, shutdown_requested,
 };
 use std::fs::File;
@@ -52,6 +53,12 @@ pub struct PlantConfig {
     pub cpu: Option<usize>,
     pub mlockall: bool,
     pub step: StepConfig,
+    /// The command watchdog (realtime: a dead or late controller; lockstep waits instead).
+    pub watchdog: Watchdog,
+    /// Ticks in a row a returning higher-priority controller answers before it takes over.
+    pub takeover_ticks: u64,
+    /// Start without a fault injector's schedule (live events are still taken).
+    pub no_injector: bool,
 }
 
 impl PlantConfig {
@@ -67,6 +74,9 @@ impl PlantConfig {
             cpu: None,
             mlockall: false,
             step: StepConfig::default(),
+            watchdog: Watchdog::default(),
+            takeover_ticks: crate::arbiter::DEFAULT_TAKEOVER_TICKS,
+            no_injector: false,
         }
     }
 
@@ -98,6 +108,12 @@ pub struct PlantSummary {
     /// States published for ticks (the end-of-run state is not counted).
     pub states_published: u64,
     pub misses: u64,
+    /// Commands refused (NaN, infinite, unknown algorithm, another's priority).
+    pub rejected_commands: u64,
+    /// Times the command watchdog fired.
+    pub failsafes: u64,
+    /// Events still waiting when the run ended (due after its last tick).
+    pub unapplied_events: u64,
     pub log_rows: u64,
     /// Times the tick loop had to wait for room in the log ring (0: it never did).
     pub log_stalls: u64,
@@ -142,6 +158,9 @@ struct Ports {
 impl Ports {
     fn open(domain: &str) -> Result<Self, PlantError> {
         let d = Domain::join(domain, "plant")?;
+        // What a plant killed with -9 left (its publisher, still registered) must not make this
+        // one look like a second plant: iceoryx2's dead-node cleanup removes it first.
+        let _ = d.node.try_cleanup_dead_nodes();
         let state_service = d.state_service()?;
         let command_service = d.command_service()?;
         let ports = Self {
@@ -210,8 +229,10 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, PlantError> {
     let mut core = PlantCore::new(
         Vehicle::DRAGANFLY_X_PRO,
         cfg.step,
-        cfg.duration_ticks.unwrap_or(0),
+        cfg.duration_ticks
+            .unwrap_or(if cfg.no_injector { u64::MAX } else { 0 }),
     );
+    core.watchdog = cfg.watchdog;
     core.clock = match cfg.clock {
         Clock::Lockstep { .. } => ClockMode::Lockstep,
         Clock::Realtime => ClockMode::Realtime,
@@ -246,7 +267,19 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, PlantError> {
         .send_copy(core.state_message(monotonic_ns(), STATE_FINAL));
     let _ = port.ports.state_ready.notify();
     port.flush_late();
-    let IpcPort { log, published, .. } = port;
+    let unapplied = unapplied_events(&core);
+    if unapplied > 0 {
+        println!(
+            "plant: {unapplied} events were never applied: due after the run's last tick {}",
+            core.tick.saturating_sub(1)
+        );
+    }
+    let IpcPort {
+        log,
+        published,
+        rejected,
+        ..
+    } = port;
     let log_stalls = log.stalls();
     log.close();
     let stats = writer
@@ -257,6 +290,9 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, PlantError> {
         ticks: core.tick,
         states_published: published,
         misses: core.misses,
+        rejected_commands: rejected + core.rejected_commands,
+        failsafes: core.failsafes,
+        unapplied_events: unapplied,
         log_rows: stats.rows,
         log_stalls,
         period_ns: realtime::period_stats(&ticks.starts),
@@ -278,7 +314,12 @@ fn open_log(cfg: &PlantConfig) -> Result<Option<Box<dyn Write + Send>>, PlantErr
     Ok(Some(Box::new(BufWriter::with_capacity(1 << 20, file))))
 }
 
-/// Waits for a fault injector's schedule and a controller. Events that arrive are queued (and
+/// Events still waiting at the end of the run that never took effect.
+fn unapplied_events(core: &PlantCore) -> u64 {
+    core.pending().len() as u64
+}
+
+/// Waits for a fault injector's schedule (unless `--no-injector`) and a controller. Events that arrive are queued (and
 /// refusals kept in `early` for the log). Returns false on SIGINT / SIGTERM.
 fn wait_for_peers(
     cfg: &PlantConfig,
@@ -292,7 +333,10 @@ fn wait_for_peers(
             return Ok(false);
         }
         ports.receive_events(core, |n| early.push(n))?;
-        let missing = (core.schedule().is_none(), !ports.controller_present());
+        let missing = (
+            core.schedule().is_none() && !cfg.no_injector,
+            !ports.controller_present(),
+        );
         if missing == (false, false) {
             return Ok(true);
         }
@@ -330,22 +374,34 @@ fn announce(cfg: &PlantConfig, core: &PlantCore, domain: &str) {
             Err(e) => println!("plant: {e}"),
         }
     }
-    let schedule = core.schedule().unwrap_or(crate::core::ScheduleEnd {
-        source: 0,
-        len: 0,
-        duration_ticks: 0,
-    });
+    let schedule = match core.schedule() {
+        Some(s) => format!(
+            "schedule of {} events from fault injector {}",
+            s.len, s.source
+        ),
+        None => "no fault injector (live events accepted)".to_string(),
+    };
     let log = match &cfg.log {
         Some(p) => format!("; log {}", p.display()),
         None => String::new(),
     };
     let n = core.duration_ticks;
+    let length = if n == u64::MAX {
+        "until stopped".to_string()
+    } else {
+        format!("{n} ticks ({:.3} s)", n as f64 / 1000.0)
+    };
+    let watchdog = match cfg.clock {
+        Clock::Realtime => format!(
+            "; command timeout {} ms, then failsafe {}",
+            cfg.watchdog.timeout_ticks,
+            cfg.watchdog.action.name()
+        ),
+        Clock::Lockstep { .. } => String::new(),
+    };
     println!(
-        "plant: running {n} ticks ({:.3} s) on domain {domain}, {}{applied}; schedule of {} events from fault injector {}{log}",
-        n as f64 / 1000.0,
+        "plant: running {length} on domain {domain}, {}{applied}; {schedule}{watchdog}{log}",
         cfg.clock_text(),
-        schedule.len,
-        schedule.source
     );
 }
 
@@ -438,6 +494,12 @@ struct IpcPort {
     /// The row of a missed tick, held back one tick so that it can carry the stamps of the
     /// late answer (which says which stage was late) if that arrives during the next tick.
     late: Option<LogRow>,
+    /// The controllers on the domain and the answers to the current tick (warm standby).
+    arbiter: Arbiter,
+    /// Commands refused before the arbiter saw them (NaN, infinite, unknown algorithm).
+    rejected: u64,
+    /// Controller whose priority clash was reported last (reported once).
+    clash_said: u64,
 }
 
 /// Spinning lockstep: how long the plant busy-polls for a command before it blocks.
@@ -445,6 +507,12 @@ const SPIN_BUDGET_NS: u64 = 2_000_000;
 
 /// How often a lockstep plant that waits for a command checks for a controller.
 const PRESENCE_CHECK_NS: u64 = 200_000_000;
+
+/// How often a lockstep plant waiting for a controller's answer asks iceoryx2 whether that
+/// controller is still alive (dead-node detection), and how long it waits for a live one that
+/// does not answer while the others have.
+const LIVENESS_CHECK_NS: u64 = 5_000_000;
+const STANDBY_PATIENCE_NS: u64 = 1_000_000_000;
 
 impl IpcPort {
     fn new(cfg: &PlantConfig, ports: Ports, log: LogSender) -> Self {
@@ -459,6 +527,9 @@ impl IpcPort {
             controller_gone_said: false,
             published_ns: 0,
             late: None,
+            arbiter: Arbiter::new(cfg.takeover_ticks),
+            rejected: 0,
+            clash_said: NONE,
         }
     }
 
@@ -480,27 +551,66 @@ impl IpcPort {
         }
     }
 
-    /// The command that answers `tick` among those received: in time means published
+    /// Offers every command received to the arbiter. In time means published
     /// (CLOCK_MONOTONIC, system-wide) before tick k+1 starts, even if this loop was descheduled
-    /// and sees it later.
-    fn take_answer(&mut self, tick: u64) -> Result<Option<(CommandV1, u64)>, PlantError> {
-        let mut found = None;
+    /// and sees it later. Invalid commands are refused here (so a standby's valid answer can be
+    /// applied instead); a late answer to a held missed row gives that row its stamps.
+    fn take_answers(&mut self, tick: u64) -> Result<(), PlantError> {
         while let Some(s) = self
             .ports
             .command
             .receive()
             .map_err(failed("receiving commands"))?
         {
-            if s.tick == tick && found.is_none() && s.publish_ns < self.deadline_ns {
-                found = Some((*s, monotonic_ns()));
-            } else if let Some(row) = self.late.as_mut()
+            let now = monotonic_ns();
+            if s.tick == tick
+                && let Err(why) = check_command(&s)
+            {
+                self.rejected += 1;
+                self.log.push(LogItem::Notice(Notice::RejectedCommand {
+                    tick,
+                    controller: s.controller_id,
+                    why,
+                }));
+                continue;
+            }
+            let offer = self.arbiter.offer(&s, s.publish_ns < self.deadline_ns, now);
+            self.report_offer(tick, offer);
+            if offer == Offer::OtherTick
+                && let Some(row) = self.late.as_mut()
                 && s.tick == row.tick
                 && row.command_receive_ns == 0
             {
-                row.answer_stamps(&s, monotonic_ns());
+                row.answer_stamps(&s, now);
             }
         }
-        Ok(found)
+        Ok(())
+    }
+
+    /// Logs a controller joining, or a priority clash (once per controller).
+    fn report_offer(&mut self, tick: u64, offer: Offer) {
+        let n = match offer {
+            Offer::Joined { id, priority } => Notice::ControllerJoined {
+                tick,
+                controller: id,
+                priority,
+            },
+            Offer::PriorityTaken {
+                id,
+                priority,
+                holder,
+            } if id != self.clash_said => {
+                self.clash_said = id;
+                Notice::PriorityTaken {
+                    tick,
+                    controller: id,
+                    priority,
+                    holder,
+                }
+            }
+            _ => return,
+        };
+        self.log.push(LogItem::Notice(n));
     }
 
     /// In lockstep, says once when no controller is there, and lets a controller that joins
@@ -515,6 +625,53 @@ impl IpcPort {
             );
             self.controller_gone_said = true;
         }
+    }
+
+    /// Lockstep: drops the controllers the plant waits for that iceoryx2 finds dead, and live
+    /// ones that let the others wait longer than [`STANDBY_PATIENCE_NS`].
+    fn check_liveness(&mut self, tick: u64, waited_ns: u64) {
+        let alive = ipc::alive_node_pids();
+        let _ = self.ports.domain.node.try_cleanup_dead_nodes();
+        let others_answered = self.arbiter.choice().is_some();
+        let mut left = [None; crate::arbiter::MAX_CONTROLLERS];
+        for (slot, p) in left.iter_mut().zip(self.arbiter.missing()) {
+            let dead = alive.binary_search(&p.id).is_err();
+            if dead || (others_answered && waited_ns > STANDBY_PATIENCE_NS) {
+                *slot = Some((p.id, dead));
+            }
+        }
+        for (id, dead) in left.into_iter().flatten() {
+            self.arbiter.gone(id);
+            self.log.push(LogItem::Notice(Notice::ControllerLeft {
+                tick,
+                controller: id,
+                dead,
+            }));
+        }
+    }
+
+    /// Ends the arbiter's tick with its choice, logging a change of source and the
+    /// controllers that stopped answering.
+    fn decide(&mut self, tick: u64) -> Option<(CommandV1, u64)> {
+        let choice = self.arbiter.choice();
+        let before = self.arbiter.applied();
+        let applied = choice.map_or(NONE, |(c, _)| c.controller_id);
+        let log = &mut self.log;
+        self.arbiter.end(applied, |id| {
+            log.push(LogItem::Notice(Notice::ControllerLeft {
+                tick,
+                controller: id,
+                dead: false,
+            }))
+        });
+        if applied != NONE && applied != before {
+            self.log.push(LogItem::Notice(Notice::SourceChanged {
+                tick,
+                from: before,
+                to: applied,
+            }));
+        }
+        choice
     }
 
     /// Waits a little for the next command, as the clock and wait strategy say.
@@ -533,13 +690,25 @@ impl IpcPort {
             (Clock::Lockstep { .. }, WaitStrategy::Spin) => {
                 ipc::wait_for(l, Duration::from_millis(1))
             }
-            (Clock::Lockstep { .. }, _) => ipc::wait_for(l, Duration::from_millis(50)),
+            (Clock::Lockstep { .. }, _) => ipc::wait_for(l, Duration::from_millis(5)),
             (Clock::Realtime, WaitStrategy::Spin) => std::hint::spin_loop(),
             (Clock::Realtime, WaitStrategy::Sleep) => ipc::wait_for(l, Duration::from_nanos(left)),
             (Clock::Realtime, WaitStrategy::Hybrid) if left > self.spin_margin_ns => {
                 ipc::wait_for(l, Duration::from_nanos(left - self.spin_margin_ns))
             }
             (Clock::Realtime, WaitStrategy::Hybrid) => std::hint::spin_loop(),
+        }
+    }
+
+    /// Lockstep bookkeeping while waiting: presence messages, and dead controllers.
+    fn lockstep_checks(&mut self, tick: u64, waited: u64, checks: &mut (u64, u64)) {
+        if waited > checks.0 + PRESENCE_CHECK_NS {
+            checks.0 = waited;
+            self.check_presence(tick);
+        }
+        if self.arbiter.waiting() && waited > checks.1 + LIVENESS_CHECK_NS {
+            checks.1 = waited;
+            self.check_liveness(tick, waited);
         }
     }
 }
@@ -579,26 +748,38 @@ impl PlantPort for IpcPort {
         Ok(())
     }
 
+    /// Waits until every present controller has answered `tick` (realtime: or the deadline
+    /// has come), then applies the arbiter's choice. With no controller present, the first
+    /// answer is taken (lockstep waits for one however long it takes).
     fn command(&mut self, tick: u64) -> Result<Reply, PlantError> {
-        let mut last_check = monotonic_ns();
+        self.arbiter.begin(tick);
+        let started = monotonic_ns();
+        let mut checks = (0, 0);
         loop {
-            if let Some((c, at)) = self.take_answer(tick)? {
-                self.controller_gone_said = false;
-                return Ok(Reply::Command(c, at));
+            self.take_answers(tick)?;
+            let answered = self.arbiter.choice().is_some();
+            if !self.arbiter.waiting() && answered {
+                break;
             }
             let now = monotonic_ns();
             if now >= self.deadline_ns {
-                return Ok(Reply::Missed);
+                break;
             }
             if shutdown_requested() {
                 return Ok(Reply::Stopped);
             }
-            if self.clock != Clock::Realtime && now > last_check + PRESENCE_CHECK_NS {
-                last_check = now;
-                self.check_presence(tick);
+            if self.clock != Clock::Realtime {
+                self.lockstep_checks(tick, now - started, &mut checks);
             }
             self.wait_for_command(now);
         }
+        Ok(match self.decide(tick) {
+            Some((c, at)) => {
+                self.controller_gone_said = false;
+                Reply::Command(c, at)
+            }
+            None => Reply::Missed,
+        })
     }
 
     fn notice(&mut self, n: Notice) {
@@ -631,8 +812,15 @@ pub fn report(s: &PlantSummary) -> String {
     } else {
         String::new()
     };
+    let mut faults = String::new();
+    if s.failsafes > 0 {
+        faults.push_str(&format!(", command watchdog fired {} times", s.failsafes));
+    }
+    if s.rejected_commands > 0 {
+        faults.push_str(&format!(", {} commands refused", s.rejected_commands));
+    }
     format!(
-        "plant: {} after {} ticks: {} states published (and an end-of-run state), {} deadline misses, {} log rows{stalls}{period}",
+        "plant: {} after {} ticks: {} states published (and an end-of-run state), {} deadline misses{faults}, {} log rows{stalls}{period}",
         if s.interrupted { "stopped" } else { "done" },
         s.ticks,
         s.states_published,

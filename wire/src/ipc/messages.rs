@@ -17,6 +17,9 @@ pub const CLOCK_REALTIME: u8 = 2;
 pub const STATE_FINAL: u8 = 1;
 /// `StateV1::flags`: the command applied over the previous tick was held (deadline miss).
 pub const STATE_PREVIOUS_MISSED: u8 = 2;
+/// `StateV1::flags`: the input applied over the previous tick was the plant's failsafe (its
+/// command watchdog fired), not a controller's command.
+pub const STATE_FAILSAFE: u8 = 4;
 
 /// "No tick / no instance" in tick and id fields.
 pub const NONE: u64 = u64::MAX;
@@ -60,7 +63,7 @@ pub struct StateV1 {
     pub applied_algorithm: u8,
     /// [`CLOCK_LOCKSTEP`] or [`CLOCK_REALTIME`].
     pub clock: u8,
-    /// [`STATE_FINAL`], [`STATE_PREVIOUS_MISSED`].
+    /// [`STATE_FINAL`], [`STATE_PREVIOUS_MISSED`], [`STATE_FAILSAFE`].
     pub flags: u8,
     pub _pad: [u8; 5],
 }
@@ -106,7 +109,7 @@ pub struct CommandV1 {
     pub compute_ns: u64,
     /// Algorithm code of the active law.
     pub algorithm: u8,
-    /// Priority of this controller instance (higher wins; for later failover).
+    /// Priority of this controller instance (the plant applies the highest-priority live one).
     pub priority: u8,
     /// [`COMMAND_SWITCHED`].
     pub flags: u8,

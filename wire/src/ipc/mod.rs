@@ -2,7 +2,7 @@
 //! and its service names), [`open`] (node creation without iceoryx2's "no config file" warning,
 //! and opening each service with the same QoS on every side), [`signals`] (SIGINT/SIGTERM as a
 //! shutdown request), [`clock`] (the monotonic clock), [`cleanup`] (listing services, removing
-//! what crashed processes left), [`rt`] (real-time process settings), [`messages`] (the wire
+//! what crashed processes left), [`liveness`] (which processes have a live node), [`rt`] (real-time process settings), [`messages`] (the wire
 //! types) and [`error`] ([`IpcError`]). Everything is re-exported here, at `quad_wire::ipc::*`.
 //!
 //! **Naming.** Every service of a domain `D` is named `quad/D/<service>` (see [`ServiceNames`])
@@ -12,6 +12,7 @@
 pub mod cleanup;
 pub mod clock;
 pub mod error;
+pub mod liveness;
 pub mod messages;
 pub mod names;
 pub mod open;
@@ -26,6 +27,7 @@ pub use clock::monotonic_ns;
 pub use error::{IpcError, failed};
 pub use iceoryx2::port::update_connections::UpdateConnections;
 pub use iceoryx2::prelude::PortFactory;
+pub use liveness::alive_node_pids;
 pub use messages::*;
 pub use names::{DEFAULT_DOMAIN, ServiceNames, check_domain};
 pub use open::{Domain, MAX_SCHEDULE_EVENTS, config, listener, notifier, wait_for};

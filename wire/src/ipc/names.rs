@@ -63,6 +63,11 @@ impl ServiceNames {
     pub fn select(&self) -> String {
         self.name("controller/select")
     }
+    /// Held by the controller of priority `p` (one publisher at most): two controllers with one
+    /// priority cannot run on a domain.
+    pub fn controller_priority(&self, p: u8) -> String {
+        self.name(&format!("controller/priority/{p}"))
+    }
     /// Event: a new state was published.
     pub fn state_ready(&self) -> String {
         self.name("state/ready")

@@ -166,6 +166,12 @@ impl Domain {
         )
     }
 
+    /// [`ServiceNames::controller_priority`]: one publisher, never sent on; holding it is the
+    /// claim.
+    pub fn priority_service(&self, priority: u8) -> Result<PubSub<u64>, IpcError> {
+        self.pubsub(&self.names.controller_priority(priority), 0, 1, 1)
+    }
+
     /// [`ServiceNames::select`].
     pub fn select_service(&self) -> Result<SelectService, IpcError> {
         let name = self.names.select();
@@ -175,7 +181,7 @@ impl Domain {
                 .service_builder(&sn)
                 .request_response::<SelectRequestV1, SelectResponseV1>()
                 .max_clients(8)
-                .max_servers(2)
+                .max_servers(8)
                 .open_or_create()
                 .map_err(|e| match e {
                     RequestResponseOpenOrCreateError::RequestResponseOpenError(
@@ -256,8 +262,28 @@ pub fn notifier(s: &EventService) -> Result<Notifier<Ipc>, IpcError> {
 }
 
 /// Blocks on `l` for at most `timeout` and drains its notifications; errors count as a wake-up.
+///
+/// Not iceoryx2's `Listener::timed_wait`: on Linux it waits on a unix datagram socket with
+/// `SO_RCVTIMEO`, which the kernel rounds up to whole scheduler ticks (jiffies), so a 0.7 ms
+/// wait with no notification took 8 ms here (a realtime plant whose controller died stalled
+/// 8 ms every few ticks). `ppoll(2)` on the same socket uses a high-resolution timer.
 pub fn wait_for(l: &Listener<Ipc>, timeout: Duration) {
-    if l.timed_wait(|_| {}, timeout).is_err() {
+    // SAFETY: the descriptor belongs to the listener, which outlives this call; `ppoll` only
+    // watches it and does not take ownership.
+    let fd = unsafe { l.file_descriptor().native_handle() };
+    let mut watched = libc::pollfd {
+        fd,
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    let ts = libc::timespec {
+        tv_sec: timeout.as_secs() as libc::time_t,
+        tv_nsec: timeout.subsec_nanos() as libc::c_long,
+    };
+    // SAFETY: one valid `pollfd` and a valid timespec, both locals that outlive the call; no
+    // signal mask is passed.
+    let ready = unsafe { libc::ppoll(&mut watched, 1, &ts, std::ptr::null()) };
+    if ready < 0 || l.try_wait(|_| {}).is_err() {
         std::thread::yield_now();
     }
 }
