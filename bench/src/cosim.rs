@@ -3,7 +3,14 @@
 //! plant's CSV log back, compares it with the in-process runner, and summarises it.
 //!
 //! Every process a [`Session`] starts is killed and reaped when the session is dropped, even
-//! if the caller panics, so a failing test leaves no process behind.
+//! if the caller panics, so a failing test leaves no process behind. Each child also gets
+//! `PR_SET_PDEATHSIG(SIGTERM)`: if the process that started it dies (even by SIGKILL), the
+//! kernel sends it SIGTERM, and it stops as on Ctrl-C. The signal is tied to the *thread* that
+//! spawned the child, so start a session from a thread that outlives it (the main thread, or
+//! the test's thread). [`Session::finish_unless`] stops the children on request (SIGTERM, then
+//! SIGKILL after [`STOP_GRACE`]) and removes the run's files; [`run_dir`] and
+//! [`remove_stale_run_dirs`] keep `bench cosim`'s files in one directory per run, so those of a
+//! killed run are removed by the next.
 
 use crate::runner::{RunConfig, run};
 use controller::swap::SwapSchedule;
@@ -13,9 +20,13 @@ use plant::core::LogRow;
 use quad_wire::TickRecord;
 use quad_wire::ipc::NONE;
 use std::fs::File;
+use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
+
+/// How long [`Children::stop`] waits after SIGTERM before it sends SIGKILL.
+pub const STOP_GRACE: Duration = Duration::from_secs(3);
 
 /// One of the three processes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -90,6 +101,11 @@ pub enum CosimError {
     },
     #[error("the co-simulation did not finish within {seconds} s: {report}")]
     Timeout { seconds: f64, report: String },
+    #[error("interrupted by {signal}: stopped {stopped} and removed the run's temporary files")]
+    Interrupted {
+        signal: &'static str,
+        stopped: String,
+    },
     #[error(transparent)]
     Log(#[from] LogError),
 }
@@ -107,6 +123,41 @@ impl CosimError {
 #[derive(Default)]
 pub struct Children {
     pub list: Vec<(String, Child)>,
+}
+
+/// Sends `signal` to a child that has not been reaped.
+fn signal(c: &Child, signal: i32) {
+    // SAFETY: kill(2) takes plain integers and touches no memory of ours; the pid is that of a
+    // child we have not reaped yet, so it cannot have been reused by another process.
+    unsafe {
+        libc::kill(c.id() as i32, signal);
+    }
+}
+
+impl Children {
+    /// Stops every child still running: SIGTERM (each stops as on Ctrl-C), then SIGKILL to any
+    /// still running after `grace`; reaps them all and cleans up after any it had to kill.
+    /// Returns their names.
+    pub fn stop(&mut self, grace: Duration) -> Vec<String> {
+        let mut names = Vec::new();
+        for (n, c) in self.list.iter_mut() {
+            if let Ok(None) = c.try_wait() {
+                signal(c, libc::SIGTERM);
+                names.push(n.clone());
+            }
+        }
+        let t0 = Instant::now();
+        while t0.elapsed() < grace
+            && self
+                .list
+                .iter_mut()
+                .any(|(_, c)| matches!(c.try_wait(), Ok(None)))
+        {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        drop(std::mem::take(self));
+        names
+    }
 }
 
 impl Drop for Children {
@@ -229,19 +280,38 @@ pub struct Session {
     roles: Vec<Role>,
 }
 
+/// In the child, before exec: SIGTERM when the spawning thread's process dies; refuses to start
+/// if it already has (the child was re-parented before the request took effect).
+fn die_with_parent(parent: libc::pid_t) -> std::io::Result<()> {
+    // SAFETY: prctl(PR_SET_PDEATHSIG) and getppid are async-signal-safe system calls that take
+    // and return plain integers; nothing here allocates or touches shared memory, as required
+    // between fork and exec.
+    unsafe {
+        if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM as libc::c_ulong) != 0 {
+            return Err(std::io::Error::last_os_error());
+        }
+        if libc::getppid() != parent {
+            return Err(std::io::Error::from_raw_os_error(libc::ESRCH));
+        }
+    }
+    Ok(())
+}
+
 fn spawn(program: &Path, args: &[String], out: &Path) -> Result<Child, CosimError> {
     let f = File::create(out).map_err(|e| CosimError::write(out, e))?;
     let g = f.try_clone().map_err(|e| CosimError::write(out, e))?;
-    Command::new(program)
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(f)
-        .stderr(g)
-        .spawn()
-        .map_err(|source| CosimError::Start {
-            program: program.to_path_buf(),
-            source,
-        })
+    let parent = std::process::id() as libc::pid_t;
+    let mut cmd = Command::new(program);
+    cmd.args(args).stdin(Stdio::null()).stdout(f).stderr(g);
+    // SAFETY: the hook runs in the forked child before exec and only makes async-signal-safe
+    // system calls (see `die_with_parent`).
+    unsafe {
+        cmd.pre_exec(move || die_with_parent(parent));
+    }
+    cmd.spawn().map_err(|source| CosimError::Start {
+        program: program.to_path_buf(),
+        source,
+    })
 }
 
 /// What a finished co-simulation left.
@@ -346,30 +416,80 @@ impl Session {
     /// Sends SIGTERM to one process.
     pub fn terminate(&self, role: Role) {
         if let Some((_, c)) = self.children.list.iter().find(|(n, _)| n == role.name()) {
-            // SAFETY: kill(2) takes plain integers and touches no memory of ours; the pid is
-            // that of a child we have not reaped yet (it is reaped on drop), so it cannot have
-            // been reused by another process.
-            unsafe {
-                libc::kill(c.id() as i32, libc::SIGTERM);
-            }
+            signal(c, libc::SIGTERM);
         }
     }
 
-    /// Waits for every process to exit (at most `timeout` in all), then reads the plant's log.
-    pub fn finish(mut self, timeout: Duration) -> Result<Outcome, CosimError> {
+    /// Removes the plant's log and every process's output file.
+    fn remove_files(&self) {
+        let _ = std::fs::remove_file(self.cfg.log_path());
+        for r in &self.roles {
+            let _ = std::fs::remove_file(self.cfg.output_path(r.name()));
+        }
+    }
+
+    /// Waits until every process has exited, `timeout` has passed, or `interrupted` names a
+    /// signal; returns each exit status so far.
+    fn wait_all(
+        &mut self,
+        timeout: Duration,
+        interrupted: &dyn Fn() -> Option<&'static str>,
+    ) -> Result<Vec<Option<ExitStatus>>, &'static str> {
         let t0 = Instant::now();
         let mut statuses: Vec<Option<ExitStatus>> = vec![None; self.children.list.len()];
         loop {
+            if let Some(sig) = interrupted() {
+                return Err(sig);
+            }
             for (i, (_, c)) in self.children.list.iter_mut().enumerate() {
                 if statuses[i].is_none() {
                     statuses[i] = c.try_wait().ok().flatten();
                 }
             }
             if statuses.iter().all(Option::is_some) || t0.elapsed() > timeout {
-                break;
+                return Ok(statuses);
             }
             std::thread::sleep(Duration::from_millis(10));
         }
+    }
+
+    /// [`Session::finish`], unless `interrupted` names a signal first: then every process is
+    /// stopped ([`Children::stop`], SIGTERM then SIGKILL after [`STOP_GRACE`]), the run's
+    /// files are removed, and the error is [`CosimError::Interrupted`].
+    pub fn finish_unless(
+        mut self,
+        timeout: Duration,
+        interrupted: impl Fn() -> Option<&'static str>,
+    ) -> Result<Outcome, CosimError> {
+        match self.wait_all(timeout, &interrupted) {
+            Ok(statuses) => self.collect(statuses, timeout),
+            Err(signal) => {
+                let stopped = self.children.stop(STOP_GRACE);
+                self.remove_files();
+                Err(CosimError::Interrupted {
+                    signal,
+                    stopped: if stopped.is_empty() {
+                        "nothing (every process had exited)".into()
+                    } else {
+                        stopped.join(", ")
+                    },
+                })
+            }
+        }
+    }
+
+    /// Waits for every process to exit (at most `timeout` in all), then reads the plant's log.
+    pub fn finish(self, timeout: Duration) -> Result<Outcome, CosimError> {
+        self.finish_unless(timeout, || None)
+    }
+
+    /// Reads every output and the plant's log after [`Session::wait_all`], reaps the
+    /// processes, and removes the run's files.
+    fn collect(
+        mut self,
+        statuses: Vec<Option<ExitStatus>>,
+        timeout: Duration,
+    ) -> Result<Outcome, CosimError> {
         let processes: Vec<(String, Option<ExitStatus>, String)> = self
             .children
             .list
@@ -658,6 +778,52 @@ pub fn round_trips(rows: &[LogRow]) -> Vec<f64> {
         .collect()
 }
 
+/// The prefix of a per-run directory made by [`run_dir`].
+const RUN_DIR_PREFIX: &str = "run-";
+
+/// `base/run-<pid>`: the directory for this process's run (its plant log and process outputs),
+/// so that what a killed run left is found by [`remove_stale_run_dirs`].
+pub fn run_dir(base: &Path) -> PathBuf {
+    base.join(format!("{RUN_DIR_PREFIX}{}", std::process::id()))
+}
+
+/// Whether a process `pid` exists now (a zombie counts as gone: it runs nothing).
+pub fn process_alive(pid: u32) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        // The state follows the command name in parentheses, which may itself contain ')'.
+        Ok(stat) => stat
+            .rsplit_once(')')
+            .and_then(|(_, rest)| rest.split_whitespace().next())
+            .is_some_and(|state| state != "Z" && state != "X"),
+        Err(_) => false,
+    }
+}
+
+/// Removes the `run-<pid>` directories under `base` whose process no longer exists (left by a
+/// run killed with SIGKILL); returns how many. A directory whose pid was reused by another
+/// process stays until that process has gone too.
+pub fn remove_stale_run_dirs(base: &Path) -> usize {
+    let Ok(entries) = std::fs::read_dir(base) else {
+        return 0;
+    };
+    let mut removed = 0;
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let pid = name
+            .to_str()
+            .and_then(|n| n.strip_prefix(RUN_DIR_PREFIX))
+            .and_then(|p| p.parse::<u32>().ok());
+        if let Some(pid) = pid
+            && pid != std::process::id()
+            && !process_alive(pid)
+            && std::fs::remove_dir_all(entry.path()).is_ok()
+        {
+            removed += 1;
+        }
+    }
+    removed
+}
+
 /// A domain name unique to this process and a label (for tests and `bench cosim`).
 pub fn unique_domain(label: &str) -> String {
     let clean: String = label
@@ -692,6 +858,27 @@ mod tests {
             command_receive_ns: 40,
             compute_ns: 50,
         }
+    }
+
+    #[test]
+    fn stale_run_directories_are_removed_and_live_ones_kept() {
+        let base = std::env::temp_dir().join(format!("cosim-rundirs-{}", std::process::id()));
+        let mine = run_dir(&base);
+        std::fs::create_dir_all(&mine).unwrap();
+        // A child that has exited and been reaped: its pid names a dead run.
+        let mut child = Command::new("true").spawn().unwrap();
+        let dead = child.id();
+        child.wait().unwrap();
+        let stale = base.join(format!("run-{dead}"));
+        std::fs::create_dir_all(&stale).unwrap();
+        std::fs::write(stale.join("x-plant.csv"), "t\n").unwrap();
+        let other = base.join("not-a-run");
+        std::fs::create_dir_all(&other).unwrap();
+        assert!(process_alive(std::process::id()));
+        assert!(!process_alive(dead));
+        assert_eq!(remove_stale_run_dirs(&base), 1);
+        assert!(!stale.exists() && mine.exists() && other.exists());
+        std::fs::remove_dir_all(&base).unwrap();
     }
 
     #[test]

@@ -556,8 +556,20 @@ fn cosim_scenario(a: &CosimArgs) -> Result<(Scenario, Vec<String>)> {
             fault_injector::file::load(f)?,
             vec!["scenario".to_string(), f.display().to_string()],
         ),
-        None => (a.scenario.build()?, a.scenario.injector_args()),
+        None => {
+            let s = a.scenario.build()?;
+            // The fault-injector would refuse it; say so before starting anything.
+            s.check_within_run()?;
+            (s, a.scenario.injector_args())
+        }
     })
+}
+
+/// Where `bench cosim` keeps its runs' files: one `run-<pid>` directory per run under it,
+/// removed at the end of the run (also when interrupted), or by the next run if this one was
+/// killed.
+fn cosim_base_dir() -> PathBuf {
+    std::env::temp_dir().join("quad-cosim")
 }
 
 /// Checks the options and builds the session's configuration (every check before any start).
@@ -593,7 +605,7 @@ fn cosim_config(a: &CosimArgs, injector_args: Vec<String>) -> Result<CosimConfig
         injector_args,
         order: a.order,
         stagger: Duration::from_millis(50),
-        dir: std::env::temp_dir().join("quad-cosim"),
+        dir: bench::cosim::run_dir(&cosim_base_dir()),
         keep_log: a.csv.clone(),
     })
 }
@@ -618,9 +630,22 @@ struct CosimReport {
     wall_seconds: f64,
 }
 
+/// `bench cosim`: on SIGINT or SIGTERM it stops its three processes (SIGTERM, then SIGKILL
+/// after `bench::cosim::STOP_GRACE`), removes its files and exits non-zero; if it is killed,
+/// each process gets SIGTERM from the kernel (`PR_SET_PDEATHSIG`) and the next run removes the
+/// files.
 fn cmd_cosim(a: CosimArgs) -> Result<()> {
     let (scenario, injector_args) = cosim_scenario(&a)?;
     let cfg = cosim_config(&a, injector_args)?;
+    quad_wire::ipc::install_signal_handlers();
+    bench::cosim::remove_stale_run_dirs(&cosim_base_dir());
+    let dir = cfg.dir.clone();
+    let result = run_cosim(&a, &scenario, cfg);
+    let _ = std::fs::remove_dir_all(&dir);
+    result
+}
+
+fn run_cosim(a: &CosimArgs, scenario: &Scenario, cfg: CosimConfig) -> Result<()> {
     let d = design(&a.l1)?;
     let swaps = cfg.swaps.clone();
     if !a.json {
@@ -637,14 +662,16 @@ fn cmd_cosim(a: CosimArgs) -> Result<()> {
     let domain = cfg.domain.clone();
     let started = Instant::now();
     let session = Session::start(cfg)?;
-    let outcome = session.finish(Duration::from_secs_f64(a.timeout.min(1e6)))?;
+    let outcome = session.finish_unless(Duration::from_secs_f64(a.timeout.min(1e6)), || {
+        quad_wire::ipc::shutdown_requested().then(quad_wire::ipc::shutdown_signal)
+    })?;
     let wall = started.elapsed().as_secs_f64();
     if let Some(what) = outcome.failure() {
         bail!("{what}");
     }
     let records = outcome.records();
     let identical = if a.check {
-        let reference = in_process(&d, &scenario, a.controller, &swaps)?;
+        let reference = in_process(&d, scenario, a.controller, &swaps)?;
         Some(first_difference(&records, &reference))
     } else {
         None

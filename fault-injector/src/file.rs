@@ -15,7 +15,9 @@
 //! y = 1.0
 //! ```
 //!
-//! Every error names the file's line and the field that is wrong.
+//! Every error names the file's line and the field that is wrong. An event at or after the end
+//! of the run (`at` >= `duration`, or `tick` >= the run's ticks) is refused, naming its `at` or
+//! `tick`: it would never take effect.
 
 use crate::scenario::{Scenario, ScenarioError, tick_of};
 use quad_wire::{InputError, Reference, check_delta, check_rotor};
@@ -198,6 +200,41 @@ impl Source<'_> {
             }),
         }
     }
+
+    /// [`Self::at_tick`], refusing a tick at or after the end of a run of `duration_ticks`
+    /// (the error names the `at` or `tick` line).
+    fn tick_within(
+        &self,
+        whole: &Range<usize>,
+        at: &Option<Spanned<f64>>,
+        tick: &Option<Spanned<u64>>,
+        table: &'static str,
+        duration_ticks: u64,
+    ) -> Result<u64, ScenarioFileError> {
+        let t = self.at_tick(whole, at, tick, table)?;
+        if t < duration_ticks {
+            return Ok(t);
+        }
+        let (span, field) = match (at, tick) {
+            (Some(a), _) => (a.span(), "at"),
+            (None, Some(k)) => (k.span(), "tick"),
+            (None, None) => (whole.clone(), "at"),
+        };
+        let what = if table == "[[fault]]" {
+            "fault"
+        } else {
+            "reference change"
+        };
+        Err(self.field(
+            &span,
+            field,
+            ScenarioError::AfterEnd {
+                what,
+                tick: t,
+                duration_ticks,
+            },
+        ))
+    }
 }
 
 /// Parses a scenario file's text. `origin` names the file in errors.
@@ -219,7 +256,7 @@ pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioFileError> {
     for entry in &f.fault {
         let whole = entry.span();
         let e = entry.get_ref();
-        let tick = src.at_tick(&whole, &e.at, &e.tick, "[[fault]]")?;
+        let tick = src.tick_within(&whole, &e.at, &e.tick, "[[fault]]", s.duration_ticks)?;
         let rotor = *e.rotor.get_ref();
         let r = usize::try_from(rotor).unwrap_or(0);
         check_rotor(r).map_err(|m| src.field(&e.rotor.span(), "rotor", m))?;
@@ -230,7 +267,7 @@ pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioFileError> {
     for entry in &f.reference {
         let whole = entry.span();
         let e = entry.get_ref();
-        let tick = src.at_tick(&whole, &e.at, &e.tick, "[[reference]]")?;
+        let tick = src.tick_within(&whole, &e.at, &e.tick, "[[reference]]", s.duration_ticks)?;
         let mut r = [0.0; 4];
         for (i, (name, v)) in [("x", &e.x), ("y", &e.y), ("z", &e.z), ("psi", &e.psi)]
             .into_iter()
@@ -383,6 +420,46 @@ mod tests {
         let e = parse("name = \"no duration\"\n", "a.toml").unwrap_err();
         assert!(matches!(e, ScenarioFileError::Syntax { .. }), "{e:?}");
         assert!(e.to_string().contains("duration"), "{e}");
+    }
+
+    #[test]
+    fn events_at_or_after_the_end_name_their_line_and_field() {
+        let e = parse(
+            "duration = 20.0\n[[fault]]\nat = 30.0\nrotor = 1\ndelta = 0.4\n",
+            "late.toml",
+        )
+        .unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "late.toml: line 3, field `at`: fault at tick 30000 (t = 30 s) is at or after the end of the run (duration 20 s, last tick 19999)"
+        );
+        assert!(matches!(
+            e,
+            ScenarioFileError::Field {
+                line: 3,
+                field: "at",
+                problem: FieldError::Scenario(ScenarioError::AfterEnd { tick: 30_000, .. }),
+                ..
+            }
+        ));
+        let e = parse(
+            "duration = 2.0\n\n[[reference]]\nx = 1.0\ntick = 2000\n",
+            "late.toml",
+        )
+        .unwrap_err();
+        assert_eq!(e.line(), Some(5));
+        assert!(
+            e.to_string()
+                .contains("field `tick`: reference change at tick 2000"),
+            "{e}"
+        );
+        // The last tick of the run is still in it.
+        let s = parse(
+            "duration = 2.0\n[[reference]]\ntick = 1999\nx = 1.0\n",
+            "ok.toml",
+        )
+        .unwrap();
+        assert_eq!(s.references[0].tick, 1999);
     }
 
     #[test]

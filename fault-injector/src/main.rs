@@ -69,7 +69,7 @@ enum Command {
         delta: f64,
         #[arg(long)]
         at_tick: Option<u64>,
-        /// Give up after this many seconds.
+        /// Give up after this many seconds (waiting for a plant, then for the event).
         #[arg(long, default_value_t = 10.0)]
         timeout: f64,
     },
@@ -85,11 +85,16 @@ enum Command {
         psi: f64,
         #[arg(long)]
         at_tick: Option<u64>,
+        /// Give up after this many seconds (waiting for a plant, then for the event).
         #[arg(long, default_value_t = 10.0)]
         timeout: f64,
     },
     /// Print the running plant's fault state.
-    Status,
+    Status {
+        /// Give up after this many seconds without a running plant.
+        #[arg(long, default_value_t = 2.0)]
+        timeout: f64,
+    },
 }
 
 fn timeout(s: f64) -> anyhow::Result<Duration> {
@@ -156,10 +161,11 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             );
             return Ok(());
         }
-        Command::Status => {
-            println!("{}", status(d)?);
+        Command::Status { timeout: t } => {
+            println!("{}", status(d, timeout(t)?)?);
             return Ok(());
         }
     };
+    scenario.check_within_run()?;
     Ok(run_schedule(d, &scenario)?)
 }

@@ -2,15 +2,23 @@
 //! (the whole schedule up front, then an end-of-schedule marker, kept as service history so a
 //! plant that starts later gets all of it), and live one-shot changes (`set`, `reference`),
 //! which the plant applies at the next tick boundary or at a stated tick.
+//!
+//! One schedule sender per domain: a schedule sender holds the single notifier of the domain's
+//! `quad/D/fault-injector/schedule` marker service for as long as it runs, so a second one is
+//! refused at start ([`InjectorError::ScheduleSenderRunning`]); the marker of a sender killed
+//! with SIGKILL is freed by the dead-node cleanup the next sender runs first. One-shot `set`,
+//! `reference` and `status` never touch the marker, and give up after their timeout when no
+//! plant runs on the domain ([`InjectorError::NoPlant`]).
 
 use crate::scenario::Scenario;
 use crate::schedule::event;
 pub use crate::schedule::schedule_events;
+use iceoryx2::port::notifier::{Notifier, NotifierCreateError};
 use quad_wire::ipc::{
     self, ASAP, Domain, EventKind, EventV1, MAX_SCHEDULE_EVENTS, PortFactory, PubSub, STATE_FINAL,
     StateV1, UpdateConnections, failed, shutdown_requested,
 };
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Why the fault injector could not do what it was asked.
 #[derive(Debug, thiserror::Error)]
@@ -25,6 +33,12 @@ pub enum InjectorError {
     RunEnded(u64),
     #[error("the plant did not apply the event within {0:?} (is its run still going?)")]
     NotApplied(Duration),
+    #[error("no plant on domain {domain} after {} s", .waited.as_secs_f64())]
+    NoPlant { domain: String, waited: Duration },
+    #[error(
+        "another fault-injector is already sending a schedule on domain {domain}: one schedule sender per domain (stop it first; `set` and `reference` work beside it)"
+    )]
+    ScheduleSenderRunning { domain: String },
 }
 
 fn describe_faults(s: &StateV1) -> String {
@@ -53,6 +67,38 @@ fn join(domain: &str, role: &str) -> Result<Link, InjectorError> {
     Ok(Link { d, state_svc })
 }
 
+/// The marker a running schedule sender holds (see the module documentation).
+pub struct ScheduleClaim {
+    _notifier: Notifier<ipc::Ipc>,
+    _service: ipc::EventService,
+}
+
+/// Takes the domain's one schedule-sender marker, or says that another sender holds it. Dead
+/// nodes (a sender killed with SIGKILL) are cleaned up first, so their marker is free again.
+pub fn claim_schedule(d: &Domain) -> Result<ScheduleClaim, InjectorError> {
+    let service = d.schedule_sender_service()?;
+    for attempt in 0..3 {
+        match service.notifier_builder().create() {
+            Ok(n) => {
+                return Ok(ScheduleClaim {
+                    _notifier: n,
+                    _service: service,
+                });
+            }
+            Err(NotifierCreateError::ExceedsMaxSupportedNotifiers) if attempt < 2 => {
+                ipc::cleanup_dead_nodes();
+                let _ = d.node.try_cleanup_dead_nodes();
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            Err(NotifierCreateError::ExceedsMaxSupportedNotifiers) => break,
+            Err(e) => return Err(ipc::IpcError::CreateNotifier(e).into()),
+        }
+    }
+    Err(InjectorError::ScheduleSenderRunning {
+        domain: d.names.domain.clone(),
+    })
+}
+
 /// Sends `scenario` to the plant of `domain` and stays until the plant's run ends (the
 /// schedule lives in this process's publisher history).
 pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), InjectorError> {
@@ -62,6 +108,8 @@ pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), InjectorErr
         ));
     }
     let link = join(domain, "fault-injector")?;
+    ipc::cleanup_dead_nodes();
+    let _claim = claim_schedule(&link.d)?;
     let dom = link.d.names.domain.clone();
     let events = link.d.events_service()?;
     let publisher = events
@@ -130,12 +178,14 @@ pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), InjectorErr
     }
 }
 
-/// Waits for a live plant on the domain and returns its latest state.
+/// Waits at most `timeout` for a live plant on the domain and returns its latest state.
 fn wait_for_plant(
     link: &Link,
     states: &iceoryx2::port::subscriber::Subscriber<ipc::Ipc, StateV1, ()>,
     who: &str,
+    timeout: Duration,
 ) -> Result<StateV1, InjectorError> {
+    let started = Instant::now();
     let mut said = false;
     loop {
         let mut last = None;
@@ -157,11 +207,18 @@ fn wait_for_plant(
         if shutdown_requested() {
             return Err(InjectorError::Interrupted("while waiting for a plant"));
         }
+        if started.elapsed() >= timeout {
+            return Err(InjectorError::NoPlant {
+                domain: link.d.names.domain.clone(),
+                waited: timeout,
+            });
+        }
         std::thread::sleep(Duration::from_millis(5));
     }
 }
 
-/// Sends one live event and waits until the plant has applied it; returns the tick.
+/// Sends one live event and waits until the plant has applied it; returns the tick. `timeout`
+/// bounds the whole wait: for a plant, then for the event to take effect.
 fn one_shot(
     domain: &str,
     mut e: EventV1,
@@ -178,13 +235,13 @@ fn one_shot(
         .subscriber_builder()
         .create()
         .map_err(failed("cannot create the state subscriber"))?;
-    let before = wait_for_plant(&link, &states, "fault-injector")?;
+    let started = Instant::now();
+    let before = wait_for_plant(&link, &states, "fault-injector", timeout)?;
     e.source = std::process::id() as u64;
     e.seq = 1;
     publisher
         .send_copy(e)
         .map_err(failed("sending the event"))?;
-    let started = std::time::Instant::now();
     loop {
         while let Some(s) = states.receive().map_err(failed("receiving the state"))? {
             if s.plant_id != before.plant_id {
@@ -255,15 +312,15 @@ pub fn set_reference(
 }
 
 /// `fault-injector status`: the fault state of the running plant (what a late joiner learns
-/// from the state service's history).
-pub fn status(domain: &str) -> Result<String, InjectorError> {
+/// from the state service's history), waiting at most `timeout` for a plant.
+pub fn status(domain: &str, timeout: Duration) -> Result<String, InjectorError> {
     let link = join(domain, "fault-injector-status")?;
     let states = link
         .state_svc
         .subscriber_builder()
         .create()
         .map_err(failed("cannot create the state subscriber"))?;
-    let s = wait_for_plant(&link, &states, "fault-injector")?;
+    let s = wait_for_plant(&link, &states, "fault-injector", timeout)?;
     Ok(format!(
         "fault-injector: plant {} on domain {domain} at tick {}: {} (delta = {:?}), {} events applied, {} deadline misses",
         s.plant_id,

@@ -19,6 +19,19 @@ pub enum ScenarioError {
     /// A bad rotor number or fault fraction.
     #[error(transparent)]
     Input(#[from] InputError),
+    /// An event at or after the end of the run (the plant's last tick is `duration_ticks - 1`),
+    /// which would never take effect.
+    #[error(
+        "{what} at tick {tick} (t = {} s) is at or after the end of the run (duration {} s, last tick {})",
+        *.tick as f64 / TICKS_PER_SECOND as f64,
+        *.duration_ticks as f64 / TICKS_PER_SECOND as f64,
+        .duration_ticks.saturating_sub(1)
+    )]
+    AfterEnd {
+        what: &'static str,
+        tick: u64,
+        duration_ticks: u64,
+    },
 }
 
 /// Converts a time in seconds to the tick at which it takes effect (nearest tick).
@@ -133,6 +146,27 @@ impl Scenario {
     pub fn add_reference(&mut self, tick: u64, r: Reference) {
         let at = self.references.partition_point(|e| e.tick <= tick);
         self.references.insert(at, ReferenceEvent { tick, r });
+    }
+
+    /// Refuses an event at or after the end of the run ([`ScenarioError::AfterEnd`]), the first
+    /// in tick order: the presets of the fault-injector and `bench cosim` check it before they
+    /// send anything. (`add_fault` and `add_reference` do not, so that a test may build such a
+    /// schedule on purpose.)
+    pub fn check_within_run(&self) -> Result<(), ScenarioError> {
+        let faults = self.faults.iter().map(|e| ("fault", e.tick));
+        let refs = self.references.iter().map(|e| ("reference change", e.tick));
+        match faults
+            .chain(refs)
+            .filter(|&(_, tick)| tick >= self.duration_ticks)
+            .min_by_key(|&(_, tick)| tick)
+        {
+            Some((what, tick)) => Err(ScenarioError::AfterEnd {
+                what,
+                tick,
+                duration_ticks: self.duration_ticks,
+            }),
+            None => Ok(()),
+        }
     }
 
     /// The tick of the first fault, if any.
@@ -258,6 +292,61 @@ mod tests {
                 .to_string()
                 .contains("end after")
         );
+    }
+
+    #[test]
+    fn events_at_or_after_the_end_are_refused() {
+        let s = Scenario::hover_fault(1, 0.4, 30.0, 20.0).unwrap();
+        let e = s.check_within_run().unwrap_err();
+        assert_eq!(
+            e,
+            ScenarioError::AfterEnd {
+                what: "fault",
+                tick: 30_000,
+                duration_ticks: 20_000
+            }
+        );
+        assert_eq!(
+            e.to_string(),
+            "fault at tick 30000 (t = 30 s) is at or after the end of the run (duration 20 s, last tick 19999)"
+        );
+        // At the end exactly is too late; one tick before is the last that takes effect.
+        assert!(
+            Scenario::hover_fault(1, 0.4, 20.0, 20.0)
+                .unwrap()
+                .check_within_run()
+                .is_err()
+        );
+        assert!(
+            Scenario::hover_fault(1, 0.4, 19.999, 20.0)
+                .unwrap()
+                .check_within_run()
+                .is_ok()
+        );
+        // The restore of an intermittent fault counts too.
+        let e = Scenario::intermittent(1, 0.5, 1.0, 5.0, 4.0)
+            .unwrap()
+            .check_within_run();
+        assert!(
+            matches!(e, Err(ScenarioError::AfterEnd { tick: 5000, .. })),
+            "{e:?}"
+        );
+        let mut s = Scenario::hover(1.0).unwrap();
+        s.add_reference(1000, Reference::new(1.0, 0.0, 0.0, 0.0));
+        assert!(matches!(
+            s.check_within_run(),
+            Err(ScenarioError::AfterEnd {
+                what: "reference change",
+                tick: 1000,
+                ..
+            })
+        ));
+        for p in [
+            Scenario::step(20.0),
+            Scenario::intermittent(2, 0.5, 1.0, 3.0, 20.0),
+        ] {
+            assert_eq!(p.unwrap().check_within_run(), Ok(()));
+        }
     }
 
     #[test]

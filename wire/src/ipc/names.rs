@@ -71,6 +71,12 @@ impl ServiceNames {
     pub fn command_ready(&self) -> String {
         self.name("command/ready")
     }
+    /// Event service whose single notifier the running schedule sender (`fault-injector
+    /// <preset|scenario>`) holds: a second sender on the domain is refused. Not in [`Self::all`]
+    /// (it exists only while a schedule sender runs).
+    pub fn schedule_sender(&self) -> String {
+        self.name("fault-injector/schedule")
+    }
     /// Every name, for documentation and tests.
     pub fn all(&self) -> [String; 7] {
         [
@@ -103,5 +109,7 @@ mod tests {
         );
         let n = ServiceNames::new("lab-2");
         assert!(n.all().iter().all(|s| s.starts_with("quad/lab-2/")));
+        assert_eq!(n.schedule_sender(), "quad/lab-2/fault-injector/schedule");
+        assert!(!n.all().contains(&n.schedule_sender()));
     }
 }

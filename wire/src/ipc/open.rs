@@ -26,7 +26,20 @@ pub const MAX_SCHEDULE_EVENTS: usize = 1000;
 
 /// iceoryx2's configuration: the built-in defaults, passed explicitly to every node so that
 /// iceoryx2 neither searches for a config file nor warns that it found none.
+///
+/// The first call also sets iceoryx2's *global* configuration to the same defaults: iceoryx2
+/// falls back to `Config::global_config()` where no configuration is passed, notably when it
+/// removes the stale resources of a dead node whose details it cannot read (after `kill -9`),
+/// and that lookup prints "No config file was loaded" (or, worse, loads a config file in
+/// `./config/` that the simulation does not use). An empty file is iceoryx2's defaults (every
+/// section is `#[serde(default)]`), so the global one is loaded from `/dev/null`.
 pub fn config() -> Config {
+    static GLOBAL: std::sync::Once = std::sync::Once::new();
+    GLOBAL.call_once(|| {
+        if let Ok(empty) = iceoryx2::prelude::FilePath::new(b"/dev/null") {
+            let _ = Config::setup_global_config_from_file(&empty);
+        }
+    });
     Config::default()
 }
 
@@ -42,6 +55,9 @@ fn service_name(s: &str) -> Result<ServiceName, IpcError> {
         source,
     })
 }
+
+/// How long [`Domain::join`] waits for another process's cleanup of each dead node.
+const DEAD_NODE_WAIT: Duration = Duration::from_millis(500);
 
 /// How many times to try an open that races with a peer creating or removing the service.
 const OPEN_ATTEMPTS: usize = 50;
@@ -116,6 +132,11 @@ impl Domain {
                 name: node_name.clone(),
                 source,
             })?;
+        // iceoryx2 cleans up dead nodes when a node is created, but skips those another
+        // process is cleaning up at that moment (peers started together after a `kill -9`);
+        // a service opened then still lists them, and iceoryx2 warns that it found a dead node.
+        // Waiting for those cleanups first keeps the start quiet.
+        let _ = node.blocking_cleanup_dead_nodes(DEAD_NODE_WAIT);
         Ok(Self {
             node,
             names: ServiceNames::new(&domain),
@@ -198,6 +219,23 @@ impl Domain {
                 .event()
                 .max_notifiers(8)
                 .max_listeners(8)
+                .open_or_create()
+                .map_err(|e| OpenFailure::Transient(e.to_string()))
+        })
+    }
+
+    /// [`ServiceNames::schedule_sender`]: one notifier (the running schedule sender), no
+    /// listener is ever needed; a second notifier is refused by iceoryx2
+    /// (`ExceedsMaxSupportedNotifiers`).
+    pub fn schedule_sender_service(&self) -> Result<EventService, IpcError> {
+        let name = self.names.schedule_sender();
+        let sn = service_name(&name)?;
+        open_with_retry(&name, || {
+            self.node
+                .service_builder(&sn)
+                .event()
+                .max_notifiers(1)
+                .max_listeners(1)
                 .open_or_create()
                 .map_err(|e| OpenFailure::Transient(e.to_string()))
         })
@@ -353,6 +391,31 @@ mod tests {
             r.unwrap_err().to_string(),
             format!("cannot open service 'quad/t/s': race {OPEN_ATTEMPTS}")
         );
+    }
+
+    #[test]
+    fn an_empty_config_file_is_the_built_in_defaults() {
+        // The premise of `config`'s global setup: iceoryx2 reads /dev/null as its defaults.
+        let empty = iceoryx2::prelude::FilePath::new(b"/dev/null").unwrap();
+        assert_eq!(Config::from_file(&empty).unwrap(), Config::default());
+        let _ = config();
+        assert_eq!(Config::global_config(), &Config::default());
+    }
+
+    #[test]
+    fn the_schedule_sender_marker_takes_one_notifier() {
+        let domain = format!("wire-marker-{}", std::process::id());
+        let d = Domain::join(&domain, "test").unwrap();
+        let s = d.schedule_sender_service().unwrap();
+        let first = notifier(&s).unwrap();
+        assert!(matches!(
+            notifier(&s),
+            Err(IpcError::CreateNotifier(
+                iceoryx2::port::notifier::NotifierCreateError::ExceedsMaxSupportedNotifiers
+            ))
+        ));
+        drop(first);
+        assert!(notifier(&s).is_ok());
     }
 
     #[test]

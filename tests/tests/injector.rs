@@ -1,0 +1,126 @@
+//! The fault injector beside a running plant and controller (the real binaries, each test on
+//! its own domain, every process reaped by the session's guard even when a test fails):
+//!
+//! * a second schedule sender is refused while `set` still works;
+//! * after `kill -9` of all three processes, the next run cleans up what they left without
+//!   any iceoryx2 warning: no "No config file was loaded" (iceoryx2's global-config lookup,
+//!   reached when it removes a dead node whose details file is gone, as a concurrent cleanup
+//!   leaves it) and no "[W]" line at all.
+//!
+//! Run `cargo build` first: the binaries are found next to the test executable.
+
+use bench::cosim::{Binaries, CosimConfig, Outcome, Role, Session, unique_domain};
+use controller::Algorithm;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::time::Duration;
+
+fn domain(label: &str) -> String {
+    static N: AtomicUsize = AtomicUsize::new(0);
+    unique_domain(&format!("{label}{}", N.fetch_add(1, Ordering::Relaxed)))
+}
+
+/// A lockstep run paced at real time (`--rate 1`), so that it lasts while the test works.
+fn paced(domain: &str, injector: &[&str]) -> CosimConfig {
+    let bins = Binaries::next_to_current_exe().expect("binaries built by cargo build");
+    let mut cfg = CosimConfig::new(
+        bins,
+        domain,
+        Algorithm::Lqri,
+        injector.iter().map(|s| s.to_string()).collect(),
+    );
+    cfg.plant_args = vec!["--rate".into(), "1".into()];
+    cfg.dir = std::env::temp_dir().join("quad-injector-tests");
+    cfg
+}
+
+fn started(s: &Session) {
+    assert!(
+        s.wait_output(Role::Plant, Duration::from_secs(30), |o| o
+            .contains("running")),
+        "the plant did not start: {}",
+        s.output(Role::Plant)
+    );
+}
+
+#[test]
+fn a_second_schedule_sender_is_refused_while_set_still_works() {
+    let d = domain("senders");
+    let s = Session::start(paced(&d, &["hover", "--duration", "60"])).unwrap();
+    started(&s);
+    let (status, out) = s
+        .tool(
+            Role::Injector,
+            &["--domain", &d, "step", "--duration", "60"],
+        )
+        .unwrap();
+    assert!(!status.success(), "a second schedule was accepted: {out}");
+    assert!(
+        out.contains(&format!("already sending a schedule on domain {d}")),
+        "{out}"
+    );
+    let (status, out) = s
+        .tool(
+            Role::Injector,
+            &["--domain", &d, "set", "--rotor", "2", "--delta", "0.5"],
+        )
+        .unwrap();
+    assert!(status.success(), "{out}");
+    assert!(
+        out.contains("rotor 2 delta 0.5 in force from tick"),
+        "{out}"
+    );
+    let (status, out) = s.tool(Role::Injector, &["--domain", &d, "status"]).unwrap();
+    assert!(
+        status.success() && out.contains("rotor 2 delta 0.5"),
+        "{out}"
+    );
+}
+
+/// Removes the details file of the (dead) node `node_name`, as a cleanup that another process
+/// has begun leaves it; returns whether one was found.
+fn remove_node_details(node_name: &str) -> bool {
+    let Ok(nodes) = std::fs::read_dir("/tmp/iceoryx2/nodes") else {
+        return false;
+    };
+    let mut found = false;
+    for node in nodes.flatten() {
+        let details = node.path().join("iox2_node.details");
+        let text = std::fs::read(&details).unwrap_or_default();
+        if String::from_utf8_lossy(&text).contains(&format!("\"{node_name}\"")) {
+            found |= std::fs::remove_file(&details).is_ok();
+        }
+    }
+    found
+}
+
+fn assert_quiet(o: &Outcome) {
+    for (name, status, out) in &o.processes {
+        assert!(status.is_some_and(|s| s.success()), "{name}: {out}");
+        assert!(!out.contains("No config file"), "{name} warned: {out}");
+        assert!(!out.contains("[W]"), "{name} warned: {out}");
+    }
+}
+
+#[test]
+fn after_kill_9_of_all_three_the_next_run_cleans_up_without_warnings() {
+    let d = domain("kill9");
+    let mut s = Session::start(paced(&d, &["hover", "--duration", "60"])).unwrap();
+    started(&s);
+    // SIGKILL, reaped here: the session's guard then has nothing to clean up, so what the
+    // three left stays for the next run.
+    for (_, c) in s.children.list.iter_mut() {
+        c.kill().unwrap();
+        c.wait().unwrap();
+    }
+    drop(s);
+    assert!(
+        remove_node_details(&format!("quad/{d}/fault-injector")),
+        "no node details of the killed fault injector"
+    );
+    let o = Session::start(paced(&d, &["hover", "--duration", "0.3"]))
+        .unwrap()
+        .finish(Duration::from_secs(60))
+        .unwrap();
+    assert_quiet(&o);
+    assert_eq!(o.rows.len(), 300);
+}
