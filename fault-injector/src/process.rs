@@ -73,8 +73,9 @@ pub struct ScheduleClaim {
     _service: ipc::EventService,
 }
 
-/// Takes the domain's one schedule-sender marker, or says that another sender holds it. Dead
-/// nodes (a sender killed with SIGKILL) are cleaned up first, so their marker is free again.
+/// Takes the domain's one schedule-sender marker, or says that another sender holds it. A
+/// marker held by a dead node (a sender killed with SIGKILL) is freed by cleaning up dead
+/// nodes ([`Domain::join`] has done so once already) before the refusal.
 pub fn claim_schedule(d: &Domain) -> Result<ScheduleClaim, InjectorError> {
     let service = d.schedule_sender_service()?;
     for attempt in 0..3 {
@@ -87,7 +88,6 @@ pub fn claim_schedule(d: &Domain) -> Result<ScheduleClaim, InjectorError> {
             }
             Err(NotifierCreateError::ExceedsMaxSupportedNotifiers) if attempt < 2 => {
                 ipc::cleanup_dead_nodes();
-                let _ = d.node.try_cleanup_dead_nodes();
                 std::thread::sleep(Duration::from_millis(20));
             }
             Err(NotifierCreateError::ExceedsMaxSupportedNotifiers) => break,
@@ -108,7 +108,6 @@ pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), InjectorErr
         ));
     }
     let link = join(domain, "fault-injector")?;
-    ipc::cleanup_dead_nodes();
     let _claim = claim_schedule(&link.d)?;
     let dom = link.d.names.domain.clone();
     let events = link.d.events_service()?;
