@@ -1,8 +1,9 @@
 //! Property tests of the scenario parser and the schedule's event messages.
 //!
-//! * Any text, and any mangling of a valid scenario file, is parsed without a panic; every
-//!   refusal is one line, and one that points into the text names its line (within the text)
-//!   and, for a bad value, the field.
+//! * Any text, and any mangling of a valid scenario file (lines dropped, good and bad lines
+//!   inserted), is parsed without a panic; every refusal is one line, one that points into the
+//!   text names its line (within the text) and, for a bad value, the field; every refusal of a
+//!   mangled file points at a line.
 //! * A generated valid scenario, written as TOML (times as `at` seconds or `tick`), parses to
 //!   exactly the scenario built event by event; an event moved to or past the end is refused
 //!   at its own line and field.
@@ -159,15 +160,20 @@ proptest! {
     fn mangled_scenarios_are_refused_with_line_and_field(
         s in spec(),
         cuts in prop::collection::vec((any::<prop::sample::Index>(), fragment()), 1..4),
+        drops in prop::collection::vec(any::<prop::sample::Index>(), 0..3),
     ) {
         let (text, _) = render(&s);
         let mut lines: Vec<String> = text.lines().map(String::from).collect();
+        for at in drops {
+            lines.remove(at.index(lines.len()));
+        }
         for (at, piece) in cuts {
             let i = at.index(lines.len() + 1);
             lines.insert(i, piece);
         }
         let text = lines.join("\n");
         if let Err(e) = parse(&text, "gen.toml") {
+            assert!(e.line().is_some(), "refusal without a line: {e}");
             check_refusal(&e, &text);
         }
     }
