@@ -676,6 +676,12 @@ fn run_cosim(a: &CosimArgs, scenario: &Scenario, cfg: CosimConfig) -> Result<()>
     } else {
         None
     };
+    if quad_wire::ipc::shutdown_requested() {
+        bail!(
+            "interrupted by {} after the run (its processes had exited)",
+            quad_wire::ipc::shutdown_signal()
+        );
+    }
     let from = scenario.first_fault_tick().unwrap_or(0);
     let report = CosimReport {
         controller: a.controller.name().to_string(),
