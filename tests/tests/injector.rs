@@ -74,6 +74,10 @@ fn a_second_schedule_sender_is_refused_while_set_still_works() {
         status.success() && out.contains("rotor 2 delta 0.5"),
         "{out}"
     );
+    // Stopping the plant ends the run for all three; finishing removes the run's files.
+    s.terminate(Role::Plant);
+    let o = s.finish(Duration::from_secs(30)).unwrap();
+    assert!(o.failure().is_none(), "{:?}", o.failure());
 }
 
 /// Removes the details file of the (dead) node `node_name`, as a cleanup that another process
