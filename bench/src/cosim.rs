@@ -403,14 +403,59 @@ impl Session {
 
     /// Waits until `pred` holds for a process's output (or `timeout`).
     pub fn wait_output(&self, role: Role, timeout: Duration, pred: impl Fn(&str) -> bool) -> bool {
+        self.wait_output_of(role.name(), timeout, pred)
+    }
+
+    /// Starts one more process of `role` under `name` (its output goes to the run's
+    /// directory, as the others'), reaped with the others.
+    pub fn add(&mut self, name: &str, role: Role, args: &[String]) -> Result<(), CosimError> {
+        let child = spawn(&self.cfg.bins.path(role), args, &self.cfg.output_path(name))?;
+        self.children.list.push((name.to_string(), child));
+        Ok(())
+    }
+
+    /// Output so far of the process started under `name`.
+    pub fn output_of(&self, name: &str) -> String {
+        std::fs::read_to_string(self.cfg.output_path(name)).unwrap_or_default()
+    }
+
+    /// Waits until `pred` holds for the output of the process started under `name` (or
+    /// `timeout`).
+    pub fn wait_output_of(
+        &self,
+        name: &str,
+        timeout: Duration,
+        pred: impl Fn(&str) -> bool,
+    ) -> bool {
         let t0 = Instant::now();
         while t0.elapsed() < timeout {
-            if pred(&self.output(role)) {
+            if pred(&self.output_of(name)) {
                 return true;
             }
             std::thread::sleep(Duration::from_millis(10));
         }
         false
+    }
+
+    /// Kills the process started under `name` with SIGKILL (it cannot clean up or say
+    /// goodbye) and reaps it. Returns whether it was running.
+    pub fn kill(&mut self, name: &str) -> bool {
+        let Some((_, c)) = self.children.list.iter_mut().find(|(n, _)| n == name) else {
+            return false;
+        };
+        let running = c.try_wait().ok().flatten().is_none();
+        let _ = c.kill();
+        let _ = c.wait();
+        running
+    }
+
+    /// The process id of the process started under `name`.
+    pub fn pid(&self, name: &str) -> Option<u32> {
+        self.children
+            .list
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, c)| c.id())
     }
 
     /// Sends SIGTERM to one process.
@@ -425,6 +470,9 @@ impl Session {
         let _ = std::fs::remove_file(self.cfg.log_path());
         for r in &self.roles {
             let _ = std::fs::remove_file(self.cfg.output_path(r.name()));
+        }
+        for (name, _) in &self.children.list {
+            let _ = std::fs::remove_file(self.cfg.output_path(name));
         }
     }
 

@@ -328,10 +328,14 @@ impl ControllerCore {
         let Some(prev) = self.rewind.take() else {
             return;
         };
-        if prev.tick + 1 != s.tick || s.applied_controller_id == self.id {
+        let applied = Input::from(s.u_applied);
+        if prev.tick + 1 != s.tick
+            || s.applied_controller_id == self.id
+            || self.last_u == Some(applied)
+        {
+            // Its own command was applied, or another equal to it: nothing to redo.
             return;
         }
-        let applied = Input::from(s.u_applied);
         self.bank = prev.bank;
         self.bank.track(&prev.x, &prev.r, &applied);
         self.last_u = Some(applied);

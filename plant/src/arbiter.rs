@@ -108,6 +108,9 @@ impl Arbiter {
     /// holds. `receive_ns` is when the plant took it.
     #[inline]
     pub fn offer(&mut self, c: &CommandV1, in_time: bool, receive_ns: u64) -> Offer {
+        if c.tick < self.tick {
+            return self.late_answer(c);
+        }
         if c.tick != self.tick {
             return Offer::OtherTick;
         }
@@ -147,6 +150,46 @@ impl Arbiter {
         peer.present = true;
         if !peer.reported_gone {
             return Offer::Kept;
+        }
+        peer.reported_gone = false;
+        peer.streak = 0;
+        Offer::Joined {
+            id: c.controller_id,
+            priority: c.priority,
+        }
+    }
+
+    /// An answer to a past tick: ignored, but a controller not yet waited for is from now on
+    /// (a new controller in lockstep answers the tick the plant has just left, and would
+    /// otherwise never catch up).
+    fn late_answer(&mut self, c: &CommandV1) -> Offer {
+        let taken = self
+            .peers
+            .iter()
+            .flatten()
+            .any(|p| p.present && p.id != c.controller_id && p.priority == c.priority);
+        if taken {
+            return Offer::OtherTick;
+        }
+        let Some(slot) = self.slot(c.controller_id) else {
+            return Offer::OtherTick;
+        };
+        let peer = slot.get_or_insert(Peer {
+            id: c.controller_id,
+            priority: c.priority,
+            present: false,
+            streak: 0,
+            last_answer: c.tick,
+            reported_gone: true,
+            answer: None,
+        });
+        if peer.present {
+            return Offer::OtherTick;
+        }
+        peer.present = true;
+        peer.priority = c.priority;
+        if !peer.reported_gone {
+            return Offer::OtherTick;
         }
         peer.reported_gone = false;
         peer.streak = 0;
@@ -346,25 +389,25 @@ mod tests {
     fn other_ticks_late_duplicates_and_taken_priorities_are_ignored() {
         let mut a = Arbiter::new(0);
         a.begin(4);
-        assert_eq!(a.offer(&command(3, 1, 10), true, 0), Offer::OtherTick);
         assert_eq!(a.offer(&command(5, 1, 10), true, 0), Offer::OtherTick);
+        // An answer to the tick just left: not used, but waited for from now on.
+        let joined = Offer::Joined {
+            id: 1,
+            priority: 10,
+        };
+        assert_eq!(a.offer(&command(3, 1, 10), true, 0), joined);
+        assert!(a.waiting());
+        assert_eq!(a.offer(&command(3, 1, 10), true, 0), Offer::OtherTick);
         assert_eq!(a.offer(&command(4, 1, 10), false, 0), Offer::Late);
-        assert_eq!(
-            a.offer(&command(4, 1, 10), true, 0),
-            Offer::Joined {
-                id: 1,
-                priority: 10
-            }
-        );
+        assert_eq!(a.offer(&command(4, 1, 10), true, 0), Offer::Kept);
+        assert!(!a.waiting());
         assert_eq!(a.offer(&command(4, 1, 10), true, 0), Offer::Duplicate);
-        assert_eq!(
-            a.offer(&command(4, 2, 10), true, 0),
-            Offer::PriorityTaken {
-                id: 2,
-                priority: 10,
-                holder: 1
-            }
-        );
+        let taken = Offer::PriorityTaken {
+            id: 2,
+            priority: 10,
+            holder: 1,
+        };
+        assert_eq!(a.offer(&command(4, 2, 10), true, 0), taken);
         assert_eq!(a.choice().unwrap().0.controller_id, 1);
     }
 

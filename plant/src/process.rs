@@ -576,7 +576,7 @@ impl IpcPort {
             }
             let offer = self.arbiter.offer(&s, s.publish_ns < self.deadline_ns, now);
             self.report_offer(tick, offer);
-            if offer == Offer::OtherTick
+            if s.tick != tick
                 && let Some(row) = self.late.as_mut()
                 && s.tick == row.tick
                 && row.command_receive_ns == 0

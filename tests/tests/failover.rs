@@ -1,0 +1,452 @@
+//! The co-simulation surviving its own faults, with the real binaries, each test on its own
+//! domain (README, "Failure behaviour"): kill -9 of the active controller with a warm standby
+//! running (realtime and lockstep), of the only controller (the command watchdog and its
+//! failsafe, then a restarted controller), of the fault injector and of the plant (its log, and
+//! a restarted plant), a `controller select` that gave up, and a plant without an injector.
+//! Every process is reaped when its session is dropped, also when an assertion fails.
+//!
+//! Timing is asserted only with wide margins (this runs on shared, noisy machines): the
+//! watchdog's tick is exact by construction; the period checks compare against the same run.
+
+use bench::cosim::{Binaries, CosimConfig, Outcome, Role, Session, read_log, unique_domain};
+use controller::Algorithm;
+use controller::swap::SwapSchedule;
+use plant::core::LogRow;
+use quad_wire::ipc::{NONE, monotonic_ns};
+use quad_wire::state::ix;
+use std::time::Duration;
+
+const FINISH: Duration = Duration::from_secs(120);
+const WAIT: Duration = Duration::from_secs(30);
+
+fn config(label: &str, clock: &str, algorithm: Algorithm, injector: &[&str]) -> CosimConfig {
+    CosimConfig {
+        bins: Binaries::next_to_current_exe().expect("binaries built by cargo test"),
+        domain: unique_domain(label),
+        clock: clock.into(),
+        plant_args: Vec::new(),
+        algorithm,
+        swaps: SwapSchedule::none(),
+        controller_args: Vec::new(),
+        injector_args: injector.iter().map(|s| s.to_string()).collect(),
+        order: [Role::Plant, Role::Controller, Role::Injector],
+        stagger: Duration::from_millis(100),
+        dir: std::env::temp_dir().join("quad-failover-tests"),
+        keep_log: None,
+    }
+}
+
+fn strings(a: &[&str]) -> Vec<String> {
+    a.iter().map(|s| s.to_string()).collect()
+}
+
+fn controller_args(domain: &str, algorithm: &str, priority: &str) -> Vec<String> {
+    strings(&[
+        "run",
+        "--domain",
+        domain,
+        "--algorithm",
+        algorithm,
+        "--priority",
+        priority,
+    ])
+}
+
+/// A process started outside a session, killed and reaped when dropped (also when a test
+/// fails).
+struct Reaped(std::process::Child);
+
+impl Reaped {
+    fn spawn(cfg: &CosimConfig, args: &[String], out: &std::path::Path) -> Self {
+        let f = std::fs::File::create(out).unwrap();
+        let child = std::process::Command::new(cfg.bins.path(Role::Controller))
+            .args(args)
+            .stdout(f.try_clone().unwrap())
+            .stderr(f)
+            .spawn()
+            .unwrap();
+        Self(child)
+    }
+}
+
+impl Drop for Reaped {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// Every tick logged once, in order.
+fn assert_contiguous(rows: &[LogRow], expected: usize) {
+    assert_eq!(rows.len(), expected, "rows");
+    for (i, r) in rows.iter().enumerate() {
+        assert_eq!(r.tick, i as u64, "row {i}");
+    }
+}
+
+/// Largest distance from the origin (the hover reference) over `rows`, m.
+fn max_distance(rows: &[LogRow]) -> f64 {
+    rows.iter()
+        .map(|r| (r.x[ix::X].powi(2) + r.x[ix::Y].powi(2) + r.x[ix::Z].powi(2)).sqrt())
+        .fold(0.0, f64::max)
+}
+
+/// The p99 of the tick periods over `rows`, ns.
+fn period_p99(rows: &[LogRow]) -> f64 {
+    let mut p: Vec<f64> = rows
+        .windows(2)
+        .map(|w| (w[1].tick_start_ns - w[0].tick_start_ns) as f64)
+        .collect();
+    p.sort_by(f64::total_cmp);
+    p[((p.len() as f64 * 0.99) as usize).min(p.len() - 1)]
+}
+
+/// The rotor-1 fault at hover of the paper's section 5.1, delta 0.6 from 0.5 s, 4 s.
+const FAULT: [&str; 9] = [
+    "hover-fault",
+    "--rotor",
+    "1",
+    "--delta",
+    "0.6",
+    "--at",
+    "0.5",
+    "--duration",
+    "4",
+];
+
+/// Kills the active controller (priority 200, L1) of a run of `injector` with a standby
+/// (priority 100, running `standby`) and returns the outcome and the two process ids.
+fn failover(
+    label: &str,
+    clock: &str,
+    plant_args: &[&str],
+    injector: &[&str],
+    standby: &str,
+) -> (Outcome, u64, u64) {
+    let mut cfg = config(label, clock, Algorithm::L1, injector);
+    cfg.plant_args = strings(plant_args);
+    cfg.controller_args = strings(&["--priority", "200"]);
+    // Both controllers answer from tick 0: the standby is up first, the active one before the
+    // plant starts the run.
+    cfg.order = [Role::Controller, Role::Injector, Role::Plant];
+    cfg.stagger = Duration::from_millis(1000);
+    let domain = cfg.domain.clone();
+    std::fs::create_dir_all(&cfg.dir).unwrap();
+    let out = cfg.output_path("standby");
+    let standby_process = Reaped::spawn(&cfg, &controller_args(&domain, standby, "100"), &out);
+    let ready = || {
+        std::fs::read_to_string(&out)
+            .unwrap_or_default()
+            .contains("waiting for a plant")
+    };
+    let t0 = std::time::Instant::now();
+    while !ready() && t0.elapsed() < WAIT {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let standby = standby_process.0.id() as u64;
+    let mut s = Session::start(cfg).unwrap();
+    assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("running")));
+    std::thread::sleep(Duration::from_millis(1700));
+    let active = s.pid("controller").unwrap() as u64;
+    assert!(s.kill("controller"));
+    let o = s.finish(FINISH).unwrap();
+    drop(standby_process);
+    let _ = std::fs::remove_file(out);
+    let plant = o.output("plant");
+    assert!(
+        plant.contains(&format!("controller {active}"))
+            && plant.contains(&format!("applied command from controller {standby}")),
+        "{plant}"
+    );
+    (o, active, standby)
+}
+
+/// After the last tick of the killed controller, every tick applies the standby's command:
+/// no failsafe, no other source. Returns that last tick.
+fn assert_handed_over(o: &Outcome, active: u64, standby: u64) -> usize {
+    assert_contiguous(&o.rows, 4000);
+    let last = o
+        .rows
+        .iter()
+        .rposition(|r| r.controller_id == active)
+        .expect("the active controller's commands were applied");
+    assert!(last > 1000 && last < 3900, "killed at tick {last}");
+    let after = &o.rows[last + 1..];
+    if let Some(r) = after
+        .iter()
+        .find(|r| r.controller_id != standby || r.failsafe)
+    {
+        panic!(
+            "tick {} after the failover at {last} applied {} (failsafe {}, miss {}), not the standby {standby}",
+            r.tick, r.controller_id, r.failsafe, r.miss
+        );
+    }
+    last
+}
+
+#[test]
+fn killing_the_active_controller_hands_over_to_the_standby_in_realtime() {
+    // At hover, the standby another law (LQR+I tracking the applied L1 commands).
+    let hover = ["hover", "--duration", "4"];
+    let (o, active, standby) = failover("failover-rt", "realtime", &[], &hover, "lqri");
+    let last = assert_handed_over(&o, active, standby);
+    let d = max_distance(&o.rows);
+    assert!(d < 0.05, "the vehicle went {d} m from the reference");
+    // The tick the active one died in was answered by the standby before the deadline.
+    let next = &o.rows[last + 1];
+    println!(
+        "realtime failover after tick {last}: tick {} applied the standby's command (miss: {})",
+        next.tick, next.miss
+    );
+}
+
+#[test]
+fn killing_the_active_controller_hands_over_to_the_standby_in_lockstep() {
+    // Under the fault, the standby the same law: it saw every state and tracked every applied
+    // command, so the run is the in-process run without any failover (to the last bits: the
+    // in-process simulation of the same failover, tests/standby.rs, is bit for bit; through
+    // the processes the standby's first applied command has differed in the last bit).
+    let rate = ["--rate", "1"];
+    let (o, active, standby) = failover("failover-lockstep", "lockstep", &rate, &FAULT, "l1");
+    let last = assert_handed_over(&o, active, standby);
+    assert_eq!(o.misses(), 0, "lockstep never misses");
+    let design = controller::Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap();
+    let scenario = fault_injector::Scenario::hover_fault(1, 0.6, 0.5, 4.0).unwrap();
+    let none = SwapSchedule::none();
+    let reference = bench::cosim::in_process(&design, &scenario, Algorithm::L1, &none).unwrap();
+    let records = o.records();
+    assert_eq!(records.len(), reference.len());
+    let apart = records
+        .iter()
+        .zip(&reference)
+        .map(|(a, b)| (a.x - b.x).amax())
+        .fold(0.0, f64::max);
+    println!("lockstep failover: largest state difference from the run without one {apart:.3e}");
+    assert!(
+        apart < 1e-9,
+        "the failover moved the vehicle {apart} from the run without one"
+    );
+    let first = bench::cosim::first_difference(&records, &reference);
+    assert!(
+        first.is_none_or(|k| k as usize > last),
+        "differs before the failover: {first:?}"
+    );
+    let gap = o.rows[last + 1].tick_start_ns - o.rows[last].tick_start_ns;
+    assert!(
+        gap < 2_000_000_000,
+        "the plant waited {gap} ns for a dead node"
+    );
+    println!(
+        "lockstep failover after tick {last}: the next tick started {:.1} ms later",
+        gap as f64 / 1e6
+    );
+}
+
+#[test]
+fn killing_the_only_controller_fires_the_watchdog_and_a_restarted_controller_recovers() {
+    let mut cfg = config(
+        "watchdog",
+        "realtime",
+        Algorithm::Lqri,
+        &["hover", "--duration", "4"],
+    );
+    let domain = cfg.domain.clone();
+    cfg.plant_args = strings(&["--command-timeout", "10", "--failsafe", "hover"]);
+    let mut s = Session::start(cfg).unwrap();
+    assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("answering from tick")));
+    std::thread::sleep(Duration::from_millis(1000));
+    let first = s.pid("controller").unwrap() as u64;
+    assert!(s.kill("controller"));
+    std::thread::sleep(Duration::from_millis(1000));
+    s.add(
+        "restarted",
+        Role::Controller,
+        &controller_args(&domain, "lqri", "100"),
+    )
+    .unwrap();
+    let second = s.pid("restarted").unwrap() as u64;
+    let o = s.finish(FINISH).unwrap();
+    assert_contiguous(&o.rows, 4000);
+    let rows = &o.rows;
+    let last = rows.iter().rposition(|r| r.controller_id == first).unwrap();
+    let back = rows.iter().position(|r| r.controller_id == second).unwrap();
+    // The last command of the killed controller answered tick k0: it is held until it is
+    // older than the timeout (10 ticks), then the failsafe (hover voltage) is applied until the
+    // restarted controller answers.
+    let k0 = rows[last].command_tick as usize;
+    let fired = k0 + 11;
+    let hover = quad_wire::Vehicle::DRAGANFLY_X_PRO.hover_squared_voltage();
+    for r in &rows[last + 1..fired] {
+        assert!(
+            r.miss && !r.failsafe && r.u == rows[last].u,
+            "tick {} (last {last}): miss {} failsafe {} source {} u {:?} vs {:?}",
+            r.tick,
+            r.miss,
+            r.failsafe,
+            r.controller_id,
+            r.u,
+            rows[last].u
+        );
+    }
+    for r in &rows[fired..back] {
+        assert!(r.failsafe && r.controller_id == NONE, "tick {}", r.tick);
+        assert!(r.u.iter().all(|&u| u == hover), "tick {}", r.tick);
+    }
+    assert!(rows[back..].iter().all(|r| !r.failsafe));
+    let plant = o.output("plant");
+    assert!(
+        plant.contains(&format!("command watchdog fired at tick {fired}"))
+            && plant.contains(&format!("commands resumed at tick {back}")),
+        "{plant}"
+    );
+    // The clock kept its period while nobody answered. Before the fix a tick stalled ~8 ms
+    // every ~8 ticks (p99 7.9 ms): 1 period in 8 over 3 ms. A loaded machine adds a few.
+    let (normal, alone) = (period_p99(&rows[100..last]), period_p99(&rows[last..back]));
+    let stalls = rows[last..back]
+        .windows(2)
+        .filter(|w| w[1].tick_start_ns - w[0].tick_start_ns > 3_000_000)
+        .count();
+    let share = stalls as f64 / (back - last) as f64;
+    println!(
+        "period p99: {normal:.0} ns with a controller, {alone:.0} ns without; {stalls} periods over 3 ms in {} ticks",
+        back - last
+    );
+    assert!(
+        share < 0.03,
+        "{stalls} periods over 3 ms in {} ticks",
+        back - last
+    );
+    let d = max_distance(&rows[back..]);
+    assert!(d < 0.05, "the vehicle went {d} m from the reference");
+}
+
+#[test]
+fn a_killed_plant_leaves_a_readable_log_and_a_restarted_plant_runs() {
+    let mut cfg = config(
+        "plant-kill",
+        "lockstep",
+        Algorithm::Lqri,
+        &["hover", "--duration", "600"],
+    );
+    let domain = cfg.domain.clone();
+    cfg.plant_args = strings(&["--rate", "1"]);
+    cfg.controller_args = strings(&["--persist"]);
+    let log = cfg.log_path();
+    let mut s = Session::start(cfg).unwrap();
+    assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("answering from tick")));
+    std::thread::sleep(Duration::from_millis(1500));
+    let killed_ns = monotonic_ns();
+    assert!(s.kill("plant"));
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(text.ends_with('\n'), "the log ends inside a row");
+    let rows = read_log(&log).unwrap();
+    assert_contiguous(&rows, rows.len());
+    let last = rows.last().unwrap();
+    let behind_ms = (killed_ns - last.tick_start_ns) as f64 / 1e6;
+    println!(
+        "kill -9 of the plant: {} rows, the last {behind_ms:.0} ms before the kill",
+        rows.len()
+    );
+    assert!(
+        rows.len() > 1000 && behind_ms < 300.0,
+        "{behind_ms} ms lost"
+    );
+    // A new plant on the same domain starts a new run at once; the controller follows it.
+    let log2 = s.cfg.dir.join(format!("{domain}-2.csv"));
+    let plant2 = ["--domain", &domain, "--clock", "lockstep", "--log"];
+    let mut args = strings(&plant2);
+    args.push(log2.display().to_string());
+    s.add("plant2", Role::Plant, &args).unwrap();
+    let injector2 = ["--domain", &domain, "hover", "--duration", "1"];
+    s.add("injector2", Role::Injector, &strings(&injector2))
+        .unwrap();
+    assert!(s.wait_output_of("plant2", WAIT, |o| o.contains("done after")));
+    s.terminate(Role::Controller);
+    let o = s.finish(FINISH).unwrap();
+    assert_contiguous(&read_log(&log2).unwrap(), 1000);
+    assert!(!o.output("plant2").contains("another plant"));
+    let _ = std::fs::remove_file(log2);
+}
+
+#[test]
+fn a_killed_injector_is_replaced_by_live_events() {
+    let mut cfg = config(
+        "injector-kill",
+        "lockstep",
+        Algorithm::Lqri,
+        &["hover", "--duration", "600"],
+    );
+    cfg.plant_args = strings(&["--rate", "1"]);
+    let domain = cfg.domain.clone();
+    let mut s = Session::start(cfg).unwrap();
+    assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("answering from tick")));
+    assert!(s.kill("fault-injector"));
+    let set = [
+        "--domain",
+        &domain,
+        "set",
+        "--rotor",
+        "2",
+        "--delta",
+        "0.7",
+        "--timeout",
+        "20",
+    ];
+    let (status, out) = s.tool(Role::Injector, &set).unwrap();
+    assert!(status.success(), "{out}");
+    s.terminate(Role::Plant);
+    let o = s.finish(FINISH).unwrap();
+    assert!(
+        o.rows.last().unwrap().delta[1] == 0.7,
+        "the live fault was not applied"
+    );
+}
+
+#[test]
+fn a_select_that_gave_up_is_never_carried_out_later() {
+    let mut cfg = config(
+        "select-gave-up",
+        "lockstep",
+        Algorithm::Lqri,
+        &["hover", "--duration", "1"],
+    );
+    cfg.controller_args = strings(&["--persist"]);
+    let domain = cfg.domain.clone();
+    let mut s = Session::start(cfg).unwrap();
+    assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("done after")));
+    let select = ["select", "--domain", &domain, "lqr", "--timeout", "1"];
+    let (status, out) = s.tool(Role::Controller, &select).unwrap();
+    assert!(!status.success(), "{out}");
+    let log2 = s.cfg.dir.join(format!("{domain}-2.csv"));
+    let mut args = strings(&["--domain", &domain, "--clock", "lockstep", "--log"]);
+    args.push(log2.display().to_string());
+    s.add("plant2", Role::Plant, &args).unwrap();
+    let injector2 = ["--domain", &domain, "hover", "--duration", "1"];
+    s.add("injector2", Role::Injector, &strings(&injector2))
+        .unwrap();
+    assert!(s.wait_output_of("plant2", WAIT, |o| o.contains("done after")));
+    s.terminate(Role::Controller);
+    let o = s.finish(FINISH).unwrap();
+    let rows = read_log(&log2).unwrap();
+    assert!(
+        rows.iter().all(|r| r.algorithm == Some(Algorithm::Lqri)),
+        "the abandoned switch to lqr was carried out"
+    );
+    assert!(o.output("controller").contains("abandoned"));
+    let _ = std::fs::remove_file(log2);
+}
+
+#[test]
+fn a_plant_without_an_injector_flies_with_a_controller_alone() {
+    let mut cfg = config(
+        "no-injector",
+        "lockstep",
+        Algorithm::Lqri,
+        &["status", "--timeout", "20"],
+    );
+    cfg.plant_args = strings(&["--no-injector", "--duration", "1.5"]);
+    let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+    assert_contiguous(&o.rows, 1500);
+    assert!(o.output("plant").contains("no fault injector"));
+    assert!(max_distance(&o.rows) < 1e-9);
+}

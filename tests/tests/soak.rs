@@ -1,0 +1,165 @@
+//! The soak test (ignored by default; `.ci/run` runs it short): a realtime run of
+//! `SOAK_SECONDS` (default 60) with an active (priority 200) and a standby (priority 100) L1
+//! controller, killed with -9 and restarted at random, one at a time, and fault injectors
+//! started and killed with -9 at random (live rotor faults down to delta 0.8). Afterwards every
+//! tick is logged once, the period's p99 has held, and the vehicle stayed within 0.3 m of the
+//! reference.
+
+use bench::cosim::{Binaries, CosimConfig, Role, Session, unique_domain};
+use controller::Algorithm;
+use controller::swap::SwapSchedule;
+use quad_wire::state::ix;
+use std::time::{Duration, Instant};
+
+/// xorshift64*: a fixed seed, so a failing soak can be replayed.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+    fn below(&mut self, n: u64) -> u64 {
+        self.next() % n
+    }
+}
+
+fn strings(a: &[&str]) -> Vec<String> {
+    a.iter().map(|s| s.to_string()).collect()
+}
+
+struct Soak {
+    s: Session,
+    domain: String,
+    /// Current process names of the two controllers (priority 200, 100).
+    names: [String; 2],
+    started: usize,
+}
+
+impl Soak {
+    fn controller(&mut self, which: usize) {
+        self.started += 1;
+        let name = format!("controller-{which}-{}", self.started);
+        let priority = ["200", "100"][which];
+        let args = [
+            "run",
+            "--domain",
+            &self.domain,
+            "--algorithm",
+            "l1",
+            "--priority",
+            priority,
+        ];
+        self.s
+            .add(&name, Role::Controller, &strings(&args))
+            .unwrap();
+        self.names[which] = name;
+    }
+
+    /// kill -9 one controller, and restart it after a moment.
+    fn restart(&mut self, which: usize, rng: &mut Rng) {
+        let name = self.names[which].clone();
+        self.s.kill(&name);
+        std::thread::sleep(Duration::from_millis(100 + rng.below(400)));
+        self.controller(which);
+    }
+
+    /// A live fault (or its repair), its injector killed with -9 at a random moment.
+    fn injector(&mut self, rng: &mut Rng) {
+        self.started += 1;
+        let name = format!("injector-{}", self.started);
+        let rotor = (1 + rng.below(4)).to_string();
+        let delta = ["0.8", "0.9", "1"][rng.below(3) as usize];
+        let args = [
+            "--domain",
+            &self.domain,
+            "set",
+            "--rotor",
+            &rotor,
+            "--delta",
+            delta,
+            "--timeout",
+            "5",
+        ];
+        self.s.add(&name, Role::Injector, &strings(&args)).unwrap();
+        std::thread::sleep(Duration::from_millis(rng.below(300)));
+        self.s.kill(&name);
+    }
+}
+
+#[test]
+#[ignore = "soak: run by .ci/run with SOAK_SECONDS, or by hand"]
+fn a_realtime_run_survives_random_kills_and_restarts() {
+    let seconds: u64 = std::env::var("SOAK_SECONDS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(60);
+    let domain = unique_domain("soak");
+    let cfg = CosimConfig {
+        bins: Binaries::next_to_current_exe().expect("binaries built by cargo test"),
+        domain: domain.clone(),
+        clock: "realtime".into(),
+        plant_args: strings(&["--no-injector", "--duration", &(seconds + 2).to_string()]),
+        algorithm: Algorithm::L1,
+        swaps: SwapSchedule::none(),
+        controller_args: strings(&["--priority", "200"]),
+        injector_args: strings(&["status", "--timeout", "30"]),
+        order: [Role::Controller, Role::Plant, Role::Injector],
+        stagger: Duration::from_millis(300),
+        dir: std::env::temp_dir().join("quad-soak-tests"),
+        keep_log: None,
+    };
+    let s = Session::start(cfg).unwrap();
+    let mut soak = Soak {
+        s,
+        domain,
+        names: ["controller".into(), String::new()],
+        started: 0,
+    };
+    soak.controller(1);
+    let mut rng = Rng(0x5eed_1234_abcd_0001);
+    let t0 = Instant::now();
+    let mut actions = [0u32; 3];
+    while t0.elapsed() < Duration::from_secs(seconds) {
+        std::thread::sleep(Duration::from_millis(500 + rng.below(700)));
+        let a = rng.below(3) as usize;
+        actions[a] += 1;
+        match a {
+            0 | 1 => soak.restart(a, &mut rng),
+            _ => soak.injector(&mut rng),
+        }
+    }
+    let o = soak.s.finish(Duration::from_secs(seconds + 120)).unwrap();
+    let rows = &o.rows;
+    assert_eq!(rows.len() as u64, (seconds + 2) * 1000, "rows");
+    assert!(
+        rows.iter().enumerate().all(|(i, r)| r.tick == i as u64),
+        "a tick missing or twice"
+    );
+    let mut periods: Vec<u64> = rows
+        .windows(2)
+        .map(|w| w[1].tick_start_ns - w[0].tick_start_ns)
+        .collect();
+    periods.sort_unstable();
+    let p99 = periods[periods.len() * 99 / 100];
+    let distance = rows
+        .iter()
+        .map(|r| (r.x[ix::X].powi(2) + r.x[ix::Y].powi(2) + r.x[ix::Z].powi(2)).sqrt())
+        .fold(0.0, f64::max);
+    let failsafe = rows.iter().filter(|r| r.failsafe).count();
+    println!(
+        "soak {seconds} s: {} active restarts, {} standby restarts, {} injectors; {} misses, {failsafe} failsafe ticks; period p99 {:.0} us; max distance {distance:.4} m",
+        actions[0],
+        actions[1],
+        actions[2],
+        o.misses(),
+        p99 as f64 / 1e3
+    );
+    assert!(p99 < 3_000_000, "period p99 {p99} ns");
+    assert!(
+        distance < 0.3,
+        "the vehicle went {distance} m from the reference"
+    );
+}
