@@ -185,6 +185,13 @@ pub fn notice_line(n: &Notice) -> String {
         Notice::Refused { source, seq, why } => {
             format!("plant: refused event {seq} from injector {source}: {why}")
         }
+        _ => controller_notice_line(n),
+    }
+}
+
+/// The line for a notice about commands and controllers (see [`notice_line`]).
+fn controller_notice_line(n: &Notice) -> String {
+    match *n {
         Notice::RejectedCommand {
             tick,
             controller,
@@ -257,6 +264,8 @@ pub fn notice_line(n: &Notice) -> String {
             tick as f64 / 1000.0,
             tick - since
         ),
+        // The event notices: [`notice_line`] describes them.
+        other => format!("plant: {other:?}"),
     }
 }
 

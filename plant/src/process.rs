@@ -268,12 +268,6 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, PlantError> {
     let _ = port.ports.state_ready.notify();
     port.flush_late();
     let unapplied = unapplied_events(&core);
-    if unapplied > 0 {
-        println!(
-            "plant: {unapplied} events were never applied: due after the run's last tick {}",
-            core.tick.saturating_sub(1)
-        );
-    }
     let IpcPort {
         log,
         published,
@@ -314,9 +308,16 @@ fn open_log(cfg: &PlantConfig) -> Result<Option<Box<dyn Write + Send>>, PlantErr
     Ok(Some(Box::new(BufWriter::with_capacity(1 << 20, file))))
 }
 
-/// Events still waiting at the end of the run that never took effect.
+/// Events still waiting at the end of the run, which never took effect (said on the output).
 fn unapplied_events(core: &PlantCore) -> u64 {
-    core.pending().len() as u64
+    let n = core.pending().len() as u64;
+    if n > 0 {
+        println!(
+            "plant: {n} events were never applied: due after the run's last tick {}",
+            core.tick.saturating_sub(1)
+        );
+    }
+    n
 }
 
 /// Waits for a fault injector's schedule (unless `--no-injector`) and a controller. Events that arrive are queued (and
