@@ -188,7 +188,10 @@ fn assert_handed_over(o: &Outcome, active: u64, standby: u64) -> usize {
 fn killing_the_active_controller_hands_over_to_the_standby_in_realtime() {
     // At hover, the standby another law (LQR+I tracking the applied L1 commands).
     let hover = ["hover", "--duration", "4"];
-    let (o, active, standby) = failover("failover-rt", "realtime", &[], &hover, "lqri");
+    // A long command timeout: the failover is under test, not the watchdog (a standby stalled
+    // for 10 ms by a loaded machine would otherwise bring in the failsafe).
+    let plant = ["--command-timeout", "1000"];
+    let (o, active, standby) = failover("failover-rt", "realtime", &plant, &hover, "lqri");
     let last = assert_handed_over(&o, active, standby);
     let d = max_distance(&o.rows);
     assert!(d < 0.05, "the vehicle went {d} m from the reference");
