@@ -21,7 +21,12 @@
 //! - [`loop_timing`]: the realtime loop's lateness, latency, compute and attributed misses,
 //!   from the plant log's stamps, beside the machine's limits (`bench loop`);
 //! - [`settings`]: how the plant and the controller wait and where they run, checked before a
-//!   run (refusals with the reason) and named beside every timing figure.
+//!   run (refusals with the reason) and named beside every timing figure;
+//! - [`map`]: the fault-tolerance map, thresholds by rotor and by fault time, bisected in
+//!   parallel;
+//! - [`paper`]: `bench paper`, section 5 end to end through the three processes, with the
+//!   figures and `report.md`;
+//! - [`watch`]: `bench watch`, a live read-only terminal view of a running co-simulation.
 //!
 //! The `bench` binary is a thin command line over them.
 //!
@@ -42,9 +47,12 @@ pub mod error;
 pub mod latency;
 pub mod lockstep;
 pub mod loop_timing;
+pub mod map;
 pub mod metrics;
+pub mod paper;
 pub mod report;
 pub mod runner;
 pub mod settings;
 pub mod step;
 pub mod threshold;
+pub mod watch;

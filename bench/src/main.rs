@@ -243,6 +243,15 @@ enum Command {
         #[command(flatten)]
         l1: L1Args,
     },
+    /// Reproduce the paper end to end: every section-5 experiment through the three processes
+    /// in lockstep, the fault thresholds and the fault-tolerance map (parallel bisection), the
+    /// figures (PNG, Figs. 6-13 and the map), the per-tick CSVs and report.md, claim by claim.
+    #[command(after_help = "Example:\n  bench paper --out paper-out")]
+    Paper(cli::paper::PaperArgs),
+    /// A live terminal view of a running co-simulation (read only): tick, clock, controller,
+    /// faults, position error, loop latency and misses. Leave with q or Ctrl-C.
+    #[command(after_help = "Example:\n  bench watch --domain quad")]
+    Watch(cli::paper::WatchArgs),
 }
 
 fn parse_order(s: &str) -> Result<[Role; 3], String> {
@@ -291,6 +300,8 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Compare { sweep, json, l1 } => cmd_compare(sweep, json, &l1),
         Command::Lockstep(a) => cli::timing::cmd_lockstep(a),
         Command::Loop(a) => cli::timing::cmd_loop(a),
+        Command::Paper(a) => cli::paper::cmd_paper(a),
+        Command::Watch(a) => cli::paper::cmd_watch(a),
     }
 }
 

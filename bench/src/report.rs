@@ -102,7 +102,8 @@ pub struct Report {
     pub sweep: Vec<SweepRow>,
 }
 
-fn deviation(a: &TickRecord, b: &TickRecord) -> [f64; 4] {
+/// Output difference `y_a - y_b` of two records of the same tick, `[X Y Z psi]`.
+pub(crate) fn deviation(a: &TickRecord, b: &TickRecord) -> [f64; 4] {
     let mut d = [0.0; 4];
     for (i, &s) in ix::OUTPUT.iter().enumerate() {
         d[i] = a.x[s] - b.x[s];
@@ -110,7 +111,8 @@ fn deviation(a: &TickRecord, b: &TickRecord) -> [f64; 4] {
     d
 }
 
-fn sign_changes(series: impl Iterator<Item = f64>) -> usize {
+/// Sign changes of a series, ignoring values within 1 mm of zero (an oscillation count).
+pub(crate) fn sign_changes(series: impl Iterator<Item = f64>) -> usize {
     let mut last = 0.0f64;
     let mut n = 0;
     for v in series.filter(|v| v.abs() > 1e-3) {

@@ -1,0 +1,94 @@
+//! `bench paper` and `bench watch`: their arguments, over the library's `bench::paper`,
+//! `bench::map` and `bench::watch`.
+
+use anyhow::{Result, bail};
+use bench::cosim::Binaries;
+use bench::map::MapConfig;
+use bench::paper::{Durations, PaperConfig, reproduce};
+use controller::Design;
+use quad_wire::Vehicle;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct PaperArgs {
+    /// Directory for the figures, report.md and the per-tick CSVs (created if missing).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// A reduced run for tests: shorter runs, a coarser map (every figure and claim still made).
+    #[arg(long)]
+    quick: bool,
+    /// How the three processes wait in lockstep: spin (busy-poll, fastest) or block.
+    #[arg(long, default_value = "spin", value_parser = ["spin", "block"])]
+    wait: String,
+}
+
+#[derive(clap::Args)]
+pub struct WatchArgs {
+    /// The co-simulation's domain.
+    #[arg(long, default_value = quad_wire::ipc::DEFAULT_DOMAIN)]
+    domain: String,
+}
+
+/// The map and run lengths of `--quick`: 10 s runs, bisection to 0.01 over 10 s, three fault
+/// times.
+fn quick(map: &mut MapConfig) -> Durations {
+    map.resolution = 0.01;
+    map.duration = 10.0;
+    map.fault_times = vec![0.0, 2.0, 4.0];
+    Durations {
+        step: 10.0,
+        hover_fault: 10.0,
+    }
+}
+
+pub fn cmd_paper(a: PaperArgs) -> Result<()> {
+    let t0 = Instant::now();
+    bench::paper::check_out_dir(&a.out)?;
+    let mut map = MapConfig::paper();
+    let durations = if a.quick {
+        quick(&mut map)
+    } else {
+        Durations::FULL
+    };
+    let cfg = PaperConfig {
+        out: a.out.clone(),
+        bins: Binaries::next_to_current_exe()?,
+        durations,
+        map,
+        spin: a.wait == "spin",
+        command: format!(
+            "bench paper --out {}{}{}",
+            a.out.display(),
+            if a.quick { " --quick" } else { "" },
+            if a.wait == "spin" {
+                ""
+            } else {
+                " --wait block"
+            }
+        ),
+    };
+    let design = Design::new(&Vehicle::DRAGANFLY_X_PRO)?;
+    let w = reproduce(&design, &cfg)?;
+    println!(
+        "wrote {} ({} of {} claims reproduced), {} figures and {} per-tick CSVs in {:.1} s",
+        w.report.display(),
+        w.reproduced,
+        w.claims,
+        w.figures.len(),
+        w.csvs.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    for f in &w.figures {
+        println!("  {}", f.display());
+    }
+    Ok(())
+}
+
+pub fn cmd_watch(a: WatchArgs) -> Result<()> {
+    if a.domain.is_empty() {
+        bail!("--domain must not be empty");
+    }
+    quad_wire::ipc::check_domain(&a.domain)?;
+    bench::watch::live::run(&a.domain)
+}

@@ -1,0 +1,184 @@
+//! The fault-tolerance map: the stability threshold (the deepest tolerable `delta`, eq. 20) of
+//! each controller for each rotor from hover (section 5.1, eq. 63), and for a permanent fault
+//! of one rotor that strikes at a given time during the section-5.2 manoeuvre (the 1 m XY step),
+//! each found by the bisection of [`crate::threshold`]. The searches are independent and run in
+//! parallel on every core (rayon), in-process; a progress bar counts the candidate runs. The
+//! physical limit `(v_h / v_max)^2` (eq. 49) is where no controller can hold hover any more.
+
+use crate::error::ExperimentError;
+use crate::runner::RunConfig;
+use crate::threshold::{Manoeuvre, ThresholdSearch, max_trials, search_with};
+use controller::{Algorithm, Design};
+use indicatif::ProgressBar;
+use rayon::prelude::*;
+
+/// What to map.
+#[derive(Clone, Debug)]
+pub struct MapConfig {
+    pub controllers: Vec<Algorithm>,
+    /// Rotors of the hover row (1-based).
+    pub rotors: Vec<usize>,
+    /// The rotor that fails during the manoeuvre (section 5.2: rotor 2).
+    pub manoeuvre_rotor: usize,
+    /// Fault times during the manoeuvre, s.
+    pub fault_times: Vec<f64>,
+    /// Bisection resolution and run length, as `bench threshold` (0.001, 20 s).
+    pub resolution: f64,
+    pub duration: f64,
+}
+
+impl MapConfig {
+    /// Both controllers, all four rotors, the 5.2 rotor failing every 0.5 s from 0 to 6 s of
+    /// the step, at `bench threshold`'s resolution and run length.
+    pub fn paper() -> Self {
+        let base = ThresholdSearch::default();
+        Self {
+            controllers: crate::paper::PAIR.to_vec(),
+            rotors: vec![1, 2, 3, 4],
+            manoeuvre_rotor: crate::paper::INTERMITTENT_ROTOR,
+            fault_times: (0..=12).map(|i| i as f64 * 0.5).collect(),
+            resolution: base.resolution,
+            duration: base.duration,
+        }
+    }
+
+    /// Every search, in the order the map lists them: hover by rotor, then the manoeuvre by
+    /// fault time, each for every controller.
+    pub fn searches(&self) -> Vec<(Algorithm, ThresholdSearch)> {
+        let base = ThresholdSearch {
+            resolution: self.resolution,
+            duration: self.duration,
+            ..Default::default()
+        };
+        let mut out = Vec::new();
+        for &a in &self.controllers {
+            for &rotor in &self.rotors {
+                out.push((
+                    a,
+                    ThresholdSearch {
+                        rotor,
+                        ..base.clone()
+                    },
+                ));
+            }
+            for &at in &self.fault_times {
+                let s = ThresholdSearch {
+                    rotor: self.manoeuvre_rotor,
+                    manoeuvre: Manoeuvre::Step,
+                    at,
+                    ..base.clone()
+                };
+                out.push((a, s));
+            }
+        }
+        out
+    }
+}
+
+/// One threshold of the map.
+#[derive(Clone, Debug)]
+pub struct MapPoint {
+    pub controller: Algorithm,
+    pub rotor: usize,
+    pub manoeuvre: Manoeuvre,
+    /// Fault time, s.
+    pub at: f64,
+    /// Smallest delta found stable, and the largest found unstable.
+    pub stable: f64,
+    pub unstable: Option<f64>,
+}
+
+/// The whole map.
+#[derive(Clone, Debug)]
+pub struct FaultToleranceMap {
+    pub points: Vec<MapPoint>,
+    /// `(v_h / v_max)^2`, eq. 49.
+    pub physical_limit: f64,
+    pub resolution: f64,
+    /// Candidate runs simulated in all.
+    pub runs: usize,
+}
+
+impl FaultToleranceMap {
+    /// The hover threshold of `a` on `rotor`.
+    pub fn hover(&self, a: Algorithm, rotor: usize) -> Option<&MapPoint> {
+        self.points
+            .iter()
+            .find(|p| p.controller == a && p.rotor == rotor && p.manoeuvre == Manoeuvre::Hover)
+    }
+    /// The manoeuvre thresholds of `a`, by fault time.
+    pub fn during_step(&self, a: Algorithm) -> impl Iterator<Item = &MapPoint> {
+        self.points
+            .iter()
+            .filter(move |p| p.controller == a && p.manoeuvre == Manoeuvre::Step)
+    }
+}
+
+/// Runs every search of `cfg` in parallel; `pb` advances by one per candidate run (its length
+/// is set to the most candidates the searches can need).
+pub fn compute(
+    design: &Design,
+    cfg: &MapConfig,
+    pb: &ProgressBar,
+) -> Result<FaultToleranceMap, ExperimentError> {
+    let searches = cfg.searches();
+    pb.set_length(searches.iter().map(|(_, s)| max_trials(s)).sum());
+    let points: Vec<(MapPoint, usize)> = searches
+        .par_iter()
+        .map(|(a, s)| {
+            let t = search_with(design, &RunConfig::new(*a), s, |_| pb.inc(1))?;
+            let point = MapPoint {
+                controller: *a,
+                rotor: s.rotor,
+                manoeuvre: s.manoeuvre,
+                at: s.at,
+                stable: t.stable,
+                unstable: t.unstable,
+            };
+            Ok((point, t.trials.len()))
+        })
+        .collect::<Result<_, ExperimentError>>()?;
+    pb.finish();
+    Ok(FaultToleranceMap {
+        runs: points.iter().map(|p| p.1).sum(),
+        points: points.into_iter().map(|p| p.0).collect(),
+        physical_limit: design.vehicle.physical_delta_limit(),
+        resolution: cfg.resolution,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::threshold::search;
+
+    #[test]
+    fn the_map_hover_threshold_is_the_bisection_of_bench_threshold() {
+        let d = Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap();
+        let cfg = MapConfig {
+            controllers: vec![Algorithm::Lqri],
+            rotors: vec![1],
+            manoeuvre_rotor: 2,
+            fault_times: vec![1.0],
+            resolution: 0.02,
+            duration: 10.0,
+        };
+        let map = compute(&d, &cfg, &ProgressBar::hidden()).unwrap();
+        let s = ThresholdSearch {
+            resolution: 0.02,
+            duration: 10.0,
+            ..Default::default()
+        };
+        let t = search(&d, &RunConfig::new(Algorithm::Lqri), &s).unwrap();
+        let p = map.hover(Algorithm::Lqri, 1).unwrap();
+        assert_eq!((p.stable, p.unstable), (t.stable, t.unstable));
+        let step: Vec<_> = map.during_step(Algorithm::Lqri).collect();
+        assert_eq!(step.len(), 1);
+        assert!(step[0].stable > map.physical_limit, "{:?}", step[0]);
+        assert!(map.runs as u64 <= pb_len(&cfg));
+    }
+
+    fn pb_len(cfg: &MapConfig) -> u64 {
+        cfg.searches().iter().map(|(_, s)| max_trials(s)).sum()
+    }
+}

@@ -1,0 +1,387 @@
+//! `bench paper`: the paper's section 5 end to end. Every experiment of section 5 (the
+//! fault-free step of Figs. 6-7, the rotor-1 hover fault of section 5.1 at each depth for both
+//! controllers, Figs. 8-11, and the intermittent rotor-2 fault of section 5.2, Figs. 12-13) is
+//! run through the three processes in lockstep, the same `plant`, `controller` and
+//! `fault-injector` binaries a user starts; each plant log is kept as the run's per-tick CSV and
+//! checked bit for bit against the in-process runner. The fault thresholds and the
+//! fault-tolerance map come from in-process bisection in parallel ([`crate::map`]). This module
+//! owns the list of experiments and running them; [`figures`] draws Figs. 6-13 and the map, and
+//! [`report`] writes `report.md`, claim by claim.
+
+pub mod figures;
+pub mod report;
+
+use crate::cosim::{Binaries, CosimConfig, CosimError, Session, first_difference, unique_domain};
+use crate::lockstep::{loop_wall_ns, mode_settings};
+use crate::runner::{RunConfig, run};
+use controller::{Algorithm, Design};
+use fault_injector::Scenario;
+use indicatif::{ProgressBar, ProgressStyle};
+use quad_wire::TickRecord;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+/// The two controllers the paper compares.
+pub const PAIR: [Algorithm; 2] = [Algorithm::Lqri, Algorithm::L1];
+/// Section 5.1 (Figs. 8-11): rotor-1 depths. The paper plots 0.35 for LQR+I (Fig. 8) and 0.3
+/// for L1 (Fig. 10) beside 0.4, 0.6 and 0.8; both controllers run at all five, so that every
+/// depth has a comparison.
+pub const HOVER_DELTAS: [f64; 5] = [0.3, 0.35, 0.4, 0.6, 0.8];
+/// The deepest depth each controller's figure shows (Fig. 8: 0.35, Fig. 10: 0.3).
+pub fn figure_deltas(a: Algorithm) -> [f64; 4] {
+    match a {
+        Algorithm::L1 => [0.3, 0.4, 0.6, 0.8],
+        _ => [0.35, 0.4, 0.6, 0.8],
+    }
+}
+/// Section 5.1 (eq. 63): the fault strikes rotor 1 at t = 1 s.
+pub const HOVER_ROTOR: usize = 1;
+pub const FAULT_TIME: f64 = 1.0;
+/// Section 5.2 (eq. 64): rotor 2 at 0.5 for 1 <= t < 3 s during the 1 m XY step.
+pub const INTERMITTENT_ROTOR: usize = 2;
+pub const INTERMITTENT_DELTA: f64 = 0.5;
+pub const INTERMITTENT_TO: f64 = 3.0;
+
+/// Which section-5 case an experiment belongs to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Case {
+    /// Fig. 6-7: fault-free 1 m XY step.
+    Step,
+    /// Section 5.1: rotor 1 drops to `delta` at 1 s, from hover.
+    HoverFault { delta: f64 },
+    /// Section 5.2: rotor 2 at 0.5 for 1 <= t < 3 s during the step.
+    Intermittent,
+}
+
+/// One run of section 5: a case, a controller, its scenario and the same scenario as
+/// `fault-injector` arguments.
+#[derive(Clone, Debug)]
+pub struct Experiment {
+    /// File stem of its CSV (`hover-fault-d0.35-lqri`).
+    pub name: String,
+    pub case: Case,
+    pub algorithm: Algorithm,
+    pub scenario: Scenario,
+    pub injector_args: Vec<String>,
+}
+
+/// Run lengths, s: long enough to see the recovery (the figures' time axis).
+#[derive(Clone, Copy, Debug)]
+pub struct Durations {
+    pub step: f64,
+    pub hover_fault: f64,
+}
+
+impl Durations {
+    pub const FULL: Durations = Durations {
+        step: 15.0,
+        hover_fault: 20.0,
+    };
+}
+
+fn args(words: &[&str], duration: f64) -> Vec<String> {
+    let mut a: Vec<String> = words.iter().map(|w| w.to_string()).collect();
+    a.extend(["--duration".to_string(), duration.to_string()]);
+    a
+}
+
+/// Every experiment of section 5, for both controllers.
+pub fn experiments(
+    d: Durations,
+) -> Result<Vec<Experiment>, fault_injector::scenario::ScenarioError> {
+    let mut out = Vec::new();
+    for a in PAIR {
+        let mut push = |name: String, case, scenario, injector_args| {
+            out.push(Experiment {
+                name: format!("{name}-{}", a.name()),
+                case,
+                algorithm: a,
+                scenario,
+                injector_args,
+            })
+        };
+        push(
+            "step".into(),
+            Case::Step,
+            Scenario::step(d.step)?,
+            args(&["step"], d.step),
+        );
+        for delta in HOVER_DELTAS {
+            let (r, ds, at) = (
+                HOVER_ROTOR.to_string(),
+                delta.to_string(),
+                FAULT_TIME.to_string(),
+            );
+            push(
+                format!("hover-fault-d{delta}"),
+                Case::HoverFault { delta },
+                Scenario::hover_fault(HOVER_ROTOR, delta, FAULT_TIME, d.hover_fault)?,
+                args(
+                    &["hover-fault", "--rotor", &r, "--delta", &ds, "--at", &at],
+                    d.hover_fault,
+                ),
+            );
+        }
+        let (r, ds) = (
+            INTERMITTENT_ROTOR.to_string(),
+            INTERMITTENT_DELTA.to_string(),
+        );
+        let (from, to) = (FAULT_TIME.to_string(), INTERMITTENT_TO.to_string());
+        let words = [
+            "intermittent",
+            "--rotor",
+            &r,
+            "--delta",
+            &ds,
+            "--from",
+            &from,
+            "--to",
+            &to,
+        ];
+        push(
+            "intermittent".into(),
+            Case::Intermittent,
+            Scenario::intermittent(
+                INTERMITTENT_ROTOR,
+                INTERMITTENT_DELTA,
+                FAULT_TIME,
+                INTERMITTENT_TO,
+                d.step,
+            )?,
+            args(&words, d.step),
+        );
+    }
+    Ok(out)
+}
+
+/// What one three-process run left.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    pub experiment: Experiment,
+    /// The plant's log, as records.
+    pub records: Vec<TickRecord>,
+    /// Where the plant's per-tick CSV was kept.
+    pub csv: PathBuf,
+    /// Bit-identical to the in-process runner over every tick.
+    pub identical: bool,
+    /// Wall time of the tick loop (from the plant's stamps), ms.
+    pub loop_ms: f64,
+}
+
+/// Why an experiment could not be run.
+#[derive(Debug, thiserror::Error)]
+pub enum PaperError {
+    #[error(transparent)]
+    Cosim(#[from] CosimError),
+    #[error("{name}: {what}")]
+    Run { name: String, what: String },
+    #[error(transparent)]
+    Experiment(#[from] crate::error::ExperimentError),
+    #[error(transparent)]
+    InProcess(#[from] crate::runner::DirectError),
+    #[error(transparent)]
+    Scenario(#[from] fault_injector::scenario::ScenarioError),
+    #[error("cannot write {}: {source}", path.display())]
+    Write {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    #[error("drawing {}: {what}", path.display())]
+    Figure { path: PathBuf, what: String },
+}
+
+/// A progress bar in the bench's style: `label [bar] pos/len eta`.
+pub fn progress(len: u64, label: &str) -> ProgressBar {
+    let pb = ProgressBar::new(len);
+    let style = ProgressStyle::with_template(
+        "{prefix:>12} [{bar:32}] {pos:>4}/{len} {msg} ({elapsed}, eta {eta})",
+    )
+    .expect("valid template")
+    .progress_chars("=> ");
+    pb.set_style(style);
+    pb.set_prefix(label.to_string());
+    pb
+}
+
+/// Runs one experiment through `plant`, `controller run` and `fault-injector` in spinning
+/// lockstep (`spin`) or blocking lockstep, keeping the plant's log in `csv_dir`.
+pub fn run_cosim(
+    bins: &Binaries,
+    design: &Design,
+    e: &Experiment,
+    csv_dir: &Path,
+    spin: bool,
+) -> Result<RunResult, PaperError> {
+    let settings = mode_settings(spin, None, None);
+    let mut c = CosimConfig::new(
+        bins.clone(),
+        &unique_domain(&format!("paper-{}", e.name)),
+        e.algorithm,
+        e.injector_args.clone(),
+    );
+    c.plant_args = settings.plant_args(false);
+    c.controller_args = settings.controller_args();
+    c.stagger = Duration::from_millis(10);
+    let csv = csv_dir.join(format!("{}.csv", e.name));
+    c.keep_log = Some(csv.clone());
+    let outcome = Session::start(c)?.finish(Duration::from_secs(120))?;
+    if let Some(what) = outcome.failure() {
+        return Err(PaperError::Run {
+            name: e.name.clone(),
+            what,
+        });
+    }
+    let records = outcome.records();
+    let reference = run(design, &e.scenario, &RunConfig::new(e.algorithm))?;
+    Ok(RunResult {
+        experiment: e.clone(),
+        identical: first_difference(&records, &reference).is_none(),
+        loop_ms: loop_wall_ns(&outcome.rows).map_or(f64::NAN, |ns| ns as f64 / 1e6),
+        records,
+        csv,
+    })
+}
+
+/// Runs every experiment, one at a time (each run's two spinners take both cores of a small
+/// machine), with a progress bar.
+pub fn run_all(
+    bins: &Binaries,
+    design: &Design,
+    list: &[Experiment],
+    csv_dir: &Path,
+    spin: bool,
+) -> Result<(Vec<RunResult>, Duration), PaperError> {
+    let t0 = Instant::now();
+    let pb = progress(list.len() as u64, "3-process");
+    let mut out = Vec::with_capacity(list.len());
+    for e in list {
+        pb.set_message(e.name.clone());
+        out.push(run_cosim(bins, design, e, csv_dir, spin)?);
+        pb.inc(1);
+    }
+    pb.finish_with_message("done");
+    Ok((out, t0.elapsed()))
+}
+
+/// The run of `case` under `a` (every list [`experiments`] makes has one).
+pub fn find(runs: &[RunResult], case: Case, a: Algorithm) -> &RunResult {
+    runs.iter()
+        .find(|r| r.experiment.case == case && r.experiment.algorithm == a)
+        .expect("every case is run for both controllers")
+}
+
+/// Refuses an output directory that cannot be created or written, before any run.
+pub fn check_out_dir(dir: &Path) -> Result<(), PaperError> {
+    let write = |path: &Path, source| PaperError::Write {
+        path: path.to_path_buf(),
+        source,
+    };
+    std::fs::create_dir_all(dir.join("csv")).map_err(|e| write(dir, e))?;
+    let probe = dir.join(".bench-paper-write-test");
+    std::fs::write(&probe, b"").map_err(|e| write(dir, e))?;
+    std::fs::remove_file(&probe).map_err(|e| write(&probe, e))?;
+    Ok(())
+}
+
+/// How `bench paper` runs.
+#[derive(Clone, Debug)]
+pub struct PaperConfig {
+    pub out: PathBuf,
+    pub bins: Binaries,
+    pub durations: Durations,
+    pub map: crate::map::MapConfig,
+    /// Spinning lockstep (both ends busy-poll) or blocking.
+    pub spin: bool,
+    /// The command line, for the report.
+    pub command: String,
+}
+
+/// What `bench paper` wrote.
+#[derive(Clone, Debug)]
+pub struct Written {
+    pub report: PathBuf,
+    pub figures: Vec<PathBuf>,
+    pub csvs: Vec<PathBuf>,
+    /// Claims reproduced, of all.
+    pub reproduced: usize,
+    pub claims: usize,
+}
+
+/// The whole of `bench paper`: the three-process runs, the map (in parallel), the figures and
+/// `report.md`, all under `cfg.out`.
+pub fn reproduce(design: &Design, cfg: &PaperConfig) -> Result<Written, PaperError> {
+    check_out_dir(&cfg.out)?;
+    let list = experiments(cfg.durations)?;
+    let (runs, runs_time) = run_all(&cfg.bins, design, &list, &cfg.out.join("csv"), cfg.spin)?;
+    let t0 = Instant::now();
+    let pb = progress(0, "map");
+    let map = crate::map::compute(design, &cfg.map, &pb)?;
+    let map_time = t0.elapsed();
+    let v_max = design.vehicle.v_max;
+    let mut figs: Vec<figures::Figure> = Vec::new();
+    figs.extend(figures::step_figures(&runs));
+    for a in PAIR {
+        figs.extend(figures::hover_fault_figures(&runs, a, v_max));
+    }
+    figs.extend(figures::intermittent_figures(&runs, v_max));
+    figs.push(figures::map_figure(&map, cfg.map.manoeuvre_rotor));
+    figs.sort_by(|a, b| a.file.cmp(&b.file));
+    let paths = figs
+        .iter()
+        .map(|f| figures::draw(f, &cfg.out))
+        .collect::<Result<Vec<_>, _>>()?;
+    let inputs = report::Inputs {
+        design,
+        runs: &runs,
+        map: &map,
+        figures: &figs,
+        runs_time,
+        map_time,
+        command: cfg.command.clone(),
+    };
+    let claims = report::claims(&inputs);
+    let notes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/paper-notes.md");
+    let md = report::markdown(&inputs, &claims, &report::relative_link(&cfg.out, &notes));
+    let path = cfg.out.join("report.md");
+    std::fs::write(&path, md).map_err(|source| PaperError::Write {
+        path: path.clone(),
+        source,
+    })?;
+    Ok(Written {
+        report: path,
+        figures: paths,
+        csvs: runs.iter().map(|r| r.csv.clone()).collect(),
+        reproduced: claims.iter().filter(|c| c.reproduced).count(),
+        claims: claims.len(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_case_runs_for_both_controllers_and_the_injector_says_the_same() {
+        let list = experiments(Durations::FULL).unwrap();
+        assert_eq!(list.len(), 2 * (2 + HOVER_DELTAS.len()));
+        for e in &list {
+            assert_eq!(*e.injector_args.last().unwrap(), {
+                (e.scenario.duration_ticks as f64 / 1000.0).to_string()
+            });
+        }
+        let i = list.iter().find(|e| e.case == Case::Intermittent).unwrap();
+        assert_eq!(i.scenario.faults.len(), 2);
+        assert_eq!(i.scenario.faults[0].tick, 1000);
+        assert_eq!(i.scenario.faults[1].tick, 3000);
+        assert_eq!(
+            i.injector_args[..5].join(" "),
+            "intermittent --rotor 2 --delta 0.5"
+        );
+    }
+
+    #[test]
+    fn an_unwritable_out_dir_is_refused() {
+        let e = check_out_dir(Path::new("/proc/bench-paper")).unwrap_err();
+        assert!(e.to_string().contains("/proc/bench-paper"), "{e}");
+    }
+}

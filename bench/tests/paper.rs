@@ -1,0 +1,115 @@
+//! `bench paper` end to end (its reduced `--quick` form): the figures are valid PNGs, report.md
+//! marks every claim and embeds every figure, and each per-tick CSV has one row per tick.
+//! Needs the `plant`, `controller` and `fault-injector` binaries (`cargo build --workspace`).
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// Removes the output directory when the test ends, passed or failed.
+struct TempDir(PathBuf);
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn temp_dir(label: &str) -> TempDir {
+    let p = std::env::temp_dir().join(format!("bench-paper-{label}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&p);
+    TempDir(p)
+}
+
+/// Width and height of a PNG, if the file is one (signature, then the IHDR chunk).
+fn png_size(path: &Path) -> Option<(u32, u32)> {
+    let b = std::fs::read(path).ok()?;
+    let sig = [0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a];
+    if b.len() < 33 || b[..8] != sig || &b[12..16] != b"IHDR" {
+        return None;
+    }
+    let be = |i: usize| u32::from_be_bytes([b[i], b[i + 1], b[i + 2], b[i + 3]]);
+    Some((be(16), be(20)))
+}
+
+#[test]
+fn bench_paper_quick_writes_figures_a_marked_report_and_a_row_per_tick() {
+    let dir = temp_dir("quick");
+    let out = Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args(["paper", "--quick", "--out"])
+        .arg(&dir.0)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut pngs: Vec<PathBuf> = std::fs::read_dir(&dir.0)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "png"))
+        .collect();
+    pngs.sort();
+    assert!(pngs.len() >= 9, "{pngs:?}");
+    for p in &pngs {
+        let (w, h) = png_size(p).unwrap_or_else(|| panic!("{} is not a PNG", p.display()));
+        assert!(w >= 600 && h >= 400, "{}: {w}x{h}", p.display());
+    }
+    let report = std::fs::read_to_string(dir.0.join("report.md")).unwrap();
+    for p in &pngs {
+        let name = p.file_name().unwrap().to_string_lossy();
+        assert!(
+            report.contains(&format!("]({name})")),
+            "{name} not embedded"
+        );
+    }
+    let claim_rows: Vec<&str> = report
+        .lines()
+        .skip_while(|l| !l.starts_with("## Claims"))
+        .skip(4)
+        .take_while(|l| l.starts_with('|'))
+        .collect();
+    assert!(claim_rows.len() >= 15, "{claim_rows:?}");
+    for row in &claim_rows {
+        assert!(
+            row.contains("| reproduced |") || row.contains("| **not reproduced** |"),
+            "unmarked claim: {row}"
+        );
+    }
+    assert!(report.contains("paper-notes.md"));
+    let csvs: Vec<PathBuf> = std::fs::read_dir(dir.0.join("csv"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    assert_eq!(csvs.len(), 14, "{csvs:?}");
+    for c in &csvs {
+        let text = std::fs::read_to_string(c).unwrap();
+        let mut lines = text.lines();
+        assert!(lines.next().unwrap().starts_with("t,U,V,W"));
+        // --quick runs last 10 s: 10000 ticks, one row each, 1 ms apart.
+        let ticks: Vec<f64> = lines
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect();
+        assert_eq!(ticks.len(), 10_000, "{}", c.display());
+        assert!(ticks.windows(2).all(|w| (w[1] - w[0] - 0.001).abs() < 1e-9));
+    }
+}
+
+#[test]
+fn an_unwritable_out_directory_is_refused_before_any_run() {
+    let t0 = std::time::Instant::now();
+    let out = Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args(["paper", "--out", "/proc/no-such-dir/paper"])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(err.contains("/proc/no-such-dir/paper"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    assert!(
+        t0.elapsed().as_secs() < 5,
+        "refused only after {:?}",
+        t0.elapsed()
+    );
+}
