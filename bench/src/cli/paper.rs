@@ -18,8 +18,10 @@ pub struct PaperArgs {
     /// A reduced run for tests: shorter runs, a coarser map (every figure and claim still made).
     #[arg(long)]
     quick: bool,
-    /// How the three processes wait in lockstep: spin (busy-poll, fastest) or block.
-    #[arg(long, default_value = "spin", value_parser = ["spin", "block"])]
+    /// How the three processes wait in lockstep: block on iceoryx2 events (the default: on a
+    /// small, shared machine it is several times faster than two busy-polling ends fighting
+    /// for the cores) or spin (busy-poll; fastest on idle cores).
+    #[arg(long, default_value = "block", value_parser = ["spin", "block"])]
     wait: String,
 }
 
@@ -61,10 +63,10 @@ pub fn cmd_paper(a: PaperArgs) -> Result<()> {
             "bench paper --out {}{}{}",
             a.out.display(),
             if a.quick { " --quick" } else { "" },
-            if a.wait == "spin" {
+            if a.wait == "block" {
                 ""
             } else {
-                " --wait block"
+                " --wait spin"
             }
         ),
     };

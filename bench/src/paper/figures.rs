@@ -191,7 +191,8 @@ fn draw_panel(
             .draw_series(DashedLineSeries::new([(m.at, y0), (m.at, y1)], 6, 4, grey))
             .map_err(e)?;
     }
-    for s in &p.series {
+    // Last series first, so that the first (LQR+I; the deepest fault) stays visible on top.
+    for s in p.series.iter().rev() {
         let style = s.color.stroke_width(2);
         if s.dashed {
             chart.draw_series(DashedLineSeries::new(s.points.clone(), 8, 5, style))

@@ -242,8 +242,8 @@ pub fn run_cosim(
     })
 }
 
-/// Runs every experiment, one at a time (each run's two spinners take both cores of a small
-/// machine), with a progress bar.
+/// Runs every experiment, one at a time (a spinning run's two busy ends take both cores of a
+/// small machine), with a progress bar.
 pub fn run_all(
     bins: &Binaries,
     design: &Design,

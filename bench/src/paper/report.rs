@@ -425,10 +425,9 @@ pub fn intermittent_measure(runs: &[RunResult], a: Algorithm) -> IntermittentMea
         stable: verdict(f, &StabilityCriteria::default()).is_stable(),
     };
     for (rf, rc) in f.iter().zip(c.iter()) {
-        let d = deviation(rf, rc);
-        for k in 0..4 {
-            m.peak[k] = m.peak[k].max(d[k].abs());
-            m.iae += d[k].abs() * quad_wire::DT;
+        for (peak, d) in m.peak.iter_mut().zip(deviation(rf, rc)) {
+            *peak = peak.max(d.abs());
+            m.iae += d.abs() * quad_wire::DT;
         }
     }
     let after = || {
@@ -562,6 +561,7 @@ pub fn markdown(i: &Inputs, claims: &[Claim], notes_link: &str) -> String {
             f.title, f.caption, f.title, f.file
         );
     }
+    findings_section(&mut s, i.runs);
     choices_section(&mut s, i.design, notes_link);
     csv_section(&mut s, i.runs);
     s
@@ -622,9 +622,59 @@ fn hover_table(s: &mut String, i: &Inputs) {
 /// much the command still moves once the response has settled.
 pub fn peak_to_peak_last_second(records: &[TickRecord], i: usize) -> f64 {
     let from = records.len().saturating_sub(1000);
-    let v = records[from..].iter().map(|r| delivered_voltage(r, i));
-    let (lo, hi) = v.fold((f64::MAX, f64::MIN), |(lo, hi), x| (lo.min(x), hi.max(x)));
-    if hi >= lo { hi - lo } else { 0.0 }
+    ripple(&records[from..], i).0
+}
+
+/// Over `records`, rotor `i`'s (0-based) delivered voltage: peak to peak (V), and the
+/// frequency (Hz) of its crossings of its own mean.
+pub fn ripple(records: &[TickRecord], i: usize) -> (f64, f64) {
+    let v: Vec<f64> = records.iter().map(|r| delivered_voltage(r, i)).collect();
+    if v.is_empty() {
+        return (0.0, 0.0);
+    }
+    let (lo, hi) = v
+        .iter()
+        .fold((f64::MAX, f64::MIN), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    let crossings = v
+        .windows(2)
+        .filter(|w| (w[0] - mean) * (w[1] - mean) < 0.0)
+        .count();
+    let seconds = v.len() as f64 * quad_wire::DT;
+    (hi - lo, crossings as f64 / 2.0 / seconds)
+}
+
+/// What this run shows beyond the paper's claims: the command ripple of each controller once
+/// the failure-free step has settled (Fig. 7's last second).
+fn findings_section(s: &mut String, runs: &[RunResult]) {
+    let _ = writeln!(
+        s,
+        "\n## Beyond the paper's claims\n\nRotor-1 delivered voltage in the failure-free step (Fig. 7), in the fifth second and in the last second, with the largest position error of the last second:\n\n| controller | peak to peak, 4-5 s (V) | frequency (Hz) | peak to peak, last second (V) | frequency (Hz) | peak position error, last second (m) |\n|---|---|---|---|---|---|"
+    );
+    for a in PAIR {
+        let recs = &find(runs, Case::Step, a).records;
+        let n = recs.len();
+        let last = &recs[n.saturating_sub(1000)..];
+        let early = ripple(&recs[4000.min(n)..5000.min(n)], 0);
+        let late = ripple(last, 0);
+        let err = last
+            .iter()
+            .flat_map(|r| errors(r).into_iter().take(3))
+            .fold(0.0f64, |m, e| m.max(e.abs()));
+        let _ = writeln!(
+            s,
+            "| {} | {:.4} | {:.1} | {:.4} | {:.1} | {err:.4} |",
+            controller_label(a),
+            early.0,
+            early.1,
+            late.0,
+            late.1
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nA command ripple larger in the last second than in the fifth while the outputs stay put is a sustained oscillation of the command loop, not a transient; the text copy of the paper has no figure data to compare it with."
+    );
 }
 
 fn intermittent_table(s: &mut String, i: &Inputs) {
@@ -745,4 +795,63 @@ pub fn relative_link(dir: &Path, target: &Path) -> String {
             .map(|c| c.as_os_str().to_string_lossy().to_string()),
     );
     parts.join("/")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::runner::{RunConfig, run};
+    use fault_injector::Scenario;
+
+    fn design() -> Design {
+        Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap()
+    }
+
+    #[test]
+    fn k1_differs_from_eq_50_only_at_the_two_misprints() {
+        let bad: Vec<(usize, usize)> = k1_mismatches(&design())
+            .iter()
+            .map(|&(i, j, _, _)| (i, j))
+            .collect();
+        assert_eq!(bad, [(3, 5), (4, 5)]);
+    }
+
+    #[test]
+    fn lqri_at_0_35_saturates_rotor_1_between_4_and_5_s_and_hover_needs_no_recovery() {
+        let d = design();
+        let s = Scenario::hover_fault(1, 0.35, 1.0, 20.0).unwrap();
+        let recs = run(&d, &s, &RunConfig::new(Algorithm::Lqri)).unwrap();
+        let (a, b, total) = saturation(&recs, 1, d.vehicle.u_max()).unwrap();
+        assert!(a > 4.0 && b < 5.0 && total > 0.1, "{a} {b} {total}");
+        assert!(saturation(&recs, 2, d.vehicle.u_max()).is_none());
+        let hover = run(
+            &d,
+            &Scenario::hover(2.0).unwrap(),
+            &RunConfig::new(Algorithm::L1),
+        )
+        .unwrap();
+        assert_eq!(recovery_time(&hover, 1.0), 0.0);
+        let back = recovery_time(&recs, 1.0);
+        assert!(back > 5.0 && back < 18.0, "{back}");
+        let short = &recs[..6000];
+        assert!(
+            recovery_time(short, 1.0).is_nan(),
+            "not back within 2 cm by 6 s"
+        );
+    }
+
+    #[test]
+    fn links_are_relative_between_existing_paths() {
+        let root = std::env::temp_dir().join(format!("rel-link-{}", std::process::id()));
+        std::fs::create_dir_all(root.join("a/b")).unwrap();
+        std::fs::create_dir_all(root.join("docs")).unwrap();
+        std::fs::write(root.join("docs/n.md"), "").unwrap();
+        let link = relative_link(&root.join("a/b"), &root.join("docs/n.md"));
+        std::fs::remove_dir_all(&root).unwrap();
+        assert_eq!(link, "../../docs/n.md");
+        assert_eq!(
+            relative_link(Path::new("/nonexistent"), Path::new("x.md")),
+            "x.md"
+        );
+    }
 }
