@@ -203,6 +203,14 @@ pub fn progress(len: u64, label: &str) -> ProgressBar {
     pb
 }
 
+/// Finishes a bar made by [`progress`] and ends its line (the next output starts below it).
+pub fn finish(pb: &ProgressBar, message: &str) {
+    pb.finish_with_message(message.to_string());
+    if !pb.is_hidden() {
+        eprintln!();
+    }
+}
+
 /// Runs one experiment through `plant`, `controller run` and `fault-injector` in spinning
 /// lockstep (`spin`) or blocking lockstep, keeping the plant's log in `csv_dir`.
 pub fn run_cosim(
@@ -259,7 +267,7 @@ pub fn run_all(
         out.push(run_cosim(bins, design, e, csv_dir, spin)?);
         pb.inc(1);
     }
-    pb.finish_with_message("done");
+    finish(&pb, "done");
     Ok((out, t0.elapsed()))
 }
 
