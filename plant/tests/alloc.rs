@@ -110,3 +110,43 @@ fn the_plant_tick_allocates_nothing() {
     assert_eq!(core.misses, 50);
     assert_eq!(core.delta[0], 0.4);
 }
+
+/// The warm-standby choice the plant process makes every tick allocates nothing either: three
+/// controllers answering, one of them dying, one returning.
+#[test]
+fn the_standby_arbiter_allocates_nothing() {
+    use plant::arbiter::Arbiter;
+    let command = |tick: u64, id: u64, priority: u8| CommandV1 {
+        tick,
+        u: [50.0; 4],
+        controller_id: id,
+        state_publish_ns: 0,
+        receive_ns: 0,
+        publish_ns: 0,
+        compute_ns: 0,
+        algorithm: 1,
+        priority,
+        flags: 0,
+        _pad: [0; 5],
+    };
+    let mut a = Arbiter::new(10);
+    let mut applied = Vec::with_capacity(3000);
+    let before = allocations();
+    for k in 0..3000u64 {
+        a.begin(k);
+        for (id, p) in [(1, 200), (2, 100), (3, 50)] {
+            let away = id == 1 && (1000..2000).contains(&k);
+            if !away {
+                a.offer(&command(k, id, p), true, k);
+            }
+        }
+        let id = a.choice().map_or(u64::MAX, |(c, _)| c.controller_id);
+        a.end(id, |_| {});
+        applied.push(id);
+    }
+    assert_eq!(allocations() - before, 0, "allocations in 3000 ticks");
+    assert_eq!(
+        (applied[999], applied[1000], applied[2009], applied[2010]),
+        (1, 2, 2, 1)
+    );
+}

@@ -36,6 +36,5 @@ mod tests {
         // (Whether it is gone after `drop` cannot be asked here: the other tests of this
         // process have nodes too. tests/tests/failover.rs finds a killed controller dead.)
         drop(d);
-        assert!(!alive_node_pids().contains(&u64::MAX));
     }
 }
