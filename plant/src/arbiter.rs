@@ -48,6 +48,21 @@ pub struct Peer {
     answer: Option<(CommandV1, u64)>,
 }
 
+impl Peer {
+    /// A controller heard from for the first time, by its command `c`: not yet waited for.
+    fn first_heard(c: &CommandV1) -> Self {
+        Self {
+            id: c.controller_id,
+            priority: c.priority,
+            present: false,
+            streak: 0,
+            last_answer: c.tick,
+            reported_gone: true,
+            answer: None,
+        }
+    }
+}
+
 /// What became of one command offered to the [`Arbiter`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Offer {
@@ -132,15 +147,7 @@ impl Arbiter {
         let Some(slot) = self.slot(c.controller_id) else {
             return Offer::Full;
         };
-        let peer = slot.get_or_insert(Peer {
-            id: c.controller_id,
-            priority: c.priority,
-            present: false,
-            streak: 0,
-            last_answer: NONE,
-            reported_gone: true,
-            answer: None,
-        });
+        let peer = slot.get_or_insert(Peer::first_heard(c));
         if peer.answer.is_some() {
             return Offer::Duplicate;
         }
@@ -174,15 +181,7 @@ impl Arbiter {
         let Some(slot) = self.slot(c.controller_id) else {
             return Offer::OtherTick;
         };
-        let peer = slot.get_or_insert(Peer {
-            id: c.controller_id,
-            priority: c.priority,
-            present: false,
-            streak: 0,
-            last_answer: c.tick,
-            reported_gone: true,
-            answer: None,
-        });
+        let peer = slot.get_or_insert(Peer::first_heard(c));
         if peer.present {
             return Offer::OtherTick;
         }

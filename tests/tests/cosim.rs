@@ -12,6 +12,7 @@ use bench::cosim::{
 use controller::Algorithm;
 use controller::swap::SwapSchedule;
 use fault_injector::Scenario;
+use integration_tests::Rng;
 use quad_wire::state::ix;
 use std::time::Duration;
 
@@ -643,24 +644,6 @@ fn a_lockstep_plant_waits_for_a_replacement_controller() {
         "{second}"
     );
     assert!(!second.contains("never arrived"), "{second}");
-}
-
-/// A small deterministic generator for the random cases (xorshift64*).
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-    fn below(&mut self, n: u64) -> u64 {
-        self.next() % n
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / (1u64 << 53) as f64
-    }
 }
 
 /// A random scenario file (faults and references at random ticks) and an unsorted swap list

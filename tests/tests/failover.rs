@@ -20,20 +20,12 @@ const FINISH: Duration = Duration::from_secs(120);
 const WAIT: Duration = Duration::from_secs(30);
 
 fn config(label: &str, clock: &str, algorithm: Algorithm, injector: &[&str]) -> CosimConfig {
-    CosimConfig {
-        bins: Binaries::next_to_current_exe().expect("binaries built by cargo test"),
-        domain: unique_domain(label),
-        clock: clock.into(),
-        plant_args: Vec::new(),
-        algorithm,
-        swaps: SwapSchedule::none(),
-        controller_args: Vec::new(),
-        injector_args: injector.iter().map(|s| s.to_string()).collect(),
-        order: [Role::Plant, Role::Controller, Role::Injector],
-        stagger: Duration::from_millis(100),
-        dir: std::env::temp_dir().join("quad-failover-tests"),
-        keep_log: None,
-    }
+    let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");
+    let mut cfg = CosimConfig::new(bins, &unique_domain(label), algorithm, strings(injector));
+    cfg.clock = clock.into();
+    cfg.stagger = Duration::from_millis(100);
+    cfg.dir = std::env::temp_dir().join("quad-failover-tests");
+    cfg
 }
 
 fn strings(a: &[&str]) -> Vec<String> {
@@ -74,6 +66,22 @@ impl Drop for Reaped {
         let _ = self.0.kill();
         let _ = self.0.wait();
     }
+}
+
+/// A second run on the session's domain, after the first plant has gone: a new plant (lockstep,
+/// logging to its own file) and a new injector (1 s at hover); waits until that plant is done
+/// and returns its log's path.
+fn second_run(s: &mut Session) -> std::path::PathBuf {
+    let domain = s.cfg.domain.clone();
+    let log = s.cfg.dir.join(format!("{domain}-2.csv"));
+    let mut args = strings(&["--domain", &domain, "--clock", "lockstep", "--log"]);
+    args.push(log.display().to_string());
+    s.add("plant2", Role::Plant, &args).unwrap();
+    let injector = ["--domain", &domain, "hover", "--duration", "1"];
+    s.add("injector2", Role::Injector, &strings(&injector))
+        .unwrap();
+    assert!(s.wait_output_of("plant2", WAIT, |o| o.contains("done after")));
+    log
 }
 
 /// Every tick logged once, in order.
@@ -331,7 +339,6 @@ fn a_killed_plant_leaves_a_readable_log_and_a_restarted_plant_runs() {
         Algorithm::Lqri,
         &["hover", "--duration", "600"],
     );
-    let domain = cfg.domain.clone();
     cfg.plant_args = strings(&["--rate", "1"]);
     cfg.controller_args = strings(&["--persist"]);
     let log = cfg.log_path();
@@ -355,15 +362,7 @@ fn a_killed_plant_leaves_a_readable_log_and_a_restarted_plant_runs() {
         "{behind_ms} ms lost"
     );
     // A new plant on the same domain starts a new run at once; the controller follows it.
-    let log2 = s.cfg.dir.join(format!("{domain}-2.csv"));
-    let plant2 = ["--domain", &domain, "--clock", "lockstep", "--log"];
-    let mut args = strings(&plant2);
-    args.push(log2.display().to_string());
-    s.add("plant2", Role::Plant, &args).unwrap();
-    let injector2 = ["--domain", &domain, "hover", "--duration", "1"];
-    s.add("injector2", Role::Injector, &strings(&injector2))
-        .unwrap();
-    assert!(s.wait_output_of("plant2", WAIT, |o| o.contains("done after")));
+    let log2 = second_run(&mut s);
     s.terminate(Role::Controller);
     let o = s.finish(FINISH).unwrap();
     assert_contiguous(&read_log(&log2).unwrap(), 1000);
@@ -420,14 +419,7 @@ fn a_select_that_gave_up_is_never_carried_out_later() {
     let select = ["select", "--domain", &domain, "lqr", "--timeout", "1"];
     let (status, out) = s.tool(Role::Controller, &select).unwrap();
     assert!(!status.success(), "{out}");
-    let log2 = s.cfg.dir.join(format!("{domain}-2.csv"));
-    let mut args = strings(&["--domain", &domain, "--clock", "lockstep", "--log"]);
-    args.push(log2.display().to_string());
-    s.add("plant2", Role::Plant, &args).unwrap();
-    let injector2 = ["--domain", &domain, "hover", "--duration", "1"];
-    s.add("injector2", Role::Injector, &strings(&injector2))
-        .unwrap();
-    assert!(s.wait_output_of("plant2", WAIT, |o| o.contains("done after")));
+    let log2 = second_run(&mut s);
     s.terminate(Role::Controller);
     let o = s.finish(FINISH).unwrap();
     let rows = read_log(&log2).unwrap();

@@ -8,23 +8,9 @@
 use bench::cosim::{Binaries, CosimConfig, Role, Session, unique_domain};
 use controller::Algorithm;
 use controller::swap::SwapSchedule;
+use integration_tests::Rng;
 use quad_wire::state::ix;
 use std::time::{Duration, Instant};
-
-/// xorshift64*: a fixed seed, so a failing soak can be replayed.
-struct Rng(u64);
-
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-    fn below(&mut self, n: u64) -> u64 {
-        self.next() % n
-    }
-}
 
 fn strings(a: &[&str]) -> Vec<String> {
     a.iter().map(|s| s.to_string()).collect()
