@@ -73,3 +73,25 @@ fn answering_a_state_allocates_nothing() {
     assert_eq!((switches, granted), (3, 1));
     assert_eq!(core.active(), Algorithm::Lqri);
 }
+
+/// A warm standby's answers allocate nothing either: every state says another controller's
+/// command (different from this one's) was applied, so each answer keeps the bank for a rewind
+/// and redoes the previous tick as tracking of the applied command.
+#[test]
+fn a_standby_answering_allocates_nothing() {
+    let design = Design::new(&Vehicle::DRAGANFLY_X_PRO).unwrap();
+    let mut core = ControllerCore::new(&design, Algorithm::L1, SwapSchedule::none());
+    core.id = 7;
+    let mut x = State::zeros();
+    let mut last = [0.0; 4];
+    let before = allocations();
+    for k in 0..3000u64 {
+        let mut s = state(k, &x, 0);
+        s.applied_controller_id = 8;
+        s.u_applied = last.map(|u| u + 0.25);
+        let a = core.answer(&s, |_| {}).unwrap();
+        last = a.u.into();
+        x[8] += 1e-6 * (a.u[0] - a.u[1]);
+    }
+    assert_eq!(allocations() - before, 0);
+}
