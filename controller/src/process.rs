@@ -130,20 +130,12 @@ impl Ports {
         let state_service = d.state_service()?;
         let select_service = d.select_service()?;
         let ports = Self {
-            state: state_service
-                .subscriber_builder()
-                .create()
-                .map_err(failed("cannot create the state subscriber"))?,
-            reference: d
-                .reference_service()?
-                .subscriber_builder()
-                .create()
-                .map_err(failed("cannot create the reference subscriber"))?,
-            command: d
-                .command_service()?
-                .publisher_builder()
-                .create()
-                .map_err(failed("cannot create the command publisher"))?,
+            state: ipc::subscriber(&state_service, "cannot create the state subscriber")?,
+            reference: ipc::subscriber(
+                &d.reference_service()?,
+                "cannot create the reference subscriber",
+            )?,
+            command: ipc::publisher(&d.command_service()?, "cannot create the command publisher")?,
             select: select_service
                 .server_builder()
                 .create()

@@ -61,6 +61,19 @@ impl Peer {
             answer: None,
         }
     }
+
+    /// It answers (again): waited for from now on. True if it comes back after it was reported
+    /// gone (or is new): then it starts a new streak.
+    fn answers_again(&mut self, priority: u8) -> bool {
+        self.present = true;
+        self.priority = priority;
+        if !self.reported_gone {
+            return false;
+        }
+        self.reported_gone = false;
+        self.streak = 0;
+        true
+    }
 }
 
 /// What became of one command offered to the [`Arbiter`].
@@ -132,16 +145,11 @@ impl Arbiter {
         if !in_time {
             return Offer::Late;
         }
-        if let Some(holder) = self
-            .peers
-            .iter()
-            .flatten()
-            .find(|p| p.present && p.id != c.controller_id && p.priority == c.priority)
-        {
+        if let Some(holder) = self.priority_holder(c) {
             return Offer::PriorityTaken {
                 id: c.controller_id,
                 priority: c.priority,
-                holder: holder.id,
+                holder,
             };
         }
         let Some(slot) = self.slot(c.controller_id) else {
@@ -152,49 +160,44 @@ impl Arbiter {
             return Offer::Duplicate;
         }
         peer.answer = Some((*c, receive_ns));
-        peer.priority = c.priority;
         peer.last_answer = c.tick;
-        peer.present = true;
-        if !peer.reported_gone {
-            return Offer::Kept;
+        if peer.answers_again(c.priority) {
+            Offer::Joined {
+                id: c.controller_id,
+                priority: c.priority,
+            }
+        } else {
+            Offer::Kept
         }
-        peer.reported_gone = false;
-        peer.streak = 0;
-        Offer::Joined {
-            id: c.controller_id,
-            priority: c.priority,
-        }
+    }
+
+    /// The present controller other than `c`'s that holds `c`'s priority, if any.
+    fn priority_holder(&self, c: &CommandV1) -> Option<u64> {
+        self.peers
+            .iter()
+            .flatten()
+            .find(|p| p.present && p.id != c.controller_id && p.priority == c.priority)
+            .map(|p| p.id)
     }
 
     /// An answer to a past tick: ignored, but a controller not yet waited for is from now on
     /// (a new controller in lockstep answers the tick the plant has just left, and would
     /// otherwise never catch up).
     fn late_answer(&mut self, c: &CommandV1) -> Offer {
-        let taken = self
-            .peers
-            .iter()
-            .flatten()
-            .any(|p| p.present && p.id != c.controller_id && p.priority == c.priority);
-        if taken {
+        if self.priority_holder(c).is_some() {
             return Offer::OtherTick;
         }
         let Some(slot) = self.slot(c.controller_id) else {
             return Offer::OtherTick;
         };
         let peer = slot.get_or_insert(Peer::first_heard(c));
-        if peer.present {
-            return Offer::OtherTick;
-        }
-        peer.present = true;
-        peer.priority = c.priority;
-        if !peer.reported_gone {
-            return Offer::OtherTick;
-        }
-        peer.reported_gone = false;
-        peer.streak = 0;
-        Offer::Joined {
-            id: c.controller_id,
-            priority: c.priority,
+        if !peer.present && peer.answers_again(c.priority) {
+            Offer::Joined {
+                id: c.controller_id,
+                priority: c.priority,
+            }
+        } else {
+            Offer::OtherTick
         }
     }
 
@@ -288,11 +291,6 @@ impl Arbiter {
     /// The controller whose command was applied at the previous tick ([`NONE`] if none).
     pub fn applied(&self) -> u64 {
         self.applied
-    }
-
-    /// Every controller heard from (present or not).
-    pub fn peers(&self) -> impl Iterator<Item = &Peer> {
-        self.peers.iter().flatten()
     }
 }
 

@@ -704,11 +704,6 @@ impl PlantCore {
         self.last_missed = false;
     }
 
-    /// Whether the failsafe is applied (from the returned tick on).
-    pub fn failsafe_since(&self) -> Option<u64> {
-        self.failsafe_since
-    }
-
     /// Whether every tick of the run has been done.
     #[inline]
     pub fn done(&self) -> bool {

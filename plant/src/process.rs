@@ -164,24 +164,13 @@ impl Ports {
         let state_service = d.state_service()?;
         let command_service = d.command_service()?;
         let ports = Self {
-            state: state_service
-                .publisher_builder()
-                .create()
-                .map_err(failed("cannot create the state publisher"))?,
-            reference: d
-                .reference_service()?
-                .publisher_builder()
-                .create()
-                .map_err(failed("cannot create the reference publisher"))?,
-            command: command_service
-                .subscriber_builder()
-                .create()
-                .map_err(failed("cannot create the command subscriber"))?,
-            events: d
-                .events_service()?
-                .subscriber_builder()
-                .create()
-                .map_err(failed("cannot create the events subscriber"))?,
+            state: ipc::publisher(&state_service, "cannot create the state publisher")?,
+            reference: ipc::publisher(
+                &d.reference_service()?,
+                "cannot create the reference publisher",
+            )?,
+            command: ipc::subscriber(&command_service, "cannot create the command subscriber")?,
+            events: ipc::subscriber(&d.events_service()?, "cannot create the events subscriber")?,
             state_ready: ipc::notifier(&d.state_ready_service()?)?,
             command_ready: ipc::listener(&d.command_ready_service()?)?,
             command_service,

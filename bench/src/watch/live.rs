@@ -11,7 +11,7 @@
 use super::{STALE_AFTER, WatchModel, view};
 use anyhow::{Context, Result};
 use iceoryx2::port::subscriber::Subscriber;
-use quad_wire::ipc::{CommandV1, Domain, Ipc, IpcError, ReferenceV1, StateV1, failed};
+use quad_wire::ipc::{self, CommandV1, Domain, Ipc, IpcError, ReferenceV1, StateV1, failed};
 use ratatui::crossterm::event::{self, Event, KeyCode, KeyEventKind, KeyModifiers};
 use std::time::{Duration, Instant};
 
@@ -32,21 +32,15 @@ struct Ports {
 impl Ports {
     fn open(d: &Domain) -> Result<Self, IpcError> {
         Ok(Self {
-            state: d
-                .state_service()?
-                .subscriber_builder()
-                .create()
-                .map_err(failed("cannot create the state subscriber"))?,
-            reference: d
-                .reference_service()?
-                .subscriber_builder()
-                .create()
-                .map_err(failed("cannot create the reference subscriber"))?,
-            command: d
-                .command_service()?
-                .subscriber_builder()
-                .create()
-                .map_err(failed("cannot create the command subscriber"))?,
+            state: ipc::subscriber(&d.state_service()?, "cannot create the state subscriber")?,
+            reference: ipc::subscriber(
+                &d.reference_service()?,
+                "cannot create the reference subscriber",
+            )?,
+            command: ipc::subscriber(
+                &d.command_service()?,
+                "cannot create the command subscriber",
+            )?,
         })
     }
 

@@ -30,7 +30,9 @@ pub use iceoryx2::prelude::PortFactory;
 pub use liveness::alive_node_pids;
 pub use messages::*;
 pub use names::{DEFAULT_DOMAIN, ServiceNames, check_domain};
-pub use open::{Domain, MAX_SCHEDULE_EVENTS, config, listener, notifier, wait_for};
+pub use open::{
+    Domain, MAX_SCHEDULE_EVENTS, config, listener, notifier, publisher, subscriber, wait_for,
+};
 pub use signals::{install_signal_handlers, shutdown_requested, shutdown_signal};
 
 /// The iceoryx2 service flavour used throughout (inter-process, single-threaded ports).

@@ -2,6 +2,7 @@
 //! opening each service with the same QoS on every side, through one open-with-retry loop.
 
 use super::error::IpcError;
+use super::error::failed;
 use super::messages::{
     CommandV1, EventV1, ReferenceV1, SelectRequestV1, SelectResponseV1, StateV1,
 };
@@ -11,6 +12,8 @@ use super::{EventService, Ipc, PubSub, SelectService};
 use iceoryx2::config::Config;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::publish_subscribe::{
     PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
@@ -283,6 +286,23 @@ fn pubsub_failure<T: ZeroCopySend>(
         }),
         e => OpenFailure::Transient(e.to_string()),
     }
+}
+
+/// A subscriber of the publish-subscribe service `s`; `what` is the error's text ("cannot
+/// create the state subscriber").
+pub fn subscriber<T: Debug + ZeroCopySend>(
+    s: &PubSub<T>,
+    what: &'static str,
+) -> Result<Subscriber<Ipc, T, ()>, IpcError> {
+    s.subscriber_builder().create().map_err(failed(what))
+}
+
+/// A publisher on `s`; see [`subscriber`].
+pub fn publisher<T: Debug + ZeroCopySend>(
+    s: &PubSub<T>,
+    what: &'static str,
+) -> Result<Publisher<Ipc, T, ()>, IpcError> {
+    s.publisher_builder().create().map_err(failed(what))
 }
 
 /// A wake-up pair: the notifier the peer uses and the listener this process blocks on.
