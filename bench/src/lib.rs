@@ -4,7 +4,9 @@
 //! - [`metrics`]: the stability verdict and the peak deviations that turn a trajectory into the
 //!   paper's claims;
 //! - [`threshold`]: the bisection for the deepest tolerable rotor fault;
-//! - [`report`]: the claim-by-claim comparison of section 5 (`bench compare`);
+//! - [`claims`]: the paper's printed numbers and one criterion per claim, which both
+//!   `bench compare` and `bench paper` judge by;
+//! - [`report`]: the in-process comparison of section 5 on every rotor (`bench compare`);
 //! - [`baseline`]: the machine's own timing limits, measured as the loop measures itself: bare
 //!   timer lateness and raw iceoryx2 ping-pong with the loop's messages (the `ipc-echo` binary);
 //! - [`canary`]: a sleeping thread on another CPU that records stalls of the whole machine, to
@@ -42,6 +44,7 @@
 
 pub mod baseline;
 pub mod canary;
+pub mod claims;
 pub mod cosim;
 pub mod error;
 pub mod latency;

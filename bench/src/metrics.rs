@@ -196,3 +196,110 @@ pub fn step_response(records: &[TickRecord], index: usize, target: f64) -> StepR
         overshoot_percent: (peak - 1.0).max(0.0) * 100.0,
     }
 }
+
+/// The voltage rotor `i` (0-based) delivers over a tick: `sqrt(delta_i U_i)`, V (eqs. 16, 21;
+/// what Figs. 7, 9, 11 and 13 plot). The squared command is saturated at `v_max^2` before the
+/// fault scales it, so a rotor at `delta` delivers at most `sqrt(delta) v_max`, the paper's
+/// "reduced maximum supply voltage".
+pub fn delivered_voltage(r: &TickRecord, i: usize) -> f64 {
+    (r.delta[i] * r.u[i]).max(0.0).sqrt()
+}
+
+/// Half-width of the centred moving average the ripple is measured against: 51 ticks in all.
+pub const RIPPLE_HALF_WIDTH: usize = 25;
+
+/// Command ripple of a run, one value per whole second `[s, s + 1)`: for each rotor, the peak
+/// to peak of its delivered voltage minus that voltage's centred 51-tick moving average (the
+/// average is taken over the ticks that exist, so it shortens at the ends of the run), the
+/// largest over the four rotors, V. Subtracting the moving average drops the response's slow
+/// trend and keeps what moves faster than about 20 Hz: the chatter of a command loop.
+pub fn ripple_by_second(records: &[TickRecord]) -> Vec<f64> {
+    let per_second = (1.0 / DT).round() as usize;
+    let n = records.len();
+    let mut out = vec![0.0f64; n / per_second];
+    for rotor in 0..4 {
+        let v: Vec<f64> = records
+            .iter()
+            .map(|r| delivered_voltage(r, rotor))
+            .collect();
+        // Prefix sums for the moving average.
+        let mut prefix = Vec::with_capacity(n + 1);
+        prefix.push(0.0);
+        for x in &v {
+            prefix.push(prefix.last().unwrap() + x);
+        }
+        for (s, worst) in out.iter_mut().enumerate() {
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            let first = s * per_second;
+            for (k, vk) in v[first..first + per_second].iter().enumerate() {
+                let k = first + k;
+                let (a, b) = (
+                    k.saturating_sub(RIPPLE_HALF_WIDTH),
+                    (k + RIPPLE_HALF_WIDTH + 1).min(n),
+                );
+                let d = vk - (prefix[b] - prefix[a]) / (b - a) as f64;
+                lo = lo.min(d);
+                hi = hi.max(d);
+            }
+            *worst = worst.max(hi - lo);
+        }
+    }
+    out
+}
+
+/// The largest [`ripple_by_second`] over the windows that start at `from` seconds or later
+/// (the settled part of a run: 1 s or more after its last fault or reference change), V; 0 if
+/// there is none.
+pub fn settled_ripple(records: &[TickRecord], from: f64) -> f64 {
+    let first = from.max(0.0).ceil() as usize;
+    ripple_by_second(records)
+        .into_iter()
+        .skip(first)
+        .fold(0.0, f64::max)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quad_wire::{Algorithm, Input, Reference, State};
+
+    /// Records whose rotor `i` delivers `v(t)` volts (no fault), for `seconds`.
+    fn delivering(seconds: usize, v: impl Fn(usize, f64) -> f64) -> Vec<TickRecord> {
+        (0..seconds * 1000)
+            .map(|k| {
+                let t = k as f64 * DT;
+                TickRecord {
+                    tick: k as u64,
+                    x: State::zeros(),
+                    u: Input::from_fn(|i, _| v(i, t).powi(2)),
+                    delta: [1.0; 4],
+                    reference: Reference::zeros(),
+                    controller: Algorithm::L1,
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_ripple_keeps_a_22_hz_chatter_and_drops_a_slow_trend() {
+        let two_pi = 2.0 * std::f64::consts::PI;
+        // 0.1 V amplitude at 22 Hz on rotor 3 only, from 2 s on, over a slow swing on all.
+        let recs = delivering(5, |i, t| {
+            let chatter = if i == 2 && t >= 2.0 {
+                0.1 * (two_pi * 22.0 * t).sin()
+            } else {
+                0.0
+            };
+            7.0 + 0.5 * (two_pi * 0.2 * t).sin() + chatter
+        });
+        let r = ripple_by_second(&recs);
+        assert_eq!(r.len(), 5);
+        // The slow swing (up to 0.63 V/s) leaves under 10 mV, even where the average shortens
+        // at the start of the run.
+        assert!(r[0] < 0.01, "{r:?}");
+        // The chatter's 0.2 V peak to peak stays (its 51-tick average is within a few mV of 0).
+        assert!(r[3] > 0.18 && r[3] < 0.25, "{r:?}");
+        assert_eq!(settled_ripple(&recs, 3.0), r[3].max(r[4]));
+        assert!(settled_ripple(&recs, 0.0) >= r[3]);
+    }
+}

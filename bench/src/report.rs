@@ -1,24 +1,31 @@
-//! The paper's section-5 comparisons, computed in-process and laid out claim by claim:
-//! the fault-free step (Fig. 6), the hover fault (section 5.1, Figs. 8-11) on every rotor, the
-//! intermittent fault during the step (section 5.2, Figs. 12-13) on every rotor, the fault
-//! thresholds, and optionally the L1 threshold's sensitivity to its unpublished tunables.
+//! `bench compare`: the paper's section-5 comparisons, computed in-process on every rotor and
+//! judged by [`crate::claims`]: the fault-free step (Fig. 6), the hover fault (section 5.1,
+//! Figs. 8-11) on every rotor, the intermittent fault during the step (section 5.2,
+//! Figs. 12-13) on every rotor, the fault thresholds, the two L1 adaptation laws side by side,
+//! and optionally the L1 threshold's sensitivity to its unpublished tunables.
 
+use crate::claims::{
+    self, Claim, Evidence, HOVER_DELTAS, HoverRun, INTERMITTENT_DELTA, IntermittentRun, PAIR,
+    Threshold, deviation, settled_ripple, sign_changes,
+};
 use crate::error::ExperimentError;
 use crate::metrics::{StabilityCriteria, errors, step_response, summarise, verdict};
 use crate::runner::{RunConfig, run};
 use crate::threshold::{ThresholdSearch, search};
-use controller::design::{Discretisation, Eta2m, L1Params, Weights};
+use controller::design::adaptation_loop;
+use controller::design::{Adaptation, Discretisation, Eta2m, L1Params, Weights};
 use controller::{Algorithm, Design};
 use fault_injector::Scenario;
+use nalgebra::Vector4;
 use quad_wire::TickRecord;
 use quad_wire::state::ix;
 use serde::Serialize;
 use std::fmt::Write as _;
 
-/// The two controllers the paper compares.
-const PAIR: [Algorithm; 2] = [Algorithm::Lqri, Algorithm::L1];
-/// Fault depths of Figs. 8 and 10.
-pub const HOVER_FAULT_DELTAS: [f64; 5] = [0.8, 0.6, 0.4, 0.35, 0.3];
+/// Length of the section-5.1 runs and of the 5.2 runs, s.
+const HOVER_FAULT_SECONDS: f64 = 20.0;
+const INTERMITTENT_SECONDS: f64 = 15.0;
+const STEP_SECONDS: f64 = 10.0;
 
 /// Fig. 6: failure-free 1 m step in X and Y.
 #[derive(Clone, Debug, Serialize)]
@@ -30,6 +37,8 @@ pub struct StepRow {
     pub overshoot_y_percent: f64,
     pub peak_abs_z: f64,
     pub peak_abs_psi: f64,
+    /// Largest command ripple from 1 s after the step (V, [`claims::settled_ripple`]).
+    pub settled_ripple: f64,
 }
 
 /// Section 5.1: one controller, one rotor, one depth.
@@ -42,6 +51,8 @@ pub struct HoverFaultRow {
     /// Peak |X|, |Y|, |Z|, |psi| after the fault (m, m, m, rad).
     pub peak: [f64; 4],
     pub peak_voltage_faulty_rotor: f64,
+    /// Largest command ripple from 1 s after the fault (V).
+    pub settled_ripple: f64,
 }
 
 /// Section 5.2: one controller, one rotor.
@@ -58,6 +69,8 @@ pub struct IntermittentRow {
     pub iae_error: [f64; 4],
     /// Sign changes of the X and Y deviation after the fault clears (oscillation count).
     pub oscillations_after_fault: usize,
+    /// Largest command ripple from 1 s after the fault clears (V).
+    pub settled_ripple: f64,
 }
 
 /// Stability boundary of one controller on one rotor.
@@ -80,13 +93,23 @@ pub struct SweepRow {
     pub unstable: Option<f64>,
 }
 
-/// A claim of the paper and what this implementation measures.
+/// One L1 adaptation law beside the other: what the issue of the 22 Hz ripple measures.
 #[derive(Clone, Debug, Serialize)]
-pub struct Claim {
-    pub claim: String,
-    pub paper: String,
-    pub measured: String,
-    pub holds: bool,
+pub struct LawRow {
+    pub adaptation: String,
+    /// The linearised sampled adaptation loop at `||x||_L_inf = 1` (the settled 1 m step):
+    /// its slowest mode's modulus per tick and frequency (`adaptation_loop::mode`).
+    pub loop_modulus: f64,
+    pub loop_frequency_hz: f64,
+    /// Settled ripple (V): the failure-free step, the worst rotor-1 5.1 run, the 5.2 run.
+    pub step_ripple: f64,
+    pub hover_fault_ripple: f64,
+    pub intermittent_ripple: f64,
+    /// The 120 s step: ripple in the 10-20 s windows and in the last 10 s (V).
+    pub long_step_ripple: (f64, f64),
+    /// Rotor-1 threshold (stable at), with every command on time and one tick late.
+    pub threshold: f64,
+    pub threshold_one_tick_late: f64,
 }
 
 /// Everything `bench compare` prints.
@@ -95,6 +118,7 @@ pub struct Report {
     pub l1_params: String,
     pub physical_limit: f64,
     pub claims: Vec<Claim>,
+    pub laws: Vec<LawRow>,
     pub step: Vec<StepRow>,
     pub hover_fault: Vec<HoverFaultRow>,
     pub intermittent: Vec<IntermittentRow>,
@@ -102,39 +126,103 @@ pub struct Report {
     pub sweep: Vec<SweepRow>,
 }
 
-/// Output difference `y_a - y_b` of two records of the same tick, `[X Y Z psi]`.
-pub(crate) fn deviation(a: &TickRecord, b: &TickRecord) -> [f64; 4] {
-    let mut d = [0.0; 4];
-    for (i, &s) in ix::OUTPUT.iter().enumerate() {
-        d[i] = a.x[s] - b.x[s];
-    }
-    d
+/// Every in-process run `bench compare` judges, records kept: the step, the long step, the
+/// 5.1 runs and the 5.2 runs (with their fault-free steps) of every rotor, both controllers.
+struct Runs {
+    step: [Vec<TickRecord>; 2],
+    long_step: [Vec<TickRecord>; 2],
+    /// (rotor, delta, algorithm, records).
+    hover: Vec<(usize, f64, Algorithm, Vec<TickRecord>)>,
+    /// (rotor, algorithm, faulty, clean).
+    intermittent: Vec<(usize, Algorithm, Vec<TickRecord>, Vec<TickRecord>)>,
 }
 
-/// Sign changes of a series, ignoring values within 1 mm of zero (an oscillation count).
-pub(crate) fn sign_changes(series: impl Iterator<Item = f64>) -> usize {
-    let mut last = 0.0f64;
-    let mut n = 0;
-    for v in series.filter(|v| v.abs() > 1e-3) {
-        if last != 0.0 && v.signum() != last.signum() {
-            n += 1;
+impl Runs {
+    fn new(d: &Design) -> Result<Self, ExperimentError> {
+        let both = |s: &Scenario| -> Result<[Vec<TickRecord>; 2], ExperimentError> {
+            Ok([
+                run(d, s, &RunConfig::new(PAIR[0]))?,
+                run(d, s, &RunConfig::new(PAIR[1]))?,
+            ])
+        };
+        let mut hover = Vec::new();
+        let mut intermittent = Vec::new();
+        let clean = both(&Scenario::step(INTERMITTENT_SECONDS)?)?;
+        for rotor in 1..=4 {
+            for &delta in &HOVER_DELTAS {
+                let s =
+                    Scenario::hover_fault(rotor, delta, claims::FAULT_TIME, HOVER_FAULT_SECONDS)?;
+                for (a, recs) in PAIR.into_iter().zip(both(&s)?) {
+                    hover.push((rotor, delta, a, recs));
+                }
+            }
+            let s = Scenario::intermittent(
+                rotor,
+                INTERMITTENT_DELTA,
+                claims::FAULT_TIME,
+                claims::INTERMITTENT_TO,
+                INTERMITTENT_SECONDS,
+            )?;
+            for (k, (a, recs)) in PAIR.into_iter().zip(both(&s)?).enumerate() {
+                intermittent.push((rotor, a, recs, clean[k].clone()));
+            }
         }
-        last = v;
+        Ok(Self {
+            step: both(&Scenario::step(STEP_SECONDS)?)?,
+            long_step: claims::long_steps(d)?,
+            hover,
+            intermittent,
+        })
     }
-    n
+
+    fn evidence<'a>(&'a self, d: &'a Design, thresholds: &[ThresholdRow]) -> Evidence<'a> {
+        Evidence {
+            design: d,
+            step: [&self.step[0], &self.step[1]],
+            long_step: [&self.long_step[0], &self.long_step[1]],
+            hover: self
+                .hover
+                .iter()
+                .map(|(rotor, delta, algorithm, records)| HoverRun {
+                    rotor: *rotor,
+                    delta: *delta,
+                    algorithm: *algorithm,
+                    records,
+                })
+                .collect(),
+            intermittent: self
+                .intermittent
+                .iter()
+                .map(|(rotor, algorithm, faulty, clean)| IntermittentRun {
+                    rotor: *rotor,
+                    algorithm: *algorithm,
+                    faulty,
+                    clean,
+                })
+                .collect(),
+            thresholds: thresholds
+                .iter()
+                .map(|t| Threshold {
+                    rotor: t.rotor,
+                    algorithm: t.controller.parse().expect("a controller name"),
+                    stable: t.stable,
+                    unstable: t.unstable,
+                })
+                .collect(),
+        }
+    }
 }
 
-fn step_rows(d: &Design) -> Result<Vec<StepRow>, ExperimentError> {
-    let s = Scenario::step(10.0)?;
+fn step_rows(d: &Design, runs: &Runs) -> Vec<StepRow> {
     PAIR.iter()
-        .map(|&a| {
-            let recs = run(d, &s, &RunConfig::new(a))?;
+        .zip(&runs.step)
+        .map(|(&a, recs)| {
             let (sx, sy) = (
-                step_response(&recs, ix::X, 1.0),
-                step_response(&recs, ix::Y, 1.0),
+                step_response(recs, ix::X, 1.0),
+                step_response(recs, ix::Y, 1.0),
             );
-            let sum = summarise(&recs, 0, d.vehicle.u_max());
-            Ok(StepRow {
+            let sum = summarise(recs, 0, d.vehicle.u_max());
+            StepRow {
                 controller: a.to_string(),
                 rise_time_x: sx.rise_time,
                 rise_time_y: sy.rise_time,
@@ -142,48 +230,40 @@ fn step_rows(d: &Design) -> Result<Vec<StepRow>, ExperimentError> {
                 overshoot_y_percent: sy.overshoot_percent,
                 peak_abs_z: sum.peak_error[2],
                 peak_abs_psi: sum.peak_error[3],
-            })
+                settled_ripple: settled_ripple(recs),
+            }
         })
         .collect()
 }
 
-fn hover_fault_rows(d: &Design) -> Result<Vec<HoverFaultRow>, ExperimentError> {
+fn hover_fault_rows(d: &Design, runs: &Runs) -> Vec<HoverFaultRow> {
     let crit = StabilityCriteria::default();
-    let mut rows = Vec::new();
-    for rotor in 1..=4 {
-        for &delta in &HOVER_FAULT_DELTAS {
-            let s = Scenario::hover_fault(rotor, delta, 1.0, 20.0)?;
-            for &a in &PAIR {
-                let recs = run(d, &s, &RunConfig::new(a))?;
-                let sum = summarise(&recs, 1000, d.vehicle.u_max());
-                rows.push(HoverFaultRow {
-                    rotor,
-                    delta,
-                    controller: a.to_string(),
-                    stable: verdict(&recs, &crit).is_stable(),
-                    peak: sum.peak_error,
-                    peak_voltage_faulty_rotor: sum.peak_voltage[rotor - 1],
-                });
+    runs.hover
+        .iter()
+        .map(|(rotor, delta, a, recs)| {
+            let sum = summarise(recs, 1000, d.vehicle.u_max());
+            HoverFaultRow {
+                rotor: *rotor,
+                delta: *delta,
+                controller: a.to_string(),
+                stable: verdict(recs, &crit).is_stable(),
+                peak: sum.peak_error,
+                peak_voltage_faulty_rotor: sum.peak_voltage[rotor - 1],
+                settled_ripple: settled_ripple(recs),
             }
-        }
-    }
-    Ok(rows)
+        })
+        .collect()
 }
 
-fn intermittent_rows(d: &Design) -> Result<Vec<IntermittentRow>, ExperimentError> {
+fn intermittent_rows(runs: &Runs) -> Vec<IntermittentRow> {
     let crit = StabilityCriteria::default();
-    let mut rows = Vec::new();
-    for rotor in 1..=4 {
-        let faulty = Scenario::intermittent(rotor, 0.5, 1.0, 3.0, 15.0)?;
-        let clean = Scenario::step(15.0)?;
-        for &a in &PAIR {
-            let cfg = RunConfig::new(a);
-            let rf = run(d, &faulty, &cfg)?;
-            let rc = run(d, &clean, &cfg)?;
+    runs.intermittent
+        .iter()
+        .map(|(rotor, a, rf, rc)| {
             let mut peak = [0.0f64; 4];
             let mut iae = [0.0f64; 4];
             let mut iae_error = [0.0f64; 4];
-            for (f, c) in rf.iter().zip(&rc) {
+            for (f, c) in rf.iter().zip(rc) {
                 let dev = deviation(f, c);
                 let e = errors(f);
                 for i in 0..4 {
@@ -192,21 +272,21 @@ fn intermittent_rows(d: &Design) -> Result<Vec<IntermittentRow>, ExperimentError
                     iae_error[i] += e[i].abs() * quad_wire::DT;
                 }
             }
-            let after = rf.iter().zip(&rc).filter(|(f, _)| f.tick >= 3000);
+            let after = rf.iter().zip(rc).filter(|(f, _)| f.tick >= 3000);
             let osc = sign_changes(after.clone().map(|(f, c)| deviation(f, c)[0]))
                 + sign_changes(after.map(|(f, c)| deviation(f, c)[1]));
-            rows.push(IntermittentRow {
-                rotor,
+            IntermittentRow {
+                rotor: *rotor,
                 controller: a.to_string(),
-                stable: verdict(&rf, &crit).is_stable(),
+                stable: verdict(rf, &crit).is_stable(),
                 peak_deviation: peak,
                 iae_deviation: iae,
                 iae_error,
                 oscillations_after_fault: osc,
-            });
-        }
-    }
-    Ok(rows)
+                settled_ripple: settled_ripple(rf),
+            }
+        })
+        .collect()
 }
 
 fn threshold_rows(d: &Design, rotors: &[usize]) -> Result<Vec<ThresholdRow>, ExperimentError> {
@@ -225,6 +305,60 @@ fn threshold_rows(d: &Design, rotors: &[usize]) -> Result<Vec<ThresholdRow>, Exp
                 unstable: t.unstable,
             });
         }
+    }
+    Ok(rows)
+}
+
+/// The rotor-1 threshold of `a` under `d`, every command `delay_ticks` late.
+fn rotor1_threshold(d: &Design, a: Algorithm, delay_ticks: usize) -> Result<f64, ExperimentError> {
+    let cfg = RunConfig {
+        delay_ticks,
+        ..RunConfig::new(a)
+    };
+    Ok(search(d, &cfg, &ThresholdSearch::default())?.stable)
+}
+
+/// Both adaptation laws, side by side, on the cases of the ripple: the loop's mode, the settled
+/// ripple of the step, the rotor-1 5.1 runs, the 5.2 run and the 120 s step, and the threshold.
+fn law_rows(d: &Design) -> Result<Vec<LawRow>, ExperimentError> {
+    let mut rows = Vec::new();
+    for adaptation in [Adaptation::PiecewiseConstant, Adaptation::Gradient] {
+        let params = L1Params {
+            adaptation,
+            ..d.l1.params
+        };
+        let dl = Design::with_params(&d.vehicle, Weights::default(), params)?;
+        let l1 = RunConfig::new(Algorithm::L1);
+        let ripple = |s: Scenario| -> Result<f64, ExperimentError> {
+            Ok(settled_ripple(&run(&dl, &s, &l1)?))
+        };
+        let mut hover = 0.0f64;
+        for &delta in &HOVER_DELTAS {
+            hover = hover.max(ripple(Scenario::hover_fault(
+                claims::HOVER_ROTOR,
+                delta,
+                claims::FAULT_TIME,
+                HOVER_FAULT_SECONDS,
+            )?)?);
+        }
+        let mode = adaptation_loop::mode(&dl.l1, adaptation, 1.0, &Vector4::zeros())?;
+        rows.push(LawRow {
+            adaptation: adaptation.to_string(),
+            loop_modulus: mode.spectral_radius,
+            loop_frequency_hz: mode.frequency_hz,
+            step_ripple: ripple(Scenario::step(STEP_SECONDS)?)?,
+            hover_fault_ripple: hover,
+            intermittent_ripple: ripple(Scenario::intermittent(
+                claims::INTERMITTENT_ROTOR,
+                INTERMITTENT_DELTA,
+                claims::FAULT_TIME,
+                claims::INTERMITTENT_TO,
+                INTERMITTENT_SECONDS,
+            )?)?,
+            long_step_ripple: claims::ripple_growth(&claims::long_steps(&dl)?[1]),
+            threshold: rotor1_threshold(&dl, Algorithm::L1, 0)?,
+            threshold_one_tick_late: rotor1_threshold(&dl, Algorithm::L1, 1)?,
+        });
     }
     Ok(rows)
 }
@@ -267,158 +401,22 @@ fn sweep_rows(d: &Design) -> Result<Vec<SweepRow>, ExperimentError> {
     Ok(rows)
 }
 
-/// Runs every comparison (and the sweep if asked).
+/// Runs every comparison (and the sweep if asked) and judges the claims.
 pub fn compare(d: &Design, sweep: bool) -> Result<Report, ExperimentError> {
-    let step = step_rows(d)?;
-    let hover_fault = hover_fault_rows(d)?;
-    let intermittent = intermittent_rows(d)?;
+    let runs = Runs::new(d)?;
     let thresholds = threshold_rows(d, &[1, 2, 3, 4])?;
-    let sweep = if sweep { sweep_rows(d)? } else { Vec::new() };
-    let claims = claims(&step, &hover_fault, &intermittent, &thresholds);
+    let claims = claims::claims(&runs.evidence(d, &thresholds));
     Ok(Report {
         l1_params: format!("{:?}", d.l1.params),
         physical_limit: d.vehicle.physical_delta_limit(),
         claims,
-        step,
-        hover_fault,
-        intermittent,
+        laws: law_rows(d)?,
+        step: step_rows(d, &runs),
+        hover_fault: hover_fault_rows(d, &runs),
+        intermittent: intermittent_rows(&runs),
         thresholds,
-        sweep,
+        sweep: if sweep { sweep_rows(d)? } else { Vec::new() },
     })
-}
-
-fn find<T>(rows: &[T], pred: impl Fn(&T) -> bool) -> &T {
-    rows.iter().find(|r| pred(r)).expect("row computed")
-}
-
-/// The paper's section-5 claims, in order: the fault-free step, then per rotor the hover-fault
-/// deviations, the collapse at delta = 0.30, the thresholds and the intermittent fault.
-fn claims(
-    step: &[StepRow],
-    hover: &[HoverFaultRow],
-    inter: &[IntermittentRow],
-    thr: &[ThresholdRow],
-) -> Vec<Claim> {
-    let mut c = vec![step_claim(step)];
-    c.extend((1..=4).map(|rotor| hover_deviation_claim(hover, rotor)));
-    c.extend((1..=4).map(|rotor| hover_collapse_claim(hover, rotor)));
-    c.extend((1..=4).map(|rotor| threshold_claim(thr, rotor)));
-    c.extend((1..=4).map(|rotor| intermittent_claim(inter, rotor)));
-    c
-}
-
-/// Fig. 6: the fault-free step is comparable, LQR+I slightly faster but with more altitude and
-/// yaw deviation.
-fn step_claim(step: &[StepRow]) -> Claim {
-    let (sq, sl) = (&step[0], &step[1]);
-    Claim {
-        claim: "Fig. 6: fault-free step comparable; LQR+I slightly faster with more altitude and yaw deviation".into(),
-        paper: "qualitative".into(),
-        measured: format!(
-            "rise X: LQR+I {:.2} s, L1 {:.2} s; peak |Z|: LQR+I {:.4} m, L1 {:.4} m; peak |psi|: LQR+I {:.4}, L1 {:.4} rad",
-            sq.rise_time_x, sl.rise_time_x, sq.peak_abs_z, sl.peak_abs_z, sq.peak_abs_psi, sl.peak_abs_psi
-        ),
-        holds: sl.peak_abs_z < sq.peak_abs_z && sl.peak_abs_psi < sq.peak_abs_psi,
-    }
-}
-
-/// The LQR+I and L1 hover-fault rows of one rotor at one depth.
-fn hover_pair(
-    hover: &[HoverFaultRow],
-    rotor: usize,
-    delta: f64,
-) -> (&HoverFaultRow, &HoverFaultRow) {
-    let q = find(hover, |r| {
-        r.rotor == rotor && r.delta == delta && r.controller == "lqri"
-    });
-    let l = find(hover, |r| {
-        r.rotor == rotor && r.delta == delta && r.controller == "l1"
-    });
-    (q, l)
-}
-
-/// Section 5.1 (Figs. 8, 10): every peak deviation smaller with L1 at the four survivable depths.
-fn hover_deviation_claim(hover: &[HoverFaultRow], rotor: usize) -> Claim {
-    let mut smaller = 0;
-    let mut total = 0;
-    for &delta in &HOVER_FAULT_DELTAS[..4] {
-        let (q, l) = hover_pair(hover, rotor, delta);
-        for i in 0..4 {
-            total += 1;
-            if l.peak[i] < q.peak[i] {
-                smaller += 1;
-            }
-        }
-    }
-    Claim {
-        claim: format!(
-            "5.1, rotor {rotor}: L1 deviations smaller than LQR+I at delta 0.8, 0.6, 0.4, 0.35"
-        ),
-        paper: "Figs. 8, 10 (rotor 1)".into(),
-        measured: format!("{smaller} of {total} peak deviations (X, Y, Z, psi) smaller with L1"),
-        holds: smaller == total,
-    }
-}
-
-/// Section 5.1 (Figs. 10-11): at delta = 0.30 L1 stays stable and LQR+I does not.
-fn hover_collapse_claim(hover: &[HoverFaultRow], rotor: usize) -> Claim {
-    let (q, l) = hover_pair(hover, rotor, 0.3);
-    Claim {
-        claim: format!("5.1, rotor {rotor}: at delta = 0.30 L1 is stable and LQR+I is not"),
-        paper: "Figs. 10-11 (rotor 1)".into(),
-        measured: format!(
-            "L1 {}, LQR+I {}",
-            verdict_word(l.stable),
-            verdict_word(q.stable)
-        ),
-        holds: l.stable && !q.stable,
-    }
-}
-
-/// Section 5.1: the stability thresholds, LQR+I near 0.34 and L1 near 0.27.
-fn threshold_claim(thr: &[ThresholdRow], rotor: usize) -> Claim {
-    let q = find(thr, |r| r.rotor == rotor && r.controller == "lqri");
-    let l = find(thr, |r| r.rotor == rotor && r.controller == "l1");
-    Claim {
-        claim: format!(
-            "5.1, rotor {rotor}: thresholds, LQR+I unstable below ~0.34, L1 below ~0.27"
-        ),
-        paper: "0.34 / 0.27 (rotor 1)".into(),
-        measured: format!(
-            "LQR+I unstable at {}, stable at {:.4}; L1 unstable at {}, stable at {:.4}",
-            fmt_opt(q.unstable),
-            q.stable,
-            fmt_opt(l.unstable),
-            l.stable
-        ),
-        holds: l.stable <= 0.27 && q.stable > l.stable,
-    }
-}
-
-/// Section 5.2 (Fig. 12): under the intermittent fault L1 is less oscillatory and deviates less.
-fn intermittent_claim(inter: &[IntermittentRow], rotor: usize) -> Claim {
-    let q = find(inter, |r| r.rotor == rotor && r.controller == "lqri");
-    let l = find(inter, |r| r.rotor == rotor && r.controller == "l1");
-    let sum = |a: [f64; 4]| a.iter().sum::<f64>();
-    Claim {
-        claim: format!(
-            "5.2, rotor {rotor} at 0.5 for 1-3 s: L1 less oscillatory, smaller deviations"
-        ),
-        paper: "Fig. 12 (rotor 2)".into(),
-        measured: format!(
-            "sum of IAE deviation: LQR+I {:.3}, L1 {:.3}; peak X/Y deviation LQR+I {:.3}/{:.3} m, L1 {:.3}/{:.3} m; sign changes after 3 s: LQR+I {}, L1 {}",
-            sum(q.iae_deviation),
-            sum(l.iae_deviation),
-            q.peak_deviation[0],
-            q.peak_deviation[1],
-            l.peak_deviation[0],
-            l.peak_deviation[1],
-            q.oscillations_after_fault,
-            l.oscillations_after_fault
-        ),
-        holds: sum(l.iae_deviation) < sum(q.iae_deviation)
-            && (0..4).all(|i| l.peak_deviation[i] < q.peak_deviation[i]),
-    }
 }
 
 fn verdict_word(stable: bool) -> &'static str {
@@ -438,7 +436,8 @@ impl Report {
             "# Section 5, in-process\n\nL1 parameters: {}\n",
             self.l1_params
         );
-        self.claims_table(&mut s);
+        s.push_str(&claims::markdown_table(&self.claims));
+        self.law_table(&mut s);
         self.step_table(&mut s);
         self.hover_fault_table(&mut s);
         self.intermittent_table(&mut s);
@@ -449,20 +448,26 @@ impl Report {
         s
     }
 
-    /// Each claim with the paper's figure, the measurement and whether it holds.
-    fn claims_table(&self, s: &mut String) {
+    /// Both adaptation laws side by side (the cause of the 22 Hz ripple and its remedy).
+    fn law_table(&self, s: &mut String) {
         let _ = writeln!(
             s,
-            "## Claims\n\n| claim | paper | measured | holds |\n|---|---|---|---|"
+            "\n## The L1 adaptation laws side by side\n\nSettled ripple: peak to peak of each rotor's delivered voltage about its 51-tick moving average, worst rotor, worst 1 s window from 1 s after the last event. Loop mode: the linearised sampled adaptation loop at ||x|| = 1 (`controller::design::adaptation_loop`).\n\n| adaptation | loop mode modulus per tick | its frequency (Hz) | step ripple (V) | 5.1 rotor 1 ripple, worst depth (V) | 5.2 ripple (V) | 120 s step ripple 10-20 s / last 10 s (V) | rotor-1 threshold | one tick late |\n|---|---|---|---|---|---|---|---|---|"
         );
-        for c in &self.claims {
+        for r in &self.laws {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} |",
-                c.claim,
-                c.paper,
-                c.measured,
-                if c.holds { "yes" } else { "NO" }
+                "| {} | {:.6} | {:.1} | {:.4} | {:.4} | {:.4} | {:.4} / {:.4} | {:.4} | {:.4} |",
+                r.adaptation,
+                r.loop_modulus,
+                r.loop_frequency_hz,
+                r.step_ripple,
+                r.hover_fault_ripple,
+                r.intermittent_ripple,
+                r.long_step_ripple.0,
+                r.long_step_ripple.1,
+                r.threshold,
+                r.threshold_one_tick_late
             );
         }
     }
@@ -471,19 +476,20 @@ impl Report {
     fn step_table(&self, s: &mut String) {
         let _ = writeln!(
             s,
-            "\n## Fig. 6: fault-free 1 m XY step\n\n| controller | rise X (s) | rise Y (s) | overshoot X (%) | overshoot Y (%) | peak abs Z (m) | peak abs psi (rad) |\n|---|---|---|---|---|---|---|"
+            "\n## Fig. 6: fault-free 1 m XY step\n\n| controller | rise X (s) | rise Y (s) | overshoot X (%) | overshoot Y (%) | peak abs Z (m) | peak abs psi (rad) | settled ripple (V) |\n|---|---|---|---|---|---|---|---|"
         );
         for r in &self.step {
             let _ = writeln!(
                 s,
-                "| {} | {:.3} | {:.3} | {:.2} | {:.2} | {:.4} | {:.4} |",
+                "| {} | {:.3} | {:.3} | {:.2} | {:.2} | {:.4} | {:.4} | {:.4} |",
                 r.controller,
                 r.rise_time_x,
                 r.rise_time_y,
                 r.overshoot_x_percent,
                 r.overshoot_y_percent,
                 r.peak_abs_z,
-                r.peak_abs_psi
+                r.peak_abs_psi,
+                r.settled_ripple
             );
         }
     }
@@ -492,12 +498,12 @@ impl Report {
     fn hover_fault_table(&self, s: &mut String) {
         let _ = writeln!(
             s,
-            "\n## 5.1: hover fault at t = 1 s, peak deviation after the fault\n\n| rotor | delta | controller | verdict | X (m) | Y (m) | Z (m) | psi (rad) | faulty rotor peak V |\n|---|---|---|---|---|---|---|---|---|"
+            "\n## 5.1: hover fault at t = 1 s, peak deviation after the fault\n\n| rotor | delta | controller | verdict | X (m) | Y (m) | Z (m) | psi (rad) | faulty rotor peak V | settled ripple (V) |\n|---|---|---|---|---|---|---|---|---|---|"
         );
         for r in &self.hover_fault {
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.2} |",
+                "| {} | {} | {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.2} | {:.4} |",
                 r.rotor,
                 r.delta,
                 r.controller,
@@ -506,7 +512,8 @@ impl Report {
                 r.peak[1],
                 r.peak[2],
                 r.peak[3],
-                r.peak_voltage_faulty_rotor
+                r.peak_voltage_faulty_rotor,
+                r.settled_ripple
             );
         }
     }
@@ -515,13 +522,13 @@ impl Report {
     fn intermittent_table(&self, s: &mut String) {
         let _ = writeln!(
             s,
-            "\n## 5.2: rotor at 0.5 for 1 <= t < 3 s during the XY step (deviation from the fault-free run)\n\n| rotor | controller | verdict | peak X | peak Y | peak Z | peak psi | IAE X | IAE Y | IAE Z | IAE psi | sign changes after 3 s |\n|---|---|---|---|---|---|---|---|---|---|---|---|"
+            "\n## 5.2: rotor at 0.5 for 1 <= t < 3 s during the XY step (deviation from the fault-free run)\n\n| rotor | controller | verdict | peak X | peak Y | peak Z | peak psi | IAE X | IAE Y | IAE Z | IAE psi | sign changes after 3 s | settled ripple (V) |\n|---|---|---|---|---|---|---|---|---|---|---|---|---|"
         );
         for r in &self.intermittent {
             let (p, i) = (r.peak_deviation, r.iae_deviation);
             let _ = writeln!(
                 s,
-                "| {} | {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {} |",
+                "| {} | {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {} | {:.4} |",
                 r.rotor,
                 r.controller,
                 verdict_word(r.stable),
@@ -533,7 +540,8 @@ impl Report {
                 i[1],
                 i[2],
                 i[3],
-                r.oscillations_after_fault
+                r.oscillations_after_fault,
+                r.settled_ripple
             );
         }
     }

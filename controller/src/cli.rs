@@ -1,6 +1,6 @@
 //! Command-line options shared by every binary that builds a design (`controller`, `bench`).
 
-use crate::design::{Discretisation, Eta2m, L1Params};
+use crate::design::{Adaptation, Discretisation, Eta2m, L1Params};
 
 /// L1 tunables; every default is the paper's value where it gives one (see `L1Params`).
 #[derive(clap::Args, Clone, Debug)]
@@ -14,6 +14,10 @@ pub struct L1Args {
     /// Realisation of eta_2m = H_m^-1 H_um eta_2 (eq. 40): dc-gain, off, or low-pass:W.
     #[arg(long = "l1-eta2m", default_value = "dc-gain")]
     pub eta2m: Eta2m,
+    /// Adaptation law: piecewise-constant (sampled-data L1, default) or gradient (eqs. 31-35
+    /// as printed, forward Euler).
+    #[arg(long = "l1-adaptation", default_value = "piecewise-constant")]
+    pub adaptation: Adaptation,
     /// Predictor discretisation: zoh or euler.
     #[arg(long = "l1-discretisation", default_value = "zoh")]
     pub discretisation: Discretisation,
@@ -32,6 +36,7 @@ impl L1Args {
             ("--l1-k", self.k.to_string()),
             ("--l1-gamma", self.gamma.to_string()),
             ("--l1-eta2m", self.eta2m.to_string()),
+            ("--l1-adaptation", self.adaptation.to_string()),
             ("--l1-discretisation", self.discretisation.to_string()),
             ("--l1-delta-min", self.delta_min.to_string()),
             ("--l1-sigma2-max", self.sigma2_max.to_string()),
@@ -48,6 +53,7 @@ impl L1Args {
             gamma: self.gamma,
             eta2m: self.eta2m,
             discretisation: self.discretisation,
+            adaptation: self.adaptation,
             delta_min: self.delta_min,
             sigma2_max: self.sigma2_max,
             ..L1Params::default()

@@ -2,7 +2,10 @@
 //! the estimates respect their bounds, and the design is consistent (eqs. 27-41, 52-55).
 
 use controller::ControlLaw;
-use controller::design::{Design, DesignError, Discretisation, Eta2m, L1Params, Weights};
+use controller::design::adaptation_loop;
+use controller::design::{
+    Adaptation, Design, DesignError, Discretisation, Eta2m, L1Params, Weights,
+};
 use controller::l1::L1;
 use quad_wire::{Reference, State, Vehicle};
 
@@ -47,8 +50,11 @@ fn with_no_uncertainty_the_prediction_error_stays_zero() {
 }
 
 #[test]
-fn estimates_stay_inside_their_bounds_under_a_violent_mismatch() {
-    let d = design(L1Params::default());
+fn the_gradient_estimates_stay_inside_their_bounds_under_a_violent_mismatch() {
+    let d = design(L1Params {
+        adaptation: Adaptation::Gradient,
+        ..Default::default()
+    });
     let p = d.l1.params;
     let mut law = L1::new(&d);
     let mut x = State::zeros();
@@ -73,6 +79,100 @@ fn estimates_stay_inside_their_bounds_under_a_violent_mismatch() {
         );
         assert!(e.theta1.amax() <= p.theta1_max && e.sigma1.amax() <= p.sigma1_max);
         assert!(e.theta2.amax() <= p.theta2_max && e.sigma2.amax() <= p.sigma2_max);
+    }
+}
+
+#[test]
+fn the_piecewise_constant_law_estimates_only_the_lumped_uncertainty_and_stays_finite() {
+    let d = design(L1Params::default());
+    assert_eq!(d.l1.params.adaptation, Adaptation::PiecewiseConstant);
+    let mut law = L1::new(&d);
+    let mut x = State::zeros();
+    let mut moved = 0.0f64;
+    for k in 0..20_000u32 {
+        let t = k as f64 * 1e-3;
+        x[0] = 3.0 * (7.0 * t).sin();
+        x[8] = -2.0 * (3.0 * t).cos();
+        x[11] = 0.5 * (11.0 * t).sin();
+        let u = law.command(&x, &Reference::new(5.0, -5.0, 2.0, 1.0));
+        assert!(
+            u.iter()
+                .all(|v| v.is_finite() && *v >= 0.0 && *v <= d.vehicle.u_max())
+        );
+        let e = law.estimates();
+        assert_eq!(e.delta, nalgebra::Vector4::repeat(1.0));
+        assert_eq!(e.theta1.amax() + e.theta2.amax(), 0.0);
+        assert!(
+            e.sigma1
+                .iter()
+                .chain(e.sigma2.iter())
+                .all(|v| v.is_finite())
+        );
+        moved = moved.max(e.sigma1.amax());
+    }
+    assert!(moved > 1.0, "the lumped estimate never moved: {moved}");
+}
+
+#[test]
+fn the_piecewise_constant_estimate_finds_a_constant_matched_disturbance_in_one_tick() {
+    // The plant is the predictor's own model plus a constant matched input d (V^2). From the
+    // second tick on the prediction error is -Gamma_m d (one tick's worth) and the estimate is
+    // its fixed point Gamma_bar^-1 Phi Gamma_m d: d up to the O(dt A_m) of one tick.
+    let d = design(L1Params::default());
+    let l = &d.l1;
+    let mut law = L1::new(&d);
+    let dist = nalgebra::Vector4::new(3.0, -2.0, 1.0, 0.5);
+    let fixed = -(l.pwc_gain * (l.gamma_m * dist));
+    let mut x = State::zeros();
+    let r = Reference::zeros();
+    for k in 0..50 {
+        let u = law.command(&x, &r);
+        let u2 = u.add_scalar(-d.u_hover) + d.k1 * x;
+        if k >= 1 {
+            let e = law.estimates();
+            let got = nalgebra::SVector::<f64, 12>::from_iterator(
+                e.sigma1.iter().chain(e.sigma2.iter()).copied(),
+            );
+            assert!((got - fixed).amax() < 1e-9, "tick {k}: {got} vs {fixed}");
+            assert!(
+                (e.sigma1 - dist).amax() < 0.05 * dist.amax(),
+                "tick {k}: {}",
+                e.sigma1
+            );
+        }
+        x = l.phi * x + l.gamma_m * (u2 + dist);
+    }
+}
+
+#[test]
+fn the_gradient_loop_rings_at_22_hz_at_the_settled_step_and_the_piecewise_constant_is_dead_beat() {
+    let grad = design(L1Params {
+        adaptation: Adaptation::Gradient,
+        ..Default::default()
+    });
+    let u2 = nalgebra::Vector4::zeros();
+    let at = |norm| adaptation_loop::mode(&grad.l1, Adaptation::Gradient, norm, &u2).unwrap();
+    let (hover, step) = (at(0.0), at(1.0));
+    // At ||x|| = 1 (after the 1 m step) the slowest mode is the 22 Hz of the ripple, damped
+    // at under 0.05 /s: a resonance with a quality factor in the thousands.
+    assert!(
+        step.frequency_hz > 21.0 && step.frequency_hz < 24.0,
+        "{step:?}"
+    );
+    assert!(
+        step.spectral_radius > 0.99995 && step.spectral_radius < 1.0,
+        "{step:?}"
+    );
+    assert!(
+        step.continuous_abscissa < 0.0 && step.continuous_abscissa > -0.05,
+        "{step:?}"
+    );
+    // The norm sets its frequency: lower at hover.
+    assert!(hover.frequency_hz < step.frequency_hz - 3.0, "{hover:?}");
+    let pwc = design(L1Params::default());
+    for norm in [0.0, 1.0, 10.0] {
+        let m = adaptation_loop::mode(&pwc.l1, Adaptation::PiecewiseConstant, norm, &u2).unwrap();
+        assert!(m.spectral_radius < 1e-9, "{m:?}");
     }
 }
 

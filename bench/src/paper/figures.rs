@@ -8,6 +8,7 @@
 use super::{Case, FAULT_TIME, INTERMITTENT_DELTA, INTERMITTENT_ROTOR, INTERMITTENT_TO, PAIR};
 use super::{HOVER_ROTOR, PaperError, RunResult, figure_deltas, find};
 use crate::map::FaultToleranceMap;
+use crate::metrics::delivered_voltage;
 use controller::Algorithm;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -269,13 +270,6 @@ fn trace(records: &[TickRecord], stride: usize, f: impl Fn(&TickRecord) -> f64) 
         .step_by(stride)
         .map(|r| (r.t(), f(r)))
         .collect()
-}
-
-/// The voltage rotor `i` delivers: `sqrt(delta_i U_i)` (eqs. 16, 21; the squared command is
-/// saturated at `v_max^2` before the fault scales it, so a rotor at `delta` delivers at most
-/// `sqrt(delta) v_max`, the paper's "reduced maximum supply voltage").
-pub fn delivered_voltage(r: &TickRecord, i: usize) -> f64 {
-    (r.delta[i] * r.u[i]).max(0.0).sqrt()
 }
 
 /// Outputs `y = [X Y Z psi]` (eq. 23) of labelled runs, one panel each, with the reference.

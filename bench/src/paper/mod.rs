@@ -21,12 +21,10 @@ use quad_wire::TickRecord;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-/// The two controllers the paper compares.
-pub const PAIR: [Algorithm; 2] = [Algorithm::Lqri, Algorithm::L1];
-/// Section 5.1 (Figs. 8-11): rotor-1 depths. The paper plots 0.35 for LQR+I (Fig. 8) and 0.3
-/// for L1 (Fig. 10) beside 0.4, 0.6 and 0.8; both controllers run at all five, so that every
-/// depth has a comparison.
-pub const HOVER_DELTAS: [f64; 5] = [0.3, 0.35, 0.4, 0.6, 0.8];
+pub use crate::claims::{
+    FAULT_TIME, HOVER_DELTAS, HOVER_ROTOR, INTERMITTENT_DELTA, INTERMITTENT_ROTOR, INTERMITTENT_TO,
+    PAIR,
+};
 /// The deepest depth each controller's figure shows (Fig. 8: 0.35, Fig. 10: 0.3).
 pub fn figure_deltas(a: Algorithm) -> [f64; 4] {
     match a {
@@ -34,14 +32,6 @@ pub fn figure_deltas(a: Algorithm) -> [f64; 4] {
         _ => [0.35, 0.4, 0.6, 0.8],
     }
 }
-/// Section 5.1 (eq. 63): the fault strikes rotor 1 at t = 1 s.
-pub const HOVER_ROTOR: usize = 1;
-pub const FAULT_TIME: f64 = 1.0;
-/// Section 5.2 (eq. 64): rotor 2 at 0.5 for 1 <= t < 3 s during the 1 m XY step.
-pub const INTERMITTENT_ROTOR: usize = 2;
-pub const INTERMITTENT_DELTA: f64 = 0.5;
-pub const INTERMITTENT_TO: f64 = 3.0;
-
 /// Which section-5 case an experiment belongs to.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Case {
@@ -347,7 +337,8 @@ pub fn reproduce(design: &Design, cfg: &PaperConfig) -> Result<Written, PaperErr
         map_time,
         command: cfg.command.clone(),
     };
-    let claims = report::claims(&inputs);
+    let long_steps = crate::claims::long_steps(design)?;
+    let claims = crate::claims::claims(&report::evidence(&inputs, &long_steps));
     let notes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/paper-notes.md");
     let md = report::markdown(&inputs, &claims, &report::relative_link(&cfg.out, &notes));
     let path = cfg.out.join("report.md");

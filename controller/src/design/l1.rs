@@ -87,6 +87,46 @@ impl FromStr for Discretisation {
     }
 }
 
+/// How the adaptive estimates are computed from the prediction error each 1 ms tick.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Adaptation {
+    /// The piecewise-constant law of L1 theory for sampled systems (Hovakimyan and Cao,
+    /// section 3.3; what L1 flight code runs): once per tick the lumped uncertainty
+    /// `sigma_hat = [sigma_m; sigma_um]` (matched in V^2, unmatched in state units per second)
+    /// is chosen so that, held over the tick, it would bring the prediction error to zero:
+    /// `sigma_hat_k = -Gamma_bar^-1 Phi x_tilde_k`, `Gamma_bar = [Gamma_m Gamma_um]` the ZOH
+    /// input matrices of the predictor. It replaces `Delta_hat u2 + eta1_hat` (eqs. 31-33) by
+    /// `u2 + sigma_m` and `eta2_hat` (eqs. 34-35) by `sigma_um`. Default: the gradient law's
+    /// forward-Euler form is unstable at the paper's Gamma once `||x||_L_inf` is near 1
+    /// (`docs/paper-notes.md`).
+    PiecewiseConstant,
+    /// The projection-based gradient laws of eqs. 31-35 as printed, advanced by forward Euler
+    /// (`Gamma dt` per tick).
+    Gradient,
+}
+
+impl fmt::Display for Adaptation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            Adaptation::PiecewiseConstant => "piecewise-constant",
+            Adaptation::Gradient => "gradient",
+        })
+    }
+}
+
+impl FromStr for Adaptation {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "piecewise-constant" => Ok(Adaptation::PiecewiseConstant),
+            "gradient" => Ok(Adaptation::Gradient),
+            _ => Err(format!(
+                "unknown adaptation law '{s}' (expected piecewise-constant or gradient)"
+            )),
+        }
+    }
+}
+
 /// Every tunable of the L1 controller, with the paper's values where it gives them.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct L1Params {
@@ -113,6 +153,8 @@ pub struct L1Params {
     pub eta2m: Eta2m,
     /// Predictor discretisation.
     pub discretisation: Discretisation,
+    /// Adaptation law: piecewise constant (default) or the gradient laws of eqs. 31-35.
+    pub adaptation: Adaptation,
 }
 
 impl Default for L1Params {
@@ -129,6 +171,7 @@ impl Default for L1Params {
             lyapunov_q: 1.0,
             eta2m: Eta2m::DcGain,
             discretisation: Discretisation::Zoh,
+            adaptation: Adaptation::PiecewiseConstant,
         }
     }
 }
@@ -203,6 +246,9 @@ pub struct L1Design {
     pub gamma_um: SMatrix<f64, 12, 8>,
     /// `Kg` (section 4.2).
     pub kg: SMatrix<f64, 4, 4>,
+    /// The piecewise-constant law's `-Gamma_bar^-1 Phi` (12 x 12): `sigma_hat = W x_tilde`;
+    /// rows 0-3 matched (V^2), rows 4-11 unmatched. Computed whatever the law.
+    pub pwc_gain: SMatrix<f64, 12, 12>,
     /// Relative residual of the Lyapunov equation for `P`.
     pub lyapunov_residual: f64,
 }
@@ -259,6 +305,17 @@ impl L1Design {
             ),
         };
 
+        // The piecewise-constant law: Gamma_bar = [Gamma_m Gamma_um] is square and invertible
+        // because [B B_um] has full rank (eq. 52).
+        let gamma_bar = Mat::from_fn(12, 12, |i, j| {
+            if j < 4 {
+                gamma_m[(i, j)]
+            } else {
+                gamma_um[(i, j - 4)]
+            }
+        });
+        let pwc_gain = -(gamma_bar.partial_piv_lu().inverse() * &phi);
+
         Ok(Self {
             params,
             a_m: to_fixed(a_m),
@@ -272,6 +329,7 @@ impl L1Design {
             gamma_m: to_fixed(&gamma_m),
             gamma_um: to_fixed(&gamma_um),
             kg: to_fixed(kg),
+            pwc_gain: to_fixed(&pwc_gain),
             lyapunov_residual: lyap.relative_residual,
         })
     }
@@ -292,6 +350,7 @@ impl L1Design {
                 "delta_hat_range": [p.delta_min, 1.0], "lyapunov_q": p.lyapunov_q,
                 "eta2m": p.eta2m.to_string(),
                 "discretisation": format!("{:?}", p.discretisation).to_lowercase(),
+                "adaptation": p.adaptation.to_string(),
             },
             "filter": format!(
                 "H_D(s) = 1/s, K = {} I4: u2_dot = -k (Delta_hat u2 + eta1_hat + eta2m_hat - Kg r), \

@@ -2,6 +2,7 @@
 //! (eqs. 45-49), the continuous Riccati and Lyapunov solvers, and the gains of every controller.
 //! Nothing here runs in the 1 kHz loop; [`Design`] hands fixed-size nalgebra matrices to it.
 
+pub mod adaptation_loop;
 pub mod error;
 pub mod expm;
 pub mod l1;
@@ -12,5 +13,5 @@ pub mod matrix;
 pub mod riccati;
 
 pub use error::DesignError;
-pub use l1::{Discretisation, Eta2m, L1Design, L1Params};
+pub use l1::{Adaptation, Discretisation, Eta2m, L1Design, L1Params};
 pub use lqr::{Design, Weights};

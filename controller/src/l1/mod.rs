@@ -2,9 +2,13 @@
 //! LQR inner loop `u1 = -K1 x`:
 //!
 //! - the state predictor (eq. 29) with the matched / unmatched split `B`, `B_um` (eqs. 27, 52);
-//! - the projection-based adaptive laws (eqs. 31-35, projection of eqs. 65-66) with the bounds
-//!   of eqs. 53-55, driven by the prediction error `x_tilde = x_hat - x` and the running
-//!   L-infinity norm of the state (eq. 30);
+//! - the adaptation, driven by the prediction error `x_tilde = x_hat - x`: by default the
+//!   piecewise-constant law of sampled-data L1 control, `sigma_hat = -Gamma_bar^-1 Phi x_tilde`
+//!   once per tick ([`Adaptation::PiecewiseConstant`]); or the projection-based gradient laws
+//!   as printed (eqs. 31-35, projection of eqs. 65-66, bounds of eqs. 53-55, the running
+//!   L-infinity norm of eq. 30), by forward Euler ([`Adaptation::Gradient`]), whose sampled
+//!   loop is unstable at the paper's Gamma once that norm is near 1 (the 22 Hz ripple,
+//!   `docs/paper-notes.md`);
 //! - the control law (eqs. 38-41): `H_D(s) = 1/s`, `K = k I`, in the stable form
 //!   `u2_dot = -k (Delta_hat u2 + eta1_hat + eta2m_hat - Kg r)` (see `docs/paper-notes.md`).
 //!
@@ -13,13 +17,15 @@
 
 pub mod projection;
 
-use crate::design::{Design, L1Design};
+use crate::design::{Adaptation, Design, L1Design};
 use crate::law::{Algorithm, ControlLaw, to_rotors};
 use nalgebra::{SMatrix, SVector, Vector4};
 use projection::Projection;
 use quad_wire::{DT, Input, Reference, State};
 
-/// The adaptive estimates (eqs. 31-35).
+/// The adaptive estimates (eqs. 31-35). Under the piecewise-constant law `delta` stays 1 and
+/// the thetas 0: `sigma1` is the lumped matched estimate `sigma_m` and `sigma2` the unmatched
+/// `sigma_um`, so that eqs. 29 and 38-40 read the same for both laws.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Estimates {
     /// Diagonal of `Delta_hat` (eq. 31, bounds of eq. 55).
@@ -59,9 +65,10 @@ struct Gains {
     /// `[Phi Gamma_m Gamma_um]` (12 x 24): the predictor of eq. 29 over one tick as a single
     /// product with the stacked `[x_hat; Delta_hat u2 + eta1_hat; eta2_hat]`.
     predictor: SMatrix<f64, 12, 24>,
-    /// `[B B_um]^T P` (12 x 12): rows 0-3 are `B^T P` (matched laws, eqs. 31-33), rows 4-11
-    /// `B_um^T P` (unmatched laws, eqs. 34-35).
-    gradient: SMatrix<f64, 12, 12>,
+    /// What multiplies the prediction error, rows 0-3 matched, rows 4-11 unmatched: the
+    /// gradients' `[B B_um]^T P` (eqs. 31-35), or the piecewise-constant law's
+    /// `-Gamma_bar^-1 Phi`, whose product is the estimate itself.
+    error_gain: SMatrix<f64, 12, 12>,
     /// Static part of `eta_2m = G eta_2` (eq. 40).
     eta2m_gain: SMatrix<f64, 4, 8>,
     /// `Kg` (section 4.2).
@@ -74,12 +81,18 @@ impl Gains {
         predictor.fixed_columns_mut::<12>(0).copy_from(&d.phi);
         predictor.fixed_columns_mut::<4>(12).copy_from(&d.gamma_m);
         predictor.fixed_columns_mut::<8>(16).copy_from(&d.gamma_um);
-        let mut gradient = SMatrix::<f64, 12, 12>::zeros();
-        gradient.fixed_rows_mut::<4>(0).copy_from(&d.bt_p);
-        gradient.fixed_rows_mut::<8>(4).copy_from(&d.bumt_p);
+        let error_gain = match d.params.adaptation {
+            Adaptation::PiecewiseConstant => d.pwc_gain,
+            Adaptation::Gradient => {
+                let mut g = SMatrix::<f64, 12, 12>::zeros();
+                g.fixed_rows_mut::<4>(0).copy_from(&d.bt_p);
+                g.fixed_rows_mut::<8>(4).copy_from(&d.bumt_p);
+                g
+            }
+        };
         Self {
             predictor,
-            gradient,
+            error_gain,
             eta2m_gain: d.eta2m_gain,
             kg: d.kg,
         }
@@ -93,6 +106,8 @@ pub struct L1 {
     /// Whether this CPU has AVX, for the code path of [`L1::adaptation_step`].
     #[cfg(target_arch = "x86_64")]
     avx: bool,
+    /// Which adaptation law step 3 runs.
+    adaptation: Adaptation,
     k1: SMatrix<f64, 4, 12>,
     u_hover: f64,
     u_max: f64,
@@ -136,6 +151,7 @@ impl L1 {
             m: Gains::new(d),
             #[cfg(target_arch = "x86_64")]
             avx: std::arch::is_x86_feature_detected!("avx"),
+            adaptation: p.adaptation,
             k1: design.k1,
             u_hover: design.u_hover,
             u_max: design.vehicle.u_max(),
@@ -185,7 +201,8 @@ impl L1 {
     /// 1. advance the predictor (eq. 29) from k-1 to k with the estimates of k-1 and the `u2`
     ///    applied over that tick (ZOH or Euler, as designed);
     /// 2. update `||x||_{L_inf}` (eq. 30) and `x_tilde = x_hat - x`;
-    /// 3. adaptive laws (eqs. 31-35) with projection (eq. 65), forward Euler over 1 ms;
+    /// 3. the adaptation: the piecewise-constant estimate `sigma_hat = -Gamma_bar^-1 Phi x_tilde`,
+    ///    or the gradient laws (eqs. 31-35) with projection (eq. 65), forward Euler over 1 ms;
     /// 4. `eta_1`, `eta_2`, `eta_2m` (eq. 40) and the filter update (eqs. 38-39).
     ///
     /// Returns `u2_k`. A non-finite measurement freezes the adaptation for the tick.
@@ -220,15 +237,8 @@ impl L1 {
         let m = &self.m;
 
         // What does not depend on the predictor is evaluated first, so that the processor can
-        // overlap it with the predictor's chain of dependent additions: the estimates' side of
-        // the projections of step 3 (the factor `min(1 - f(p), 1)` of eqs. 65-66, from the
-        // estimates of k-1), `||x||_{L_inf}` of eq. 30 and `Kg r` of step 4.
-        let dc = self.est.delta.add_scalar(-self.delta_center);
-        let delta = self.delta.prepare(&dc);
-        let theta1 = self.theta1.prepare(&self.est.theta1);
-        let sigma1 = self.sigma1.prepare(&self.est.sigma1);
-        let theta2 = self.theta2.prepare(&self.est.theta2);
-        let sigma2 = self.sigma2.prepare(&self.est.sigma2);
+        // overlap it with the predictor's chain of dependent additions: `||x||_{L_inf}` of
+        // eq. 30 and `Kg r` of step 4.
         let kg_r = mul_vec(&m.kg, r);
         let x_linf = self.x_linf.max(linf(x));
 
@@ -249,14 +259,47 @@ impl L1 {
         // 2. Eq. 30 and the prediction error.
         self.x_linf = x_linf;
         let x_tilde = self.x_hat - x;
-        // [g_m; g_um] = [B B_um]^T P x_tilde = ((x_tilde^T P B)^T; (x_tilde^T P B_um)^T).
-        let g = mul_vec(&m.gradient, &x_tilde);
-        let g_m: Vector4<f64> = g.fixed_rows::<4>(0).into_owned();
-        let g_um: SVector<f64, 8> = g.fixed_rows::<8>(4).into_owned();
+        // The gradients [B B_um]^T P x_tilde, or the piecewise-constant estimate itself.
+        let e = mul_vec(&m.error_gain, &x_tilde);
 
-        // 3. Adaptive laws, eqs. 31-35, each element projected on its own bound (eq. 65).
+        // 3. The adaptation.
+        match self.adaptation {
+            Adaptation::PiecewiseConstant => {
+                // sigma_hat_k = -Gamma_bar^-1 Phi x_tilde_k: held over the coming tick, it
+                // cancels the error the predictor has built up (delta_hat = 1, theta = 0).
+                self.est.sigma1 = e.fixed_rows::<4>(0).into_owned();
+                self.est.sigma2 = e.fixed_rows::<8>(4).into_owned();
+            }
+            Adaptation::Gradient => {
+                let g_m: Vector4<f64> = e.fixed_rows::<4>(0).into_owned();
+                let g_um: SVector<f64, 8> = e.fixed_rows::<8>(4).into_owned();
+                self.gradient_laws(&g_m, &g_um, x_linf);
+            }
+        }
+
+        // 4. eta estimates, eq. 40, and the low-pass filter, eqs. 38-39 (H_D = 1/s, K = k I).
+        self.eta1 = self.est.theta1 * x_linf + self.est.sigma1;
+        self.eta2 = self.est.theta2 * x_linf + self.est.sigma2;
+        let eta2m_target = mul_vec(&self.m.eta2m_gain, &self.eta2);
+        self.eta2m = self.eta2m * self.eta2m_decay + eta2m_target * (1.0 - self.eta2m_decay);
+        let eta_hat = self.est.delta.component_mul(&self.u2) + self.eta1 + self.eta2m - kg_r;
+        self.u2 -= eta_hat * self.filter_h;
+        self.u2
+    }
+
+    /// Eqs. 31-35, each element projected on its own bound (eq. 65), one forward-Euler step
+    /// of `Gamma dt`, from the gradients `g_m = B^T P x_tilde`, `g_um = B_um^T P x_tilde` and
+    /// `norm = ||x||_{L_inf}` (eq. 30).
+    #[inline(always)]
+    fn gradient_laws(&mut self, g_m: &Vector4<f64>, g_um: &SVector<f64, 8>, norm: f64) {
+        // The estimates' side of each projection: the factor `min(1 - f(p), 1)` of eqs. 65-66.
+        let dc = self.est.delta.add_scalar(-self.delta_center);
+        let delta = self.delta.prepare(&dc);
+        let theta1 = self.theta1.prepare(&self.est.theta1);
+        let sigma1 = self.sigma1.prepare(&self.est.sigma1);
+        let theta2 = self.theta2.prepare(&self.est.theta2);
+        let sigma2 = self.sigma2.prepare(&self.est.sigma2);
         let h = self.adapt_h;
-        let norm = x_linf;
         let (neg_g_m, neg_g_um) = (-g_m, -g_um);
         // Eq. 31 (delta_hat in [delta_min, 1], eq. 55: a bound about the centre of the range).
         let z = neg_g_m.component_mul(&self.u2_applied);
@@ -270,15 +313,6 @@ impl L1 {
         // Eqs. 34-35.
         self.est.theta2 = self.theta2.step_each(&theta2, &(neg_g_um * norm), h);
         self.est.sigma2 = self.sigma2.step_each(&sigma2, &neg_g_um, h);
-
-        // 4. eta estimates, eq. 40, and the low-pass filter, eqs. 38-39 (H_D = 1/s, K = k I).
-        self.eta1 = self.est.theta1 * norm + self.est.sigma1;
-        self.eta2 = self.est.theta2 * norm + self.est.sigma2;
-        let eta2m_target = mul_vec(&m.eta2m_gain, &self.eta2);
-        self.eta2m = self.eta2m * self.eta2m_decay + eta2m_target * (1.0 - self.eta2m_decay);
-        let eta_hat = self.est.delta.component_mul(&self.u2) + self.eta1 + self.eta2m - kg_r;
-        self.u2 -= eta_hat * self.filter_h;
-        self.u2
     }
 
     /// `u2` that was effectively applied, given the rotor command and the state.
@@ -409,8 +443,24 @@ mod tests {
         if !std::arch::is_x86_feature_detected!("avx") {
             return;
         }
-        let d = Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap();
-        let mut wide = L1::new(&d);
+        for adaptation in [Adaptation::PiecewiseConstant, Adaptation::Gradient] {
+            let params = crate::design::L1Params {
+                adaptation,
+                ..Default::default()
+            };
+            let d = Design::with_params(
+                &quad_wire::Vehicle::DRAGANFLY_X_PRO,
+                crate::design::Weights::default(),
+                params,
+            )
+            .unwrap();
+            same_bits_both_paths(&d);
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    fn same_bits_both_paths(d: &Design) {
+        let mut wide = L1::new(d);
         let mut plain = wide.clone();
         (wide.avx, plain.avx) = (true, false);
         let bits = |v: &[f64]| v.iter().map(|e| e.to_bits()).collect::<Vec<_>>();
