@@ -171,6 +171,7 @@ pub fn claims(e: &Evidence) -> Vec<Claim> {
     let mut c = design_claims(e.design);
     c.extend(step_claims(e));
     let mut rotors: Vec<usize> = e.thresholds.iter().map(|t| t.rotor).collect();
+    rotors.sort_unstable();
     rotors.dedup();
     for rotor in rotors {
         c.extend(threshold_claims(e, rotor));

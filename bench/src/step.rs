@@ -10,6 +10,9 @@
 //! - `l1_adaptation`: the L1 adaptation step on its own, on a copy of a stand-alone L1 law fed
 //!   the run's states and applied commands (so it computes what the controller's L1 computes
 //!   that tick);
+//! - `l1_adaptation_gradient`: the same for the gradient laws of eqs. 31-35 as printed
+//!   (`--l1-adaptation gradient`), fed the same states and commands in the same ticks: the
+//!   baseline of the default law, measured in the same run;
 //! - `l1_step`, `lqri_step`, `lqr_step`: the controller core's whole answer with that algorithm
 //!   active ([`ControllerCore::answer`] where the direct transport calls it, with the command
 //!   message it keeps), the others tracking;
@@ -24,6 +27,7 @@
 use crate::latency::{self, Latency};
 use crate::runner::{Direct, DirectError, plant_for};
 use controller::core::ControllerCore;
+use controller::design::{Adaptation, L1Params};
 use controller::l1::L1;
 use controller::swap::SwapSchedule;
 use controller::{Algorithm, ControlLaw, Design};
@@ -40,8 +44,9 @@ use std::ops::Add;
 use std::time::Instant;
 
 /// The entries, in output order (the `--json` keys and the `.hgrm` file names).
-pub const KEYS: [&str; 6] = [
+pub const KEYS: [&str; 7] = [
     "l1_adaptation",
+    "l1_adaptation_gradient",
     "l1_step",
     "lqri_step",
     "lqr_step",
@@ -62,6 +67,8 @@ pub enum StepError {
     NoCalls,
     #[error(transparent)]
     Run(#[from] DirectError),
+    #[error(transparent)]
+    Design(#[from] controller::design::DesignError),
 }
 
 /// One timed section: its clock interval and the allocations made in it.
@@ -165,6 +172,7 @@ pub fn time_calls(calls: u64, mut f: impl FnMut()) -> Timed {
 /// Every entry's calls, in [`KEYS`] order.
 pub struct HotPath {
     pub l1_adaptation: Timed,
+    pub l1_adaptation_gradient: Timed,
     pub l1_step: Timed,
     pub lqri_step: Timed,
     pub lqr_step: Timed,
@@ -174,9 +182,10 @@ pub struct HotPath {
 
 impl HotPath {
     /// The entries with their keys and clock pairs, in [`KEYS`] order.
-    pub fn entries(&self) -> [(&'static str, &Timed, u32); 6] {
+    pub fn entries(&self) -> [(&'static str, &Timed, u32); 7] {
         [
             ("l1_adaptation", &self.l1_adaptation, 1),
+            ("l1_adaptation_gradient", &self.l1_adaptation_gradient, 1),
             ("l1_step", &self.l1_step, 1),
             ("lqri_step", &self.lqri_step, 1),
             ("lqr_step", &self.lqr_step, 1),
@@ -187,9 +196,10 @@ impl HotPath {
 
     /// The summaries, with the configuration they were measured in.
     pub fn report(&self, config: Config) -> Report {
-        let [a, l1, lqri, lqr, plant, clock] = self.entries().map(|(_, t, n)| t.entry(n));
+        let [a, ag, l1, lqri, lqr, plant, clock] = self.entries().map(|(_, t, n)| t.entry(n));
         Report {
             l1_adaptation: a,
+            l1_adaptation_gradient: ag,
             l1_step: l1,
             lqri_step: lqri,
             lqr_step: lqr,
@@ -204,6 +214,7 @@ impl HotPath {
 #[derive(Clone, Debug, Serialize)]
 pub struct Report {
     pub l1_adaptation: Entry,
+    pub l1_adaptation_gradient: Entry,
     pub l1_step: Entry,
     pub lqri_step: Entry,
     pub lqr_step: Entry,
@@ -214,9 +225,10 @@ pub struct Report {
 
 impl Report {
     /// The entries with their keys, in [`KEYS`] order.
-    pub fn entries(&self) -> [(&'static str, &Entry); 6] {
+    pub fn entries(&self) -> [(&'static str, &Entry); 7] {
         [
             ("l1_adaptation", &self.l1_adaptation),
+            ("l1_adaptation_gradient", &self.l1_adaptation_gradient),
             ("l1_step", &self.l1_step),
             ("lqri_step", &self.lqri_step),
             ("lqr_step", &self.lqr_step),
@@ -240,6 +252,7 @@ pub fn time_hot_path(design: &Design, calls: u64) -> Result<HotPath, StepError> 
     let lqr = time_algorithm(design, &scenario, Algorithm::Lqr, calls)?;
     Ok(HotPath {
         l1_adaptation: l1.adaptation,
+        l1_adaptation_gradient: l1.adaptation_gradient,
         l1_step: l1.answer,
         lqri_step: lqri.answer,
         lqr_step: lqr.answer,
@@ -253,6 +266,7 @@ struct RunTimes {
     answer: Timed,
     plant: Timed,
     adaptation: Timed,
+    adaptation_gradient: Timed,
 }
 
 /// One tick's sections, as the port saw them.
@@ -261,15 +275,17 @@ struct TickSections {
     /// The tick up to the state's publication.
     plant_before: Section,
     answer: Section,
-    adaptation: Option<Section>,
+    /// The default law's adaptation step and the printed gradient law's.
+    adaptation: Option<[Section; 2]>,
 }
 
 /// The direct transport of [`crate::runner`], marking the plant's part of the tick and timing
 /// the controller's answer (which the direct transport computes when the state is published).
 struct TimedPort<'a> {
     direct: Direct<'a>,
-    /// A stand-alone L1 law fed the same states and applied commands, for the adaptation step.
-    l1: Option<L1>,
+    /// Stand-alone L1 laws fed the same states and applied commands, for the adaptation step:
+    /// the design's, and the printed gradient law's.
+    l1: Option<[L1; 2]>,
     state: Option<StateV1>,
     reference: Reference,
     /// Where the plant's current part of the tick began.
@@ -302,9 +318,14 @@ impl PlantPort for TimedPort<'_> {
     fn command(&mut self, tick: u64) -> Result<Reply, DirectError> {
         let reply = self.direct.command(tick)?;
         self.sections.adaptation = None;
-        if let (Some(l1), Some(s), Reply::Command(c, _)) = (self.l1.as_mut(), self.state, reply) {
+        if let (Some([l1, gradient]), Some(s), Reply::Command(c, _)) =
+            (self.l1.as_mut(), self.state, reply)
+        {
             let (x, u) = (State::from(s.x), Input::from(c.u));
-            self.sections.adaptation = Some(time_adaptation(l1, &x, &self.reference, &u));
+            self.sections.adaptation = Some([
+                time_adaptation(l1, &x, &self.reference, &u),
+                time_adaptation(gradient, &x, &self.reference, &u),
+            ]);
         }
         self.mark = Mark::now();
         Ok(reply)
@@ -325,6 +346,19 @@ fn time_adaptation(l1: &mut L1, x: &State, r: &Reference, u: &Input) -> Section 
     s
 }
 
+/// `design` with the printed gradient laws (eqs. 31-35) in place of its adaptation law.
+fn gradient_design(design: &Design) -> Result<Design, StepError> {
+    let params = L1Params {
+        adaptation: Adaptation::Gradient,
+        ..design.l1.params
+    };
+    Ok(Design::with_params(
+        &design.vehicle,
+        design.weights,
+        params,
+    )?)
+}
+
 /// One algorithm active for `ticks` ticks; the scenario restarted (outside the timed sections)
 /// whenever it ends.
 fn time_algorithm(
@@ -332,11 +366,14 @@ fn time_algorithm(
     scenario: &Scenario,
     a: Algorithm,
     ticks: u64,
-) -> Result<RunTimes, DirectError> {
+) -> Result<RunTimes, StepError> {
     let mut controller = ControllerCore::new(design, a, SwapSchedule::none());
     let mut port = TimedPort {
         direct: Direct::new(&mut controller, 0),
-        l1: (a == Algorithm::L1).then(|| L1::new(design)),
+        l1: match a {
+            Algorithm::L1 => Some([L1::new(design), L1::new(&gradient_design(design)?)]),
+            _ => None,
+        },
         state: None,
         reference: Reference::zeros(),
         mark: Mark::now(),
@@ -346,13 +383,14 @@ fn time_algorithm(
         answer: Timed::new(),
         plant: Timed::new(),
         adaptation: Timed::new(),
+        adaptation_gradient: Timed::new(),
     };
     let mut plant = plant_for(design, scenario, StepConfig::default())?;
     for _ in 0..ticks {
         if plant.done() {
             plant = plant_for(design, scenario, StepConfig::default())?;
             port.direct.controller_mut().restart();
-            if let Some(l1) = port.l1.as_mut() {
+            for l1 in port.l1.iter_mut().flatten() {
                 l1.reset();
             }
         }
@@ -361,8 +399,9 @@ fn time_algorithm(
         let plant_after = port.mark.section();
         times.plant.add(port.sections.plant_before + plant_after);
         times.answer.add(port.sections.answer);
-        if let Some(s) = port.sections.adaptation {
+        if let Some([s, g]) = port.sections.adaptation {
             times.adaptation.add(s);
+            times.adaptation_gradient.add(g);
         }
     }
     Ok(times)
@@ -520,13 +559,13 @@ fn placed(r: Result<String, IpcError>, setting: &str) -> Result<Placed, IpcError
 /// The human table: one row per entry (ns), then the note on clock pairs.
 pub fn table(r: &Report) -> String {
     let mut out = format!(
-        "{:<14} {:>7} {:>7} {:>7} {:>7} {:>8} {:>8} {:>9} {:>9} {:>12}\n",
+        "{:<22} {:>7} {:>7} {:>7} {:>7} {:>8} {:>8} {:>9} {:>9} {:>12}\n",
         "ns per call", "min", "p50", "p90", "p99", "p99.9", "p99.99", "max", "mean", "allocs/call"
     );
     for (key, e) in r.entries() {
         let l = &e.latency;
         out += &format!(
-            "{key:<14} {:>7} {:>7} {:>7} {:>7} {:>8} {:>8} {:>9} {:>9.1} {:>12}\n",
+            "{key:<22} {:>7} {:>7} {:>7} {:>7} {:>8} {:>8} {:>9} {:>9.1} {:>12}\n",
             l.min_ns,
             l.p50_ns,
             l.p90_ns,
@@ -538,5 +577,13 @@ pub fn table(r: &Report) -> String {
             e.allocs_per_step
         );
     }
+    let (new, old) = (
+        r.l1_adaptation.latency.p50_ns,
+        r.l1_adaptation_gradient.latency.p50_ns,
+    );
+    out += &format!(
+        "l1_adaptation p50 / l1_adaptation_gradient p50 = {:.2} (the default law against the printed one, same run)\n",
+        new as f64 / old.max(1) as f64
+    );
     out + &format!("({})\n", r.config.note)
 }
