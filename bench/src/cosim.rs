@@ -201,6 +201,10 @@ pub struct CosimConfig {
     pub dir: PathBuf,
     /// Keep a copy of the plant's CSV log here.
     pub keep_log: Option<PathBuf>,
+    /// A controller of your own in place of `controller run` (`docs/protocol.md`): its
+    /// executable and every argument it needs (the domain included); `algorithm`, `swaps` and
+    /// `controller_args` then do not apply.
+    pub own_controller: Option<(PathBuf, Vec<String>)>,
 }
 
 impl CosimConfig {
@@ -225,6 +229,7 @@ impl CosimConfig {
             stagger: Duration::from_millis(50),
             dir: std::env::temp_dir().join("quad-cosim"),
             keep_log: None,
+            own_controller: None,
         }
     }
 
@@ -234,6 +239,14 @@ impl CosimConfig {
     pub fn output_path(&self, name: &str) -> PathBuf {
         self.dir.join(format!("{}-{name}.out", self.domain))
     }
+    /// The executable of `role` and its arguments.
+    fn program(&self, role: Role) -> (PathBuf, Vec<String>) {
+        match (&self.own_controller, role) {
+            (Some((path, args)), Role::Controller) => (path.clone(), args.clone()),
+            _ => (self.bins.path(role), self.args(role)),
+        }
+    }
+
     fn args(&self, role: Role) -> Vec<String> {
         let d = self.domain.clone();
         match role {
@@ -370,11 +383,8 @@ impl Session {
             if i > 0 && !s.cfg.stagger.is_zero() {
                 std::thread::sleep(s.cfg.stagger);
             }
-            let child = spawn(
-                &s.cfg.bins.path(role),
-                &s.cfg.args(role),
-                &s.cfg.output_path(role.name()),
-            )?;
+            let (program, args) = s.cfg.program(role);
+            let child = spawn(&program, &args, &s.cfg.output_path(role.name()))?;
             s.children.list.push((role.name().to_string(), child));
             s.roles.push(role);
         }

@@ -618,6 +618,7 @@ fn cosim_config(a: &CosimArgs, injector_args: Vec<String>) -> Result<CosimConfig
         stagger: Duration::from_millis(50),
         dir: bench::cosim::run_dir(&cosim_base_dir()),
         keep_log: a.csv.clone(),
+        own_controller: None,
     })
 }
 
@@ -639,6 +640,22 @@ struct CosimReport {
     identical_to_in_process: Option<bool>,
     first_difference_tick: Option<u64>,
     wall_seconds: f64,
+}
+
+impl CosimReport {
+    /// Why `--check` fails the command: the run differs from the in-process runner although no
+    /// deadline was missed (lockstep never misses; a realtime run without misses applied every
+    /// command on time, so it must be the same run too). With misses the plant held commands,
+    /// so a difference is expected: said, not failed.
+    fn check_failure(&self) -> Option<String> {
+        match (self.identical_to_in_process, self.first_difference_tick) {
+            (Some(false), Some(k)) if self.misses == 0 => Some(format!(
+                "--check: the {} run differs from the in-process runner from tick {k}, with no deadline missed",
+                self.clock
+            )),
+            _ => None,
+        }
+    }
 }
 
 /// `bench cosim`: on SIGINT or SIGTERM it stops its three processes (SIGTERM, then SIGKILL
@@ -716,7 +733,10 @@ fn run_cosim(a: &CosimArgs, scenario: &Scenario, cfg: CosimConfig) -> Result<()>
     } else {
         print_cosim(&report);
     }
-    Ok(())
+    match report.check_failure() {
+        Some(why) => bail!("{why}"),
+        None => Ok(()),
+    }
 }
 
 fn print_cosim(r: &CosimReport) {
@@ -753,11 +773,51 @@ fn print_cosim(r: &CosimReport) {
         (Some(false), Some(k)) => println!(
             "in-process runner: differs from tick {k}{}",
             if r.misses > 0 {
-                " (expected: the run had deadline misses)"
+                " (expected: the plant held a command at each of its deadline misses)"
             } else {
                 ""
             }
         ),
         _ => {}
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn report(clock: &str, misses: usize, first_difference_tick: Option<u64>) -> CosimReport {
+        CosimReport {
+            controller: "l1".into(),
+            scenario: "hover".into(),
+            clock: clock.into(),
+            domain: "d".into(),
+            ticks: 100,
+            misses,
+            verdict: bench::metrics::Verdict::Stable,
+            summary_from_tick: 0,
+            summary: Default::default(),
+            period_ns: None,
+            round_trip_ns: None,
+            events: Vec::new(),
+            identical_to_in_process: Some(first_difference_tick.is_none()),
+            first_difference_tick,
+            wall_seconds: 0.1,
+        }
+    }
+
+    #[test]
+    fn check_fails_on_a_difference_without_misses_only() {
+        let why = report("lockstep", 0, Some(42)).check_failure().unwrap();
+        assert!(
+            why.contains("lockstep run differs") && why.contains("tick 42"),
+            "{why}"
+        );
+        assert!(report("realtime", 0, Some(7)).check_failure().is_some());
+        assert!(report("realtime", 3, Some(7)).check_failure().is_none());
+        assert!(report("lockstep", 0, None).check_failure().is_none());
+        let mut unchecked = report("lockstep", 0, None);
+        unchecked.identical_to_in_process = None;
+        assert!(unchecked.check_failure().is_none());
     }
 }

@@ -36,6 +36,7 @@ fn config(label: &str, algorithm: Algorithm, injector: &[&str]) -> CosimConfig {
         stagger: Duration::from_millis(100),
         dir: std::env::temp_dir().join("quad-cosim-tests"),
         keep_log: None,
+        own_controller: None,
     }
 }
 

@@ -96,6 +96,7 @@ fn a_realtime_run_survives_random_kills_and_restarts() {
         stagger: Duration::from_millis(300),
         dir: std::env::temp_dir().join("quad-soak-tests"),
         keep_log: None,
+        own_controller: None,
     };
     let s = Session::start(cfg).unwrap();
     let mut soak = Soak {

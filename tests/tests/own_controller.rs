@@ -1,0 +1,209 @@
+//! A controller that is not this project's: `examples/rust-lqr-controller` (on `quad-wire`
+//! alone, the protocol of `docs/protocol.md`) against the real plant and fault injector, each
+//! test on its own domain, every process reaped when its session is dropped.
+//! - alone in lockstep it flies the run `bench run --controller lqr` flies, to 1e-9;
+//! - beside a running `controller run --algorithm l1`, started later with a higher priority, it
+//!   takes over at runtime and hands back when it is killed, every tick logged once.
+
+use bench::cosim::{Binaries, CosimConfig, Role, Session, unique_domain};
+use bench::runner::{RunConfig, run};
+use controller::{Algorithm, Design};
+use fault_injector::Scenario;
+use quad_wire::Vehicle;
+use std::path::PathBuf;
+use std::process::{Child, Command};
+use std::time::{Duration, Instant};
+
+const FINISH: Duration = Duration::from_secs(120);
+const WAIT: Duration = Duration::from_secs(30);
+
+fn strings(a: &[&str]) -> Vec<String> {
+    a.iter().map(|s| s.to_string()).collect()
+}
+
+/// The example's executable, built with the workspace (its own test needs it).
+fn example(bins: &Binaries) -> PathBuf {
+    let p = bins.dir.join("rust-lqr-controller");
+    assert!(
+        p.is_file(),
+        "{} is missing: build it with `cargo build -p rust-lqr-controller`",
+        p.display()
+    );
+    p
+}
+
+/// `controller design --json` written to a file of the run's directory named after the
+/// domain, as a user would.
+fn design_file(cfg: &CosimConfig) -> PathBuf {
+    let (bins, dir) = (&cfg.bins, &cfg.dir);
+    std::fs::create_dir_all(dir).unwrap();
+    let out = Command::new(bins.path(Role::Controller))
+        .args(["design", "--json"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let path = dir.join(format!("{}-design.json", cfg.domain));
+    std::fs::write(&path, out.stdout).unwrap();
+    path
+}
+
+fn config(label: &str, clock: &str, algorithm: Algorithm, injector: &[&str]) -> CosimConfig {
+    let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");
+    let mut cfg = CosimConfig::new(bins, &unique_domain(label), algorithm, strings(injector));
+    cfg.clock = clock.into();
+    cfg.stagger = Duration::from_millis(100);
+    cfg.dir = std::env::temp_dir().join("quad-own-controller-tests");
+    cfg
+}
+
+#[test]
+fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
+    let fault = [
+        "hover-fault",
+        "--rotor",
+        "1",
+        "--delta",
+        "0.6",
+        "--at",
+        "0.5",
+        "--duration",
+        "4",
+    ];
+    let mut cfg = config("own-lqr", "lockstep", Algorithm::Lqr, &fault);
+    let design = design_file(&cfg);
+    let args = [
+        "--design",
+        &design.display().to_string(),
+        "--domain",
+        &cfg.domain,
+    ]
+    .map(String::from);
+    cfg.own_controller = Some((example(&cfg.bins), args.to_vec()));
+    let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+    let _ = std::fs::remove_file(design);
+    if let Some(f) = o.failure() {
+        panic!("{f}");
+    }
+    let got = o.records();
+    let d = Design::new(&Vehicle::DRAGANFLY_X_PRO).unwrap();
+    let s = Scenario::hover_fault(1, 0.6, 0.5, 4.0).unwrap();
+    let want = run(&d, &s, &RunConfig::new(Algorithm::Lqr)).unwrap();
+    assert_eq!(got.len(), want.len());
+    for (g, w) in got.iter().zip(&want) {
+        assert_eq!(g.tick, w.tick);
+        let dx = (g.x - w.x).amax();
+        let du = (g.u - w.u).amax();
+        assert!(
+            dx <= 1e-9 && du <= 1e-9,
+            "tick {}: |dx| {dx:e}, |du| {du:e}",
+            g.tick
+        );
+        assert_eq!(g.controller, Algorithm::Lqr, "tick {}", g.tick);
+    }
+}
+
+/// A process started beside a session, killed and reaped when dropped.
+struct Reaped(Child);
+
+impl Drop for Reaped {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+#[test]
+fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed() {
+    let hover = ["hover", "--duration", "6"];
+    let mut cfg = config("own-takeover", "realtime", Algorithm::L1, &hover);
+    cfg.controller_args = strings(&["--priority", "100"]);
+    let design = design_file(&cfg);
+    let (program, domain) = (example(&cfg.bins), cfg.domain.clone());
+    let out_path = cfg.output_path("own");
+    let s = Session::start(cfg).unwrap();
+    assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("running")));
+    std::thread::sleep(Duration::from_millis(1000));
+    let out = std::fs::File::create(&out_path).unwrap();
+    let own = Reaped(
+        Command::new(program)
+            .args(["--design", &design.display().to_string()])
+            .args(["--domain", &domain, "--priority", "200"])
+            .stdout(out.try_clone().unwrap())
+            .stderr(out)
+            .spawn()
+            .unwrap(),
+    );
+    let own_id = u64::from(own.0.id());
+    let applied = format!("applied command from controller {own_id}");
+    assert!(
+        s.wait_output(Role::Plant, WAIT, |o| o.contains(&applied)),
+        "never took over: {}",
+        s.output(Role::Plant)
+    );
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_millis(1000) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    drop(own);
+    let o = s.finish(FINISH).unwrap();
+    let _ = std::fs::remove_file(design);
+    let _ = std::fs::remove_file(out_path);
+    // Who was applied, as runs of ticks: `id x count`.
+    let mut runs: Vec<(u64, bool, usize)> = Vec::new();
+    for r in &o.rows {
+        match runs.last_mut() {
+            Some((id, fs, n)) if *id == r.controller_id && *fs == r.failsafe => *n += 1,
+            _ => runs.push((r.controller_id, r.failsafe, 1)),
+        }
+    }
+    let plant = o.output("plant");
+    let l1 = o
+        .rows
+        .iter()
+        .find(|r| r.algorithm == Some(Algorithm::L1))
+        .expect("L1 flew first")
+        .controller_id;
+    // Every tick logged once, in order; no failsafe.
+    assert_eq!(o.rows.len(), 6000);
+    assert!(o.rows.iter().enumerate().all(|(i, r)| r.tick == i as u64));
+    assert!(o.rows.iter().all(|r| !r.failsafe), "{runs:?}");
+    // L1 until the example has answered --takeover-ticks (100) ticks in a row, the example
+    // until it is killed, L1 to the end. While the example is active, a tick it answers late
+    // (this machine stalls now and then) applies L1's answer, the settled standby's: allowed,
+    // and rare.
+    let first = o
+        .rows
+        .iter()
+        .position(|r| r.controller_id == own_id)
+        .unwrap();
+    let last = o
+        .rows
+        .iter()
+        .rposition(|r| r.controller_id == own_id)
+        .unwrap();
+    assert!(
+        first > 1000 && last > first + 500 && last < 5900,
+        "{first}..{last}: {runs:?}"
+    );
+    assert!(
+        o.rows[..first]
+            .iter()
+            .chain(&o.rows[last + 1..])
+            .all(|r| r.controller_id == l1),
+        "{runs:?}\n{plant}"
+    );
+    let window = &o.rows[first..=last];
+    let standby = window.iter().filter(|r| r.controller_id == l1).count();
+    assert!(
+        window
+            .iter()
+            .all(|r| r.controller_id == own_id || r.controller_id == l1)
+            && standby * 20 <= window.len(),
+        "{standby} of {} ticks of the example's turn applied L1: {runs:?}",
+        window.len()
+    );
+}
