@@ -269,6 +269,88 @@ fn controller_notice_line(n: &Notice) -> String {
     }
 }
 
+/// Most notices about controllers and their commands (joins, departures, changes of the
+/// applied source, refused commands, priority conflicts) printed per second of simulated time;
+/// the others of that second are counted and summarised in one line when it is over. A client
+/// that misbehaves every tick cannot flood the plant's output; every tick is in the log anyway.
+/// Faults, references, the watchdog and refused events are always printed.
+pub const CONTROLLER_NOTICES_PER_SECOND: u32 = 10;
+
+/// The kinds of notice [`CONTROLLER_NOTICES_PER_SECOND`] limits, as the summary names them.
+const LIMITED: [&str; 5] = [
+    "refused commands",
+    "changes of the applied controller",
+    "controllers answering",
+    "controllers gone",
+    "priority conflicts",
+];
+
+/// Which limited kind a notice is, and its tick.
+fn limited_kind(n: &Notice) -> Option<(usize, u64)> {
+    match *n {
+        Notice::RejectedCommand { tick, .. } => Some((0, tick)),
+        Notice::SourceChanged { tick, .. } => Some((1, tick)),
+        Notice::ControllerJoined { tick, .. } => Some((2, tick)),
+        Notice::ControllerLeft { tick, .. } => Some((3, tick)),
+        Notice::PriorityTaken { tick, .. } => Some((4, tick)),
+        _ => None,
+    }
+}
+
+/// The rate limit of [`CONTROLLER_NOTICES_PER_SECOND`], by simulated second (1000 ticks).
+#[derive(Debug, Default)]
+pub struct NoticeBudget {
+    second: u64,
+    printed: u32,
+    held: [u64; LIMITED.len()],
+}
+
+impl NoticeBudget {
+    /// Whether to print `n`, and before it the summary of a second that is over, if notices
+    /// were held in it.
+    pub fn admit(&mut self, n: &Notice) -> (Option<String>, bool) {
+        let Some((kind, tick)) = limited_kind(n) else {
+            return (None, true);
+        };
+        let second = tick / quad_wire::TICKS_PER_SECOND;
+        let summary = if second != self.second {
+            let s = self.summary();
+            (self.second, self.printed) = (second, 0);
+            s
+        } else {
+            None
+        };
+        if self.printed < CONTROLLER_NOTICES_PER_SECOND {
+            self.printed += 1;
+            (summary, true)
+        } else {
+            self.held[kind] += 1;
+            (summary, false)
+        }
+    }
+
+    /// The summary of the notices held in the current second (none if none), and a reset.
+    pub fn summary(&mut self) -> Option<String> {
+        let total: u64 = self.held.iter().sum();
+        if total == 0 {
+            return None;
+        }
+        let kinds: Vec<String> = LIMITED
+            .iter()
+            .zip(self.held)
+            .filter(|(_, n)| *n > 0)
+            .map(|(k, n)| format!("{n} {k}"))
+            .collect();
+        self.held = [0; LIMITED.len()];
+        Some(format!(
+            "plant: {total} more notices about controllers from t = {} s to {} s not printed (at most {CONTROLLER_NOTICES_PER_SECOND} a second): {}; the log has every tick",
+            self.second,
+            self.second + 1,
+            kinds.join(", ")
+        ))
+    }
+}
+
 /// Totals the writer thread reports when it ends.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct WriterStats {
@@ -317,6 +399,7 @@ struct Writer {
     line: Vec<u8>,
     stats: WriterStats,
     flushed: std::time::Instant,
+    budget: NoticeBudget,
 }
 
 impl Writer {
@@ -326,6 +409,7 @@ impl Writer {
             line: Vec::with_capacity(1024),
             stats: WriterStats::default(),
             flushed: std::time::Instant::now(),
+            budget: NoticeBudget::default(),
         }
     }
 
@@ -350,6 +434,9 @@ impl Writer {
                 self.flush()?;
             }
             if closed {
+                if let Some(s) = self.budget.summary() {
+                    println!("{s}");
+                }
                 return Ok(self.stats);
             }
             if !any {
@@ -370,7 +457,13 @@ impl Writer {
             }
             LogItem::Notice(n) => {
                 self.stats.notices += 1;
-                println!("{}", notice_line(&n));
+                let (summary, print) = self.budget.admit(&n);
+                if let Some(s) = summary {
+                    println!("{s}");
+                }
+                if print {
+                    println!("{}", notice_line(&n));
+                }
             }
         }
         Ok(())
@@ -403,6 +496,46 @@ mod tests {
             Some(other) => panic!("unexpected item {other:?}"),
             None => None,
         }
+    }
+
+    #[test]
+    fn controller_notices_are_limited_per_simulated_second_and_summarised() {
+        let mut b = NoticeBudget::default();
+        let change = |tick| Notice::SourceChanged {
+            tick,
+            from: 1,
+            to: 2,
+        };
+        let mut printed = 0;
+        for tick in 0..1000 {
+            let (summary, print) = b.admit(&change(tick));
+            assert!(summary.is_none());
+            printed += usize::from(print);
+        }
+        assert_eq!(printed, CONTROLLER_NOTICES_PER_SECOND as usize);
+        // A fault is always printed, and does not end the second.
+        let fault = Notice::Fault {
+            tick: 1500,
+            rotor: 0,
+            delta: 0.5,
+            source: 1,
+            seq: 1,
+        };
+        assert_eq!(b.admit(&fault), (None, true));
+        let (summary, print) = b.admit(&Notice::RejectedCommand {
+            tick: 1001,
+            controller: 3,
+            why: crate::core::CommandRefusal::NonFinite,
+        });
+        let summary = summary.unwrap();
+        assert!(print);
+        assert!(
+            summary.contains("990 more notices")
+                && summary.contains("990 changes of the applied controller")
+                && summary.contains("from t = 0 s to 1 s"),
+            "{summary}"
+        );
+        assert_eq!(b.summary(), None, "nothing held in the second second");
     }
 
     #[test]
