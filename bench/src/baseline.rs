@@ -923,9 +923,11 @@ impl<'a> Pinger<'a> {
         let l = &self.command_ready;
         match self.cfg.wait {
             WaitStrategy::Spin => std::hint::spin_loop(),
-            WaitStrategy::Sleep => ipc::wait_for(l, Duration::from_nanos(left)),
+            WaitStrategy::Sleep => {
+                ipc::wait_for(l, Duration::from_nanos(left));
+            }
             WaitStrategy::Hybrid if left > self.cfg.spin_margin_ns => {
-                ipc::wait_for(l, Duration::from_nanos(left - self.cfg.spin_margin_ns))
+                ipc::wait_for(l, Duration::from_nanos(left - self.cfg.spin_margin_ns));
             }
             WaitStrategy::Hybrid => std::hint::spin_loop(),
         }

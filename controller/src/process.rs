@@ -172,6 +172,8 @@ struct AnswerLoop<'a> {
     plant: Option<u64>,
     last_state: Instant,
     switches: Vec<Switch>,
+    /// The state-ready wait, with its budget against a client that floods the event.
+    wake_ups: ipc::WakeUps,
 }
 
 /// What to do after the run of one plant ended.
@@ -201,6 +203,7 @@ pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, ProcessError> {
         plant: None,
         last_state: Instant::now(),
         switches: Vec::new(),
+        wake_ups: ipc::WakeUps::default(),
     };
     l.run()?;
     Ok(l.switches)
@@ -255,6 +258,7 @@ impl AnswerLoop<'_> {
                 continue;
             };
             let receive_ns = monotonic_ns();
+            self.wake_ups.progress();
             self.last_state = Instant::now();
             let s: StateV1 = *sample;
             drop(sample);
@@ -289,7 +293,8 @@ impl AnswerLoop<'_> {
         if self.cfg.spin && self.last_state.elapsed() < SPIN_BUDGET {
             std::hint::spin_loop();
         } else {
-            ipc::wait_for(&self.ports.state_ready, Duration::from_millis(20));
+            self.wake_ups
+                .wait(&self.ports.state_ready, Duration::from_millis(20));
         }
         Ok(Next::Continue)
     }

@@ -10,7 +10,12 @@
 //! - if none of those answered, the highest priority that did.
 //!
 //! A controller is *present* from its first answer until it misses one (realtime: no answer
-//! published before the deadline) or is found dead (lockstep: iceoryx2's dead-node detection);
+//! published before the deadline) or is found dead (lockstep: iceoryx2's dead-node detection).
+//! Its first answer must answer the current tick in time; only in lockstep
+//! ([`Arbiter::catch_up`]) does an answer to the tick just left count too, so that a controller
+//! that joins while the plant waits catches up. Never an older tick's answer, and never a late
+//! one in realtime: a client replaying stale commands is not waited for, so it cannot make
+//! the plant spend its ticks waiting;
 //! the plant waits, each tick, for every present controller (or the deadline), so the choice
 //! does not depend on which answer happened to arrive first. A controller that answers again
 //! within [`REJOIN_GRACE_TICKS`] had a hiccup (a late answer on a loaded machine): it keeps its
@@ -104,6 +109,10 @@ pub struct Arbiter {
     applied: u64,
     /// Ticks in a row a controller answers before it may take over from another one.
     pub takeover_ticks: u64,
+    /// Whether an answer to the tick just left makes a controller present (lockstep: a
+    /// controller that joins answers the state it found, one tick behind). Default true; the
+    /// realtime plant sets it false.
+    pub catch_up: bool,
 }
 
 impl Default for Arbiter {
@@ -119,7 +128,13 @@ impl Arbiter {
             tick: 0,
             applied: NONE,
             takeover_ticks,
+            catch_up: true,
         }
+    }
+
+    /// The same arbiter with [`Arbiter::catch_up`] set.
+    pub fn with_catch_up(self, catch_up: bool) -> Self {
+        Self { catch_up, ..self }
     }
 
     /// Starts collecting the answers to `tick`.
@@ -180,11 +195,11 @@ impl Arbiter {
             .map(|p| p.id)
     }
 
-    /// An answer to a past tick: ignored, but a controller not yet waited for is from now on
-    /// (a new controller in lockstep answers the tick the plant has just left, and would
-    /// otherwise never catch up).
+    /// An answer to a past tick: ignored, but with [`Arbiter::catch_up`] an answer to the tick
+    /// just left makes a controller not yet waited for present (a new controller in lockstep
+    /// answers the tick the plant has just left, and would otherwise never catch up).
     fn late_answer(&mut self, c: &CommandV1) -> Offer {
-        if self.priority_holder(c).is_some() {
+        if !self.catch_up || c.tick + 1 != self.tick || self.priority_holder(c).is_some() {
             return Offer::OtherTick;
         }
         let Some(slot) = self.slot(c.controller_id) else {

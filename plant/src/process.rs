@@ -486,6 +486,8 @@ struct IpcPort {
     late: Option<LogRow>,
     /// The controllers on the domain and the answers to the current tick (warm standby).
     arbiter: Arbiter,
+    /// The command-ready wait, with its budget against a client that floods the event.
+    wake_ups: ipc::WakeUps,
     /// Commands refused before the arbiter saw them (NaN, infinite, unknown algorithm).
     rejected: u64,
     /// Controller whose priority clash was reported last (reported once).
@@ -517,7 +519,8 @@ impl IpcPort {
             controller_gone_said: false,
             published_ns: 0,
             late: None,
-            arbiter: Arbiter::new(cfg.takeover_ticks),
+            arbiter: Arbiter::new(cfg.takeover_ticks).with_catch_up(cfg.clock != Clock::Realtime),
+            wake_ups: ipc::WakeUps::default(),
             rejected: 0,
             clash_said: NONE,
         }
@@ -565,6 +568,9 @@ impl IpcPort {
                 continue;
             }
             let offer = self.arbiter.offer(&s, s.publish_ns < self.deadline_ns, now);
+            if matches!(offer, Offer::Kept | Offer::Joined { .. }) {
+                self.wake_ups.progress();
+            }
             self.report_offer(tick, offer);
             if s.tick != tick
                 && let Some(row) = self.late.as_mut()
@@ -678,14 +684,16 @@ impl IpcPort {
                 std::hint::spin_loop()
             }
             (Clock::Lockstep { .. }, WaitStrategy::Spin) => {
-                ipc::wait_for(l, Duration::from_millis(1))
+                self.wake_ups.wait(l, Duration::from_millis(1))
             }
-            (Clock::Lockstep { .. }, _) => ipc::wait_for(l, Duration::from_millis(5)),
+            (Clock::Lockstep { .. }, _) => self.wake_ups.wait(l, Duration::from_millis(5)),
             (Clock::Realtime, WaitStrategy::Spin) => std::hint::spin_loop(),
-            (Clock::Realtime, WaitStrategy::Sleep) => ipc::wait_for(l, Duration::from_nanos(left)),
-            (Clock::Realtime, WaitStrategy::Hybrid) if left > self.spin_margin_ns => {
-                ipc::wait_for(l, Duration::from_nanos(left - self.spin_margin_ns))
+            (Clock::Realtime, WaitStrategy::Sleep) => {
+                self.wake_ups.wait(l, Duration::from_nanos(left))
             }
+            (Clock::Realtime, WaitStrategy::Hybrid) if left > self.spin_margin_ns => self
+                .wake_ups
+                .wait(l, Duration::from_nanos(left - self.spin_margin_ns)),
             (Clock::Realtime, WaitStrategy::Hybrid) => std::hint::spin_loop(),
         }
     }

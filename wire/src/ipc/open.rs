@@ -320,12 +320,13 @@ pub fn notifier(s: &EventService) -> Result<Notifier<Ipc>, IpcError> {
 }
 
 /// Blocks on `l` for at most `timeout` and drains its notifications; errors count as a wake-up.
+/// Returns whether it was woken (false: the timeout passed with no notification).
 ///
 /// Not iceoryx2's `Listener::timed_wait`: on Linux it waits on a unix datagram socket with
 /// `SO_RCVTIMEO`, which the kernel rounds up to whole scheduler ticks (jiffies), so a 0.7 ms
 /// wait with no notification took 8 ms here (a realtime plant whose controller died stalled
 /// 8 ms every few ticks). `ppoll(2)` on the same socket uses a high-resolution timer.
-pub fn wait_for(l: &Listener<Ipc>, timeout: Duration) {
+pub fn wait_for(l: &Listener<Ipc>, timeout: Duration) -> bool {
     // SAFETY: the descriptor belongs to the listener, which outlives this call; `ppoll` only
     // watches it and does not take ownership.
     let fd = unsafe { l.file_descriptor().native_handle() };
@@ -344,6 +345,58 @@ pub fn wait_for(l: &Listener<Ipc>, timeout: Duration) {
     if ready < 0 || l.try_wait(|_| {}).is_err() {
         std::thread::yield_now();
     }
+    ready != 0
+}
+
+/// Wake-ups in a row that brought nothing (no progress reported) after which
+/// [`WakeUps::wait`] stops waiting on the event and sleeps in [`FLOODED_STEP`]s.
+pub const SPURIOUS_WAKE_UPS: u32 = 8;
+/// How long [`WakeUps::wait`] sleeps per call while the event is flooded.
+pub const FLOODED_STEP: Duration = Duration::from_micros(100);
+/// While flooded, every this many steps [`WakeUps::wait`] looks whether the flood is over.
+const FLOOD_PROBE_STEPS: u32 = 100;
+
+/// Waiting on a wake-up event that any process on the domain may notify ([`wait_for`]), with
+/// a budget. A client that notifies as fast as it can would keep a process waking up for
+/// nothing: at SCHED_FIFO that runs it into the kernel's RT throttling (here 50 ms without the
+/// CPU every second: 50 missed ticks, the command watchdog). After [`SPURIOUS_WAKE_UPS`]
+/// wake-ups without [`WakeUps::progress`], it sleeps in [`FLOODED_STEP`]s without reading the
+/// event, and every [`FLOOD_PROBE_STEPS`] steps looks (without waiting) whether notifications
+/// still pile up: bounded CPU time whatever others notify, and at most one step of extra
+/// latency while they do. A wait that times out with no notification resets the count.
+#[derive(Debug, Default)]
+pub struct WakeUps {
+    spurious: std::cell::Cell<u32>,
+}
+
+impl WakeUps {
+    /// Waits for a notification on `l` for at most `timeout` (see the type).
+    pub fn wait(&self, l: &Listener<Ipc>, timeout: Duration) {
+        let n = self.spurious.get();
+        if n < SPURIOUS_WAKE_UPS {
+            let woken = wait_for(l, timeout);
+            self.spurious.set(if woken { n + 1 } else { 0 });
+            return;
+        }
+        std::thread::sleep(timeout.min(FLOODED_STEP));
+        let steps = n - SPURIOUS_WAKE_UPS + 1;
+        if steps >= FLOOD_PROBE_STEPS {
+            let still = wait_for(l, Duration::ZERO);
+            self.spurious.set(if still { SPURIOUS_WAKE_UPS } else { 0 });
+        } else {
+            self.spurious.set(n + 1);
+        }
+    }
+
+    /// What the caller waited for came (a sample it wanted): the wake-ups were not spurious.
+    pub fn progress(&self) {
+        self.spurious.set(0);
+    }
+
+    /// Whether the event is taken as flooded now.
+    pub fn flooded(&self) -> bool {
+        self.spurious.get() >= SPURIOUS_WAKE_UPS
+    }
 }
 
 #[cfg(test)]
@@ -358,6 +411,33 @@ mod tests {
     struct OldState {
         tick: u64,
         x: [f64; 12],
+    }
+
+    #[test]
+    fn a_flooded_wake_up_event_is_slept_past_until_progress() {
+        let d = Domain::join(&format!("wakeups-{}", std::process::id()), "test").unwrap();
+        let event = d.command_ready_service().unwrap();
+        let (notifier, listener) = (notifier(&event).unwrap(), listener(&event).unwrap());
+        let w = WakeUps::default();
+        // A quiet event: a wait times out and counts nothing.
+        w.wait(&listener, Duration::from_millis(1));
+        assert!(!w.flooded());
+        // Notifications that bring nothing: after the budget, flooded.
+        for _ in 0..SPURIOUS_WAKE_UPS {
+            notifier.notify().unwrap();
+            w.wait(&listener, Duration::from_millis(100));
+        }
+        assert!(w.flooded());
+        // While flooded a wait is a short sleep, even with the event idle.
+        let t0 = std::time::Instant::now();
+        w.wait(&listener, Duration::from_millis(100));
+        assert!(
+            t0.elapsed() < Duration::from_millis(50),
+            "{:?}",
+            t0.elapsed()
+        );
+        w.progress();
+        assert!(!w.flooded());
     }
 
     #[test]

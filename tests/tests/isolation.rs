@@ -1,0 +1,165 @@
+//! A misbehaving client on the domain cannot take the loop away from the active controller:
+//! with the real binaries and a realtime plant, each run beside a client that misbehaves stays
+//! within the same run without it (deadline misses at most 10 more, no failsafe, the vehicle
+//! within 0.2 m of the reference). Each test has its own domain; every process is reaped when
+//! its session is dropped; the client runs as a thread of the test, stopped before the end.
+
+use bench::cosim::{Binaries, CosimConfig, Outcome, Role, Session, unique_domain};
+use controller::Algorithm;
+use quad_wire::Algorithm as Code;
+use quad_wire::ipc::{self, CommandV1, Domain};
+use quad_wire::state::ix;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+const FINISH: Duration = Duration::from_secs(120);
+/// Where the realtime processes and the misbehaving client run.
+const CLIENT_CPU: usize = 1;
+const WAIT: Duration = Duration::from_secs(30);
+/// The rotor-1 fault of section 5.1 at delta 0.6 from 1 s, 6 s in all: L1 adapts all along.
+const FAULT: [&str; 9] = [
+    "hover-fault",
+    "--rotor",
+    "1",
+    "--delta",
+    "0.6",
+    "--at",
+    "1",
+    "--duration",
+    "6",
+];
+
+fn config(label: &str) -> CosimConfig {
+    let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");
+    let injector = FAULT.iter().map(|s| s.to_string()).collect();
+    let mut cfg = CosimConfig::new(bins, &unique_domain(label), Algorithm::L1, injector);
+    // The recommended realtime settings (README, "Timing"): plant FIFO 80, controller FIFO 79,
+    // both on CPU 1; the client runs there too, at normal priority.
+    cfg.clock = "realtime".into();
+    cfg.plant_args = ["--fifo", "80", "--cpu", "1", "--mlockall"]
+        .map(String::from)
+        .to_vec();
+    cfg.controller_args = ["--priority", "100", "--fifo", "79", "--cpu", "1"]
+        .map(String::from)
+        .to_vec();
+    cfg.stagger = Duration::from_millis(100);
+    cfg.dir = std::env::temp_dir().join("quad-isolation-tests");
+    cfg
+}
+
+/// What a run is judged on: misses, failsafe ticks, the largest distance from the reference.
+#[derive(Debug)]
+struct Figures {
+    misses: usize,
+    failsafe: usize,
+    distance: f64,
+}
+
+fn figures(o: &Outcome) -> Figures {
+    if let Some(f) = o.failure() {
+        panic!("{f}");
+    }
+    assert_eq!(o.rows.len(), 6000, "every tick logged once");
+    let distance = o
+        .rows
+        .iter()
+        .map(|r| {
+            let e = |i, j| r.x[i] - r.reference[j];
+            (e(ix::X, 0).powi(2) + e(ix::Y, 1).powi(2) + e(ix::Z, 2).powi(2)).sqrt()
+        })
+        .fold(0.0, f64::max);
+    Figures {
+        misses: o.misses(),
+        failsafe: o.rows.iter().filter(|r| r.failsafe).count(),
+        distance,
+    }
+}
+
+/// Runs the fault scenario, with `client` running on the domain from the plant's start until
+/// 1 s before the end (given the domain and a stop flag), and returns its figures.
+fn run_with(label: &str, client: Option<fn(&str, &AtomicBool)>) -> Figures {
+    let cfg = config(label);
+    let domain = cfg.domain.clone();
+    let s = Session::start(cfg).unwrap();
+    assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("running")));
+    let stop = Arc::new(AtomicBool::new(false));
+    let thread = client.map(|f| {
+        let (d, stop) = (domain.clone(), stop.clone());
+        std::thread::spawn(move || {
+            ipc::rt::set_affinity(CLIENT_CPU).expect("the client on CPU 1");
+            f(&d, &stop)
+        })
+    });
+    std::thread::sleep(Duration::from_millis(4500));
+    stop.store(true, Ordering::Relaxed);
+    if let Some(t) = thread {
+        t.join().unwrap();
+    }
+    figures(&s.finish(FINISH).unwrap())
+}
+
+/// The run without the client, then with it: within the baseline. This VM stalls now and
+/// then for tens of ms (README, "Timing"), which can spoil one pair of runs: a second pair is
+/// allowed, and both must fail for the test to fail (each defect this guards against failed
+/// every pair).
+fn assert_isolated(label: &str, client: fn(&str, &AtomicBool)) {
+    let mut tries = Vec::new();
+    for attempt in 1..=2 {
+        let base = run_with(&format!("{label}-base-{attempt}"), None);
+        let with = run_with(&format!("{label}-{attempt}"), Some(client));
+        if with.misses <= base.misses + 10 && with.failsafe == 0 && with.distance < 0.2 {
+            return;
+        }
+        tries.push(format!("with the client {with:?}, without it {base:?}"));
+    }
+    panic!("{label}: {}", tries.join("; then "));
+}
+
+/// Publishes stale commands (for tick 0, valid hover voltages, priority 1) on the command
+/// service as fast as it can, each with a command-ready notification.
+fn stale_command_flood(domain: &str, stop: &AtomicBool) {
+    let d = Domain::join_quietly(domain, "flooder").unwrap();
+    let publisher = ipc::publisher(&d.command_service().unwrap(), "flood publisher").unwrap();
+    let ready = ipc::notifier(&d.command_ready_service().unwrap()).unwrap();
+    let c = CommandV1 {
+        tick: 0,
+        u: [52.5; 4],
+        controller_id: u64::from(std::process::id()),
+        state_publish_ns: 0,
+        receive_ns: 0,
+        publish_ns: ipc::monotonic_ns(),
+        compute_ns: 0,
+        algorithm: Code::Lqr.code(),
+        priority: 1,
+        flags: 0,
+        _pad: [0; 5],
+    };
+    let t0 = Instant::now();
+    while !stop.load(Ordering::Relaxed) && t0.elapsed() < Duration::from_secs(10) {
+        let _ = publisher.send_copy(c);
+        let _ = ready.notify();
+    }
+}
+
+/// Notifies the plant's and the controllers' wake-up events as fast as it can, sending nothing.
+fn wake_up_flood(domain: &str, stop: &AtomicBool) {
+    let d = Domain::join_quietly(domain, "flooder").unwrap();
+    let command_ready = ipc::notifier(&d.command_ready_service().unwrap()).unwrap();
+    let state_ready = ipc::notifier(&d.state_ready_service().unwrap()).unwrap();
+    let t0 = Instant::now();
+    while !stop.load(Ordering::Relaxed) && t0.elapsed() < Duration::from_secs(10) {
+        let _ = command_ready.notify();
+        let _ = state_ready.notify();
+    }
+}
+
+#[test]
+fn a_wake_up_flood_leaves_the_active_controller_in_charge() {
+    assert_isolated("wake-flood", wake_up_flood);
+}
+
+#[test]
+fn a_stale_command_flood_leaves_the_active_controller_in_charge() {
+    assert_isolated("stale-flood", stale_command_flood);
+}
