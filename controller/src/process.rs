@@ -7,6 +7,7 @@
 use crate::core::{Answer, ControllerCore, Granted, MAX_REQUESTS, Stamps, Switch};
 use crate::design::{Design, L1Params};
 use crate::swap::SwapSchedule;
+use iceoryx2::port::publisher::PublisherCreateError;
 use quad_wire::Algorithm;
 use quad_wire::Vehicle;
 use quad_wire::ipc::{
@@ -77,6 +78,10 @@ pub enum ProcessError {
         "another controller with priority {priority} is already running on domain {domain}; give this one another --priority"
     )]
     PriorityTaken { domain: String, priority: u8 },
+    #[error(
+        "domain {domain} already has {max} controllers, the most its plant tells apart; stop one first (or use another --domain)"
+    )]
+    TooManyControllers { domain: String, max: usize },
 }
 
 /// How long a state may wait for the reference it names (the plant publishes the reference
@@ -129,23 +134,34 @@ impl Ports {
             })?;
         let state_service = d.state_service()?;
         let select_service = d.select_service()?;
-        let ports = Self {
-            state: ipc::subscriber(&state_service, "cannot create the state subscriber")?,
-            reference: ipc::subscriber(
-                &d.reference_service()?,
-                "cannot create the reference subscriber",
-            )?,
-            command: ipc::publisher(&d.command_service()?, "cannot create the command publisher")?,
-            select: select_service
-                .server_builder()
-                .create()
-                .map_err(failed("cannot create the select server"))?,
-            state_ready: ipc::listener(&d.state_ready_service()?)?,
-            command_ready: ipc::notifier(&d.command_ready_service()?)?,
-            state_service,
-            domain: d,
-            _priority: claim,
-        };
+        let ports =
+            Self {
+                state: ipc::subscriber(&state_service, "cannot create the state subscriber")?,
+                reference: ipc::subscriber(
+                    &d.reference_service()?,
+                    "cannot create the reference subscriber",
+                )?,
+                command: d.command_service()?.publisher_builder().create().map_err(
+                    |e| match e {
+                        PublisherCreateError::ExceedsMaxSupportedPublishers => {
+                            ProcessError::TooManyControllers {
+                                domain: d.names.domain.clone(),
+                                max: ipc::MAX_CONTROLLERS,
+                            }
+                        }
+                        e => failed("cannot create the command publisher")(e).into(),
+                    },
+                )?,
+                select: select_service
+                    .server_builder()
+                    .create()
+                    .map_err(failed("cannot create the select server"))?,
+                state_ready: ipc::listener(&d.state_ready_service()?)?,
+                command_ready: ipc::notifier(&d.command_ready_service()?)?,
+                state_service,
+                domain: d,
+                _priority: claim,
+            };
         Ok(ports)
     }
 

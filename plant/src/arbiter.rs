@@ -25,8 +25,8 @@
 
 use quad_wire::ipc::{CommandV1, NONE};
 
-/// Most controllers the plant tells apart at once (the command service's publisher limit).
-pub const MAX_CONTROLLERS: usize = 8;
+/// Most controllers the plant tells apart at once: the command service's publisher limit.
+pub use quad_wire::ipc::MAX_CONTROLLERS;
 
 /// The default [`Arbiter::takeover_ticks`]: 100 ticks (0.1 s).
 pub const DEFAULT_TAKEOVER_TICKS: u64 = 100;

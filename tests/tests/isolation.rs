@@ -163,3 +163,78 @@ fn a_wake_up_flood_leaves_the_active_controller_in_charge() {
 fn a_stale_command_flood_leaves_the_active_controller_in_charge() {
     assert_isolated("stale-flood", stale_command_flood);
 }
+
+#[test]
+fn eight_controllers_run_at_once_and_a_ninth_is_refused_with_the_limit() {
+    // Lockstep, so that every controller answers every tick however loaded the machine is.
+    let hover = ["hover", "--duration", "2"].map(String::from).to_vec();
+    let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");
+    let mut cfg = CosimConfig::new(bins, &unique_domain("eight"), Algorithm::Lqri, hover);
+    cfg.controller_args = vec!["--priority".into(), "10".into()];
+    cfg.order = [Role::Controller, Role::Injector, Role::Plant];
+    cfg.stagger = Duration::from_millis(2000);
+    cfg.dir = std::env::temp_dir().join("quad-isolation-tests");
+    let domain = cfg.domain.clone();
+    let run = |p: u8| {
+        [
+            "run",
+            "--domain",
+            &domain,
+            "--algorithm",
+            "lqr",
+            "--priority",
+            &p.to_string(),
+        ]
+        .map(String::from)
+        .to_vec()
+    };
+    std::fs::create_dir_all(&cfg.dir).unwrap();
+    // Seven more before the session's own (priority 10) starts the plant.
+    let mut others = Vec::new();
+    for p in 1..=7u8 {
+        let out = std::fs::File::create(cfg.output_path(&format!("c{p}"))).unwrap();
+        let child = std::process::Command::new(cfg.bins.path(Role::Controller))
+            .args(run(p))
+            .stdout(out.try_clone().unwrap())
+            .stderr(out)
+            .spawn()
+            .unwrap();
+        others.push(Reaped(child));
+    }
+    let s = Session::start(cfg).unwrap();
+    assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("running")));
+    let ninth = std::process::Command::new(s.cfg.bins.path(Role::Controller))
+        .args(run(20))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&ninth.stderr);
+    assert!(!ninth.status.success(), "a ninth controller ran: {err}");
+    assert!(
+        err.contains(&format!("domain {domain} already has 8 controllers")),
+        "{err}"
+    );
+    let o = s.finish(FINISH).unwrap();
+    drop(others);
+    assert_eq!(o.rows.len(), 2000, "every tick logged once");
+    // The highest priority (the session's LQR+I at 10) flies once settled.
+    let plant = o.output("plant");
+    assert!(
+        (1..=7).all(|p| plant.contains(&format!("(priority {p})"))),
+        "not every controller answered: {plant}"
+    );
+    assert!(
+        o.rows[1500..]
+            .iter()
+            .all(|r| r.algorithm == Some(Algorithm::Lqri))
+    );
+}
+
+/// A process started beside a session, killed and reaped when dropped.
+struct Reaped(std::process::Child);
+
+impl Drop for Reaped {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}

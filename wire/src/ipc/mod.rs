@@ -31,8 +31,8 @@ pub use liveness::alive_node_pids;
 pub use messages::*;
 pub use names::{DEFAULT_DOMAIN, ServiceNames, check_domain};
 pub use open::{
-    Domain, FLOODED_STEP, MAX_SCHEDULE_EVENTS, SPURIOUS_WAKE_UPS, WakeUps, config, listener,
-    notifier, publisher, subscriber, wait_for,
+    Domain, FLOODED_STEP, MAX_CONTROLLERS, MAX_SCHEDULE_EVENTS, SPURIOUS_WAKE_UPS, WakeUps, config,
+    listener, notifier, publisher, subscriber, wait_for,
 };
 pub use signals::{install_signal_handlers, shutdown_requested, shutdown_signal};
 

@@ -27,6 +27,13 @@ use std::time::Duration;
 /// Schedules longer than this are refused (the fault service keeps them all as history).
 pub const MAX_SCHEDULE_EVENTS: usize = 1000;
 
+/// Most controllers on one domain: the command service's publishers, and the plant's arbiter
+/// slots. One more is refused when it opens its command publisher.
+pub const MAX_CONTROLLERS: usize = 8;
+/// Readers of the state and reference, and waiters on the wake-up events, beyond the
+/// controllers: `bench watch`, fault injectors asking for the status, the plant itself.
+const OTHER_PORTS: usize = 4;
+
 /// iceoryx2's configuration: the built-in defaults, passed explicitly to every node so that
 /// iceoryx2 neither searches for a config file nor warns that it found none.
 ///
@@ -152,6 +159,7 @@ impl Domain {
         history: usize,
         buffer: usize,
         max_publishers: usize,
+        max_subscribers: usize,
     ) -> Result<PubSub<T>, IpcError> {
         let sn = service_name(name)?;
         open_with_retry(name, || {
@@ -161,7 +169,7 @@ impl Domain {
                 .history_size(history)
                 .subscriber_max_buffer_size(buffer)
                 .max_publishers(max_publishers)
-                .max_subscribers(8)
+                .max_subscribers(max_subscribers)
                 .max_nodes(16)
                 .open_or_create()
                 .map_err(|e| pubsub_failure::<T>(name, e))
@@ -170,15 +178,21 @@ impl Domain {
 
     /// [`ServiceNames::state`]: history 1, so a late controller gets the state it must answer.
     pub fn state_service(&self) -> Result<PubSub<StateV1>, IpcError> {
-        self.pubsub(&self.names.state(), 1, 64, 2)
+        self.pubsub(&self.names.state(), 1, 64, 2, MAX_CONTROLLERS + OTHER_PORTS)
     }
     /// [`ServiceNames::reference`]: history 1, the reference in force.
     pub fn reference_service(&self) -> Result<PubSub<ReferenceV1>, IpcError> {
-        self.pubsub(&self.names.reference(), 1, 16, 2)
+        self.pubsub(
+            &self.names.reference(),
+            1,
+            16,
+            2,
+            MAX_CONTROLLERS + OTHER_PORTS,
+        )
     }
-    /// [`ServiceNames::command`].
+    /// [`ServiceNames::command`]: one publisher per controller, [`MAX_CONTROLLERS`] at most.
     pub fn command_service(&self) -> Result<PubSub<CommandV1>, IpcError> {
-        self.pubsub(&self.names.command(), 0, 64, 4)
+        self.pubsub(&self.names.command(), 0, 64, MAX_CONTROLLERS, 8)
     }
     /// [`ServiceNames::events`]: history of a whole schedule, for a plant that starts later.
     pub fn events_service(&self) -> Result<PubSub<EventV1>, IpcError> {
@@ -187,13 +201,14 @@ impl Domain {
             MAX_SCHEDULE_EVENTS + 1,
             MAX_SCHEDULE_EVENTS + 64,
             8,
+            8,
         )
     }
 
     /// [`ServiceNames::controller_priority`]: one publisher, never sent on; holding it is the
     /// claim.
     pub fn priority_service(&self, priority: u8) -> Result<PubSub<u64>, IpcError> {
-        self.pubsub(&self.names.controller_priority(priority), 0, 1, 1)
+        self.pubsub(&self.names.controller_priority(priority), 0, 1, 1, 8)
     }
 
     /// [`ServiceNames::select`].
@@ -226,8 +241,8 @@ impl Domain {
             self.node
                 .service_builder(&sn)
                 .event()
-                .max_notifiers(8)
-                .max_listeners(8)
+                .max_notifiers(MAX_CONTROLLERS + OTHER_PORTS)
+                .max_listeners(MAX_CONTROLLERS + OTHER_PORTS)
                 .open_or_create()
                 .map_err(|e| OpenFailure::Transient(e.to_string()))
         })
@@ -445,7 +460,7 @@ mod tests {
         let domain = format!("wire-test-{}", std::process::id());
         let d = Domain::join(&domain, "test").unwrap();
         let _state = d.state_service().unwrap();
-        let err = match d.pubsub::<OldState>(&d.names.state(), 1, 64, 2) {
+        let err = match d.pubsub::<OldState>(&d.names.state(), 1, 64, 2, 12) {
             Ok(_) => panic!("opened a StateV1 service as StateV0"),
             Err(e) => e,
         };
@@ -459,7 +474,7 @@ mod tests {
             "{err}"
         );
         // Other settings on the same service are refused just as clearly.
-        let err = match d.pubsub::<StateV1>(&d.names.state(), 1, 64, 100) {
+        let err = match d.pubsub::<StateV1>(&d.names.state(), 1, 64, 100, 12) {
             Ok(_) => panic!("opened a 2-publisher service asking for 100"),
             Err(e) => e,
         };
