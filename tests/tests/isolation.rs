@@ -6,6 +6,7 @@
 
 use bench::cosim::{Binaries, CosimConfig, Outcome, Role, Session, unique_domain};
 use controller::Algorithm;
+use iceoryx2::prelude::ZeroCopySend;
 use quad_wire::Algorithm as Code;
 use quad_wire::ipc::{self, CommandV1, Domain};
 use quad_wire::state::ix;
@@ -99,11 +100,15 @@ fn run_with(label: &str, client: Option<fn(&str, &AtomicBool)>) -> Figures {
     figures(&s.finish(FINISH).unwrap())
 }
 
+/// The realtime runs of this file share CPU 1: one at a time.
+static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// The run without the client, then with it: within the baseline. This VM stalls now and
 /// then for tens of ms (README, "Timing"), which can spoil one pair of runs: a second pair is
 /// allowed, and both must fail for the test to fail (each defect this guards against failed
 /// every pair).
 fn assert_isolated(label: &str, client: fn(&str, &AtomicBool)) {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     let mut tries = Vec::new();
     for attempt in 1..=2 {
         let base = run_with(&format!("{label}-base-{attempt}"), None);
@@ -164,8 +169,94 @@ fn a_stale_command_flood_leaves_the_active_controller_in_charge() {
     assert_isolated("stale-flood", stale_command_flood);
 }
 
+/// Subscribes to the state and keeps every sample it is given, as long as iceoryx2 lets it.
+fn sample_hoarder(domain: &str, stop: &AtomicBool) {
+    let d = Domain::join_quietly(domain, "hoarder").unwrap();
+    let state = ipc::subscriber(&d.state_service().unwrap(), "hoarder").unwrap();
+    let mut kept = Vec::new();
+    while !stop.load(Ordering::Relaxed) {
+        match state.receive() {
+            Ok(Some(sample)) => kept.push(sample),
+            // Refused (it holds as many as it may) or nothing new: keep trying.
+            Ok(None) | Err(_) => std::thread::yield_now(),
+        }
+    }
+    assert!(!kept.is_empty(), "the hoarder never got a state");
+}
+
+/// An older state layout under an older version name, as a client built from other sources.
+#[derive(Clone, Copy, Debug, ZeroCopySend)]
+#[repr(C)]
+#[type_name("quad::StateV1")]
+struct OtherState {
+    tick: u64,
+    x: [f64; 12],
+}
+
+/// Opens the state service with another layout of `quad::StateV1`, again and again: refused
+/// each time with a clear error, the loop untouched.
+fn other_layout(domain: &str, stop: &AtomicBool) {
+    use iceoryx2::prelude::*;
+    let d = Domain::join_quietly(domain, "other-layout").unwrap();
+    let name = ServiceName::new(&d.names.state()).unwrap();
+    let mut refused = 0;
+    while !stop.load(Ordering::Relaxed) {
+        let opened = d
+            .node
+            .service_builder(&name)
+            .publish_subscribe::<OtherState>()
+            .open();
+        assert!(opened.is_err(), "another layout was let in");
+        refused += 1;
+        std::thread::sleep(Duration::from_millis(1));
+    }
+    assert!(refused > 100, "{refused}");
+}
+
+/// Sends `controller select` requests for the algorithm already active (L1), as fast as it can,
+/// never waiting for the answers.
+fn select_flood(domain: &str, stop: &AtomicBool) {
+    let d = Domain::join_quietly(domain, "select-flood").unwrap();
+    let client = d
+        .select_service()
+        .unwrap()
+        .client_builder()
+        .create()
+        .unwrap();
+    let request = ipc::SelectRequestV1 {
+        at_tick: ipc::ASAP,
+        algorithm: Code::L1.code(),
+        _pad: [0; 7],
+    };
+    let mut pending = Vec::new();
+    while !stop.load(Ordering::Relaxed) {
+        if let Ok(p) = client.send_copy(request) {
+            pending.push(p);
+        }
+        if pending.len() > 64 {
+            pending.clear();
+        }
+    }
+}
+
+#[test]
+fn a_client_that_keeps_every_sample_leaves_the_active_controller_in_charge() {
+    assert_isolated("hoarder", sample_hoarder);
+}
+
+#[test]
+fn a_client_with_another_message_layout_is_refused_and_the_loop_untouched() {
+    assert_isolated("other-layout", other_layout);
+}
+
+#[test]
+fn a_select_flood_leaves_the_active_controller_in_charge() {
+    assert_isolated("select-flood", select_flood);
+}
+
 #[test]
 fn eight_controllers_run_at_once_and_a_ninth_is_refused_with_the_limit() {
+    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     // Lockstep, so that every controller answers every tick however loaded the machine is.
     let hover = ["hover", "--duration", "2"].map(String::from).to_vec();
     let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");
