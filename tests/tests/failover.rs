@@ -445,3 +445,26 @@ fn a_plant_without_an_injector_flies_with_a_controller_alone() {
     assert!(o.output("plant").contains("no fault injector"));
     assert!(max_distance(&o.rows) < 1e-9);
 }
+
+#[test]
+fn a_lockstep_failover_is_the_in_process_run_bit_for_bit_every_time() {
+    // The standby saw every state and tracked every applied command: whichever tick the
+    // active controller dies at, the run is the one without a failover, to the last bit.
+    let rate = ["--rate", "2"];
+    let design = controller::Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap();
+    let scenario = fault_injector::Scenario::hover_fault(1, 0.6, 0.5, 4.0).unwrap();
+    let reference =
+        bench::cosim::in_process(&design, &scenario, Algorithm::L1, &SwapSchedule::none()).unwrap();
+    let mut differed = Vec::new();
+    for i in 0..20 {
+        let (o, active, standby) =
+            failover(&format!("repeat-{i}"), "lockstep", &rate, &FAULT, "l1");
+        let last = assert_handed_over(&o, active, standby);
+        if let Some(k) = bench::cosim::first_difference(&o.records(), &reference) {
+            differed.push(format!(
+                "run {i}: failover after tick {last}, differs from tick {k}"
+            ));
+        }
+    }
+    assert!(differed.is_empty(), "{differed:#?}");
+}
