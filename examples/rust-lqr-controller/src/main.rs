@@ -16,7 +16,8 @@
 use nalgebra::{SMatrix, SVector};
 use quad_wire::Algorithm;
 use quad_wire::ipc::{
-    self, CommandV1, Domain, ReferenceV1, STATE_FINAL, StateV1, monotonic_ns, shutdown_requested,
+    self, CommandV1, Domain, Ipc, Listener, Notifier, Publisher, ReferenceV1, STATE_FINAL, StateV1,
+    Subscriber, monotonic_ns, shutdown_requested,
 };
 use std::time::Duration;
 
@@ -136,54 +137,94 @@ impl References {
             .find(|(s, _)| *s == seq)
             .map(|(_, r)| *r)
     }
-    fn add(&mut self, r: &ReferenceV1) {
-        if self.known.len() == 16 {
-            self.known.remove(0);
+
+    /// Takes every reference the plant has published since the last call.
+    fn receive(&mut self, sub: &Subscriber<Ipc, ReferenceV1, ()>) -> Result<(), Error> {
+        while let Some(r) = sub.receive()? {
+            if self.known.len() == 16 {
+                self.known.remove(0);
+            }
+            self.known.push((r.seq, SVector::from(r.r)));
         }
-        self.known.push((r.seq, SVector::from(r.r)));
+        Ok(())
+    }
+
+    /// The reference `seq`, waiting up to 50 ms for it (the plant publishes a new reference
+    /// just before the first state that names it); the newest known if it never comes.
+    fn named(
+        &mut self,
+        sub: &Subscriber<Ipc, ReferenceV1, ()>,
+        seq: u64,
+    ) -> Result<SVector<f64, 4>, Error> {
+        for _ in 0..1000 {
+            self.receive(sub)?;
+            if let Some(r) = self.get(seq) {
+                return Ok(r);
+            }
+            std::thread::sleep(Duration::from_micros(50));
+        }
+        Ok(self.known.last().expect("seq 0 is always there").1)
     }
 }
 
-fn run(o: &Options) -> Result<(), Box<dyn std::error::Error>> {
+type Error = Box<dyn std::error::Error>;
+
+/// Everything this controller opens on the domain (docs/protocol.md, section 2).
+struct Ports {
+    state: Subscriber<Ipc, StateV1, ()>,
+    reference: Subscriber<Ipc, ReferenceV1, ()>,
+    command: Publisher<Ipc, CommandV1, ()>,
+    state_ready: Listener<Ipc>,
+    command_ready: Notifier<Ipc>,
+    /// Holding the only publisher of `controller/priority/P` is the claim on priority P.
+    _claim: Publisher<Ipc, u64, ()>,
+    _domain: Domain,
+}
+
+impl Ports {
+    fn open(o: &Options) -> Result<Self, Error> {
+        let d = Domain::join(&o.domain, "controller")?;
+        let _claim = d
+            .priority_service(o.priority)?
+            .publisher_builder()
+            .create()
+            .map_err(|_| format!("priority {} is taken on domain {}", o.priority, o.domain))?;
+        Ok(Self {
+            state: ipc::subscriber(&d.state_service()?, "cannot create the state subscriber")?,
+            reference: ipc::subscriber(
+                &d.reference_service()?,
+                "cannot create the reference subscriber",
+            )?,
+            // The plant starts ticking once a command publisher exists: open it last.
+            command: ipc::publisher(&d.command_service()?, "cannot create the command publisher")?,
+            state_ready: ipc::listener(&d.state_ready_service()?)?,
+            command_ready: ipc::notifier(&d.command_ready_service()?)?,
+            _claim,
+            _domain: d,
+        })
+    }
+}
+
+fn run(o: &Options) -> Result<(), Error> {
     let law = Law::from_design(&o.design)?;
-    let d = Domain::join(&o.domain, "controller")?;
-    // Holding a publisher on `controller/priority/P` is the claim; the service admits one.
-    let _claim = d
-        .priority_service(o.priority)?
-        .publisher_builder()
-        .create()
-        .map_err(|_| format!("priority {} is taken on domain {}", o.priority, o.domain))?;
-    let state = ipc::subscriber(&d.state_service()?, "cannot create the state subscriber")?;
-    let reference = ipc::subscriber(
-        &d.reference_service()?,
-        "cannot create the reference subscriber",
-    )?;
-    let command = ipc::publisher(&d.command_service()?, "cannot create the command publisher")?;
-    let state_ready = ipc::listener(&d.state_ready_service()?)?;
-    let command_ready = ipc::notifier(&d.command_ready_service()?)?;
-    let id = u64::from(std::process::id());
+    let ports = Ports::open(o)?;
     let mut refs = References {
         known: vec![(0, SVector::zeros())],
     };
+    // Wake-ups with a budget: a client that floods the event cannot keep this process busy.
+    let wake_ups = ipc::WakeUps::default();
     println!(
         "rust-lqr-controller: priority {} on domain {}, waiting for the plant",
         o.priority, o.domain
     );
     let mut answered = 0u64;
     while !shutdown_requested() {
-        while let Some(r) = reference
-            .receive()
-            .map_err(ipc::failed("receiving the reference"))?
-        {
-            refs.add(&r);
-        }
-        let Some(sample) = state
-            .receive()
-            .map_err(ipc::failed("receiving the state"))?
-        else {
-            ipc::wait_for(&state_ready, Duration::from_millis(20));
+        refs.receive(&ports.reference)?;
+        let Some(sample) = ports.state.receive()? else {
+            wake_ups.wait(&ports.state_ready, Duration::from_millis(20));
             continue;
         };
+        wake_ups.progress();
         let receive_ns = monotonic_ns();
         let s: StateV1 = *sample;
         drop(sample);
@@ -194,40 +235,23 @@ fn run(o: &Options) -> Result<(), Box<dyn std::error::Error>> {
             );
             return Ok(());
         }
-        // The reference the state names may still be on its way: wait for it a little.
-        let mut r = refs.get(s.reference_seq);
-        for _ in 0..1000 {
-            if r.is_some() {
-                break;
-            }
-            std::thread::sleep(Duration::from_micros(50));
-            while let Some(x) = reference
-                .receive()
-                .map_err(ipc::failed("receiving the reference"))?
-            {
-                refs.add(&x);
-            }
-            r = refs.get(s.reference_seq);
-        }
-        let r = r.unwrap_or_else(|| refs.known.last().expect("seq 0 is always there").1);
+        let r = refs.named(&ports.reference, s.reference_seq)?;
         let u = law.command(&SVector::from(s.x), &r);
-        let c = CommandV1 {
+        let computed_ns = monotonic_ns();
+        ports.command.send_copy(CommandV1 {
             tick: s.tick,
             u,
-            controller_id: id,
+            controller_id: u64::from(std::process::id()),
             state_publish_ns: s.publish_ns,
             receive_ns,
             publish_ns: monotonic_ns(),
-            compute_ns: monotonic_ns() - receive_ns,
+            compute_ns: computed_ns - receive_ns,
             algorithm: Algorithm::Lqr.code(),
             priority: o.priority,
             flags: 0,
             _pad: [0; 5],
-        };
-        command
-            .send_copy(c)
-            .map_err(ipc::failed("sending the command"))?;
-        let _ = command_ready.notify();
+        })?;
+        let _ = ports.command_ready.notify();
         answered += 1;
     }
     println!(

@@ -26,6 +26,10 @@ pub use cleanup::{cleanup_dead_nodes, list_services, list_services_detailed};
 pub use clock::monotonic_ns;
 pub use error::{IpcError, failed};
 pub use iceoryx2::port::update_connections::UpdateConnections;
+/// iceoryx2's port types, for a client that names the ports it opens.
+pub use iceoryx2::port::{
+    listener::Listener, notifier::Notifier, publisher::Publisher, subscriber::Subscriber,
+};
 pub use iceoryx2::prelude::PortFactory;
 pub use liveness::alive_node_pids;
 pub use messages::*;
