@@ -269,31 +269,39 @@ fn controller_notice_line(n: &Notice) -> String {
     }
 }
 
-/// Most notices about controllers and their commands (joins, departures, changes of the
-/// applied source, refused commands, priority conflicts) printed per second of simulated time;
-/// the others of that second are counted and summarised in one line when it is over. A client
-/// that misbehaves every tick cannot flood the plant's output; every tick is in the log anyway.
-/// Faults, references, the watchdog and refused events are always printed.
-pub const CONTROLLER_NOTICES_PER_SECOND: u32 = 10;
+/// Most notices about controllers, their commands and the events (joins, departures, changes
+/// of the applied source, refused commands, priority conflicts, faults and references taking
+/// effect, refused events) printed per second of simulated time; the others of that second are
+/// counted and summarised in one line when the next second's first one comes, or at the end.
+/// A client that misbehaves every tick cannot flood the plant's output; every tick is in the
+/// log anyway. The watchdog's notices are always printed.
+pub const CONTROLLER_NOTICES_PER_SECOND: u32 = 20;
 
 /// The kinds of notice [`CONTROLLER_NOTICES_PER_SECOND`] limits, as the summary names them.
-const LIMITED: [&str; 5] = [
+const LIMITED: [&str; 8] = [
     "refused commands",
     "changes of the applied controller",
     "controllers answering",
     "controllers gone",
     "priority conflicts",
+    "faults taking effect",
+    "references taking effect",
+    "refused events",
 ];
 
-/// Which limited kind a notice is, and its tick.
-fn limited_kind(n: &Notice) -> Option<(usize, u64)> {
+/// Which limited kind a notice is, and its tick (a refused event carries none: it counts in
+/// the current second).
+fn limited_kind(n: &Notice, second: u64) -> Option<(usize, u64)> {
     match *n {
         Notice::RejectedCommand { tick, .. } => Some((0, tick)),
         Notice::SourceChanged { tick, .. } => Some((1, tick)),
         Notice::ControllerJoined { tick, .. } => Some((2, tick)),
         Notice::ControllerLeft { tick, .. } => Some((3, tick)),
         Notice::PriorityTaken { tick, .. } => Some((4, tick)),
-        _ => None,
+        Notice::Fault { tick, .. } => Some((5, tick)),
+        Notice::Reference { tick, .. } => Some((6, tick)),
+        Notice::Refused { .. } => Some((7, second * quad_wire::TICKS_PER_SECOND)),
+        Notice::Failsafe { .. } | Notice::Resumed { .. } => None,
     }
 }
 
@@ -309,7 +317,7 @@ impl NoticeBudget {
     /// Whether to print `n`, and before it the summary of a second that is over, if notices
     /// were held in it.
     pub fn admit(&mut self, n: &Notice) -> (Option<String>, bool) {
-        let Some((kind, tick)) = limited_kind(n) else {
+        let Some((kind, tick)) = limited_kind(n, self.second) else {
             return (None, true);
         };
         let second = tick / quad_wire::TICKS_PER_SECOND;
@@ -343,7 +351,7 @@ impl NoticeBudget {
             .collect();
         self.held = [0; LIMITED.len()];
         Some(format!(
-            "plant: {total} more notices about controllers from t = {} s to {} s not printed (at most {CONTROLLER_NOTICES_PER_SECOND} a second): {}; the log has every tick",
+            "plant: {total} more notices from t = {} s to {} s not printed (at most {CONTROLLER_NOTICES_PER_SECOND} a second): {}; the log has every tick",
             self.second,
             self.second + 1,
             kinds.join(", ")
@@ -513,15 +521,13 @@ mod tests {
             printed += usize::from(print);
         }
         assert_eq!(printed, CONTROLLER_NOTICES_PER_SECOND as usize);
-        // A fault is always printed, and does not end the second.
-        let fault = Notice::Fault {
+        // The watchdog is always printed, and does not end the second.
+        let fired = Notice::Failsafe {
             tick: 1500,
-            rotor: 0,
-            delta: 0.5,
-            source: 1,
-            seq: 1,
+            command_tick: 3,
+            action: crate::core::FailsafeAction::Hover,
         };
-        assert_eq!(b.admit(&fault), (None, true));
+        assert_eq!(b.admit(&fired), (None, true));
         let (summary, print) = b.admit(&Notice::RejectedCommand {
             tick: 1001,
             controller: 3,
@@ -530,8 +536,8 @@ mod tests {
         let summary = summary.unwrap();
         assert!(print);
         assert!(
-            summary.contains("990 more notices")
-                && summary.contains("990 changes of the applied controller")
+            summary.contains("980 more notices")
+                && summary.contains("980 changes of the applied controller")
                 && summary.contains("from t = 0 s to 1 s"),
             "{summary}"
         );

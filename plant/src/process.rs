@@ -190,17 +190,21 @@ impl Ports {
         self.command_service.dynamic_config().number_of_publishers() > 0
     }
 
-    /// Queues every event message that has arrived; refusals go to `notice`.
+    /// Queues the event messages that have arrived, at most [`EVENTS_PER_TICK`] (the rest
+    /// wait in the service for the next call); refusals go to `notice`.
     fn receive_events(
         &self,
         core: &mut PlantCore,
         mut notice: impl FnMut(Notice),
     ) -> Result<(), PlantError> {
-        while let Some(s) = self
-            .events
-            .receive()
-            .map_err(failed("receiving fault events"))?
-        {
+        for _ in 0..EVENTS_PER_TICK {
+            let Some(s) = self
+                .events
+                .receive()
+                .map_err(failed("receiving fault events"))?
+            else {
+                break;
+            };
             if let Err(n) = core.receive_event(&s) {
                 notice(n);
             }
@@ -208,6 +212,10 @@ impl Ports {
         Ok(())
     }
 }
+
+/// Most event messages the plant takes per tick: bounded work per tick, whatever a client
+/// sends (a schedule is sent before the run starts; live events come one at a time).
+pub const EVENTS_PER_TICK: usize = 64;
 
 /// Runs the plant until the end of the run or SIGINT / SIGTERM.
 pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, PlantError> {

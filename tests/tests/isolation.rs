@@ -239,6 +239,33 @@ fn select_flood(domain: &str, stop: &AtomicBool) {
     }
 }
 
+/// Sends live events as fast as it can: rotor 4 "faulted" to delta 1 (no change) at the next
+/// tick, each a new event of its own source.
+fn live_event_flood(domain: &str, stop: &AtomicBool) {
+    let d = Domain::join_quietly(domain, "event-flood").unwrap();
+    let events = ipc::publisher(&d.events_service().unwrap(), "event flood").unwrap();
+    let mut e = ipc::EventV1 {
+        kind: ipc::EVENT_FAULT,
+        rotor: 3,
+        tick: ipc::ASAP,
+        delta: 1.0,
+        r: [0.0; 4],
+        source: u64::from(std::process::id()),
+        seq: 0,
+        schedule_len: 0,
+        duration_ticks: 0,
+    };
+    while !stop.load(Ordering::Relaxed) {
+        e.seq += 1;
+        let _ = events.send_copy(e);
+    }
+}
+
+#[test]
+fn a_live_event_flood_leaves_the_active_controller_in_charge() {
+    assert_isolated("event-flood", live_event_flood);
+}
+
 #[test]
 fn a_client_that_keeps_every_sample_leaves_the_active_controller_in_charge() {
     assert_isolated("hoarder", sample_hoarder);
