@@ -6,9 +6,10 @@
 //!
 //! ```
 //! let c = bench::canary::Canary::start(bench::canary::CanaryConfig::default()).unwrap();
-//! std::thread::sleep(std::time::Duration::from_millis(5));
+//! std::thread::sleep(std::time::Duration::from_millis(100));
 //! let stalls = c.stop();
-//! assert!(stalls.ticks >= 3);
+//! // It woke up (how often depends on how loaded the machine is: no count is promised).
+//! assert!(stalls.ticks >= 1);
 //! ```
 
 use crate::baseline::Placement;
