@@ -7,6 +7,7 @@
 use bench::cosim::{Binaries, CosimConfig, Outcome, Role, Session, unique_domain};
 use controller::Algorithm;
 use iceoryx2::prelude::ZeroCopySend;
+use integration_tests::Reaped;
 use quad_wire::Algorithm as Code;
 use quad_wire::ipc::{self, CommandV1, Domain};
 use quad_wire::state::ix;
@@ -345,14 +346,4 @@ fn eight_controllers_run_at_once_and_a_ninth_is_refused_with_the_limit() {
             .iter()
             .all(|r| r.algorithm == Some(Algorithm::Lqri))
     );
-}
-
-/// A process started beside a session, killed and reaped when dropped.
-struct Reaped(std::process::Child);
-
-impl Drop for Reaped {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
 }

@@ -5,21 +5,16 @@
 //! - beside a running `controller run --algorithm l1`, started later with a higher priority, it
 //!   takes over at runtime and hands back when it is killed, every tick logged once.
 
-use bench::cosim::{Binaries, CosimConfig, Role, Session, unique_domain};
-use bench::runner::{RunConfig, run};
-use controller::{Algorithm, Design};
-use fault_injector::Scenario;
-use quad_wire::Vehicle;
+use bench::cosim::{Binaries, Role, Session};
+use controller::Algorithm;
+use integration_tests::{Reaped, own};
 use std::path::PathBuf;
-use std::process::{Child, Command};
+use std::process::Command;
 use std::time::{Duration, Instant};
 
 const FINISH: Duration = Duration::from_secs(120);
 const WAIT: Duration = Duration::from_secs(30);
-
-fn strings(a: &[&str]) -> Vec<String> {
-    a.iter().map(|s| s.to_string()).collect()
-}
+const DIR: &str = "quad-own-controller-tests";
 
 /// The example's executable, built with the workspace (its own test needs it).
 fn example(bins: &Binaries) -> PathBuf {
@@ -32,49 +27,10 @@ fn example(bins: &Binaries) -> PathBuf {
     p
 }
 
-/// `controller design --json` written to a file of the run's directory named after the
-/// domain, as a user would.
-fn design_file(cfg: &CosimConfig) -> PathBuf {
-    let (bins, dir) = (&cfg.bins, &cfg.dir);
-    std::fs::create_dir_all(dir).unwrap();
-    let out = Command::new(bins.path(Role::Controller))
-        .args(["design", "--json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let path = dir.join(format!("{}-design.json", cfg.domain));
-    std::fs::write(&path, out.stdout).unwrap();
-    path
-}
-
-fn config(label: &str, clock: &str, algorithm: Algorithm, injector: &[&str]) -> CosimConfig {
-    let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");
-    let mut cfg = CosimConfig::new(bins, &unique_domain(label), algorithm, strings(injector));
-    cfg.clock = clock.into();
-    cfg.stagger = Duration::from_millis(100);
-    cfg.dir = std::env::temp_dir().join("quad-own-controller-tests");
-    cfg
-}
-
 #[test]
 fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
-    let fault = [
-        "hover-fault",
-        "--rotor",
-        "1",
-        "--delta",
-        "0.6",
-        "--at",
-        "0.5",
-        "--duration",
-        "4",
-    ];
-    let mut cfg = config("own-lqr", "lockstep", Algorithm::Lqr, &fault);
-    let design = design_file(&cfg);
+    let mut cfg = own::config("own-lqr", DIR, "lockstep", Algorithm::Lqr, &own::FAULT);
+    let design = own::design_file(&cfg);
     let args = [
         "--design",
         &design.display().to_string(),
@@ -85,43 +41,15 @@ fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
     cfg.own_controller = Some((example(&cfg.bins), args.to_vec()));
     let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
     let _ = std::fs::remove_file(design);
-    if let Some(f) = o.failure() {
-        panic!("{f}");
-    }
-    let got = o.records();
-    let d = Design::new(&Vehicle::DRAGANFLY_X_PRO).unwrap();
-    let s = Scenario::hover_fault(1, 0.6, 0.5, 4.0).unwrap();
-    let want = run(&d, &s, &RunConfig::new(Algorithm::Lqr)).unwrap();
-    assert_eq!(got.len(), want.len());
-    for (g, w) in got.iter().zip(&want) {
-        assert_eq!(g.tick, w.tick);
-        let dx = (g.x - w.x).amax();
-        let du = (g.u - w.u).amax();
-        assert!(
-            dx <= 1e-9 && du <= 1e-9,
-            "tick {}: |dx| {dx:e}, |du| {du:e}",
-            g.tick
-        );
-        assert_eq!(g.controller, Algorithm::Lqr, "tick {}", g.tick);
-    }
-}
-
-/// A process started beside a session, killed and reaped when dropped.
-struct Reaped(Child);
-
-impl Drop for Reaped {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
+    own::assert_flew_the_in_process_lqr_run(&o);
 }
 
 #[test]
 fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed() {
     let hover = ["hover", "--duration", "6"];
-    let mut cfg = config("own-takeover", "realtime", Algorithm::L1, &hover);
-    cfg.controller_args = strings(&["--priority", "100"]);
-    let design = design_file(&cfg);
+    let mut cfg = own::config("own-takeover", DIR, "realtime", Algorithm::L1, &hover);
+    cfg.controller_args = ["--priority", "100"].map(String::from).to_vec();
+    let design = own::design_file(&cfg);
     let (program, domain) = (example(&cfg.bins), cfg.domain.clone());
     let out_path = cfg.output_path("own");
     let s = Session::start(cfg).unwrap();

@@ -1,0 +1,452 @@
+//! A controller that is not this project's, in another language:
+//! `examples/python-lqr-controller/lqr_controller.py`, on iceoryx2's own Python binding, against
+//! the real plant and fault injector, each test on its own domain, every process reaped.
+//! - its ctypes messages have the Rust types' layout, field by field;
+//! - alone in lockstep it flies the run `bench run --controller lqr` flies, to 1e-9;
+//! - beside a running `controller run --algorithm l1`, started later with a higher priority, it
+//!   takes over at runtime in realtime (1 kHz) and hands back when it is killed, every tick
+//!   logged once; a watcher on the command service sees every answer it sends, so the test
+//!   bounds how often it is late itself, not only what the plant applied.
+//!
+//! These tests need `python3` with `iceoryx2` 0.10 (`python3 -m pip install iceoryx2==0.10.0`):
+//! without them they fail, saying so.
+
+use bench::cosim::{Role, Session};
+use controller::Algorithm;
+use integration_tests::{Reaped, own};
+use quad_wire::ipc::{self, CommandV1, Domain, ReferenceV1, StateV1};
+use std::path::PathBuf;
+use std::process::Command;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, mpsc};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+const FINISH: Duration = Duration::from_secs(120);
+const WAIT: Duration = Duration::from_secs(30);
+const INSTALL: &str = "python3 -m pip install iceoryx2==0.10.0";
+
+/// One co-simulation at a time in this binary: the realtime test measures deadlines, and on a
+/// 2-CPU machine a lockstep run beside it (plant and interpreter busy) would be its load.
+static ONE_RUN: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn one_run() -> std::sync::MutexGuard<'static, ()> {
+    ONE_RUN
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+fn strings(a: &[&str]) -> Vec<String> {
+    a.iter().map(|s| s.to_string()).collect()
+}
+
+/// The example's script.
+fn script() -> PathBuf {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../examples/python-lqr-controller/lqr_controller.py");
+    assert!(p.is_file(), "{} is missing", p.display());
+    p
+}
+
+/// Runs `python3 args...` to completion: (success, stdout, stderr). Fails the test, saying how
+/// to install it, when there is no `python3`.
+fn python(args: &[&str]) -> (bool, String, String) {
+    let out = Command::new("python3")
+        .args(args)
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run python3 ({e}): install Python 3, then `{INSTALL}`"));
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Fails the test, saying how to install it, unless `python3` imports iceoryx2 0.10.
+fn require_iceoryx2() {
+    let check = "import importlib.metadata as m, iceoryx2; print(m.version('iceoryx2'))";
+    let (ok, version, err) = python(&["-c", check]);
+    assert!(
+        ok,
+        "python3 cannot import the iceoryx2 module: `{INSTALL}`\n{}",
+        err.trim()
+    );
+    assert!(
+        version.trim().starts_with("0.10."),
+        "python3 has iceoryx2 {}, the plant speaks iceoryx2 0.10: `{INSTALL}`",
+        version.trim()
+    );
+}
+
+fn field_size<T, F>(_: fn(&T) -> &F) -> usize {
+    std::mem::size_of::<F>()
+}
+
+/// `(type, size, align, [(field, offset, size)])` of message `$t`, its fields in declaration
+/// order. The list must name every field: the destructuring does not compile if the struct has
+/// one more.
+macro_rules! layout {
+    ($t:ident { $($f:ident),+ $(,)? }) => {{
+        fn every_field_is_listed(m: &$t) {
+            let $t { $($f: _),+ } = m;
+        }
+        let _ = every_field_is_listed;
+        (
+            stringify!($t),
+            std::mem::size_of::<$t>(),
+            std::mem::align_of::<$t>(),
+            vec![$((
+                stringify!($f),
+                std::mem::offset_of!($t, $f),
+                field_size(|m: &$t| &m.$f),
+            )),+],
+        )
+    }};
+}
+
+#[test]
+fn its_ctypes_messages_have_the_rust_layouts() {
+    let (ok, out, err) = python(&[&script().display().to_string(), "--print-layout"]);
+    assert!(ok, "--print-layout failed: {err}");
+    let got: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| {
+        panic!("--print-layout printed no JSON ({e}): {out}");
+    });
+    let want = [
+        layout!(StateV1 {
+            tick,
+            sim_time_ns,
+            publish_ns,
+            plant_id,
+            x,
+            u_applied,
+            delta,
+            applied_command_tick,
+            applied_controller_id,
+            misses,
+            events_applied,
+            last_event_source,
+            last_event_seq,
+            reference_seq,
+            duration_ticks,
+            applied_algorithm,
+            clock,
+            flags,
+            _pad,
+        }),
+        layout!(ReferenceV1 {
+            seq,
+            tick,
+            r,
+            plant_id
+        }),
+        layout!(CommandV1 {
+            tick,
+            u,
+            controller_id,
+            state_publish_ns,
+            receive_ns,
+            publish_ns,
+            compute_ns,
+            algorithm,
+            priority,
+            flags,
+            _pad,
+        }),
+    ];
+    for (name, size, align, fields) in want {
+        let t = &got[name];
+        assert!(t.is_object(), "{name}: not in the Python layout: {out}");
+        assert_eq!(
+            t["size"].as_u64(),
+            Some(size as u64),
+            "{name}: size in Python {}, in Rust {size}",
+            t["size"]
+        );
+        assert_eq!(
+            t["align"].as_u64(),
+            Some(align as u64),
+            "{name}: alignment in Python {}, in Rust {align}",
+            t["align"]
+        );
+        let py = t["fields"].as_array().expect("a field list");
+        let py_names: Vec<&str> = py.iter().filter_map(|f| f[0].as_str()).collect();
+        let rust_names: Vec<&str> = fields.iter().map(|f| f.0).collect();
+        assert_eq!(py_names, rust_names, "{name}: fields in Python and in Rust");
+        for ((field, offset, size), p) in fields.iter().zip(py) {
+            assert_eq!(
+                p[1].as_u64(),
+                Some(*offset as u64),
+                "{name}.{field}: offset in Python {}, in Rust {offset}",
+                p[1]
+            );
+            assert_eq!(
+                p[2].as_u64(),
+                Some(*size as u64),
+                "{name}.{field}: size in Python {}, in Rust {size}",
+                p[2]
+            );
+        }
+    }
+}
+
+const DIR: &str = "quad-python-controller-tests";
+
+#[test]
+fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
+    require_iceoryx2();
+    let _one = one_run();
+    let mut cfg = own::config("py-lqr", DIR, "lockstep", Algorithm::Lqr, &own::FAULT);
+    let design = own::design_file(&cfg);
+    let args = [
+        script().display().to_string(),
+        "--design".into(),
+        design.display().to_string(),
+        "--domain".into(),
+        cfg.domain.clone(),
+    ];
+    cfg.own_controller = Some((PathBuf::from("python3"), args.to_vec()));
+    let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+    let _ = std::fs::remove_file(design);
+    own::assert_flew_the_in_process_lqr_run(&o);
+    assert!(
+        o.output("controller")
+            .contains("the run ended at tick 4000; answered 4000 states"),
+        "{}",
+        o.output("controller")
+    );
+}
+
+/// The `p`-quantile of `v` (sorted here), in microseconds.
+fn quantile_us(v: &mut [u64], p: f64) -> f64 {
+    v.sort_unstable();
+    v[((v.len() - 1) as f64 * p).round() as usize] as f64 / 1e3
+}
+
+/// Every command published on a domain while it runs, as `(controller_id, tick, publish_ns)`:
+/// the plant's log keeps the stamps of the applied command only, this sees every answer of the
+/// example, also those that came too late to be applied.
+struct CommandWatch {
+    stop: Arc<AtomicBool>,
+    thread: Option<JoinHandle<Vec<(u64, u64, u64)>>>,
+}
+
+impl CommandWatch {
+    fn start(domain: &str) -> Self {
+        let (domain, stop) = (domain.to_string(), Arc::new(AtomicBool::new(false)));
+        let (ready, started) = mpsc::channel();
+        let stopped = Arc::clone(&stop);
+        let thread = std::thread::spawn(move || {
+            let d = Domain::join_quietly(&domain, "python-test-watch").expect("joining");
+            let sub = ipc::subscriber(&d.command_service().expect("command service"), "watch")
+                .expect("a command subscriber");
+            ready.send(()).expect("the test waits");
+            let mut seen = Vec::new();
+            loop {
+                let last = stopped.load(Ordering::Relaxed);
+                while let Some(c) = sub.receive().expect("receiving commands") {
+                    seen.push((c.controller_id, c.tick, c.publish_ns));
+                }
+                if last {
+                    return seen;
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            }
+        });
+        started
+            .recv_timeout(WAIT)
+            .expect("the command watcher started");
+        Self {
+            stop,
+            thread: Some(thread),
+        }
+    }
+
+    fn finish(mut self) -> Vec<(u64, u64, u64)> {
+        self.stop.store(true, Ordering::Relaxed);
+        let thread = self.thread.take().expect("running");
+        thread.join().expect("the command watcher")
+    }
+}
+
+impl Drop for CommandWatch {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(t) = self.thread.take() {
+            let _ = t.join();
+        }
+    }
+}
+
+#[test]
+fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed() {
+    require_iceoryx2();
+    let _one = one_run();
+    let hover = ["hover", "--duration", "6"];
+    let mut cfg = own::config("py-takeover", DIR, "realtime", Algorithm::L1, &hover);
+    cfg.controller_args = strings(&["--priority", "100"]);
+    let design = own::design_file(&cfg);
+    let domain = cfg.domain.clone();
+    let out_path = cfg.output_path("python");
+    let s = Session::start(cfg).unwrap();
+    assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("running")));
+    let watch = CommandWatch::start(&domain);
+    std::thread::sleep(Duration::from_millis(1000));
+    let out = std::fs::File::create(&out_path).unwrap();
+    let own = Reaped(
+        Command::new("python3")
+            .arg(script())
+            .args(["--design", &design.display().to_string()])
+            .args(["--domain", &domain, "--priority", "200"])
+            .stdout(out.try_clone().unwrap())
+            .stderr(out)
+            .spawn()
+            .unwrap(),
+    );
+    let own_id = u64::from(own.0.id());
+    let applied = format!("applied command from controller {own_id}");
+    assert!(
+        s.wait_output(Role::Plant, WAIT, |o| o.contains(&applied)),
+        "never took over: {}\npython: {}",
+        s.output(Role::Plant),
+        std::fs::read_to_string(&out_path).unwrap_or_default()
+    );
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_millis(1000) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    drop(own);
+    let o = s.finish(FINISH).unwrap();
+    let commands = watch.finish();
+    let _ = std::fs::remove_file(design);
+    let _ = std::fs::remove_file(out_path);
+    // Who was applied, as runs of ticks: `id x count`.
+    let mut runs: Vec<(u64, bool, usize)> = Vec::new();
+    for r in &o.rows {
+        match runs.last_mut() {
+            Some((id, fs, n)) if *id == r.controller_id && *fs == r.failsafe => *n += 1,
+            _ => runs.push((r.controller_id, r.failsafe, 1)),
+        }
+    }
+    let plant = o.output("plant");
+    let l1 = o
+        .rows
+        .iter()
+        .find(|r| r.algorithm == Some(Algorithm::L1))
+        .expect("L1 flew first")
+        .controller_id;
+    // Every tick logged once, in order; no failsafe.
+    assert_eq!(o.rows.len(), 6000);
+    assert!(o.rows.iter().enumerate().all(|(i, r)| r.tick == i as u64));
+    assert!(o.rows.iter().all(|r| !r.failsafe), "{runs:?}");
+    // L1 until the example has answered --takeover-ticks (100) ticks in a row, the example
+    // until it is killed, L1 to the end.
+    let first = o
+        .rows
+        .iter()
+        .position(|r| r.controller_id == own_id)
+        .unwrap();
+    let last = o
+        .rows
+        .iter()
+        .rposition(|r| r.controller_id == own_id)
+        .unwrap();
+    assert!(
+        first > 1000 && last > first + 500 && last < 5900,
+        "{first}..{last}: {runs:?}"
+    );
+    assert!(
+        o.rows[..first]
+            .iter()
+            .chain(&o.rows[last + 1..])
+            .all(|r| r.controller_id == l1),
+        "{runs:?}\n{plant}"
+    );
+    let window = &o.rows[first..=last];
+    assert!(
+        window
+            .iter()
+            .all(|r| r.controller_id == own_id || r.controller_id == l1),
+        "{runs:?}"
+    );
+    // The example's own answers (the watcher's): one to every tick from its first answer on,
+    // each in time when published before the tick's deadline, the start of the next tick.
+    let mut answers = std::collections::BTreeMap::new();
+    for &(id, tick, publish_ns) in &commands {
+        if id == own_id {
+            assert!(
+                answers.insert(tick, publish_ns).is_none(),
+                "two answers to tick {tick}"
+            );
+        }
+    }
+    let (&from, &to) = (
+        answers.keys().next().expect("it answered"),
+        answers.keys().next_back().expect("it answered"),
+    );
+    assert!(
+        from <= first as u64
+            && to >= o.rows[last].command_tick
+            && answers.len() as u64 == to - from + 1,
+        "it answered {} of the ticks {from}..={to}",
+        answers.len()
+    );
+    let deadline = |tick: u64| o.rows[tick as usize].tick_deadline_ns + 1_000_000;
+    let late = |tick: u64| answers.get(&tick).is_none_or(|&p| p >= deadline(tick));
+    let late_ticks = (first as u64..=last as u64).filter(|&k| late(k)).count();
+    // Its own late answers are rare: at most 5 % of its turn. It loses the turn (L1, the
+    // settled standby, applied) only at a tick it answered late or the tick after one: the
+    // plant does not wait for a controller that missed the previous tick, and applies the
+    // first answer that comes, L1's unless the example is faster (it is not: ~100 us against
+    // L1's ~50). So after a late tick L1 can stay applied until the example wins that race
+    // once, or, 10 ticks out, for a new streak of --takeover-ticks: the ticks of L1 in its turn
+    // are printed, and must stay under half of it.
+    let lost = (first..=last)
+        .filter(|&i| o.rows[i].controller_id == l1 && o.rows[i - 1].controller_id == own_id)
+        .collect::<Vec<_>>();
+    let unexplained = |&&i: &&usize| !late(i as u64) && !late(i as u64 - 1);
+    assert!(
+        !lost.iter().any(|i| unexplained(&i)),
+        "L1 applied after ticks the example answered in time (tick, us before the deadline): \
+         {:?}\n{runs:?}",
+        lost.iter()
+            .filter(unexplained)
+            .map(|&i| (i, (deadline(i as u64) - answers[&(i as u64)]) as f64 / 1e3))
+            .collect::<Vec<_>>()
+    );
+    let standby = window.iter().filter(|r| r.controller_id == l1).count();
+    let mut answer_ns: Vec<u64> = (first as u64..=last as u64)
+        .filter_map(|k| {
+            Some(
+                answers
+                    .get(&k)?
+                    .saturating_sub(o.rows[k as usize].state_publish_ns),
+            )
+        })
+        .collect();
+    let mut l1_answer_ns: Vec<u64> = commands
+        .iter()
+        .filter(|c| c.0 == l1 && (first as u64..=last as u64).contains(&c.1))
+        .map(|c| c.2.saturating_sub(o.rows[c.1 as usize].state_publish_ns))
+        .collect();
+    eprintln!(
+        "python controller: its turn ticks {first}..={last} ({}), {late_ticks} answered late, \
+         {} times it lost the turn, {standby} ticks applied L1; answer time (state published to \
+         command published) p50 {:.1} us, p99 {:.1} us, max {:.1} us; L1's p50 {:.1} us",
+        window.len(),
+        lost.len(),
+        quantile_us(&mut answer_ns, 0.5),
+        quantile_us(&mut answer_ns, 0.99),
+        quantile_us(&mut answer_ns, 1.0),
+        quantile_us(&mut l1_answer_ns, 0.5)
+    );
+    assert!(
+        late_ticks * 20 <= window.len(),
+        "{late_ticks} of the {} ticks of its turn answered late: {runs:?}",
+        window.len()
+    );
+    assert!(
+        standby * 2 < window.len(),
+        "{standby} of the {} ticks of its turn applied L1: {runs:?}",
+        window.len()
+    );
+}
