@@ -18,8 +18,8 @@
 //! the plant spend its ticks waiting;
 //! the plant waits, each tick, for every present controller (or the deadline), so the choice
 //! does not depend on which answer happened to arrive first. A controller that answers again
-//! within [`REJOIN_GRACE_TICKS`] had a hiccup (a late answer on a loaded machine): it keeps its
-//! streak, and nothing is reported. One that stays away longer is reported as gone, and when it
+//! within [`REJOIN_GRACE_TICKS`] had a hiccup (a late answer on a loaded machine): it stays
+//! waited for meanwhile and keeps its streak, and nothing is reported. One that stays away longer is reported as gone, and when it
 //! comes back it is *returning*: a new streak. Pure bookkeeping, no I/O, no allocation: the
 //! 1 kHz tick calls it.
 
@@ -272,9 +272,10 @@ impl Arbiter {
     }
 
     /// Ends the tick: `applied` is the controller whose command was applied (or [`NONE`]).
-    /// Controllers that answered extend their streak; present ones that did not are no longer
-    /// waited for; `gone` is called for each one now absent longer than
-    /// [`REJOIN_GRACE_TICKS`] (once).
+    /// Controllers that answered extend their streak; present ones that did not stay waited
+    /// for until [`REJOIN_GRACE_TICKS`] ticks have passed since their last answer (a hiccup:
+    /// a faster standby must not lock a settled controller out), then are not; `gone` is
+    /// called for each one absent that long (once).
     #[inline]
     pub fn end(&mut self, applied: u64, mut gone: impl FnMut(u64)) {
         self.applied = applied;
@@ -284,8 +285,11 @@ impl Arbiter {
                 p.streak += 1;
                 continue;
             }
-            p.present = false;
-            if !p.reported_gone && tick.saturating_sub(p.last_answer) >= REJOIN_GRACE_TICKS {
+            // Within the grace it had a hiccup: still waited for (until the deadline), so that
+            // its next answer in time counts even when another controller answers sooner.
+            let away = tick.saturating_sub(p.last_answer);
+            p.present &= away + 1 < REJOIN_GRACE_TICKS;
+            if !p.reported_gone && away >= REJOIN_GRACE_TICKS {
                 p.reported_gone = true;
                 gone(p.id);
             }
@@ -352,12 +356,14 @@ mod tests {
         assert_eq!(a.missing().map(|p| p.id).collect::<Vec<_>>(), vec![1]);
         assert_eq!(a.choice().unwrap().0.controller_id, 2);
         a.end(2, |id| panic!("{id} reported gone after one tick"));
-        // From tick 3 on, 1 is not waited for; it is reported gone after the grace.
+        // 1 is waited for until the grace has passed since its last answer (tick 1), then not,
+        // and reported gone then.
         let mut gone = Vec::new();
         for k in 3..3 + REJOIN_GRACE_TICKS {
             a.begin(k);
             a.offer(&command(k, 2, 100), true, 0);
-            assert!(!a.waiting());
+            assert_eq!(a.waiting(), k - 1 < REJOIN_GRACE_TICKS, "tick {k}");
+            assert_eq!(a.choice().unwrap().0.controller_id, 2);
             a.end(2, |id| gone.push((k, id)));
         }
         assert_eq!(gone, vec![(1 + REJOIN_GRACE_TICKS, 1)]);
@@ -369,11 +375,14 @@ mod tests {
         for k in 0..5 {
             tick(&mut a, k, &[(1, 200), (2, 100)]);
         }
-        // Tick 5: the primary is late; tick 6 it answers again and is applied at once.
+        // Tick 5: the primary is late; tick 6 it answers again and is applied at once, even
+        // when the standby answers first: it is still waited for.
         assert_eq!(tick(&mut a, 5, &[(2, 100)]), 2);
         a.begin(6);
-        assert_eq!(a.offer(&command(6, 1, 200), true, 0), Offer::Kept);
         a.offer(&command(6, 2, 100), true, 0);
+        assert!(a.waiting(), "the primary is waited for after its hiccup");
+        assert_eq!(a.offer(&command(6, 1, 200), true, 0), Offer::Kept);
+        assert!(!a.waiting());
         assert_eq!(a.choice().unwrap().0.controller_id, 1);
     }
 
@@ -393,7 +402,8 @@ mod tests {
         assert_eq!(tick(&mut a, 0, &[(7, 5)]), 7);
         assert!(!a.waiting());
         assert_eq!(tick(&mut a, 1, &[]), NONE);
-        assert!(!a.any_present());
+        // 7 is still waited for (its grace), but another answer is taken all the same.
+        assert!(a.any_present());
         assert_eq!(tick(&mut a, 2, &[(8, 9)]), 8);
     }
 

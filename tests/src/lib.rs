@@ -63,6 +63,9 @@ pub mod own {
         "4",
     ];
 
+    /// The plant's recommended realtime settings (README, "Timing"): FIFO 80 on CPU 1.
+    pub const REALTIME_PLANT: [&str; 5] = ["--fifo", "80", "--cpu", "1", "--mlockall"];
+
     /// A session of `algorithm` on its own domain under `dir` of the temporary directory.
     pub fn config(
         label: &str,

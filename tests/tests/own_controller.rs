@@ -8,6 +8,7 @@
 use bench::cosim::{Binaries, Role, Session};
 use controller::Algorithm;
 use integration_tests::{Reaped, own};
+use quad_wire::ipc::NONE;
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -48,7 +49,12 @@ fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
 fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed() {
     let hover = ["hover", "--duration", "6"];
     let mut cfg = own::config("own-takeover", DIR, "realtime", Algorithm::L1, &hover);
-    cfg.controller_args = ["--priority", "100"].map(String::from).to_vec();
+    // The recommended realtime settings (README, "Timing"): plant FIFO 80, `controller run`
+    // FIFO 79, both on CPU 1, so that the standby never starves; the example at normal priority.
+    cfg.plant_args = own::REALTIME_PLANT.map(String::from).to_vec();
+    cfg.controller_args = ["--priority", "100", "--fifo", "79", "--cpu", "1"]
+        .map(String::from)
+        .to_vec();
     let design = own::design_file(&cfg);
     let (program, domain) = (example(&cfg.bins), cfg.domain.clone());
     let out_path = cfg.output_path("own");
@@ -120,6 +126,7 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     assert!(
         o.rows[..first]
             .iter()
+            .skip_while(|r| r.controller_id == NONE)
             .chain(&o.rows[last + 1..])
             .all(|r| r.controller_id == l1),
         "{runs:?}\n{plant}"

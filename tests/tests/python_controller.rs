@@ -14,7 +14,7 @@
 use bench::cosim::{Role, Session};
 use controller::Algorithm;
 use integration_tests::{Reaped, own};
-use quad_wire::ipc::{self, CommandV1, Domain, ReferenceV1, StateV1};
+use quad_wire::ipc::{self, CommandV1, Domain, NONE, ReferenceV1, StateV1};
 use std::path::PathBuf;
 use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -34,10 +34,6 @@ fn one_run() -> std::sync::MutexGuard<'static, ()> {
     ONE_RUN
         .lock()
         .unwrap_or_else(|poisoned| poisoned.into_inner())
-}
-
-fn strings(a: &[&str]) -> Vec<String> {
-    a.iter().map(|s| s.to_string()).collect()
 }
 
 /// The example's script.
@@ -190,6 +186,8 @@ fn its_ctypes_messages_have_the_rust_layouts() {
 }
 
 const DIR: &str = "quad-python-controller-tests";
+/// An answer published this close to its deadline may lose the race with the plant's decision.
+const DEADLINE_RACE_NS: u64 = 50_000;
 
 #[test]
 fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
@@ -283,7 +281,12 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     let _one = one_run();
     let hover = ["hover", "--duration", "6"];
     let mut cfg = own::config("py-takeover", DIR, "realtime", Algorithm::L1, &hover);
-    cfg.controller_args = strings(&["--priority", "100"]);
+    // The recommended realtime settings (README, "Timing"): plant FIFO 80, `controller run`
+    // FIFO 79, both on CPU 1, so that the standby never starves; the example at normal priority.
+    cfg.plant_args = own::REALTIME_PLANT.map(String::from).to_vec();
+    cfg.controller_args = ["--priority", "100", "--fifo", "79", "--cpu", "1"]
+        .map(String::from)
+        .to_vec();
     let design = own::design_file(&cfg);
     let domain = cfg.domain.clone();
     let out_path = cfg.output_path("python");
@@ -357,6 +360,7 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     assert!(
         o.rows[..first]
             .iter()
+            .skip_while(|r| r.controller_id == NONE)
             .chain(&o.rows[last + 1..])
             .all(|r| r.controller_id == l1),
         "{runs:?}\n{plant}"
@@ -391,15 +395,19 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
         answers.len()
     );
     let deadline = |tick: u64| o.rows[tick as usize].tick_deadline_ns + 1_000_000;
-    let late = |tick: u64| answers.get(&tick).is_none_or(|&p| p >= deadline(tick));
+    // Late, or published so close to the deadline that the plant, deciding at the deadline,
+    // may not have seen it yet (the last 50 us: a race no controller should count on).
+    let late = |tick: u64| {
+        answers
+            .get(&tick)
+            .is_none_or(|&p| p + DEADLINE_RACE_NS >= deadline(tick))
+    };
     let late_ticks = (first as u64..=last as u64).filter(|&k| late(k)).count();
     // Its own late answers are rare: at most 5 % of its turn. It loses the turn (L1, the
-    // settled standby, applied) only at a tick it answered late or the tick after one: the
-    // plant does not wait for a controller that missed the previous tick, and applies the
-    // first answer that comes, L1's unless the example is faster (it is not: ~100 us against
-    // L1's ~50). So after a late tick L1 can stay applied until the example wins that race
-    // once, or, 10 ticks out, for a new streak of --takeover-ticks: the ticks of L1 in its turn
-    // are printed, and must stay under half of it.
+    // settled standby, applied) only at a tick it answered late or the tick after one: after a
+    // late answer the plant still waits for it (a hiccup), so its next answer in time is
+    // applied although L1 answers sooner (~50 us against its ~100). L1 holds no more of its
+    // turn than its late answers do, twice over (a late tick and the one after).
     let lost = (first..=last)
         .filter(|&i| o.rows[i].controller_id == l1 && o.rows[i - 1].controller_id == own_id)
         .collect::<Vec<_>>();
@@ -428,6 +436,7 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
         .filter(|c| c.0 == l1 && (first as u64..=last as u64).contains(&c.1))
         .map(|c| c.2.saturating_sub(o.rows[c.1 as usize].state_publish_ns))
         .collect();
+    // The figures a note quotes (seen with --nocapture), asserted below.
     eprintln!(
         "python controller: its turn ticks {first}..={last} ({}), {late_ticks} answered late, \
          {} times it lost the turn, {standby} ticks applied L1; answer time (state published to \
@@ -445,8 +454,8 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
         window.len()
     );
     assert!(
-        standby * 2 < window.len(),
-        "{standby} of the {} ticks of its turn applied L1: {runs:?}",
+        standby <= 2 * late_ticks,
+        "{standby} of the {} ticks of its turn applied L1, with {late_ticks} answered late: {runs:?}",
         window.len()
     );
 }
