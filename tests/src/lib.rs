@@ -47,6 +47,7 @@ pub mod own {
     use controller::{Algorithm, Design};
     use fault_injector::Scenario;
     use quad_wire::Vehicle;
+    use quad_wire::ipc::NONE;
     use std::path::PathBuf;
     use std::time::Duration;
 
@@ -62,6 +63,39 @@ pub mod own {
         "--duration",
         "4",
     ];
+
+    /// Once the example at `pid` says it is waiting for the plant (in its output file `out`,
+    /// within 30 s), puts it at SCHED_FIFO 78 on CPU 1, below the plant (80) and `controller
+    /// run` (79), as a realtime deployment would (README, "Timing"). Not before: a start-up at
+    /// FIFO (an interpreter loading) could run the CPU into RT throttling.
+    pub fn make_realtime_when_ready(pid: u32, out: &std::path::Path) {
+        let t0 = std::time::Instant::now();
+        while !std::fs::read_to_string(out)
+            .unwrap_or_default()
+            .contains("waiting for the plant")
+        {
+            assert!(
+                t0.elapsed() < Duration::from_secs(30),
+                "the example never started"
+            );
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        let pid = pid as libc::pid_t;
+        // SAFETY: a zeroed cpu_set_t is a valid empty set.
+        let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+        // SAFETY: CPU 1 is inside the set (CPU_SETSIZE is 1024).
+        unsafe { libc::CPU_SET(1, &mut set) };
+        // SAFETY: valid pointers to initialised locals that outlive the call.
+        let pinned = unsafe { libc::sched_setaffinity(pid, std::mem::size_of_val(&set), &set) };
+        let param = libc::sched_param { sched_priority: 78 };
+        // SAFETY: as above.
+        let fifo = unsafe { libc::sched_setscheduler(pid, libc::SCHED_FIFO, &param) };
+        assert!(
+            pinned == 0 && fifo == 0,
+            "cannot put the example at FIFO 78 on CPU 1: {} (root or CAP_SYS_NICE needed)",
+            std::io::Error::last_os_error()
+        );
+    }
 
     /// The plant's recommended realtime settings (README, "Timing"): FIFO 80 on CPU 1.
     pub const REALTIME_PLANT: [&str; 5] = ["--fifo", "80", "--cpu", "1", "--mlockall"];
@@ -122,6 +156,76 @@ pub mod own {
                 g.tick
             );
             assert_eq!(g.controller, Algorithm::Lqr, "tick {}", g.tick);
+        }
+    }
+
+    /// Who flew a takeover run, as [`assert_took_over_and_handed_back`] found it.
+    pub struct Turn {
+        /// `controller run`'s id (L1).
+        pub l1: u64,
+        /// The first and last tick whose applied command was the example's.
+        pub first: usize,
+        pub last: usize,
+        /// Who was applied, as runs of ticks: `(id, failsafe, count)`.
+        pub runs: Vec<(u64, bool, usize)>,
+    }
+
+    /// The takeover run of 6000 ticks: every tick logged once and in order, no failsafe; L1
+    /// until the example `own_id` has answered --takeover-ticks (100) ticks in a row (the
+    /// ticks before any answer hold the hover voltage), the example from after 1 s for at least
+    /// 0.5 s until it is killed, L1 to the end; in the example's turn only it or L1 (a tick it
+    /// answers late applies L1's answer: how often is for the caller to bound).
+    pub fn assert_took_over_and_handed_back(o: &Outcome, own_id: u64) -> Turn {
+        let mut runs: Vec<(u64, bool, usize)> = Vec::new();
+        for r in &o.rows {
+            match runs.last_mut() {
+                Some((id, fs, n)) if *id == r.controller_id && *fs == r.failsafe => *n += 1,
+                _ => runs.push((r.controller_id, r.failsafe, 1)),
+            }
+        }
+        let l1 = o
+            .rows
+            .iter()
+            .find(|r| r.algorithm == Some(Algorithm::L1))
+            .expect("L1 flew first")
+            .controller_id;
+        assert_eq!(o.rows.len(), 6000);
+        assert!(o.rows.iter().enumerate().all(|(i, r)| r.tick == i as u64));
+        assert!(o.rows.iter().all(|r| !r.failsafe), "{runs:?}");
+        let first = o
+            .rows
+            .iter()
+            .position(|r| r.controller_id == own_id)
+            .expect("the example's commands were never applied");
+        let last = o
+            .rows
+            .iter()
+            .rposition(|r| r.controller_id == own_id)
+            .unwrap();
+        assert!(
+            first > 1000 && last > first + 500 && last < 5900,
+            "{first}..{last}: {runs:?}"
+        );
+        assert!(
+            o.rows[..first]
+                .iter()
+                .skip_while(|r| r.controller_id == NONE)
+                .chain(&o.rows[last + 1..])
+                .all(|r| r.controller_id == l1),
+            "{runs:?}\n{}",
+            o.output("plant")
+        );
+        assert!(
+            o.rows[first..=last]
+                .iter()
+                .all(|r| r.controller_id == own_id || r.controller_id == l1),
+            "{runs:?}"
+        );
+        Turn {
+            l1,
+            first,
+            last,
+            runs,
         }
     }
 }

@@ -8,7 +8,6 @@
 use bench::cosim::{Binaries, Role, Session};
 use controller::Algorithm;
 use integration_tests::{Reaped, own};
-use quad_wire::ipc::NONE;
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -16,6 +15,9 @@ use std::time::{Duration, Instant};
 const FINISH: Duration = Duration::from_secs(120);
 const WAIT: Duration = Duration::from_secs(30);
 const DIR: &str = "quad-own-controller-tests";
+
+/// One run at a time: the lockstep run would load the machine under the realtime one.
+static ONE_RUN: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 /// The example's executable, built with the workspace (its own test needs it).
 fn example(bins: &Binaries) -> PathBuf {
@@ -30,6 +32,7 @@ fn example(bins: &Binaries) -> PathBuf {
 
 #[test]
 fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
+    let _one = ONE_RUN.lock().unwrap_or_else(|e| e.into_inner());
     let mut cfg = own::config("own-lqr", DIR, "lockstep", Algorithm::Lqr, &own::FAULT);
     let design = own::design_file(&cfg);
     let args = [
@@ -47,6 +50,7 @@ fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
 
 #[test]
 fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed() {
+    let _one = ONE_RUN.lock().unwrap_or_else(|e| e.into_inner());
     let hover = ["hover", "--duration", "6"];
     let mut cfg = own::config("own-takeover", DIR, "realtime", Algorithm::L1, &hover);
     // The recommended realtime settings (README, "Timing"): plant FIFO 80, `controller run`
@@ -71,6 +75,7 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
             .spawn()
             .unwrap(),
     );
+    own::make_realtime_when_ready(own.0.id(), &out_path);
     let own_id = u64::from(own.0.id());
     let applied = format!("applied command from controller {own_id}");
     assert!(
@@ -86,59 +91,15 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     let o = s.finish(FINISH).unwrap();
     let _ = std::fs::remove_file(design);
     let _ = std::fs::remove_file(out_path);
-    // Who was applied, as runs of ticks: `id x count`.
-    let mut runs: Vec<(u64, bool, usize)> = Vec::new();
-    for r in &o.rows {
-        match runs.last_mut() {
-            Some((id, fs, n)) if *id == r.controller_id && *fs == r.failsafe => *n += 1,
-            _ => runs.push((r.controller_id, r.failsafe, 1)),
-        }
-    }
-    let plant = o.output("plant");
-    let l1 = o
-        .rows
-        .iter()
-        .find(|r| r.algorithm == Some(Algorithm::L1))
-        .expect("L1 flew first")
-        .controller_id;
-    // Every tick logged once, in order; no failsafe.
-    assert_eq!(o.rows.len(), 6000);
-    assert!(o.rows.iter().enumerate().all(|(i, r)| r.tick == i as u64));
-    assert!(o.rows.iter().all(|r| !r.failsafe), "{runs:?}");
-    // L1 until the example has answered --takeover-ticks (100) ticks in a row, the example
-    // until it is killed, L1 to the end. While the example is active, a tick it answers late
-    // (this machine stalls now and then) applies L1's answer, the settled standby's: allowed,
-    // and rare.
-    let first = o
-        .rows
-        .iter()
-        .position(|r| r.controller_id == own_id)
-        .unwrap();
-    let last = o
-        .rows
-        .iter()
-        .rposition(|r| r.controller_id == own_id)
-        .unwrap();
+    let t = own::assert_took_over_and_handed_back(&o, own_id);
+    // A tick the example answers late (this machine stalls now and then) applies L1's answer,
+    // the settled standby's: allowed, and rare.
+    let window = &o.rows[t.first..=t.last];
+    let standby = window.iter().filter(|r| r.controller_id == t.l1).count();
     assert!(
-        first > 1000 && last > first + 500 && last < 5900,
-        "{first}..{last}: {runs:?}"
-    );
-    assert!(
-        o.rows[..first]
-            .iter()
-            .skip_while(|r| r.controller_id == NONE)
-            .chain(&o.rows[last + 1..])
-            .all(|r| r.controller_id == l1),
-        "{runs:?}\n{plant}"
-    );
-    let window = &o.rows[first..=last];
-    let standby = window.iter().filter(|r| r.controller_id == l1).count();
-    assert!(
-        window
-            .iter()
-            .all(|r| r.controller_id == own_id || r.controller_id == l1)
-            && standby * 20 <= window.len(),
-        "{standby} of {} ticks of the example's turn applied L1: {runs:?}",
-        window.len()
+        standby * 20 <= window.len(),
+        "{standby} of {} ticks of the example's turn applied L1: {:?}",
+        window.len(),
+        t.runs
     );
 }

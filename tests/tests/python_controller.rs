@@ -14,7 +14,7 @@
 use bench::cosim::{Role, Session};
 use controller::Algorithm;
 use integration_tests::{Reaped, own};
-use quad_wire::ipc::{self, CommandV1, Domain, NONE, ReferenceV1, StateV1};
+use quad_wire::ipc::{self, CommandV1, Domain, ReferenceV1, StateV1};
 use std::path::PathBuf;
 use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -322,56 +322,13 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     let commands = watch.finish();
     let _ = std::fs::remove_file(design);
     let _ = std::fs::remove_file(out_path);
-    // Who was applied, as runs of ticks: `id x count`.
-    let mut runs: Vec<(u64, bool, usize)> = Vec::new();
-    for r in &o.rows {
-        match runs.last_mut() {
-            Some((id, fs, n)) if *id == r.controller_id && *fs == r.failsafe => *n += 1,
-            _ => runs.push((r.controller_id, r.failsafe, 1)),
-        }
-    }
-    let plant = o.output("plant");
-    let l1 = o
-        .rows
-        .iter()
-        .find(|r| r.algorithm == Some(Algorithm::L1))
-        .expect("L1 flew first")
-        .controller_id;
-    // Every tick logged once, in order; no failsafe.
-    assert_eq!(o.rows.len(), 6000);
-    assert!(o.rows.iter().enumerate().all(|(i, r)| r.tick == i as u64));
-    assert!(o.rows.iter().all(|r| !r.failsafe), "{runs:?}");
-    // L1 until the example has answered --takeover-ticks (100) ticks in a row, the example
-    // until it is killed, L1 to the end.
-    let first = o
-        .rows
-        .iter()
-        .position(|r| r.controller_id == own_id)
-        .unwrap();
-    let last = o
-        .rows
-        .iter()
-        .rposition(|r| r.controller_id == own_id)
-        .unwrap();
-    assert!(
-        first > 1000 && last > first + 500 && last < 5900,
-        "{first}..{last}: {runs:?}"
-    );
-    assert!(
-        o.rows[..first]
-            .iter()
-            .skip_while(|r| r.controller_id == NONE)
-            .chain(&o.rows[last + 1..])
-            .all(|r| r.controller_id == l1),
-        "{runs:?}\n{plant}"
-    );
+    let own::Turn {
+        l1,
+        first,
+        last,
+        runs,
+    } = own::assert_took_over_and_handed_back(&o, own_id);
     let window = &o.rows[first..=last];
-    assert!(
-        window
-            .iter()
-            .all(|r| r.controller_id == own_id || r.controller_id == l1),
-        "{runs:?}"
-    );
     // The example's own answers (the watcher's): one to every tick from its first answer on,
     // each in time when published before the tick's deadline, the start of the next tick.
     let mut answers = std::collections::BTreeMap::new();
