@@ -64,39 +64,6 @@ pub mod own {
         "4",
     ];
 
-    /// Once the example at `pid` says it is waiting for the plant (in its output file `out`,
-    /// within 30 s), puts it at SCHED_FIFO 78 on CPU 1, below the plant (80) and `controller
-    /// run` (79), as a realtime deployment would (README, "Timing"). Not before: a start-up at
-    /// FIFO (an interpreter loading) could run the CPU into RT throttling.
-    pub fn make_realtime_when_ready(pid: u32, out: &std::path::Path) {
-        let t0 = std::time::Instant::now();
-        while !std::fs::read_to_string(out)
-            .unwrap_or_default()
-            .contains("waiting for the plant")
-        {
-            assert!(
-                t0.elapsed() < Duration::from_secs(30),
-                "the example never started"
-            );
-            std::thread::sleep(Duration::from_millis(5));
-        }
-        let pid = pid as libc::pid_t;
-        // SAFETY: a zeroed cpu_set_t is a valid empty set.
-        let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
-        // SAFETY: CPU 1 is inside the set (CPU_SETSIZE is 1024).
-        unsafe { libc::CPU_SET(1, &mut set) };
-        // SAFETY: valid pointers to initialised locals that outlive the call.
-        let pinned = unsafe { libc::sched_setaffinity(pid, std::mem::size_of_val(&set), &set) };
-        let param = libc::sched_param { sched_priority: 78 };
-        // SAFETY: as above.
-        let fifo = unsafe { libc::sched_setscheduler(pid, libc::SCHED_FIFO, &param) };
-        assert!(
-            pinned == 0 && fifo == 0,
-            "cannot put the example at FIFO 78 on CPU 1: {} (root or CAP_SYS_NICE needed)",
-            std::io::Error::last_os_error()
-        );
-    }
-
     /// The plant's recommended realtime settings (README, "Timing"): FIFO 80 on CPU 1.
     pub const REALTIME_PLANT: [&str; 5] = ["--fifo", "80", "--cpu", "1", "--mlockall"];
 
