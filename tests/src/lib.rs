@@ -32,6 +32,20 @@ impl Rng {
 /// A process started beside a session, killed and reaped when dropped (also when a test fails).
 pub struct Reaped(pub std::process::Child);
 
+impl Reaped {
+    /// Starts `program` with `args`, its stdout and stderr into the file `out`.
+    pub fn spawn(program: &std::path::Path, args: &[String], out: &std::path::Path) -> Self {
+        let f = std::fs::File::create(out).unwrap();
+        let child = std::process::Command::new(program)
+            .args(args)
+            .stdout(f.try_clone().unwrap())
+            .stderr(f)
+            .spawn()
+            .unwrap();
+        Self(child)
+    }
+}
+
 impl Drop for Reaped {
     fn drop(&mut self) {
         let _ = self.0.kill();
@@ -51,7 +65,8 @@ pub mod own {
     use std::path::PathBuf;
     use std::time::Duration;
 
-    /// The lockstep case: the rotor-1 fault of section 5.1 at delta 0.6 from 0.5 s, 4 s.
+    /// The rotor-1 fault of section 5.1 at delta 0.6 from 0.5 s, 4 s (the lockstep cases of
+    /// these tests and of failover.rs).
     pub const FAULT: [&str; 9] = [
         "hover-fault",
         "--rotor",
@@ -124,6 +139,28 @@ pub mod own {
             );
             assert_eq!(g.controller, Algorithm::Lqr, "tick {}", g.tick);
         }
+    }
+
+    /// The takeover case: 6 s at hover, realtime, `controller run --algorithm l1 --priority
+    /// 100`; the plant and it at the recommended settings (README, "Timing": FIFO 80 and 79 on
+    /// CPU 1, so that the standby never starves; the example runs at normal priority), and a
+    /// long command timeout: the takeover is under test, not the watchdog (this VM stalls for
+    /// 10-25 ms now and then).
+    pub fn takeover_config(label: &str, dir: &str) -> CosimConfig {
+        let mut cfg = config(
+            label,
+            dir,
+            "realtime",
+            Algorithm::L1,
+            &["hover", "--duration", "6"],
+        );
+        cfg.plant_args = REALTIME_PLANT.map(String::from).to_vec();
+        cfg.plant_args
+            .extend(["--command-timeout".into(), "100".into()]);
+        cfg.controller_args = ["--priority", "100", "--fifo", "79", "--cpu", "1"]
+            .map(String::from)
+            .to_vec();
+        cfg
     }
 
     /// Who flew a takeover run, as [`assert_took_over_and_handed_back`] found it.

@@ -11,6 +11,8 @@
 use bench::cosim::{Binaries, CosimConfig, Outcome, Role, Session, read_log, unique_domain};
 use controller::Algorithm;
 use controller::swap::SwapSchedule;
+use integration_tests::Reaped;
+use integration_tests::own::FAULT;
 use plant::core::LogRow;
 use quad_wire::ipc::{NONE, monotonic_ns};
 use quad_wire::state::ix;
@@ -42,30 +44,6 @@ fn controller_args(domain: &str, algorithm: &str, priority: &str) -> Vec<String>
         "--priority",
         priority,
     ])
-}
-
-/// A process started outside a session, killed and reaped when dropped (also when a test
-/// fails).
-struct Reaped(std::process::Child);
-
-impl Reaped {
-    fn spawn(cfg: &CosimConfig, args: &[String], out: &std::path::Path) -> Self {
-        let f = std::fs::File::create(out).unwrap();
-        let child = std::process::Command::new(cfg.bins.path(Role::Controller))
-            .args(args)
-            .stdout(f.try_clone().unwrap())
-            .stderr(f)
-            .spawn()
-            .unwrap();
-        Self(child)
-    }
-}
-
-impl Drop for Reaped {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
 }
 
 /// A second run on the session's domain, after the first plant has gone: a new plant (lockstep,
@@ -109,19 +87,6 @@ fn period_p99(rows: &[LogRow]) -> f64 {
     p[((p.len() as f64 * 0.99) as usize).min(p.len() - 1)]
 }
 
-/// The rotor-1 fault at hover of the paper's section 5.1, delta 0.6 from 0.5 s, 4 s.
-const FAULT: [&str; 9] = [
-    "hover-fault",
-    "--rotor",
-    "1",
-    "--delta",
-    "0.6",
-    "--at",
-    "0.5",
-    "--duration",
-    "4",
-];
-
 /// Kills the active controller (priority 200, L1) of a run of `injector` with a standby
 /// (priority 100, running `standby`) and returns the outcome and the two process ids.
 fn failover(
@@ -141,7 +106,11 @@ fn failover(
     let domain = cfg.domain.clone();
     std::fs::create_dir_all(&cfg.dir).unwrap();
     let out = cfg.output_path("standby");
-    let standby_process = Reaped::spawn(&cfg, &controller_args(&domain, standby, "100"), &out);
+    let standby_process = Reaped::spawn(
+        &cfg.bins.path(Role::Controller),
+        &controller_args(&domain, standby, "100"),
+        &out,
+    );
     let ready = || {
         std::fs::read_to_string(&out)
             .unwrap_or_default()

@@ -51,18 +51,7 @@ fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
 #[test]
 fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed() {
     let _one = ONE_RUN.lock().unwrap_or_else(|e| e.into_inner());
-    let hover = ["hover", "--duration", "6"];
-    let mut cfg = own::config("own-takeover", DIR, "realtime", Algorithm::L1, &hover);
-    // The recommended realtime settings (README, "Timing"): plant FIFO 80, `controller run`
-    // FIFO 79, both on CPU 1, so that the standby never starves; the example at normal priority.
-    // A long command timeout: the takeover is under test, not the watchdog (this VM stalls
-    // for 10-25 ms now and then, README "Timing").
-    cfg.plant_args = own::REALTIME_PLANT.map(String::from).to_vec();
-    cfg.plant_args
-        .extend(["--command-timeout".into(), "100".into()]);
-    cfg.controller_args = ["--priority", "100", "--fifo", "79", "--cpu", "1"]
-        .map(String::from)
-        .to_vec();
+    let cfg = own::takeover_config("own-takeover", DIR);
     let design = own::design_file(&cfg);
     let (program, domain) = (example(&cfg.bins), cfg.domain.clone());
     let out_path = cfg.output_path("own");

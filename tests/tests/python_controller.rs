@@ -279,18 +279,7 @@ impl Drop for CommandWatch {
 fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed() {
     require_iceoryx2();
     let _one = one_run();
-    let hover = ["hover", "--duration", "6"];
-    let mut cfg = own::config("py-takeover", DIR, "realtime", Algorithm::L1, &hover);
-    // The recommended realtime settings (README, "Timing"): plant FIFO 80, `controller run`
-    // FIFO 79, both on CPU 1, so that the standby never starves; the example at normal priority.
-    // A long command timeout: the takeover is under test, not the watchdog (this VM stalls
-    // for 10-25 ms now and then, README "Timing").
-    cfg.plant_args = own::REALTIME_PLANT.map(String::from).to_vec();
-    cfg.plant_args
-        .extend(["--command-timeout".into(), "100".into()]);
-    cfg.controller_args = ["--priority", "100", "--fifo", "79", "--cpu", "1"]
-        .map(String::from)
-        .to_vec();
+    let cfg = own::takeover_config("py-takeover", DIR);
     let design = own::design_file(&cfg);
     let domain = cfg.domain.clone();
     let out_path = cfg.output_path("python");
