@@ -1,4 +1,4 @@
-//! Measures this machine's timing limits with [`bench::baseline`]: the bare timer with each wait
+//! Measures this machine's timing limits with [`bench::timing::baseline`]: the bare timer with each wait
 //! strategy, then the raw iceoryx2 ping-pong blocking (the plant's `sleep` and `hybrid` waits
 //! against a blocking echo) and spinning (both sides busy-poll). Prints p50 / p99 / p99.9 / max
 //! in microseconds.
@@ -9,10 +9,10 @@
 //! ```
 
 use anyhow::Result;
-use bench::baseline::{
+use bench::timing::baseline::{
     PingPongConfig, PingPongResult, Placement, TimerConfig, bare_timer_run, ping_pong, ticks_in,
 };
-use bench::latency::{Latency, save_hgrm, us_row};
+use bench::timing::latency::{Latency, save_hgrm, us_row};
 use clap::Parser;
 use hdrhistogram::Histogram;
 use plant::realtime::WaitStrategy;
@@ -65,7 +65,7 @@ fn main() -> Result<()> {
     let a = Args::parse();
     let ticks = ticks_in(
         Duration::from_secs_f64(a.seconds),
-        bench::baseline::PERIOD_NS,
+        bench::timing::baseline::PERIOD_NS,
     );
     let here = Placement {
         fifo: a.fifo,

@@ -2,11 +2,11 @@
 //! a real `ipc-echo` child. Only sanity bounds (sample counts, positive values, a median round
 //! trip under one period): this machine is shared and noisy, so no timing thresholds.
 
-use bench::baseline::{
+use bench::timing::baseline::{
     BaselineError, ECHO_READY, PingPongConfig, PingPongResult, TimerConfig, allowed_cpus,
     bare_timer, bare_timer_run, ping_pong,
 };
-use bench::latency::Latency;
+use bench::timing::latency::Latency;
 use plant::realtime::WaitStrategy;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;

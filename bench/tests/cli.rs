@@ -179,7 +179,7 @@ fn step_json_is_one_object_with_every_entry_and_hgrm_files() {
         String::from_utf8_lossy(&out.stderr)
     );
     let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for key in bench::step::KEYS {
+    for key in bench::timing::step::KEYS {
         assert_eq!(j[key]["samples"], 2000, "{key}: {}", j[key]);
         assert!(j[key]["p999_ns"].is_u64() && j[key]["allocs_per_step"].is_f64());
         let hgrm = std::fs::read_to_string(dir.join(format!("{key}.hgrm"))).unwrap();

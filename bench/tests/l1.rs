@@ -1,15 +1,15 @@
-//! The L1 issue's claims, in-process (paper section 5), judged by `bench::claims` exactly as
+//! The L1 issue's claims, in-process (paper section 5), judged by `bench::paper::claims` exactly as
 //! `bench compare` and `bench paper` judge them: fault tolerance beyond LQR+I on every rotor,
 //! the thresholds, the intermittent fault, the fault-free step and the smooth command.
 
-use bench::claims::{SMOOTH_RIPPLE, settled_ripple};
-use bench::metrics::{StabilityCriteria, summarise, verdict};
-use bench::report::compare;
-use bench::runner::{RunConfig, run};
-use bench::threshold::{ThresholdSearch, search, trial};
+use bench::paper::claims::{SMOOTH_RIPPLE, settled_ripple};
+use bench::paper::compare::compare;
 use controller::design::{Adaptation, L1Params, Weights};
 use controller::{Algorithm, Design};
 use fault_injector::Scenario;
+use quad_sim::metrics::{StabilityCriteria, summarise, verdict};
+use quad_sim::runner::{RunConfig, run};
+use quad_sim::threshold::{ThresholdSearch, search, trial};
 use quad_wire::Vehicle;
 
 fn design() -> Design {

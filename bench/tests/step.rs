@@ -2,7 +2,7 @@
 //! call, no allocation inside the controllers' answers or the adaptation step, an allocation
 //! inside a timed section seen, and zero calls refused.
 
-use bench::step::{Config, KEYS, StepError, current_cpu, place, time_calls, time_hot_path};
+use bench::timing::step::{Config, KEYS, StepError, current_cpu, place, time_calls, time_hot_path};
 use controller::Design;
 use quad_wire::Vehicle;
 use std::hint::black_box;

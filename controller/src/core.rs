@@ -1,7 +1,7 @@
 //! The controller's per-state rules, written once and free of I/O: which reference is in force,
 //! which switch is due (scheduled `--swap`s first, then `controller select` requests; the last
 //! one due wins), the bank's command, and the record of a switch. The in-process runner
-//! (`bench::runner`) and the controller process ([`crate::process`]) both call
+//! (`quad_sim::runner`) and the controller process ([`crate::process`]) both call
 //! [`ControllerCore::answer`] for every state; the order of a whole tick is in the README's
 //! "One tick" section.
 //!
@@ -12,7 +12,7 @@
 use crate::bank::ControllerBank;
 use crate::design::Design;
 use crate::swap::SwapSchedule;
-use quad_wire::ipc::{COMMAND_SWITCHED, CommandV1, ReferenceV1, StateV1};
+use quad_wire::messages::{COMMAND_SWITCHED, CommandV1, ReferenceV1, StateV1};
 use quad_wire::{Algorithm, Input, Reference, State};
 
 /// One switch of the active algorithm.

@@ -6,8 +6,9 @@
 //! matrices). The resulting laws ([`lqr::Lqr`], [`lqri::LqrI`]) run at 1 kHz on fixed-size
 //! nalgebra matrices and never allocate. [`bank::ControllerBank`] holds every algorithm, runs
 //! the active one and keeps the others tracking the applied command, so a swap is bumpless.
-//! With the default `process` feature, [`process`] is the controller process over iceoryx2
-//! (answer each state, serve `controller select`) and the `select` client.
+//! [`core`] is the controller's per-tick logic on the wire's messages (shared by the in-process
+//! engine and the process). With the default `process` feature, [`process`] is the controller
+//! process over iceoryx2 (answer each state, serve `controller select`) and the `select` client.
 //!
 //! ```
 //! use controller::{Algorithm, ControllerBank, design::Design};
@@ -20,7 +21,6 @@
 
 pub mod bank;
 pub mod cli;
-#[cfg(feature = "process")]
 pub mod core;
 pub mod design;
 pub mod l1;

@@ -23,7 +23,7 @@ pub struct ControllerConfig {
     pub domain: String,
     /// Algorithm active at tick 0.
     pub algorithm: Algorithm,
-    /// Scheduled swaps (the same semantics as `bench::runner::RunConfig::swaps`).
+    /// Scheduled swaps (the same semantics as `quad_sim::runner::RunConfig::swaps`).
     pub swaps: SwapSchedule,
     /// Priority written into every command: the plant applies the highest-priority live
     /// controller's (warm standby); distinct per domain.

@@ -26,8 +26,8 @@ use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
 
-/// Most events (faults plus reference changes) a file may hold.
-pub const MAX_EVENTS: usize = 1000;
+/// Most events (faults plus reference changes) a file may hold: the most a schedule may.
+pub const MAX_EVENTS: usize = quad_wire::messages::MAX_SCHEDULE_EVENTS;
 
 /// Why a scenario file was refused. Every variant names the file (`origin`, as given to
 /// [`parse`], or the path given to [`load`]) and, where the text is at fault, the line and the

@@ -16,7 +16,6 @@ pub mod file;
 #[cfg(feature = "process")]
 pub mod process;
 pub mod scenario;
-#[cfg(feature = "process")]
 pub mod schedule;
 
 pub use scenario::{FaultEvent, ReferenceEvent, Scenario, ScheduleCursor, tick_of};

@@ -1,10 +1,10 @@
 //! A scenario as the plant receives it: the event messages of its timed faults and reference
 //! changes, then the end-of-schedule marker. The fault-injector process publishes exactly
-//! these; the in-process runner (`bench::runner`) hands the same messages to the plant's core,
+//! these; the in-process runner (`quad_sim::runner`) hands the same messages to the plant's core,
 //! so both paths apply the same events at the same ticks.
 
 use crate::scenario::Scenario;
-use quad_wire::ipc::{EventKind, EventV1};
+use quad_wire::messages::{EventKind, EventV1};
 
 /// A message with no payload yet.
 pub fn event(kind: EventKind, tick: u64, source: u64, seq: u64) -> EventV1 {

@@ -23,10 +23,10 @@
 //! comes back it is *returning*: a new streak. Pure bookkeeping, no I/O, no allocation: the
 //! 1 kHz tick calls it.
 
-use quad_wire::ipc::{CommandV1, NONE};
+use quad_wire::messages::{CommandV1, NONE};
 
 /// Most controllers the plant tells apart at once: the command service's publisher limit.
-pub use quad_wire::ipc::MAX_CONTROLLERS;
+pub use quad_wire::messages::MAX_CONTROLLERS;
 
 /// The default [`Arbiter::takeover_ticks`]: 100 ticks (0.1 s).
 pub const DEFAULT_TAKEOVER_TICKS: u64 = 100;

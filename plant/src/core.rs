@@ -1,6 +1,6 @@
 //! The plant's per-tick rules, written once and free of I/O: the world between two ticks, the
 //! events it applies by tick number, and the step from `x_k` to `x_{k+1}` under the command that
-//! answers tick k. The in-process runner (`bench::runner`) and the plant process
+//! answers tick k. The in-process runner (`quad_sim::runner`) and the plant process
 //! ([`crate::process`]) both drive it through [`run_tick`] and a [`PlantPort`]; they differ only
 //! in how messages travel (a direct call, or iceoryx2).
 //!
@@ -15,7 +15,7 @@
 
 use crate::actuator::saturate;
 use crate::integrator::{StepConfig, step};
-use quad_wire::ipc::{
+use quad_wire::messages::{
     ASAP, ClockMode, CommandV1, EventKind, EventV1, NONE, ReferenceV1, STATE_FAILSAFE,
     STATE_PREVIOUS_MISSED, StateV1,
 };
@@ -396,7 +396,7 @@ pub struct PlantCore {
 }
 
 /// Most events that may wait for their tick at once.
-pub const MAX_PENDING: usize = quad_wire::ipc::MAX_SCHEDULE_EVENTS + 64;
+pub const MAX_PENDING: usize = quad_wire::messages::MAX_SCHEDULE_EVENTS + 64;
 
 impl PlantCore {
     /// At hover at the origin, no fault, zero reference, before tick 0. Before the first

@@ -8,10 +8,12 @@
 //! function of `(vehicle, state, U, delta, dt)`, shared exactly by the in-process runner and the
 //! plant process, which is what makes their trajectories bit-identical.
 //!
-//! With the default `process` feature, [`core`] holds the plant process's per-tick logic
-//! (events by tick number, state message, command or hold, the command watchdog, step),
-//! [`arbiter`] the choice among warm-standby controllers, [`log`] its off-tick CSV log,
-//! [`realtime`] the clock and scheduling settings, and [`process`] the loop over iceoryx2.
+//! [`core`] holds the plant's per-tick logic (events by tick number, state message, command or
+//! hold, the command watchdog, step) and [`arbiter`] the choice among warm-standby controllers;
+//! both speak the wire's messages by value and build without the IPC stack, so the in-process
+//! engine runs exactly the plant process's tick. With the default `process` feature, [`log`] is
+//! the process's off-tick CSV log, [`realtime`] the clock and scheduling settings, and
+//! [`process`] the loop over iceoryx2.
 //!
 //! ```
 //! use plant::integrator::{step, StepConfig};
@@ -23,9 +25,7 @@
 //! ```
 
 pub mod actuator;
-#[cfg(feature = "process")]
 pub mod arbiter;
-#[cfg(feature = "process")]
 pub mod core;
 pub mod integrator;
 #[cfg(feature = "process")]

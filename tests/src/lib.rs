@@ -2,7 +2,7 @@
 //! controller's linearisation, and (with the co-simulation) the real binaries started as
 //! separate processes. The library holds [`Rng`], the tests' random-case generator, and
 //! [`own`], what the tests of controllers that are not this project's share: the process
-//! harness lives in `bench::cosim`, the counting allocator in `quad_wire::alloc_counter`.
+//! harness lives in `quad_cosim`, the counting allocator in `quad_wire::alloc_counter`.
 //!
 //! `tests/cosim.rs` runs the `plant`, `controller` and `fault-injector` executables found next to
 //! the test executable. `cargo test --workspace` builds them first; `cargo test -p
@@ -56,10 +56,10 @@ impl Drop for Reaped {
 /// The harness of the tests of controllers that are not this project's
 /// (`examples/rust-lqr-controller`, `examples/python-lqr-controller`).
 pub mod own {
-    use bench::cosim::{Binaries, CosimConfig, Outcome, Role, unique_domain};
-    use bench::runner::{RunConfig, run};
     use controller::{Algorithm, Design};
     use fault_injector::Scenario;
+    use quad_cosim::{Binaries, CosimConfig, Outcome, Role, unique_domain};
+    use quad_sim::runner::{RunConfig, run};
     use quad_wire::Vehicle;
     use quad_wire::ipc::NONE;
     use std::path::PathBuf;

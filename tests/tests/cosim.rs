@@ -6,13 +6,13 @@
 //! holds only "with no misses", it is asserted only when the run had none, and reported
 //! otherwise.
 
-use bench::cosim::{
-    Binaries, CosimConfig, Outcome, Role, Session, first_difference, in_process, unique_domain,
-};
 use controller::Algorithm;
 use controller::swap::SwapSchedule;
 use fault_injector::Scenario;
 use integration_tests::Rng;
+use quad_cosim::{
+    Binaries, CosimConfig, Outcome, Role, Session, first_difference, in_process, unique_domain,
+};
 use quad_wire::state::ix;
 use std::time::Duration;
 
@@ -81,35 +81,9 @@ fn lockstep_is_bit_identical_to_the_in_process_runner_for_every_controller() {
         assert_eq!(
             first_difference(&o.records(), &reference),
             None,
-            "{a}: three-process lockstep differs from bench::runner::run"
+            "{a}: three-process lockstep differs from quad_sim::runner::run"
         );
     }
-}
-
-#[test]
-fn spinning_lockstep_is_bit_identical_to_the_in_process_runner() {
-    // Both ends busy-poll (plant --wait spin, controller --spin): the IPC-speed lockstep of
-    // `bench lockstep`; the wait changes the speed, never the bits.
-    let scenario = Scenario::hover_fault(1, 0.4, 1.0, 5.0).unwrap();
-    let reference = in_process(&design(), &scenario, Algorithm::L1, &SwapSchedule::none()).unwrap();
-    let mut cfg = config("spin-lockstep", Algorithm::L1, &hover_fault("5"));
-    let settings = bench::lockstep::mode_settings(true, None, None);
-    cfg.plant_args = settings.plant_args(false);
-    cfg.controller_args = settings.controller_args();
-    let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
-    assert_all_succeeded(&o);
-    assert!(
-        o.output("plant").contains("spinning"),
-        "{}",
-        o.output("plant")
-    );
-    assert!(
-        o.output("controller").contains("busy-polling"),
-        "{}",
-        o.output("controller")
-    );
-    assert_eq!(o.rows.len(), 5000);
-    assert_eq!(first_difference(&o.records(), &reference), None);
 }
 
 #[test]
@@ -176,69 +150,14 @@ fn scheduled_swaps_match_the_runner_swaps() {
         .filter(|l| l.contains("switched"))
         .count();
     assert_eq!(switches, 2, "{}", o.output("controller"));
-    let from_log: Vec<(u64, Algorithm)> = bench::cosim::log_events(&o.records())
+    let from_log: Vec<(u64, Algorithm)> = quad_cosim::log_events(&o.records())
         .into_iter()
         .filter_map(|e| match e {
-            bench::cosim::LogEvent::Switch { tick, to, .. } => Some((tick, to)),
+            quad_cosim::LogEvent::Switch { tick, to, .. } => Some((tick, to)),
             _ => None,
         })
         .collect();
     assert_eq!(from_log, vec![(2000, p), (4000, Algorithm::Lqri)]);
-}
-
-#[test]
-fn realtime_run_without_misses_matches_lockstep() {
-    let scenario = Scenario::hover_fault(1, 0.4, 1.0, 2.0).unwrap();
-    let mut cfg = config("realtime", Algorithm::Lqri, &hover_fault("2"));
-    cfg.clock = "realtime".into();
-    cfg.plant_args = vec!["--wait".into(), "hybrid".into()];
-    let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
-    assert_all_succeeded(&o);
-    assert_eq!(o.rows.len(), 2000, "one row per tick");
-    let misses = o.misses();
-    let plant = o.output("plant");
-    assert!(
-        plant.contains(&format!("{misses} deadline misses")),
-        "the plant reports the misses its log shows ({misses}):\n{plant}"
-    );
-    assert!(plant.contains("2000 states published"), "{plant}");
-    // The stamps `bench loop` reads: rows in tick order, each with its deadline, every answer
-    // stamped in causal order on the one monotonic clock, and every miss attributed.
-    for (k, r) in o.rows.iter().enumerate() {
-        assert_eq!(r.tick, k as u64);
-        assert!(
-            r.tick_deadline_ns > 0 && r.tick_start_ns >= r.tick_deadline_ns,
-            "{r:?}"
-        );
-        if !r.miss {
-            assert!(r.state_publish_ns <= r.state_receive_ns, "{r:?}");
-            assert!(
-                r.state_receive_ns + r.compute_ns <= r.command_publish_ns,
-                "{r:?}"
-            );
-            assert!(r.command_publish_ns <= r.command_receive_ns, "{r:?}");
-        }
-    }
-    let figures = bench::loop_timing::loop_figures(&o.rows);
-    assert_eq!(figures.deadline_misses, misses as u64);
-    assert_eq!(figures.misses_by_stage.total(), misses as u64);
-    let reference =
-        in_process(&design(), &scenario, Algorithm::Lqri, &SwapSchedule::none()).unwrap();
-    let diff = first_difference(&o.records(), &reference);
-    if misses == 0 {
-        assert_eq!(
-            diff, None,
-            "no misses, so the realtime trajectory is the lockstep one"
-        );
-    } else {
-        eprintln!(
-            "realtime run had {misses} deadline misses; trajectory equality not asserted (first difference at tick {diff:?})"
-        );
-        // A missed tick holds the previous command and is flagged.
-        for r in o.rows.iter().filter(|r| r.miss) {
-            assert!(r.command_tick == quad_wire::ipc::NONE || r.command_tick < r.tick);
-        }
-    }
 }
 
 fn max_displacement(o: &Outcome, from_tick: u64) -> f64 {
@@ -322,11 +241,15 @@ fn live_swap_during_the_manoeuvre_stays_bounded() {
         ],
     );
     // Bounded (the verdict's limits: finite, position error < 10 m, tilt < 1.2 rad)...
-    let v = bench::metrics::verdict(&o.records(), &bench::metrics::StabilityCriteria::default());
+    let v = quad_sim::metrics::verdict(
+        &o.records(),
+        &quad_sim::metrics::StabilityCriteria::default(),
+    );
     assert!(
         !matches!(
             v,
-            bench::metrics::Verdict::NonFinite { .. } | bench::metrics::Verdict::Diverged { .. }
+            quad_sim::metrics::Verdict::NonFinite { .. }
+                | quad_sim::metrics::Verdict::Diverged { .. }
         ),
         "{v:?}"
     );
@@ -440,7 +363,7 @@ fn sigint_stops_a_waiting_controller() {
         .stdout(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    let mut guard = bench::cosim::Children {
+    let mut guard = quad_cosim::Children {
         list: vec![("controller".into(), child)],
     };
     std::thread::sleep(Duration::from_millis(500));

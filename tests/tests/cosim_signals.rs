@@ -7,7 +7,7 @@
 //! its own domain; the guard kills and reaps `bench` and kills its children, also when the test
 //! fails.
 
-use bench::cosim::{Binaries, process_alive};
+use quad_cosim::{Binaries, process_alive};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::atomic::{AtomicUsize, Ordering};

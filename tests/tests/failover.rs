@@ -8,12 +8,12 @@
 //! Timing is asserted only with wide margins (this runs on shared, noisy machines): the
 //! watchdog's tick is exact by construction; the period checks compare against the same run.
 
-use bench::cosim::{Binaries, CosimConfig, Outcome, Role, Session, read_log, unique_domain};
 use controller::Algorithm;
 use controller::swap::SwapSchedule;
 use integration_tests::Reaped;
 use integration_tests::own::FAULT;
 use plant::core::LogRow;
+use quad_cosim::{Binaries, CosimConfig, Outcome, Role, Session, read_log, unique_domain};
 use quad_wire::ipc::{NONE, monotonic_ns};
 use quad_wire::state::ix;
 use std::time::Duration;
@@ -193,7 +193,7 @@ fn killing_the_active_controller_hands_over_to_the_standby_in_lockstep() {
     let design = controller::Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap();
     let scenario = fault_injector::Scenario::hover_fault(1, 0.6, 0.5, 4.0).unwrap();
     let none = SwapSchedule::none();
-    let reference = bench::cosim::in_process(&design, &scenario, Algorithm::L1, &none).unwrap();
+    let reference = quad_cosim::in_process(&design, &scenario, Algorithm::L1, &none).unwrap();
     let records = o.records();
     assert_eq!(records.len(), reference.len());
     let apart = records
@@ -206,7 +206,7 @@ fn killing_the_active_controller_hands_over_to_the_standby_in_lockstep() {
         apart < 1e-9,
         "the failover moved the vehicle {apart} from the run without one"
     );
-    let first = bench::cosim::first_difference(&records, &reference);
+    let first = quad_cosim::first_difference(&records, &reference);
     assert!(
         first.is_none_or(|k| k as usize > last),
         "differs before the failover: {first:?}"
@@ -423,13 +423,13 @@ fn a_lockstep_failover_is_the_in_process_run_bit_for_bit_every_time() {
     let design = controller::Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap();
     let scenario = fault_injector::Scenario::hover_fault(1, 0.6, 0.5, 4.0).unwrap();
     let reference =
-        bench::cosim::in_process(&design, &scenario, Algorithm::L1, &SwapSchedule::none()).unwrap();
+        quad_cosim::in_process(&design, &scenario, Algorithm::L1, &SwapSchedule::none()).unwrap();
     let mut differed = Vec::new();
     for i in 0..20 {
         let (o, active, standby) =
             failover(&format!("repeat-{i}"), "lockstep", &rate, &FAULT, "l1");
         let last = assert_handed_over(&o, active, standby);
-        if let Some(k) = bench::cosim::first_difference(&o.records(), &reference) {
+        if let Some(k) = quad_cosim::first_difference(&o.records(), &reference) {
             differed.push(format!(
                 "run {i}: failover after tick {last}, differs from tick {k}"
             ));

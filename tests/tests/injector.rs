@@ -9,8 +9,8 @@
 //!
 //! Run `cargo build` first: the binaries are found next to the test executable.
 
-use bench::cosim::{Binaries, CosimConfig, Outcome, Role, Session, unique_domain};
 use controller::Algorithm;
+use quad_cosim::{Binaries, CosimConfig, Outcome, Role, Session, unique_domain};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
 

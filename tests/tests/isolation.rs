@@ -4,10 +4,10 @@
 //! within 0.2 m of the reference). Each test has its own domain; every process is reaped when
 //! its session is dropped; the client runs as a thread of the test, stopped before the end.
 
-use bench::cosim::{Binaries, CosimConfig, Outcome, Role, Session, unique_domain};
 use controller::Algorithm;
 use iceoryx2::prelude::ZeroCopySend;
 use integration_tests::Reaped;
+use quad_cosim::{Binaries, CosimConfig, Outcome, Role, Session, unique_domain};
 use quad_wire::Algorithm as Code;
 use quad_wire::ipc::{self, CommandV1, Domain};
 use quad_wire::state::ix;

@@ -11,9 +11,9 @@
 //! These tests need `python3` with `iceoryx2` 0.10 (`python3 -m pip install iceoryx2==0.10.0`):
 //! without them they fail, saying so.
 
-use bench::cosim::{Role, Session};
 use controller::Algorithm;
 use integration_tests::{Reaped, own};
+use quad_cosim::{Role, Session};
 use quad_wire::ipc::{self, CommandV1, Domain, ReferenceV1, StateV1};
 use std::path::PathBuf;
 use std::process::Command;

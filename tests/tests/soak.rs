@@ -5,10 +5,10 @@
 //! tick is logged once, the period's p99 has held, and the vehicle stayed within 0.3 m of the
 //! reference.
 
-use bench::cosim::{Binaries, CosimConfig, Role, Session, unique_domain};
 use controller::Algorithm;
 use controller::swap::SwapSchedule;
 use integration_tests::Rng;
+use quad_cosim::{Binaries, CosimConfig, Role, Session, unique_domain};
 use quad_wire::state::ix;
 use std::time::{Duration, Instant};
 

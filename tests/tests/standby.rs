@@ -3,12 +3,12 @@
 //! state and tracked every applied command, so with the same law the run is bit for bit the run
 //! of one controller, and with another law it continues from what was applied.
 
-use bench::runner::{RunConfig, plant_for, run};
 use controller::core::{ControllerCore, Stamps};
 use controller::swap::SwapSchedule;
 use controller::{Algorithm, Design};
 use fault_injector::Scenario;
 use plant::core::{Notice, PlantCore, PlantPort, Reply, run_tick};
+use quad_sim::runner::{RunConfig, plant_for, run};
 use quad_wire::ipc::{ReferenceV1, StateV1};
 use quad_wire::{TickRecord, Vehicle};
 

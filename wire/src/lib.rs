@@ -2,11 +2,12 @@
 //! constants of the paper (eqs. 14-17, 19), the layout of the 12-element state vector (eq. 11),
 //! the units of the input (squared rotor voltages, V^2), and the fixed 1 kHz tick.
 //!
-//! It depends on nothing but `nalgebra` (for the fixed-size vector aliases) so that the plant,
-//! the controllers and the fault injector can share it without pulling each other in. Behind the
-//! `ipc` feature, [`ipc`] adds the `#[repr(C)]` messages the three processes exchange over
-//! iceoryx2 (versioned type names such as `quad::StateV1`) and the shared plumbing: domains,
-//! service names, node creation, signals and the monotonic clock.
+//! [`messages`] holds the `#[repr(C)]` messages the plant, the controllers and the fault injector
+//! exchange (versioned type names such as `quad::StateV1`); the in-process engine passes them by
+//! value. Without features the crate needs `nalgebra` (the fixed-size vector aliases), `serde`
+//! (the log row) and `thiserror`, so the engine can share it without the IPC stack. Behind the
+//! `ipc` feature the messages derive iceoryx2's `ZeroCopySend` and [`ipc`] adds the shared
+//! plumbing: domains, service names, node creation, signals and the monotonic clock.
 
 pub mod algorithm;
 #[cfg(feature = "alloc-counter")]
@@ -15,6 +16,7 @@ pub mod alloc_counter;
 pub mod cli;
 #[cfg(feature = "ipc")]
 pub mod ipc;
+pub mod messages;
 pub mod record;
 pub mod state;
 pub mod stats;

@@ -1,5 +1,5 @@
 //! `ipc-echo`: the echo side of the bench's raw iceoryx2 ping-pong
-//! ([`bench::baseline::ping_pong`] starts it as a child process; the pinger is the other side).
+//! ([`bench::timing::baseline::ping_pong`] starts it as a child process; the pinger is the other side).
 //!
 //! It serves one domain's `state` and `command` services (the co-simulation's names, payload
 //! types and QoS) the way the controller does, minus the control law: it waits for each
@@ -14,7 +14,7 @@
 //! ipc-echo --domain baseline-test --spin --fifo 79 --cpu 1
 //! ```
 
-use bench::baseline::{BaselineError, ECHO_READY, EchoArgs, echo_command};
+use bench::timing::baseline::{BaselineError, ECHO_READY, EchoArgs, echo_command};
 use clap::Parser;
 use quad_wire::ipc::{
     self, Domain, STATE_FINAL, StateV1, failed, monotonic_ns, shutdown_requested,

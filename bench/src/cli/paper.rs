@@ -1,11 +1,11 @@
-//! `bench paper` and `bench watch`: their arguments, over the library's `bench::paper`,
-//! `bench::map` and `bench::watch`.
+//! `bench paper` and `bench watch`: their arguments, over the library's `crate::paper`,
+//! `crate::paper::map` and `crate::watch`.
 
+use crate::paper::map::MapConfig;
+use crate::paper::{Durations, PaperConfig, reproduce};
 use anyhow::{Result, bail};
-use bench::cosim::Binaries;
-use bench::map::MapConfig;
-use bench::paper::{Durations, PaperConfig, reproduce};
 use controller::Design;
+use quad_cosim::Binaries;
 use quad_wire::Vehicle;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -46,7 +46,7 @@ fn quick(map: &mut MapConfig) -> Durations {
 
 pub fn cmd_paper(a: PaperArgs) -> Result<()> {
     let t0 = Instant::now();
-    bench::paper::check_out_dir(&a.out)?;
+    crate::paper::check_out_dir(&a.out)?;
     let mut map = MapConfig::paper();
     let durations = if a.quick {
         quick(&mut map)
@@ -92,5 +92,5 @@ pub fn cmd_watch(a: WatchArgs) -> Result<()> {
         bail!("--domain must not be empty");
     }
     quad_wire::ipc::check_domain(&a.domain)?;
-    bench::watch::live::run(&a.domain)
+    crate::watch::live::run(&a.domain)
 }

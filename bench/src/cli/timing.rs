@@ -1,21 +1,21 @@
 //! `bench step`, `bench lockstep` and `bench loop`: arguments, the human tables, `--json` and
 //! `--hgrm`.
 
-use crate::{ScenarioArgs, design};
-use anyhow::{Context, Result};
-use bench::baseline::{
+use super::{ScenarioArgs, design};
+use crate::timing::baseline::{
     PingPongConfig, PingPongResult, Placement, TimerConfig, TimerRun, bare_timer_run, ping_pong,
 };
-use bench::canary::{Canary, CanaryConfig, Stalls};
-use bench::cosim::Binaries;
-use bench::latency::{Latency, save_hgrm, us_row};
-use bench::lockstep::{LockstepConfig, LockstepReport, ModeResult, lockstep};
-use bench::loop_timing::{
+use crate::timing::canary::{Canary, CanaryConfig, Stalls};
+use crate::timing::latency::{Latency, save_hgrm, us_row};
+use crate::timing::lockstep::{LockstepConfig, LockstepReport, ModeResult, lockstep};
+use crate::timing::loop_timing::{
     Comparison, LoopConfig, LoopFigures, MissesByStage, compare, excursions, run_loop,
 };
-use bench::settings::LoopSettings;
+use crate::timing::settings::LoopSettings;
+use anyhow::{Context, Result};
 use controller::Algorithm;
 use controller::cli::L1Args;
+use quad_cosim::Binaries;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -48,18 +48,18 @@ pub fn cmd_step(a: StepArgs) -> Result<()> {
         std::fs::create_dir_all(dir)
             .with_context(|| format!("cannot create --hgrm directory {}", dir.display()))?;
     }
-    let placement = bench::step::place(a.cpu, a.fifo)?;
+    let placement = crate::timing::step::place(a.cpu, a.fifo)?;
     for p in placement.iter().filter(|p| !p.applied) {
         eprintln!("bench step: {}", p.what);
     }
-    let cpu_start = bench::step::current_cpu();
-    let hot = bench::step::time_hot_path(&d, a.calls)?;
-    let config = bench::step::Config::current(a.calls, cpu_start, placement);
+    let cpu_start = crate::timing::step::current_cpu();
+    let hot = crate::timing::step::time_hot_path(&d, a.calls)?;
+    let config = crate::timing::step::Config::current(a.calls, cpu_start, placement);
     let report = hot.report(config);
     let mut written = Vec::new();
     if let Some(dir) = &a.hgrm {
         for (key, t, _) in hot.entries() {
-            let path = bench::latency::save_hgrm(dir, key, &t.histogram)
+            let path = crate::timing::latency::save_hgrm(dir, key, &t.histogram)
                 .with_context(|| format!("writing {key}.hgrm in {}", dir.display()))?;
             written.push(path.display().to_string());
         }
@@ -69,7 +69,7 @@ pub fn cmd_step(a: StepArgs) -> Result<()> {
         return Ok(());
     }
     println!("{}", report.config.header());
-    print!("{}", bench::step::table(&report));
+    print!("{}", crate::timing::step::table(&report));
     if !written.is_empty() {
         println!("wrote {}", written.join(", "));
     }
@@ -144,7 +144,7 @@ fn print_lockstep(r: &LockstepReport) {
         "{:<34} {:>10} {:>12} {:>14}  identical to in-process",
         "run", "rt factor", "loop ms", "tick p50/p99 us"
     );
-    let ms = bench::lockstep::median_of(&r.in_process_ms);
+    let ms = crate::timing::lockstep::median_of(&r.in_process_ms);
     println!(
         "{:<34} {:>9.0}x {:>12.2} {:>14}  (the reference)",
         "in-process runner", r.in_process_rt_factor, ms, "-"
@@ -165,7 +165,7 @@ fn print_mode(m: &ModeResult) {
         "{:<34} {:>9.0}x {:>12.2} {:>6.1}/{:<7.1}  {identical}",
         format!("three processes, {}", m.mode),
         m.median_rt_factor,
-        bench::lockstep::median_of(&m.loop_ms),
+        crate::timing::lockstep::median_of(&m.loop_ms),
         us(m.tick.p50_ns),
         us(m.tick.p99_ns)
     );
@@ -191,7 +191,7 @@ pub struct LoopArgs {
     #[arg(long, default_value_t = 1.0)]
     at: f64,
     #[command(flatten)]
-    rt: crate::RtArgs,
+    rt: super::RtArgs,
     /// Print the result as one JSON object.
     #[arg(long)]
     json: bool,
@@ -259,7 +259,7 @@ pub fn cmd_loop(a: LoopArgs) -> Result<()> {
         anyhow::bail!("--seconds must be between 0.1 and 3600, got {}", a.seconds);
     }
     let settings = a.rt.settings()?;
-    crate::checked(&settings, true)?;
+    super::checked(&settings, true)?;
     let scenario = fault_injector::Scenario::hover_fault(a.rotor, a.delta, a.at, a.seconds)?;
     let injector_args: Vec<String> = [
         "hover-fault",

@@ -7,11 +7,11 @@
 
 use super::{Case, FAULT_TIME, INTERMITTENT_DELTA, INTERMITTENT_ROTOR, INTERMITTENT_TO, PAIR};
 use super::{HOVER_ROTOR, PaperError, RunResult, figure_deltas, find};
-use crate::map::FaultToleranceMap;
-use crate::metrics::delivered_voltage;
+use crate::paper::map::FaultToleranceMap;
 use controller::Algorithm;
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use quad_sim::metrics::delivered_voltage;
 use quad_wire::TickRecord;
 use quad_wire::state::ix;
 use std::path::{Path, PathBuf};

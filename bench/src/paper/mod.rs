@@ -4,24 +4,28 @@
 //! run through the three processes in lockstep, the same `plant`, `controller` and
 //! `fault-injector` binaries a user starts; each plant log is kept as the run's per-tick CSV and
 //! checked bit for bit against the in-process runner. The fault thresholds and the
-//! fault-tolerance map come from in-process bisection in parallel ([`crate::map`]). This module
-//! owns the list of experiments and running them; [`figures`] draws Figs. 6-13 and the map, and
-//! [`report`] writes `report.md`, claim by claim.
+//! fault-tolerance map come from in-process bisection in parallel ([`map`]). This module owns
+//! the list of experiments and running them; [`claims`] holds the paper's printed numbers and
+//! judges every claim (for this report and for [`compare`], `bench compare`), [`figures`] draws
+//! Figs. 6-13 and the map, and [`report`] writes `report.md`, claim by claim.
 
+pub mod claims;
+pub mod compare;
 pub mod figures;
+pub mod map;
 pub mod report;
 
-use crate::cosim::{Binaries, CosimConfig, CosimError, Session, first_difference, unique_domain};
-use crate::lockstep::{loop_wall_ns, mode_settings};
-use crate::runner::{RunConfig, run};
+use crate::timing::lockstep::{loop_wall_ns, mode_settings};
 use controller::{Algorithm, Design};
 use fault_injector::Scenario;
 use indicatif::{ProgressBar, ProgressStyle};
+use quad_cosim::{Binaries, CosimConfig, CosimError, Session, first_difference, unique_domain};
+use quad_sim::runner::{RunConfig, run};
 use quad_wire::TickRecord;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-pub use crate::claims::{
+pub use crate::paper::claims::{
     FAULT_TIME, HOVER_DELTAS, HOVER_ROTOR, INTERMITTENT_DELTA, INTERMITTENT_ROTOR, INTERMITTENT_TO,
     PAIR,
 };
@@ -166,9 +170,9 @@ pub enum PaperError {
     #[error("{name}: {what}")]
     Run { name: String, what: String },
     #[error(transparent)]
-    Experiment(#[from] crate::error::ExperimentError),
+    Experiment(#[from] quad_sim::error::ExperimentError),
     #[error(transparent)]
-    InProcess(#[from] crate::runner::DirectError),
+    InProcess(#[from] quad_sim::runner::DirectError),
     #[error(transparent)]
     Scenario(#[from] fault_injector::scenario::ScenarioError),
     #[error("cannot write {}: {source}", path.display())]
@@ -287,7 +291,7 @@ pub struct PaperConfig {
     pub out: PathBuf,
     pub bins: Binaries,
     pub durations: Durations,
-    pub map: crate::map::MapConfig,
+    pub map: crate::paper::map::MapConfig,
     /// Spinning lockstep (both ends busy-poll) or blocking.
     pub spin: bool,
     /// The command line, for the report.
@@ -313,7 +317,7 @@ pub fn reproduce(design: &Design, cfg: &PaperConfig) -> Result<Written, PaperErr
     let (runs, runs_time) = run_all(&cfg.bins, design, &list, &cfg.out.join("csv"), cfg.spin)?;
     let t0 = Instant::now();
     let pb = progress(0, "map");
-    let map = crate::map::compute(design, &cfg.map, &pb)?;
+    let map = crate::paper::map::compute(design, &cfg.map, &pb)?;
     let map_time = t0.elapsed();
     let v_max = design.vehicle.v_max;
     let mut figs: Vec<figures::Figure> = Vec::new();
@@ -337,8 +341,8 @@ pub fn reproduce(design: &Design, cfg: &PaperConfig) -> Result<Written, PaperErr
         map_time,
         command: cfg.command.clone(),
     };
-    let long_steps = crate::claims::long_steps(design)?;
-    let claims = crate::claims::claims(&report::evidence(&inputs, &long_steps));
+    let long_steps = crate::paper::claims::long_steps(design)?;
+    let claims = crate::paper::claims::claims(&report::evidence(&inputs, &long_steps));
     let notes = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/paper-notes.md");
     let md = report::markdown(&inputs, &claims, &report::relative_link(&cfg.out, &notes));
     let path = cfg.out.join("report.md");

@@ -8,14 +8,14 @@
 use super::figures::{Figure, controller_label};
 use super::{Case, FAULT_TIME, HOVER_DELTAS, HOVER_ROTOR, INTERMITTENT_ROTOR};
 use super::{PAIR, RunResult, find};
-use crate::claims::{
+use crate::paper::claims::{
     Claim, Evidence, HoverRun, IntermittentRun, Threshold, intermittent_measure, peaks_after_fault,
     recovery_time, saturation, settled_ripple,
 };
-use crate::map::FaultToleranceMap;
-use crate::metrics::{StabilityCriteria, delivered_voltage, verdict};
-use crate::threshold::Manoeuvre;
+use crate::paper::map::FaultToleranceMap;
 use controller::{Algorithm, Design};
+use quad_sim::metrics::{StabilityCriteria, delivered_voltage, verdict};
+use quad_sim::threshold::Manoeuvre;
 use quad_wire::TickRecord;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -107,7 +107,7 @@ pub fn markdown(i: &Inputs, claims: &[Claim], notes_link: &str) -> String {
         i.map_time.as_secs_f64(),
         claims.len()
     );
-    s.push_str(&crate::claims::markdown_table(claims));
+    s.push_str(&crate::paper::claims::markdown_table(claims));
     design_section(&mut s, i.design);
     hover_table(&mut s, i);
     intermittent_table(&mut s, i);

@@ -1,7 +1,7 @@
 //! [`IpcError`]: what can go wrong in the shared plumbing, one variant per cause, each with the
 //! one-line message the binaries print.
 
-use super::messages::UnknownCode;
+use crate::messages::UnknownCode;
 use iceoryx2::node::NodeCreationFailure;
 use iceoryx2::port::listener::ListenerCreateError;
 use iceoryx2::port::notifier::NotifierCreateError;

@@ -2,8 +2,7 @@
 //! and its service names), [`open`] (node creation without iceoryx2's "no config file" warning,
 //! and opening each service with the same QoS on every side), [`signals`] (SIGINT/SIGTERM as a
 //! shutdown request), [`clock`] (the monotonic clock), [`cleanup`] (listing services, removing
-//! what crashed processes left), [`liveness`] (which processes have a live node), [`rt`] (real-time process settings), [`messages`] (the wire
-//! types) and [`error`] ([`IpcError`]). Everything is re-exported here, at `quad_wire::ipc::*`.
+//! what crashed processes left), [`liveness`] (which processes have a live node), [`rt`] (real-time process settings) and [`error`] ([`IpcError`]). Everything is re-exported here, at `quad_wire::ipc::*`.
 //!
 //! **Naming.** Every service of a domain `D` is named `quad/D/<service>` (see [`ServiceNames`])
 //! under iceoryx2's default global prefix, so two domains never share a service (iceoryx2 keys a
@@ -13,7 +12,6 @@ pub mod cleanup;
 pub mod clock;
 pub mod error;
 pub mod liveness;
-pub mod messages;
 pub mod names;
 pub mod open;
 pub mod rt;
@@ -22,6 +20,8 @@ pub mod signals;
 use iceoryx2::prelude::ipc;
 use iceoryx2::service::port_factory::{event, publish_subscribe, request_response};
 
+/// The wire types, here too, so that a process names everything it speaks from one module.
+pub use crate::messages::*;
 pub use cleanup::{cleanup_dead_nodes, list_services, list_services_detailed};
 pub use clock::monotonic_ns;
 pub use error::{IpcError, failed};
@@ -32,11 +32,10 @@ pub use iceoryx2::port::{
 };
 pub use iceoryx2::prelude::PortFactory;
 pub use liveness::alive_node_pids;
-pub use messages::*;
 pub use names::{DEFAULT_DOMAIN, ServiceNames, check_domain};
 pub use open::{
-    Domain, FLOODED_STEP, MAX_CONTROLLERS, MAX_SCHEDULE_EVENTS, SPURIOUS_WAKE_UPS, WakeUps, config,
-    listener, notifier, publisher, subscriber, wait_for,
+    Domain, FLOODED_STEP, SPURIOUS_WAKE_UPS, WakeUps, config, listener, notifier, publisher,
+    subscriber, wait_for,
 };
 pub use signals::{install_signal_handlers, shutdown_requested, shutdown_signal};
 

@@ -3,12 +3,13 @@
 
 use super::error::IpcError;
 use super::error::failed;
-use super::messages::{
-    CommandV1, EventV1, ReferenceV1, SelectRequestV1, SelectResponseV1, StateV1,
-};
 use super::names::{ServiceNames, check_domain};
 use super::signals::try_install_signal_handlers;
 use super::{EventService, Ipc, PubSub, SelectService};
+use crate::messages::{
+    CommandV1, EventV1, MAX_CONTROLLERS, MAX_SCHEDULE_EVENTS, ReferenceV1, SelectRequestV1,
+    SelectResponseV1, StateV1,
+};
 use iceoryx2::config::Config;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
@@ -24,12 +25,6 @@ use iceoryx2::service::builder::request_response::{
 use std::fmt::Debug;
 use std::time::Duration;
 
-/// Schedules longer than this are refused (the fault service keeps them all as history).
-pub const MAX_SCHEDULE_EVENTS: usize = 1000;
-
-/// Most controllers on one domain: the command service's publishers, and the plant's arbiter
-/// slots. One more is refused when it opens its command publisher.
-pub const MAX_CONTROLLERS: usize = 8;
 /// Readers of the state and reference, and waiters on the wake-up events, beyond the
 /// controllers: `bench watch`, fault injectors asking for the status, the plant itself.
 const OTHER_PORTS: usize = 4;

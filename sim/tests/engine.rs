@@ -1,13 +1,13 @@
 //! Properties of the one tick engine, on random scenarios: fault and reference events at random
 //! ticks, random swap lists (unsorted, and with ties), through the in-process runner
-//! (`bench::runner`, the plant's and controller's cores over the direct transport). The
+//! (`quad_sim::runner`, the plant's and controller's cores over the direct transport). The
 //! three-process path runs a few such cases in `tests/tests/cosim.rs`.
 
-use bench::runner::{RunConfig, run};
 use controller::swap::{Swap, SwapError, SwapSchedule};
 use controller::{Algorithm, Design};
 use fault_injector::Scenario;
 use proptest::prelude::*;
+use quad_sim::runner::{RunConfig, run};
 use quad_wire::{Reference, TickRecord, Vehicle};
 use std::sync::OnceLock;
 

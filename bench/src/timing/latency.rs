@@ -4,14 +4,14 @@
 //! `.hgrm` percentile file HdrHistogram's plotter reads (values in microseconds).
 //!
 //! ```
-//! let mut h = bench::latency::histogram();
+//! let mut h = bench::timing::latency::histogram();
 //! for ns in [100, 200, 300, 400] {
-//!     bench::latency::record(&mut h, ns);
+//!     bench::timing::latency::record(&mut h, ns);
 //! }
-//! let s = bench::latency::Latency::of(&h);
+//! let s = bench::timing::latency::Latency::of(&h);
 //! assert_eq!((s.samples, s.min_ns, s.max_ns), (4, 100, 400));
 //! let mut file = Vec::new();
-//! bench::latency::write_hgrm(&mut file, &h).unwrap();
+//! bench::timing::latency::write_hgrm(&mut file, &h).unwrap();
 //! assert!(String::from_utf8(file).unwrap().contains("Percentile"));
 //! ```
 

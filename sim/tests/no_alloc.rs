@@ -58,7 +58,7 @@ fn control_laws_and_plant_step_do_not_allocate() {
 fn the_in_process_loop_does_not_allocate_per_tick() {
     let design = Design::new(&Vehicle::DRAGANFLY_X_PRO).unwrap();
     let scenario = fault_injector::Scenario::intermittent(2, 0.5, 1.0, 3.0, 5.0).unwrap();
-    let mut cfg = bench::runner::RunConfig::new(Algorithm::Lqri);
+    let mut cfg = quad_sim::runner::RunConfig::new(Algorithm::Lqri);
     cfg.swaps = controller::swap::SwapSchedule::from_ticks(&[
         (2000, Algorithm::Lqr),
         (3000, Algorithm::Lqri),
@@ -66,7 +66,7 @@ fn the_in_process_loop_does_not_allocate_per_tick() {
     .unwrap();
     let mut per_tick = Vec::with_capacity(scenario.duration_ticks as usize);
     let mut last = allocations();
-    bench::runner::run_with(&design, &scenario, &cfg, |_| {
+    quad_sim::runner::run_with(&design, &scenario, &cfg, |_| {
         let now = allocations();
         per_tick.push(now - last);
         last = now;

@@ -1,22 +1,22 @@
 //! `bench compare`: the paper's section-5 comparisons, computed in-process on every rotor and
-//! judged by [`crate::claims`]: the fault-free step (Fig. 6), the hover fault (section 5.1,
+//! judged by [`crate::paper::claims`]: the fault-free step (Fig. 6), the hover fault (section 5.1,
 //! Figs. 8-11) on every rotor, the intermittent fault during the step (section 5.2,
 //! Figs. 12-13) on every rotor, the fault thresholds, the two L1 adaptation laws side by side,
 //! and optionally the L1 threshold's sensitivity to its unpublished tunables.
 
-use crate::claims::{
+use crate::paper::claims::{
     self, Claim, Evidence, HOVER_DELTAS, HoverRun, INTERMITTENT_DELTA, IntermittentRun, PAIR,
     Threshold, deviation, settled_ripple, sign_changes,
 };
-use crate::error::ExperimentError;
-use crate::metrics::{StabilityCriteria, errors, step_response, summarise, verdict};
-use crate::runner::{RunConfig, run};
-use crate::threshold::{ThresholdSearch, search};
 use controller::design::adaptation_loop;
 use controller::design::{Adaptation, Discretisation, Eta2m, L1Params, Weights};
 use controller::{Algorithm, Design};
 use fault_injector::Scenario;
 use nalgebra::Vector4;
+use quad_sim::error::ExperimentError;
+use quad_sim::metrics::{StabilityCriteria, errors, step_response, summarise, verdict};
+use quad_sim::runner::{RunConfig, run};
+use quad_sim::threshold::{ThresholdSearch, search};
 use quad_wire::TickRecord;
 use quad_wire::state::ix;
 use serde::Serialize;

@@ -1,11 +1,11 @@
 //! In-process closed-loop results of the model / LQR issue: hover holds, LQR tracks with Kg,
 //! and the LQR+I fault threshold sits where the paper puts it (section 5.1).
 
-use bench::metrics::{StabilityCriteria, verdict};
-use bench::runner::{RunConfig, run};
-use bench::threshold::{ThresholdSearch, search, trial};
 use controller::{Algorithm, Design};
 use fault_injector::Scenario;
+use quad_sim::metrics::{StabilityCriteria, verdict};
+use quad_sim::runner::{RunConfig, run};
+use quad_sim::threshold::{ThresholdSearch, search, trial};
 use quad_wire::Vehicle;
 
 fn design() -> Design {

@@ -15,7 +15,7 @@ use fault_injector::schedule::schedule_events;
 use plant::core::{Notice, PlantCore, PlantPort, Reply, run_tick};
 use plant::integrator::StepConfig;
 use quad_wire::TickRecord;
-use quad_wire::ipc::{CommandV1, ReferenceV1, StateV1};
+use quad_wire::messages::{CommandV1, ReferenceV1, StateV1};
 
 /// How to run a scenario.
 #[derive(Clone, Debug)]

@@ -5,14 +5,14 @@
 //! how `bench loop` shows which misses the machine caused.
 //!
 //! ```
-//! let c = bench::canary::Canary::start(bench::canary::CanaryConfig::default()).unwrap();
+//! let c = bench::timing::canary::Canary::start(bench::timing::canary::CanaryConfig::default()).unwrap();
 //! std::thread::sleep(std::time::Duration::from_millis(100));
 //! let stalls = c.stop();
 //! // It woke up (how often depends on how loaded the machine is: no count is promised).
 //! assert!(stalls.ticks >= 1);
 //! ```
 
-use crate::baseline::Placement;
+use crate::timing::baseline::Placement;
 use plant::realtime::sleep_until;
 use quad_wire::ipc::monotonic_ns;
 use std::sync::Arc;

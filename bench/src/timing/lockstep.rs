@@ -6,15 +6,15 @@
 //! three-process run was bit-identical to the in-process one (it must be: lockstep is
 //! deterministic whatever the wait).
 
-use crate::cosim::{Binaries, CosimConfig, CosimError, Outcome, Session, first_difference};
-use crate::latency::{Latency, histogram, record};
-use crate::runner::{DirectError, RunConfig, run, run_with};
-use crate::settings::LoopSettings;
+use crate::timing::latency::{Latency, histogram, record};
+use crate::timing::settings::LoopSettings;
 use controller::{Algorithm, Design};
 use fault_injector::Scenario;
 use hdrhistogram::Histogram;
 use plant::core::LogRow;
 use plant::realtime::WaitStrategy;
+use quad_cosim::{Binaries, CosimConfig, CosimError, Outcome, Session, first_difference};
+use quad_sim::runner::{DirectError, RunConfig, run, run_with};
 use quad_wire::TickRecord;
 use quad_wire::stats::Summary;
 use serde::Serialize;
@@ -203,7 +203,7 @@ fn one_run(
 ) -> Result<Outcome, LockstepError> {
     let mut c = CosimConfig::new(
         cfg.bins.clone(),
-        &crate::cosim::unique_domain(label),
+        &quad_cosim::unique_domain(label),
         cfg.algorithm,
         cfg.injector_args.clone(),
     );

@@ -1,6 +1,6 @@
 //! `bench loop`: the timing of the real 1 kHz loop, from the stamps its messages carry (all on
 //! CLOCK_MONOTONIC, one clock for every process), beside the machine's own limits measured in
-//! the same invocation with the same settings ([`crate::baseline`]).
+//! the same invocation with the same settings ([`crate::timing::baseline`]).
 //!
 //! From the plant's log, per tick:
 //! - **tick lateness**: tick start minus its absolute deadline `t0 + k * 1 ms`. Every tick has its
@@ -16,7 +16,7 @@
 //!   at all is attributed to the tick start if the state itself went out after the deadline,
 //!   else counted as `no_answer` (the controller was not running).
 
-use crate::latency::{Latency, histogram, record};
+use crate::timing::latency::{Latency, histogram, record};
 use hdrhistogram::Histogram;
 use plant::core::LogRow;
 use serde::Serialize;
@@ -285,11 +285,11 @@ pub fn excursions(timer: &Histogram<u64>, budget_ns: u64) -> u64 {
 /// A realtime run of the three processes for `bench loop`.
 #[derive(Clone, Debug)]
 pub struct LoopConfig {
-    pub bins: crate::cosim::Binaries,
+    pub bins: quad_cosim::Binaries,
     pub algorithm: controller::Algorithm,
     /// The scenario as `fault-injector` arguments (its duration is the run's).
     pub injector_args: Vec<String>,
-    pub settings: crate::settings::LoopSettings,
+    pub settings: crate::timing::settings::LoopSettings,
     /// Extra controller arguments (L1 tunables).
     pub controller_args: Vec<String>,
     /// Give up after this long.
@@ -297,8 +297,8 @@ pub struct LoopConfig {
 }
 
 /// Runs the three processes on the realtime clock and reads their timing from the plant log.
-pub fn run_loop(cfg: &LoopConfig) -> Result<(LoopFigures, crate::cosim::Outcome), LoopError> {
-    use crate::cosim::{CosimConfig, Session, unique_domain};
+pub fn run_loop(cfg: &LoopConfig) -> Result<(LoopFigures, quad_cosim::Outcome), LoopError> {
+    use quad_cosim::{CosimConfig, Session, unique_domain};
     let mut c = CosimConfig::new(
         cfg.bins.clone(),
         &unique_domain("bench-loop"),
@@ -320,7 +320,7 @@ pub fn run_loop(cfg: &LoopConfig) -> Result<(LoopFigures, crate::cosim::Outcome)
 #[derive(Debug, thiserror::Error)]
 pub enum LoopError {
     #[error(transparent)]
-    Cosim(#[from] crate::cosim::CosimError),
+    Cosim(#[from] quad_cosim::CosimError),
     /// A process did not exit successfully (its name, how it ended, its output).
     #[error("{0}")]
     Process(String),

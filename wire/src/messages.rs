@@ -1,11 +1,13 @@
 //! The messages on the wire: `#[repr(C)]` plain data, sent zero-copy through iceoryx2 shared
-//! memory. Each type name carries a version (`quad::StateV1`), which iceoryx2 compares when a
+//! memory by the processes (the `ipc` feature derives iceoryx2's `ZeroCopySend`), passed by
+//! value by the in-process engine. Each type name carries a version (`quad::StateV1`), which iceoryx2 compares when a
 //! service is opened: a binary built with a different layout fails at open with
 //! `IncompatibleTypes` instead of misreading memory. Change a layout, bump the version.
 //!
-//! All timestamps are `CLOCK_MONOTONIC` nanoseconds ([`super::monotonic_ns`]), which is one
+//! All timestamps are `CLOCK_MONOTONIC` nanoseconds (`quad_wire::ipc::monotonic_ns`), which is one
 //! clock system-wide on Linux, so stamps taken in different processes can be subtracted.
 
+#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 
 /// `StateV1::clock`: the plant waits for every command (deterministic).
@@ -21,14 +23,21 @@ pub const STATE_PREVIOUS_MISSED: u8 = 2;
 /// command watchdog fired), not a controller's command.
 pub const STATE_FAILSAFE: u8 = 4;
 
+/// Schedules longer than this are refused (the fault service keeps them all as history).
+pub const MAX_SCHEDULE_EVENTS: usize = 1000;
+
+/// Most controllers on one domain: the command service's publishers, and the plant's arbiter
+/// slots. One more is refused when it opens its command publisher.
+pub const MAX_CONTROLLERS: usize = 8;
+
 /// "No tick / no instance" in tick and id fields.
 pub const NONE: u64 = u64::MAX;
 
 /// Plant -> controller, once per tick: `x_k` at the start of tick k, and what the plant did
 /// over tick k-1.
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("quad::StateV1"))]
 #[repr(C)]
-#[type_name("quad::StateV1")]
 pub struct StateV1 {
     /// Tick number k.
     pub tick: u64,
@@ -71,9 +80,9 @@ pub struct StateV1 {
 /// Plant -> controller, whenever the reference `r` for `y = [X Y Z psi]` changes (history 1:
 /// a late joiner gets the one in force). The plant applies reference events by tick number, as
 /// it does faults, and names the reference in force in every [`StateV1::reference_seq`].
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("quad::ReferenceV1"))]
 #[repr(C)]
-#[type_name("quad::ReferenceV1")]
 pub struct ReferenceV1 {
     /// Increases by one at every change; 0 is the initial zero reference (hover at the origin).
     pub seq: u64,
@@ -89,9 +98,9 @@ pub struct ReferenceV1 {
 pub const COMMAND_SWITCHED: u8 = 1;
 
 /// Controller -> plant: the command that answers state `tick`.
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("quad::CommandV1"))]
 #[repr(C)]
-#[type_name("quad::CommandV1")]
 pub struct CommandV1 {
     /// The tick this command answers (the tick of the state it was computed from).
     pub tick: u64,
@@ -132,9 +141,9 @@ pub const ASAP: u64 = u64::MAX;
 /// keeps it as history so a plant that starts later still gets all of it, and a plant in
 /// lockstep does not start before it has the end marker, so it knows every event due at every
 /// tick before it computes that tick.
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("quad::EventV1"))]
 #[repr(C)]
-#[type_name("quad::EventV1")]
 pub struct EventV1 {
     /// [`EVENT_FAULT`], [`EVENT_REFERENCE`] or [`EVENT_END_OF_SCHEDULE`].
     pub kind: u32,
@@ -157,9 +166,13 @@ pub struct EventV1 {
 }
 
 /// `controller select` -> controller: switch the active algorithm.
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("quad::SelectRequestV1")
+)]
 #[repr(C)]
-#[type_name("quad::SelectRequestV1")]
 pub struct SelectRequestV1 {
     /// Tick at whose boundary to switch, or [`ASAP`] (the next state the controller answers).
     pub at_tick: u64,
@@ -178,9 +191,13 @@ pub const SELECT_LATE: u8 = 2;
 pub const SELECT_RUN_ENDED: u8 = 3;
 
 /// Controller -> `controller select`, sent when the switch has happened.
-#[derive(Clone, Copy, Debug, PartialEq, ZeroCopySend)]
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("quad::SelectResponseV1")
+)]
 #[repr(C)]
-#[type_name("quad::SelectResponseV1")]
 pub struct SelectResponseV1 {
     /// Tick whose command came from the new algorithm first.
     pub effective_tick: u64,
@@ -371,10 +388,14 @@ mod tests {
             SelectStatus::try_from(4).unwrap_err().to_string(),
             "unknown SelectResponseV1::status code 4"
         );
-        let as_ipc: crate::ipc::IpcError = e.into();
-        assert_eq!(as_ipc.to_string(), "unknown StateV1::clock code 7");
+        #[cfg(feature = "ipc")]
+        {
+            let as_ipc: crate::ipc::IpcError = e.into();
+            assert_eq!(as_ipc.to_string(), "unknown StateV1::clock code 7");
+        }
     }
 
+    #[cfg(feature = "ipc")]
     #[test]
     fn type_names_carry_a_version() {
         // SAFETY: the contract of `type_name` is that every type sharing a name has the same

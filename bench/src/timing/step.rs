@@ -1,8 +1,8 @@
 //! Per-call timing of the hot path (`bench step`), on the code the loop runs: the in-process
-//! engine ([`crate::runner`]: [`plant::core::run_tick`] over the [`Direct`] transport) drives the
+//! engine ([`quad_sim::runner`]: [`plant::core::run_tick`] over the [`Direct`] transport) drives the
 //! section-5.1 hover fault (rotor 1, delta 0.4) closed loop, restarted as needed, so every call
 //! sees the states of a real fault scenario. Each call is timed with the monotonic clock
-//! ([`Instant`], `CLOCK_MONOTONIC`) into an HdrHistogram ([`crate::latency`]), and the heap
+//! ([`Instant`], `CLOCK_MONOTONIC`) into an HdrHistogram ([`crate::timing::latency`]), and the heap
 //! allocations made inside it are counted (per thread, by
 //! [`quad_wire::alloc_counter::CountingAllocator`] where it is the global allocator).
 //!
@@ -24,8 +24,7 @@
 //! `plant_step`, timed as two intervals), and the allocation counter is read outside the
 //! intervals.
 
-use crate::latency::{self, Latency};
-use crate::runner::{Direct, DirectError, plant_for};
+use crate::timing::latency::{self, Latency};
 use controller::core::ControllerCore;
 use controller::design::{Adaptation, L1Params};
 use controller::l1::L1;
@@ -35,6 +34,7 @@ use fault_injector::Scenario;
 use hdrhistogram::Histogram;
 use plant::core::{Notice, PlantCore, PlantPort, Reply, run_tick};
 use plant::integrator::StepConfig;
+use quad_sim::runner::{Direct, DirectError, plant_for};
 use quad_wire::alloc_counter::allocations;
 use quad_wire::ipc::{IpcError, ReferenceV1, StateV1};
 use quad_wire::{Input, Reference, State};
@@ -279,7 +279,7 @@ struct TickSections {
     adaptation: Option<[Section; 2]>,
 }
 
-/// The direct transport of [`crate::runner`], marking the plant's part of the tick and timing
+/// The direct transport of [`quad_sim::runner`], marking the plant's part of the tick and timing
 /// the controller's answer (which the direct transport computes when the state is published).
 struct TimedPort<'a> {
     direct: Direct<'a>,

@@ -24,17 +24,17 @@
 //! itself allocates, one small block per published sample (the `Arc` of its per-sample shared
 //! state, in `Publisher::loan_uninit`), exactly as the plant's and the controller's sends do;
 //! both are counted ([`TimerRun::loop_allocations`], [`PingPongResult::loop_allocations`]).
-//! Values are nanoseconds in [`crate::latency`] histograms.
+//! Values are nanoseconds in [`crate::timing::latency`] histograms.
 //!
 //! ```no_run
-//! use bench::baseline::{TimerConfig, bare_timer};
-//! use bench::latency::{Latency, us_row};
+//! use bench::timing::baseline::{TimerConfig, bare_timer};
+//! use bench::timing::latency::{Latency, us_row};
 //! use plant::realtime::WaitStrategy;
 //! let h = bare_timer(&TimerConfig::new(WaitStrategy::Hybrid, 10_000)).unwrap();
 //! println!("hybrid timer lateness, us: {}", us_row(&Latency::of(&h)));
 //! ```
 
-use crate::latency::{histogram, record};
+use crate::timing::latency::{histogram, record};
 use hdrhistogram::Histogram;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;

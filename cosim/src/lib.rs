@@ -12,11 +12,11 @@
 //! [`remove_stale_run_dirs`] keep `bench cosim`'s files in one directory per run, so those of a
 //! killed run are removed by the next.
 
-use crate::runner::{RunConfig, run};
 use controller::swap::SwapSchedule;
 use controller::{Algorithm, Design};
 use fault_injector::Scenario;
 use plant::core::LogRow;
+use quad_sim::runner::{RunConfig, run};
 use quad_wire::TickRecord;
 use quad_wire::ipc::NONE;
 use std::fs::File;
@@ -818,7 +818,7 @@ pub fn in_process(
     scenario: &Scenario,
     algorithm: Algorithm,
     swaps: &SwapSchedule,
-) -> Result<Vec<TickRecord>, crate::runner::DirectError> {
+) -> Result<Vec<TickRecord>, quad_sim::runner::DirectError> {
     let mut cfg = RunConfig::new(algorithm);
     cfg.swaps = swaps.clone();
     run(design, scenario, &cfg)

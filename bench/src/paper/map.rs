@@ -1,15 +1,15 @@
 //! The fault-tolerance map: the stability threshold (the deepest tolerable `delta`, eq. 20) of
 //! each controller for each rotor from hover (section 5.1, eq. 63), and for a permanent fault
 //! of one rotor that strikes at a given time during the section-5.2 manoeuvre (the 1 m XY step),
-//! each found by the bisection of [`crate::threshold`]. The searches are independent and run in
+//! each found by the bisection of [`quad_sim::threshold`]. The searches are independent and run in
 //! parallel on every core (rayon), in-process; a progress bar counts the candidate runs. The
 //! physical limit `(v_h / v_max)^2` (eq. 49) is where no controller can hold hover any more.
 
-use crate::error::ExperimentError;
-use crate::runner::RunConfig;
-use crate::threshold::{Manoeuvre, ThresholdSearch, max_trials, search_with};
 use controller::{Algorithm, Design};
 use indicatif::ProgressBar;
+use quad_sim::error::ExperimentError;
+use quad_sim::runner::RunConfig;
+use quad_sim::threshold::{Manoeuvre, ThresholdSearch, max_trials, search_with};
 use rayon::prelude::*;
 
 /// What to map.
@@ -33,9 +33,9 @@ impl MapConfig {
     pub fn paper() -> Self {
         let base = ThresholdSearch::default();
         Self {
-            controllers: crate::paper::PAIR.to_vec(),
+            controllers: crate::paper::claims::PAIR.to_vec(),
             rotors: vec![1, 2, 3, 4],
-            manoeuvre_rotor: crate::paper::INTERMITTENT_ROTOR,
+            manoeuvre_rotor: crate::paper::claims::INTERMITTENT_ROTOR,
             fault_times: (0..=12).map(|i| i as f64 * 0.5).collect(),
             resolution: base.resolution,
             duration: base.duration,
@@ -150,7 +150,7 @@ pub fn compute(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::threshold::search;
+    use quad_sim::threshold::search;
 
     #[test]
     fn the_map_hover_threshold_is_the_bisection_of_bench_threshold() {

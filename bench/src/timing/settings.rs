@@ -5,7 +5,7 @@
 //! this machine, with the reason), and name them beside every figure they print.
 //!
 //! ```
-//! use bench::settings::LoopSettings;
+//! use bench::timing::settings::LoopSettings;
 //! let mut s = LoopSettings::default();
 //! s.plant_cpu = Some(0);
 //! assert!(s.plant_args(true).join(" ").contains("--cpu 0"));

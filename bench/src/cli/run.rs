@@ -1,0 +1,217 @@
+//! `bench run`, `threshold`, `speed`, `compare` and `services`: the in-process engine and the
+//! domain's services.
+
+use super::{ScenarioArgs, create, design, swap_schedule, write_csv};
+use anyhow::{Context, Result, bail};
+use controller::Algorithm;
+use controller::cli::L1Args;
+use controller::swap::Swap;
+use quad_cosim::log_events;
+use quad_sim::metrics::{StabilityCriteria, summarise, verdict};
+use quad_sim::runner::{RunConfig, run};
+use quad_sim::threshold::{ThresholdSearch, search};
+use quad_wire::stats::Summary;
+use serde_json::json;
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct RunArgs {
+    /// Control algorithm (lqr, lqri, l1).
+    #[arg(long, default_value = "lqri")]
+    pub controller: Algorithm,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Write one CSV row per tick to this file.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Swap the controller at a tick boundary: SECONDS:ALGORITHM (repeatable).
+    #[arg(long)]
+    pub swap: Vec<Swap>,
+    #[command(flatten)]
+    pub l1: L1Args,
+}
+
+#[derive(clap::Args)]
+pub struct ThresholdArgs {
+    #[arg(long, default_value = "lqri")]
+    pub controller: Algorithm,
+    #[arg(long, default_value_t = 1)]
+    pub rotor: usize,
+    /// Bracket width at which to stop.
+    #[arg(long, default_value_t = 0.001)]
+    pub resolution: f64,
+    /// Run length per trial, s.
+    #[arg(long, default_value_t = 20.0)]
+    pub duration: f64,
+    /// Delay every command by this many ticks (robustness probe).
+    #[arg(long, default_value_t = 0)]
+    pub delay_ticks: usize,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+    #[command(flatten)]
+    pub l1: L1Args,
+}
+
+#[derive(clap::Args)]
+pub struct SpeedArgs {
+    #[arg(long, default_value = "lqri")]
+    pub controller: Algorithm,
+    #[command(flatten)]
+    pub scenario: ScenarioArgs,
+    /// Number of timed runs.
+    #[arg(long, default_value_t = 30)]
+    pub runs: usize,
+    #[command(flatten)]
+    pub l1: L1Args,
+}
+
+#[derive(clap::Args)]
+pub struct CompareArgs {
+    /// Also sweep the L1 threshold over k, Gamma and the eta_2m / discretisation choices.
+    #[arg(long)]
+    pub sweep: bool,
+    /// Write every number as JSON to this file.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    #[command(flatten)]
+    pub l1: L1Args,
+}
+
+pub fn cmd_run(a: RunArgs) -> Result<()> {
+    let scenario = a.scenario.build()?;
+    let mut out = create(&a.csv, "CSV")?;
+    let d = design(&a.l1)?;
+    let mut cfg = RunConfig::new(a.controller);
+    cfg.swaps = swap_schedule(&a.swap)?;
+    let started = Instant::now();
+    let records = run(&d, &scenario, &cfg)?;
+    let elapsed = started.elapsed();
+    if let (Some(w), Some(p)) = (out.as_mut(), &a.csv) {
+        write_csv(w, &records).with_context(|| format!("writing {}", p.display()))?;
+    }
+    let from = scenario.first_fault_tick().unwrap_or(0);
+    let summary = summarise(&records, from, d.vehicle.u_max());
+    let v = verdict(&records, &StabilityCriteria::default());
+    if a.json {
+        let j = json!({
+            "controller": a.controller.name(), "scenario": scenario.name,
+            "ticks": records.len(), "verdict": v, "summary_from_tick": from,
+            "summary": summary, "wall_seconds": elapsed.as_secs_f64(),
+        });
+        println!("{}", serde_json::to_string_pretty(&j)?);
+        return Ok(());
+    }
+    println!(
+        "{} on {}: {} ticks ({:.1} s simulated) in {:.1} ms; verdict: {v}",
+        a.controller,
+        scenario.name,
+        records.len(),
+        records.len() as f64 / 1000.0,
+        elapsed.as_secs_f64() * 1e3,
+    );
+    println!("{}", summary.peak_line(from));
+    for e in log_events(&records) {
+        println!("  {e}");
+    }
+    Ok(())
+}
+
+pub fn cmd_threshold(a: ThresholdArgs) -> Result<()> {
+    quad_wire::check_rotor(a.rotor)?;
+    if !(a.resolution > 0.0 && a.resolution < 0.5) {
+        bail!("--resolution must be in (0, 0.5), got {}", a.resolution);
+    }
+    let s = ThresholdSearch {
+        rotor: a.rotor,
+        resolution: a.resolution,
+        duration: a.duration,
+        ..Default::default()
+    };
+    let d = design(&a.l1)?;
+    let cfg = RunConfig {
+        delay_ticks: a.delay_ticks,
+        ..RunConfig::new(a.controller)
+    };
+    let t = search(&d, &cfg, &s)?;
+    let (c, rotor) = (a.controller, a.rotor);
+    if a.json {
+        let j = json!({
+            "controller": c.name(), "rotor": rotor, "resolution": a.resolution,
+            "stable": t.stable, "unstable": t.unstable,
+            "physical_limit": d.vehicle.physical_delta_limit(),
+            "criteria": s.criteria, "trials": t.trials,
+        });
+        println!("{}", serde_json::to_string_pretty(&j)?);
+        return Ok(());
+    }
+    match t.unstable {
+        Some(u) => println!(
+            "{c}, rotor {rotor}: stable at delta = {:.4}, unstable at {u:.4}",
+            t.stable
+        ),
+        None => println!("{c}, rotor {rotor}: stable down to delta = {:.4}", t.stable),
+    }
+    Ok(())
+}
+
+pub fn cmd_services(domain: Option<String>) -> Result<()> {
+    if let Some(d) = &domain {
+        quad_wire::ipc::check_domain(d)?;
+    }
+    let list = quad_wire::ipc::list_services_detailed(domain.as_deref());
+    if list.is_empty() {
+        println!("no quad/ services exist now");
+    }
+    for (name, pattern) in list {
+        println!("{name}  {pattern}");
+    }
+    Ok(())
+}
+
+pub fn cmd_speed(a: SpeedArgs) -> Result<()> {
+    if a.runs == 0 {
+        bail!("--runs must be at least 1");
+    }
+    let scenario = a.scenario.build()?;
+    let d = design(&a.l1)?;
+    let cfg = RunConfig::new(a.controller);
+    let mut ms = Vec::with_capacity(a.runs);
+    let mut sink = 0.0;
+    for _ in 0..a.runs {
+        let t0 = Instant::now();
+        quad_sim::runner::run_with(&d, &scenario, &cfg, |r| sink += r.x[8])?;
+        ms.push(t0.elapsed().as_secs_f64() * 1e3);
+    }
+    let s = Summary::of(&ms).expect("at least one run");
+    println!(
+        "{} on {} ({} ticks), {} runs: wall time median {:.2} ms, p90 {:.2} ms, max {:.2} ms ({:.0}x real time at the median) [checksum {:.3e}]",
+        a.controller,
+        scenario.name,
+        scenario.duration_ticks,
+        a.runs,
+        s.median,
+        s.p90,
+        s.max,
+        scenario.duration_ticks as f64 / s.median,
+        sink
+    );
+    Ok(())
+}
+
+pub fn cmd_compare(a: CompareArgs) -> Result<()> {
+    let (sweep, json, l1) = (a.sweep, a.json, &a.l1);
+    let out = create(&json, "JSON")?;
+    let d = design(l1)?;
+    let report = crate::paper::compare::compare(&d, sweep)?;
+    print!("{}", report.markdown());
+    if let (Some(f), Some(p)) = (out, &json) {
+        serde_json::to_writer_pretty(f, &report)
+            .with_context(|| format!("writing {}", p.display()))?;
+    }
+    Ok(())
+}
