@@ -36,7 +36,7 @@ impl std::fmt::Display for Switch {
             self.from,
             self.to,
             self.tick,
-            self.tick as f64 / 1000.0,
+            quad_wire::Tick(self.tick).seconds(),
             self.jump,
             self.from,
             self.step

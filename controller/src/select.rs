@@ -156,7 +156,7 @@ fn describe(
                 name(r.previous),
                 name(r.active),
                 r.effective_tick,
-                r.effective_tick as f64 / 1000.0,
+                quad_wire::Tick(r.effective_tick).seconds(),
                 r.jump,
                 r.step
             ))

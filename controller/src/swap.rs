@@ -34,7 +34,7 @@ pub enum SwapError {
     Algorithm(String),
     #[error(
         "two swaps at tick {tick} (t = {seconds} s): {first} and {second}; give at most one swap per tick",
-        seconds = *tick as f64 / TICKS_PER_SECOND as f64
+        seconds = quad_wire::Tick(*tick).seconds()
     )]
     SameTick {
         tick: u64,
@@ -69,7 +69,7 @@ impl std::fmt::Display for Swap {
         write!(
             f,
             "{}:{}",
-            self.tick as f64 / TICKS_PER_SECOND as f64,
+            quad_wire::Tick(self.tick).seconds(),
             self.algorithm
         )
     }

@@ -23,7 +23,7 @@
 //! comes back it is *returning*: a new streak. Pure bookkeeping, no I/O, no allocation: the
 //! 1 kHz tick calls it.
 
-use quad_wire::messages::{CommandV1, NONE};
+use quad_wire::messages::CommandV1;
 
 /// Most controllers the plant tells apart at once: the command service's publisher limit.
 pub use quad_wire::messages::MAX_CONTROLLERS;
@@ -105,8 +105,8 @@ pub enum Offer {
 pub struct Arbiter {
     peers: [Option<Peer>; MAX_CONTROLLERS],
     tick: u64,
-    /// The controller whose command was applied at the previous tick ([`NONE`] if none).
-    applied: u64,
+    /// The controller whose command was applied at the previous tick, if any.
+    applied: Option<u64>,
     /// Ticks in a row a controller answers before it may take over from another one.
     pub takeover_ticks: u64,
     /// Whether an answer to the tick just left makes a controller present (lockstep: a
@@ -126,7 +126,7 @@ impl Arbiter {
         Self {
             peers: [None; MAX_CONTROLLERS],
             tick: 0,
-            applied: NONE,
+            applied: None,
             takeover_ticks,
             catch_up: true,
         }
@@ -264,20 +264,20 @@ impl Arbiter {
     pub fn choice(&self) -> Option<(CommandV1, u64)> {
         let answered = || self.peers.iter().flatten().filter(|p| p.answer.is_some());
         let settled = answered()
-            .filter(|p| p.id == self.applied || p.streak >= self.takeover_ticks)
+            .filter(|p| Some(p.id) == self.applied || p.streak >= self.takeover_ticks)
             .max_by_key(|p| p.priority);
         settled
             .or_else(|| answered().max_by_key(|p| p.priority))
             .and_then(|p| p.answer)
     }
 
-    /// Ends the tick: `applied` is the controller whose command was applied (or [`NONE`]).
+    /// Ends the tick: `applied` is the controller whose command was applied, if any.
     /// Controllers that answered extend their streak; present ones that did not stay waited
     /// for until [`REJOIN_GRACE_TICKS`] ticks have passed since their last answer (a hiccup:
     /// a faster standby must not lock a settled controller out), then are not; `gone` is
     /// called for each one absent that long (once).
     #[inline]
-    pub fn end(&mut self, applied: u64, mut gone: impl FnMut(u64)) {
+    pub fn end(&mut self, applied: Option<u64>, mut gone: impl FnMut(u64)) {
         self.applied = applied;
         let tick = self.tick;
         for p in self.peers.iter_mut().flatten() {
@@ -307,8 +307,8 @@ impl Arbiter {
         }
     }
 
-    /// The controller whose command was applied at the previous tick ([`NONE`] if none).
-    pub fn applied(&self) -> u64 {
+    /// The controller whose command was applied at the previous tick, if any.
+    pub fn applied(&self) -> Option<u64> {
         self.applied
     }
 }
@@ -334,12 +334,12 @@ mod tests {
     }
 
     /// One tick in which `answers` = (id, priority) answer in time; returns the applied id.
-    fn tick(a: &mut Arbiter, k: u64, answers: &[(u64, u8)]) -> u64 {
+    fn tick(a: &mut Arbiter, k: u64, answers: &[(u64, u8)]) -> Option<u64> {
         a.begin(k);
         for &(id, p) in answers {
             a.offer(&command(k, id, p), true, 0);
         }
-        let applied = a.choice().map_or(NONE, |(c, _)| c.controller_id);
+        let applied = a.choice().map(|(c, _)| c.controller_id);
         a.end(applied, |_| {});
         applied
     }
@@ -347,15 +347,15 @@ mod tests {
     #[test]
     fn the_highest_priority_applies_and_a_standby_takes_over_at_once() {
         let mut a = Arbiter::new(5);
-        assert_eq!(tick(&mut a, 0, &[(1, 200), (2, 100)]), 1);
-        assert_eq!(tick(&mut a, 1, &[(1, 200), (2, 100)]), 1);
+        assert_eq!(tick(&mut a, 0, &[(1, 200), (2, 100)]), Some(1));
+        assert_eq!(tick(&mut a, 1, &[(1, 200), (2, 100)]), Some(1));
         // 1 dies during tick 2: the plant waits for it until the deadline, then applies 2.
         a.begin(2);
         a.offer(&command(2, 2, 100), true, 0);
         assert!(a.waiting());
         assert_eq!(a.missing().map(|p| p.id).collect::<Vec<_>>(), vec![1]);
         assert_eq!(a.choice().unwrap().0.controller_id, 2);
-        a.end(2, |id| panic!("{id} reported gone after one tick"));
+        a.end(Some(2), |id| panic!("{id} reported gone after one tick"));
         // 1 is waited for until the grace has passed since its last answer (tick 1), then not,
         // and reported gone then.
         let mut gone = Vec::new();
@@ -364,7 +364,7 @@ mod tests {
             a.offer(&command(k, 2, 100), true, 0);
             assert_eq!(a.waiting(), k - 1 < REJOIN_GRACE_TICKS, "tick {k}");
             assert_eq!(a.choice().unwrap().0.controller_id, 2);
-            a.end(2, |id| gone.push((k, id)));
+            a.end(Some(2), |id| gone.push((k, id)));
         }
         assert_eq!(gone, vec![(1 + REJOIN_GRACE_TICKS, 1)]);
     }
@@ -377,7 +377,7 @@ mod tests {
         }
         // Tick 5: the primary is late; tick 6 it answers again and is applied at once, even
         // when the standby answers first: it is still waited for.
-        assert_eq!(tick(&mut a, 5, &[(2, 100)]), 2);
+        assert_eq!(tick(&mut a, 5, &[(2, 100)]), Some(2));
         a.begin(6);
         a.offer(&command(6, 2, 100), true, 0);
         assert!(a.waiting(), "the primary is waited for after its hiccup");
@@ -389,22 +389,22 @@ mod tests {
     #[test]
     fn a_returning_higher_priority_controller_takes_over_after_its_streak() {
         let mut a = Arbiter::new(3);
-        assert_eq!(tick(&mut a, 0, &[(2, 100)]), 2);
-        let applied: Vec<u64> = (1..7)
+        assert_eq!(tick(&mut a, 0, &[(2, 100)]), Some(2));
+        let applied: Vec<Option<u64>> = (1..7)
             .map(|k| tick(&mut a, k, &[(2, 100), (3, 200)]))
             .collect();
-        assert_eq!(applied, vec![2, 2, 2, 3, 3, 3]);
+        assert_eq!(applied, [2, 2, 2, 3, 3, 3].map(Some));
     }
 
     #[test]
     fn alone_any_controller_applies_at_once() {
         let mut a = Arbiter::new(1000);
-        assert_eq!(tick(&mut a, 0, &[(7, 5)]), 7);
+        assert_eq!(tick(&mut a, 0, &[(7, 5)]), Some(7));
         assert!(!a.waiting());
-        assert_eq!(tick(&mut a, 1, &[]), NONE);
+        assert_eq!(tick(&mut a, 1, &[]), None);
         // 7 is still waited for (its grace), but another answer is taken all the same.
         assert!(a.any_present());
-        assert_eq!(tick(&mut a, 2, &[(8, 9)]), 8);
+        assert_eq!(tick(&mut a, 2, &[(8, 9)]), Some(8));
     }
 
     #[test]

@@ -377,8 +377,8 @@ pub struct PlantCore {
     schedule: Option<ScheduleEnd>,
     last_u: Input,
     last_algorithm: Option<Algorithm>,
-    last_controller: u64,
-    last_command_tick: u64,
+    last_controller: Option<u64>,
+    last_command_tick: Option<u64>,
     last_missed: bool,
     pub misses: u64,
     /// Commands refused (NaN, infinite, unknown algorithm).
@@ -390,7 +390,7 @@ pub struct PlantCore {
     /// Times the watchdog fired.
     pub failsafes: u64,
     pub events_applied: u64,
-    last_event: (u64, u64),
+    last_event: Option<(u64, u64)>,
     pub plant_id: u64,
     pub clock: ClockMode,
 }
@@ -416,8 +416,8 @@ impl PlantCore {
             schedule: None,
             last_u: Input::repeat(vehicle.hover_squared_voltage()),
             last_algorithm: None,
-            last_controller: NONE,
-            last_command_tick: NONE,
+            last_controller: None,
+            last_command_tick: None,
             last_missed: false,
             misses: 0,
             rejected_commands: 0,
@@ -425,7 +425,7 @@ impl PlantCore {
             failsafe_since: None,
             failsafes: 0,
             events_applied: 0,
-            last_event: (NONE, NONE),
+            last_event: None,
             plant_id: std::process::id() as u64,
             clock: ClockMode::Lockstep,
         }
@@ -509,7 +509,7 @@ impl PlantCore {
     #[inline]
     fn apply(&mut self, e: &Event) -> bool {
         self.events_applied += 1;
-        self.last_event = (e.source, e.seq);
+        self.last_event = Some((e.source, e.seq));
         match e.change {
             Change::Fault { rotor, delta } => {
                 self.delta[rotor] = delta;
@@ -562,12 +562,12 @@ impl PlantCore {
             x: self.x.into(),
             u_applied: self.last_u.into(),
             delta: self.delta,
-            applied_command_tick: self.last_command_tick,
-            applied_controller_id: self.last_controller,
+            applied_command_tick: self.last_command_tick.unwrap_or(NONE),
+            applied_controller_id: self.last_controller.unwrap_or(NONE),
             misses: self.misses,
             events_applied: self.events_applied,
-            last_event_source: self.last_event.0,
-            last_event_seq: self.last_event.1,
+            last_event_source: self.last_event.map_or(NONE, |(source, _)| source),
+            last_event_seq: self.last_event.map_or(NONE, |(_, seq)| seq),
             reference_seq: self.reference_seq,
             duration_ticks: self.duration_ticks,
             applied_algorithm: self.last_algorithm.map_or(0, Algorithm::code),
@@ -623,8 +623,8 @@ impl PlantCore {
             delta: self.delta,
             reference: self.reference,
             algorithm: self.last_algorithm,
-            controller_id: self.last_controller,
-            command_tick: self.last_command_tick,
+            controller_id: self.last_controller.unwrap_or(NONE),
+            command_tick: self.last_command_tick.unwrap_or(NONE),
             miss: command.is_none(),
             failsafe: self.failsafe_since.is_some(),
             tick_start_ns: times.0,
@@ -657,10 +657,7 @@ impl PlantCore {
             self.misses += 1;
             self.last_missed = true;
         }
-        let age = match self.last_command_tick {
-            NONE => self.tick + 1,
-            t => self.tick - t,
-        };
+        let age = self.last_command_tick.map_or(self.tick + 1, |t| self.tick - t);
         if self.failsafe_since.is_some() || age <= self.watchdog.timeout_ticks {
             return;
         }
@@ -675,10 +672,10 @@ impl PlantCore {
             FailsafeAction::MotorsOff => self.last_u = Input::zeros(),
         }
         self.last_algorithm = None;
-        self.last_controller = NONE;
+        self.last_controller = None;
         notice(Notice::Failsafe {
             tick: self.tick,
-            command_tick: self.last_command_tick,
+            command_tick: self.last_command_tick.unwrap_or(NONE),
             action,
         });
     }
@@ -699,8 +696,8 @@ impl PlantCore {
         }
         self.last_u = saturate(&self.vehicle, &Input::from(c.u));
         self.last_algorithm = Some(algorithm);
-        self.last_controller = c.controller_id;
-        self.last_command_tick = c.tick;
+        self.last_controller = Some(c.controller_id);
+        self.last_command_tick = Some(c.tick);
         self.last_missed = false;
     }
 

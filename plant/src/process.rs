@@ -659,7 +659,7 @@ impl IpcPort {
     fn decide(&mut self, tick: u64) -> Option<(CommandV1, u64)> {
         let choice = self.arbiter.choice();
         let before = self.arbiter.applied();
-        let applied = choice.map_or(NONE, |(c, _)| c.controller_id);
+        let applied = choice.map(|(c, _)| c.controller_id);
         let log = &mut self.log;
         self.arbiter.end(applied, |id| {
             log.push(LogItem::Notice(Notice::ControllerLeft {
@@ -668,11 +668,13 @@ impl IpcPort {
                 dead: false,
             }))
         });
-        if applied != NONE && applied != before {
+        if let Some(to) = applied
+            && applied != before
+        {
             self.log.push(LogItem::Notice(Notice::SourceChanged {
                 tick,
-                from: before,
-                to: applied,
+                from: before.unwrap_or(NONE),
+                to,
             }));
         }
         choice

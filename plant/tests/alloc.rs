@@ -140,13 +140,13 @@ fn the_standby_arbiter_allocates_nothing() {
                 a.offer(&command(k, id, p), true, k);
             }
         }
-        let id = a.choice().map_or(u64::MAX, |(c, _)| c.controller_id);
+        let id = a.choice().map(|(c, _)| c.controller_id);
         a.end(id, |_| {});
         applied.push(id);
     }
     assert_eq!(allocations() - before, 0, "allocations in 3000 ticks");
     assert_eq!(
         (applied[999], applied[1000], applied[2009], applied[2010]),
-        (1, 2, 2, 1)
+        (Some(1), Some(2), Some(2), Some(1))
     );
 }

@@ -45,7 +45,7 @@ fn swaps() -> impl Strategy<Value = Vec<Swap>> {
 }
 
 fn scenario(faults: &Faults, references: &References) -> Scenario {
-    let mut s = Scenario::hover(TICKS as f64 / 1000.0).unwrap();
+    let mut s = Scenario::hover(quad_wire::Tick(TICKS).seconds()).unwrap();
     for &(tick, rotor, delta) in faults {
         s.add_fault(tick, rotor, delta).unwrap();
     }

@@ -33,6 +33,32 @@ pub const DT: f64 = 1e-3;
 /// Ticks per second at the fixed step.
 pub const TICKS_PER_SECOND: u64 = 1000;
 
+/// A tick number of the fixed step, and the simulated time it stands for: the one place
+/// ticks become seconds.
+///
+/// ```
+/// use quad_wire::Tick;
+/// assert_eq!(Tick(1500).seconds(), 1.5);
+/// assert_eq!(Tick(3).to_string(), "0.003 s");
+/// ```
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct Tick(pub u64);
+
+impl Tick {
+    /// Simulated time at the start of the tick, s (`tick / 1000`, correctly rounded).
+    #[inline]
+    pub fn seconds(self) -> f64 {
+        self.0 as f64 / TICKS_PER_SECOND as f64
+    }
+}
+
+impl std::fmt::Display for Tick {
+    /// The simulated time to the millisecond, e.g. `1.500 s`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{:.3} s", self.seconds())
+    }
+}
+
 /// Number of rotors.
 pub const ROTORS: usize = 4;
 

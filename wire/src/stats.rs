@@ -1,6 +1,7 @@
 //! One summary of a sample, used by every timing report (the plant's period and lateness, the
 //! bench's round trips and run times): order statistics by the nearest-rank rule on the sorted
-//! sample, and the mean.
+//! sample (the p-th percentile of n values is the value of rank `ceil(p n)`, as HdrHistogram's
+//! `value_at_quantile` gives for the timing histograms), and the mean.
 //!
 //! ```
 //! let s = quad_wire::stats::Summary::of(&[3.0, 1.0, 2.0]).unwrap();
@@ -31,7 +32,9 @@ impl Summary {
         }
         let mut v = sample.to_vec();
         v.sort_by(f64::total_cmp);
-        let at = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
+        // Nearest rank: the smallest value with at least a fraction p of the sample at or
+        // below it.
+        let at = |p: f64| v[((v.len() as f64 * p).ceil() as usize).clamp(1, v.len()) - 1];
         Some(Self {
             count: v.len(),
             min: v[0],
@@ -69,11 +72,15 @@ mod tests {
         let s = Summary::of(&v).unwrap();
         assert_eq!(s.count, 1000);
         assert_eq!((s.min, s.max), (1.0, 1000.0));
-        assert_eq!(s.median, 501.0);
+        assert_eq!(s.median, 500.0);
         assert_eq!(s.p90, 900.0);
         assert_eq!(s.p99, 990.0);
         assert_eq!(s.p999, 999.0);
         assert_eq!(s.mean, 500.5);
+        // An odd count: the middle value; one value: itself at every rank.
+        assert_eq!(Summary::of(&[5.0, 1.0, 3.0]).unwrap().median, 3.0);
+        assert_eq!(Summary::of(&[7.0]).unwrap().p999, 7.0);
+        assert_eq!(Summary::of(&[1.0, 2.0]).unwrap().median, 1.0);
         assert_eq!(s.scaled(10.0).max, 100.0);
     }
 }

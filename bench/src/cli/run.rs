@@ -111,7 +111,7 @@ pub fn cmd_run(a: RunArgs) -> Result<()> {
         a.controller,
         scenario.name,
         records.len(),
-        records.len() as f64 / 1000.0,
+        quad_wire::Tick(records.len() as u64).seconds(),
         elapsed.as_secs_f64() * 1e3,
     );
     println!("{}", summary.peak_line(from));
