@@ -1,7 +1,8 @@
 //! Measures this machine's timing limits with [`bench::timing::baseline`]: the bare timer with each wait
 //! strategy, then the raw iceoryx2 ping-pong blocking (the plant's `sleep` and `hybrid` waits
-//! against a blocking echo) and spinning (both sides busy-poll). Prints p50 / p99 / p99.9 / max
-//! in microseconds.
+//! against a blocking echo, one round trip per 1 ms deadline, then back to back as the lockstep
+//! loop runs) and spinning (both sides busy-poll, per deadline and back to back). Prints p50 /
+//! p99 / p99.9 / max in microseconds.
 //!
 //! ```sh
 //! cargo build --release -p bench        # builds target/release/ipc-echo
@@ -10,7 +11,8 @@
 
 use anyhow::Result;
 use bench::timing::baseline::{
-    PingPongConfig, PingPongResult, Placement, TimerConfig, bare_timer_run, ping_pong, ticks_in,
+    Pacing, PingPongConfig, PingPongResult, Placement, TimerConfig, bare_timer_run, ping_pong,
+    ticks_in,
 };
 use bench::timing::latency::{Latency, save_hgrm, us_row};
 use clap::Parser;
@@ -98,12 +100,35 @@ fn main() -> Result<()> {
         );
     }
     let runs = [
-        ("blocking, pinger sleep", WaitStrategy::Sleep, false),
-        ("blocking, pinger hybrid", WaitStrategy::Hybrid, false),
-        ("spinning", WaitStrategy::Spin, true),
+        (
+            "blocking, pinger sleep",
+            WaitStrategy::Sleep,
+            false,
+            Pacing::Deadlines,
+        ),
+        (
+            "blocking, pinger hybrid",
+            WaitStrategy::Hybrid,
+            false,
+            Pacing::Deadlines,
+        ),
+        (
+            "blocking, back to back",
+            WaitStrategy::Sleep,
+            false,
+            Pacing::BackToBack,
+        ),
+        ("spinning", WaitStrategy::Spin, true, Pacing::Deadlines),
+        (
+            "spinning, back to back",
+            WaitStrategy::Spin,
+            true,
+            Pacing::BackToBack,
+        ),
     ];
-    for (name, wait, spin) in runs {
+    for (name, wait, spin, pacing) in runs {
         let mut cfg = PingPongConfig::new(wait, ticks);
+        cfg.pacing = pacing;
         cfg.echo_spin = spin;
         cfg.pinger = here;
         cfg.echo = echo;
@@ -115,11 +140,16 @@ fn main() -> Result<()> {
 
 fn report(name: &str, r: &PingPongResult, a: &Args) -> Result<()> {
     println!("ping-pong {name}:");
+    let last = if r.pacing == Pacing::BackToBack {
+        "reply -> next state"
+    } else {
+        "publish lateness"
+    };
     for (label, h) in [
         ("round trip", &r.round_trip),
         ("state -> echo", &r.state_delivery),
         ("echo -> reply", &r.command_delivery),
-        ("publish lateness", &r.publish_lateness),
+        (last, &r.publish_lateness),
     ] {
         row(
             &format!("  {label}"),

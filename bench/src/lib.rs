@@ -11,9 +11,11 @@
 //!   fault-tolerance map, and `bench paper` (section 5 end to end through the three processes,
 //!   the figures and `report.md`);
 //! - [`watch`]: `bench watch`, a live read-only terminal view of a running co-simulation;
+//! - [`progress`]: the progress bars of the long commands;
 //! - [`cli`]: the command line; the `bench` binary only parses and dispatches to it.
 
 pub mod cli;
 pub mod paper;
+pub mod progress;
 pub mod timing;
 pub mod watch;

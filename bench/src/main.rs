@@ -80,6 +80,14 @@ enum Command {
     /// figures (PNG, Figs. 6-13 and the map), the per-tick CSVs and report.md, claim by claim.
     #[command(after_help = "Example:\n  bench paper --out paper-out")]
     Paper(cli::paper::PaperArgs),
+    /// A Monte Carlo fault campaign on every core (random rotor faults, model uncertainty,
+    /// delays, controllers, from a campaign file), its rows in a Parquet file; or, with
+    /// --report, the probability of loss of control against fault depth, with Wilson 95 %
+    /// intervals, as figures and tables.
+    #[command(
+        after_help = "Examples:\n  bench campaign campaign/examples/rotor-faults.toml --cases 20000 --seed 1 --out results.parquet\n  bench campaign --report results.parquet --out report/"
+    )]
+    Campaign(cli::campaign::CampaignArgs),
     /// A live terminal view of a running co-simulation (read only): tick, clock, controller,
     /// faults, position error, loop latency and misses. Leave with q or Ctrl-C.
     #[command(after_help = "Example:\n  bench watch --domain quad")]
@@ -105,6 +113,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Lockstep(a) => cli::timing::cmd_lockstep(a),
         Command::Loop(a) => cli::timing::cmd_loop(a),
         Command::Paper(a) => cli::paper::cmd_paper(a),
+        Command::Campaign(a) => cli::campaign::cmd_campaign(a),
         Command::Watch(a) => cli::paper::cmd_watch(a),
     }
 }

@@ -1,9 +1,10 @@
 //! The machine baselines run for real, briefly: the bare timer and the iceoryx2 ping-pong with
-//! a real `ipc-echo` child. Only sanity bounds (sample counts, positive values, a median round
+//! a real `ipc-echo` child, paced at deadlines, back to back, and as the timer with the echo
+//! answering. Only sanity bounds (sample counts, positive values, a median round
 //! trip under one period): this machine is shared and noisy, so no timing thresholds.
 
 use bench::timing::baseline::{
-    BaselineError, ECHO_READY, PingPongConfig, PingPongResult, TimerConfig, allowed_cpus,
+    BaselineError, ECHO_READY, Pacing, PingPongConfig, PingPongResult, TimerConfig, allowed_cpus,
     bare_timer, bare_timer_run, ping_pong,
 };
 use bench::timing::latency::Latency;
@@ -133,6 +134,48 @@ fn ping_pong_spinning_on_both_sides() {
 }
 
 #[test]
+fn back_to_back_round_trips_have_no_deadlines_and_no_late_replies() {
+    let _one = serial();
+    let mut cfg = PingPongConfig::new(WaitStrategy::Sleep, 300);
+    cfg.pacing = Pacing::BackToBack;
+    // Paced, 300 round trips 100 ms apart would take 30 s; back to back the period is unused.
+    cfg.period_ns = 100_000_000;
+    cfg.echo_exe = Some(echo_exe());
+    let t0 = std::time::Instant::now();
+    let r = ping_pong(&cfg).unwrap();
+    let took = t0.elapsed();
+    check_ping_pong(&r, 300, "blocking");
+    assert_eq!(
+        (r.pacing, r.replies, r.late_replies),
+        (Pacing::BackToBack, 300, 0)
+    );
+    assert!(took < std::time::Duration::from_secs(15), "{took:?}");
+}
+
+#[test]
+fn the_timer_with_an_answering_echo_records_only_the_lateness() {
+    let _one = serial();
+    let mut cfg = PingPongConfig::new(WaitStrategy::Hybrid, 200);
+    cfg.pacing = Pacing::TimerOnly;
+    cfg.echo_exe = Some(echo_exe());
+    let r = ping_pong(&cfg).unwrap();
+    assert_eq!(r.publish_lateness.len(), 200);
+    // Every state was answered (the echo ran as the controller's stand-in), and no round
+    // trip was timed: the timer did not wait for a reply.
+    assert_eq!(r.replies, 200);
+    for h in [&r.round_trip, &r.state_delivery, &r.command_delivery] {
+        assert!(h.is_empty(), "{} samples", h.len());
+    }
+    assert!(r.echo_report.contains("blocking"), "{}", r.echo_report);
+    assert!(
+        !exists(r.echo_pid),
+        "ipc-echo {} is still there",
+        r.echo_pid
+    );
+    assert!(quad_wire::ipc::list_services(&r.domain).is_empty());
+}
+
+#[test]
 fn an_echo_that_fails_to_start_is_reported_with_its_stderr() {
     // `sleep` refuses the echo's arguments and exits at once, before any ready line.
     let mut cfg = PingPongConfig::new(WaitStrategy::Sleep, 10);
@@ -173,4 +216,103 @@ fn an_echo_that_is_not_ready_in_time_is_killed_and_reaped() {
     let e = ping_pong(&cfg).unwrap_err();
     assert!(matches!(e, BaselineError::EchoNotReady { .. }), "{e:?}");
     assert_eq!(processes_with(&domain), Vec::<u32>::new());
+}
+
+/// `bench <args> --json`, parsed (the bench binary next to this test's `ipc-echo`).
+fn bench_json(args: &[&str]) -> serde_json::Value {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_bench"))
+        .args(args)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "bench {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+/// The keys of a JSON object, sorted.
+fn keys(v: &serde_json::Value) -> Vec<String> {
+    let mut k: Vec<String> = v
+        .as_object()
+        .unwrap_or_else(|| panic!("not an object: {v}"))
+        .keys()
+        .cloned()
+        .collect();
+    k.sort();
+    k
+}
+
+#[test]
+fn lockstep_json_puts_each_modes_round_trip_beside_its_ticks() {
+    let _one = serial();
+    let j = bench_json(&[
+        "lockstep",
+        "--duration",
+        "0.5",
+        "--at",
+        "0.2",
+        "--runs",
+        "1",
+    ]);
+    let latency_keys = keys(&j["blocking"]["tick"]);
+    assert!(
+        latency_keys.contains(&"p50_ns".to_string()),
+        "{latency_keys:?}"
+    );
+    for (baseline, mode) in [("blocking_baseline", "blocking"), ("spin_baseline", "spin")] {
+        assert_eq!(
+            keys(&j[baseline]),
+            latency_keys,
+            "{baseline}: {}",
+            j[baseline]
+        );
+        // As many round trips as the run had ticks, and the ratio printed from them.
+        assert_eq!(
+            j[baseline]["samples"],
+            j[mode]["tick"]["samples"].as_u64().unwrap() + 1
+        );
+        let (tick, rt) = (&j[mode]["tick"]["p50_ns"], &j[baseline]["p50_ns"]);
+        let ratio = tick.as_f64().unwrap() / rt.as_f64().unwrap();
+        let printed = j[mode]["tick_over_round_trip"].as_f64().unwrap();
+        assert!((ratio - printed).abs() < 1e-9, "{ratio} vs {printed}");
+        assert_eq!(j[mode]["round_trip"], j[baseline]);
+        assert!(
+            j[mode]["baseline"]
+                .as_str()
+                .unwrap()
+                .contains("back to back")
+        );
+        assert_eq!(keys(&j[mode]["stages"]["controller"]), latency_keys);
+    }
+}
+
+#[test]
+fn loop_json_says_what_loop_latency_excludes_and_how_the_timer_ran() {
+    let _one = serial();
+    let j = bench_json(&["loop", "--seconds", "0.5", "--at", "0.2"]);
+    let x = &j["loop_latency_excluded"];
+    let excluded = x["missed_ticks"].as_u64().unwrap() + x["unanswered_ticks"].as_u64().unwrap();
+    // Every tick is either in loop latency or counted as excluded.
+    assert_eq!(
+        j["loop_latency"]["samples"].as_u64().unwrap() + excluded,
+        j["ticks"].as_u64().unwrap()
+    );
+    assert!(x["missed_ticks"].as_u64().unwrap() >= j["deadline_misses"].as_u64().unwrap());
+    // The timer baseline: both halves (as many wake-ups as the loop's ticks), with the echo
+    // standing in for the controller, the canaries running.
+    assert_eq!(j["timer_baseline"]["samples"], j["ticks"]);
+    let c = &j["config"];
+    assert!(
+        c["timer_conditions"]
+            .as_str()
+            .unwrap()
+            .contains("interleaved")
+    );
+    assert!(c["timer_echo"].as_str().unwrap().starts_with(ECHO_READY));
+    let stalls = j["machine_stalls"].as_array().unwrap();
+    assert_eq!(stalls.len(), allowed_cpus().len().min(8));
+    assert!(stalls.iter().all(|s| s["timer_stalls"].is_u64()));
 }

@@ -15,19 +15,15 @@ fn design() -> controller::Design {
     controller::Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap()
 }
 
-fn config(label: &str, algorithm: Algorithm, injector: &[&str]) -> quad_cosim::CosimConfig {
+/// A lockstep session of `algorithm` whose fault injector sends `scenario`.
+fn config(label: &str, algorithm: Algorithm, scenario: &Scenario) -> quad_cosim::CosimConfig {
     own::config(
         label,
         "quad-bench-session-tests",
         "lockstep",
         algorithm,
-        injector,
+        scenario.clone(),
     )
-}
-
-fn hover_fault(duration: &str) -> Vec<&str> {
-    let at = ["hover-fault", "--rotor", "1", "--delta", "0.4", "--at", "1"];
-    [&at[..], &["--duration", duration]].concat()
 }
 
 fn assert_all_succeeded(o: &Outcome) {
@@ -45,7 +41,7 @@ fn spinning_lockstep_is_bit_identical_to_the_in_process_runner() {
     // `bench lockstep`; the wait changes the speed, never the bits.
     let scenario = Scenario::hover_fault(1, 0.4, 1.0, 5.0).unwrap();
     let reference = in_process(&design(), &scenario, Algorithm::L1, &SwapSchedule::none()).unwrap();
-    let mut cfg = config("spin-lockstep", Algorithm::L1, &hover_fault("5"));
+    let mut cfg = config("spin-lockstep", Algorithm::L1, &scenario);
     let settings = bench::timing::lockstep::mode_settings(true, None, None);
     cfg.plant_args = settings.plant_args(false);
     cfg.controller_args = settings.controller_args();
@@ -68,7 +64,7 @@ fn spinning_lockstep_is_bit_identical_to_the_in_process_runner() {
 #[test]
 fn realtime_run_without_misses_matches_lockstep() {
     let scenario = Scenario::hover_fault(1, 0.4, 1.0, 2.0).unwrap();
-    let mut cfg = config("realtime", Algorithm::Lqri, &hover_fault("2"));
+    let mut cfg = config("realtime", Algorithm::Lqri, &scenario);
     cfg.clock = "realtime".into();
     cfg.plant_args = vec!["--wait".into(), "hybrid".into()];
     let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
@@ -115,7 +111,7 @@ fn realtime_run_without_misses_matches_lockstep() {
         );
         // A missed tick holds the previous command and is flagged.
         for r in o.rows.iter().filter(|r| r.miss) {
-            assert!(r.command_tick == quad_wire::ipc::NONE || r.command_tick < r.tick);
+            assert!(r.command_tick.is_none_or(|t| t < r.tick), "{r:?}");
         }
     }
 }

@@ -1,5 +1,5 @@
 //! `bench step`'s measurement (the library function): every entry present with one sample per
-//! call, no allocation inside the controllers' answers or the adaptation step, an allocation
+//! call (and in the README's Markdown table), no allocation inside the controllers' answers or the adaptation step, an allocation
 //! inside a timed section seen, and zero calls refused.
 
 use bench::timing::step::{Config, KEYS, StepError, current_cpu, place, time_calls, time_hot_path};
@@ -51,6 +51,24 @@ fn every_entry_has_a_sample_per_call_and_the_controllers_do_not_allocate() {
     assert_eq!(j.as_object().unwrap().len(), KEYS.len() + 1);
     let hgrm = hot.entries().map(|(key, t, _)| (key, t.histogram.len()));
     assert!(hgrm.iter().all(|&(_, n)| n == calls), "{hgrm:?}");
+    // The README's table: the command, CPU model and date above it, one row per entry with
+    // its p50.
+    let md = bench::timing::step::markdown(&report);
+    let first = md.lines().next().unwrap();
+    assert!(first.starts_with("`bench"), "{first}");
+    assert!(
+        first.contains(&bench::timing::markdown::cpu_model()),
+        "{first}"
+    );
+    assert!(first.contains(&bench::timing::markdown::today()), "{first}");
+    for key in KEYS {
+        let row = format!("| `{key}` | {} |", report_p50(&j, key));
+        assert!(md.contains(&row), "no {row} in\n{md}");
+    }
+}
+
+fn report_p50(j: &serde_json::Value, key: &str) -> u64 {
+    j[key]["p50_ns"].as_u64().unwrap()
 }
 
 #[test]

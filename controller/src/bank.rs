@@ -1,5 +1,11 @@
 //! The bank that holds every algorithm, runs the active one and keeps the others tracking the
 //! applied command (bumpless transfer). The interface it drives is [`crate::law::ControlLaw`].
+//!
+//! Where no switch can ever come (an in-process run without swaps: nothing else can ask for
+//! one), the standby laws' state is never read, and tracking them is wasted work: a bank built
+//! with [`Standby::Idle`] runs the active law only. The active law's commands are the same bit
+//! for bit either way, since no law reads another's state. The controller process always
+//! tracks: a `controller select` may come at any tick.
 
 use crate::design::Design;
 use crate::l1::L1;
@@ -8,21 +14,77 @@ use crate::law::ControlLaw;
 use crate::lqr::Lqr;
 use crate::lqri::LqrI;
 use quad_wire::{Input, Reference, State};
+use std::cell::Cell;
 
-/// Every algorithm, designed once; one is active, the others track the applied command.
+/// What the laws that are not active do each tick.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Standby {
+    /// They track the applied command, so that a switch to any of them is bumpless. Default.
+    #[default]
+    Track,
+    /// They stay as built and are never advanced: for runs in which no switch can come. A
+    /// switch to one of them ([`ControllerBank::select`]) starts it from its initial state, so
+    /// its first command is not bumpless.
+    Idle,
+}
+
+thread_local! {
+    /// The [`Standby`] of the banks [`ControllerBank::new`] builds on this thread.
+    static BUILD_STANDBY: Cell<Standby> = const { Cell::new(Standby::Track) };
+}
+
+/// Restores the thread's previous [`Standby`] on drop (also when the closure panics).
+struct RestoreStandby(Standby);
+
+impl Drop for RestoreStandby {
+    fn drop(&mut self) {
+        BUILD_STANDBY.with(|s| s.set(self.0));
+    }
+}
+
+/// Calls `f` with every bank that [`ControllerBank::new`] builds on this thread meanwhile set to
+/// `standby`, then restores the previous setting. This is how a caller that holds no bank itself
+/// (the in-process runner builds a [`crate::core::ControllerCore`], which builds its bank)
+/// chooses idle standby laws for a run in which no switch can come:
+///
+/// ```
+/// use controller::bank::{Standby, building_with};
+/// use controller::core::ControllerCore;
+/// use controller::{Algorithm, Design, swap::SwapSchedule};
+/// let design = Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap();
+/// let core = building_with(Standby::Idle, || {
+///     ControllerCore::new(&design, Algorithm::L1, SwapSchedule::none())
+/// });
+/// # drop(core);
+/// ```
+pub fn building_with<R>(standby: Standby, f: impl FnOnce() -> R) -> R {
+    let _restore = RestoreStandby(BUILD_STANDBY.with(|s| s.replace(standby)));
+    f()
+}
+
+/// Every algorithm, designed once; one is active, the others track the applied command (or,
+/// with [`Standby::Idle`], stand still).
 #[derive(Clone, Debug)]
 pub struct ControllerBank {
     active: Algorithm,
+    standby: Standby,
     lqr: Lqr,
     lqri: LqrI,
     l1: L1,
 }
 
 impl ControllerBank {
-    /// Builds every algorithm from one design.
+    /// Builds every algorithm from one design, its standby laws tracking (unless built inside
+    /// [`building_with`]).
     pub fn new(design: &Design, active: Algorithm) -> Self {
+        Self::with_standby(design, active, BUILD_STANDBY.with(Cell::get))
+    }
+
+    /// Builds every algorithm from one design, with the standby laws doing `standby`.
+    pub fn with_standby(design: &Design, active: Algorithm, standby: Standby) -> Self {
         Self {
             active,
+            standby,
             lqr: Lqr::new(design),
             lqri: LqrI::new(design),
             l1: L1::new(design),
@@ -32,6 +94,11 @@ impl ControllerBank {
     /// The algorithm whose command is applied.
     pub fn active(&self) -> Algorithm {
         self.active
+    }
+
+    /// What the standby laws do.
+    pub fn standby(&self) -> Standby {
+        self.standby
     }
 
     /// Makes `algorithm` the active one from the next [`command`](Self::command) on.
@@ -47,13 +114,17 @@ impl ControllerBank {
         }
     }
 
-    /// One tick: the active law computes the command, every other law tracks it.
+    /// One tick: the active law computes the command, every other law tracks it (with
+    /// [`Standby::Idle`]: the active law only).
+    #[inline]
     pub fn command(&mut self, x: &State, r: &Reference) -> Input {
         let active = self.active;
         let u = self.law(active).command(x, r);
-        for a in Algorithm::ALL {
-            if a != active {
-                self.law(a).track(x, r, &u);
+        if self.standby == Standby::Track {
+            for a in Algorithm::ALL {
+                if a != active {
+                    self.law(a).track(x, r, &u);
+                }
             }
         }
         u
@@ -62,10 +133,12 @@ impl ControllerBank {
     /// Advances every law by one tick as if `applied` had been its output: what a warm-standby
     /// process does for a tick whose command came from another controller (or the plant's
     /// failsafe), so that its own command, when it is applied, continues from what the vehicle
-    /// received.
+    /// received. With [`Standby::Idle`] only the active law is advanced.
     pub fn track(&mut self, x: &State, r: &Reference, applied: &Input) {
         for a in Algorithm::ALL {
-            self.law(a).track(x, r, applied);
+            if self.standby == Standby::Track || a == self.active {
+                self.law(a).track(x, r, applied);
+            }
         }
     }
 
@@ -74,5 +147,77 @@ impl ControllerBank {
         for a in Algorithm::ALL {
             self.law(a).reset();
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn design() -> Design {
+        Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap()
+    }
+
+    /// A state that moves, so that every law's internal state changes each tick.
+    fn state(k: usize) -> State {
+        State::from_fn(|i, _| 0.01 * ((k * (i + 3)) as f64 * 0.01).sin())
+    }
+
+    #[test]
+    fn an_idle_bank_commands_the_active_law_s_bits() {
+        let d = design();
+        for active in Algorithm::ALL {
+            let mut tracking = ControllerBank::with_standby(&d, active, Standby::Track);
+            let mut idle = ControllerBank::with_standby(&d, active, Standby::Idle);
+            let r = Reference::new(0.5, -0.2, 0.1, 0.0);
+            for k in 0..2000 {
+                let x = state(k);
+                let (a, b) = (tracking.command(&x, &r), idle.command(&x, &r));
+                assert!(a.iter().zip(&b).all(|(p, q)| p.to_bits() == q.to_bits()));
+                if k % 7 == 0 {
+                    let applied = a.add_scalar(0.25);
+                    tracking.track(&x, &r, &applied);
+                    idle.track(&x, &r, &applied);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn idle_standby_laws_stand_still_and_tracking_ones_move() {
+        let d = design();
+        let mut idle = ControllerBank::with_standby(&d, Algorithm::Lqr, Standby::Idle);
+        let mut tracking = ControllerBank::with_standby(&d, Algorithm::Lqr, Standby::Track);
+        let r = Reference::new(1.0, 1.0, 0.0, 0.0);
+        for k in 0..500 {
+            idle.command(&state(k), &r);
+            tracking.command(&state(k), &r);
+        }
+        let fresh = ControllerBank::with_standby(&d, Algorithm::Lqr, Standby::Idle);
+        assert_eq!(idle.l1.predictor_state(), fresh.l1.predictor_state());
+        assert_eq!(idle.lqri.integral(), fresh.lqri.integral());
+        assert_ne!(tracking.l1.predictor_state(), fresh.l1.predictor_state());
+        assert_ne!(tracking.lqri.integral(), fresh.lqri.integral());
+    }
+
+    #[test]
+    fn building_with_sets_the_standby_of_new_banks_and_restores_it() {
+        let d = design();
+        assert_eq!(
+            ControllerBank::new(&d, Algorithm::L1).standby(),
+            Standby::Track
+        );
+        let inner = building_with(Standby::Idle, || {
+            ControllerBank::new(&d, Algorithm::L1).standby()
+        });
+        assert_eq!(inner, Standby::Idle);
+        let after_panic = std::panic::catch_unwind(|| {
+            building_with(Standby::Idle, || panic!("inside"));
+        });
+        assert!(after_panic.is_err());
+        assert_eq!(
+            ControllerBank::new(&d, Algorithm::L1).standby(),
+            Standby::Track
+        );
     }
 }

@@ -11,9 +11,8 @@ use iceoryx2::port::publisher::PublisherCreateError;
 use quad_wire::Algorithm;
 use quad_wire::Vehicle;
 use quad_wire::ipc::{
-    self, ASAP, ActiveSelect, ClockMode, CommandV1, Domain, Ipc, NONE, PortFactory, PubSub,
-    ReferenceV1, STATE_FINAL, SelectResponseV1, SelectStatus, StateV1, failed, monotonic_ns,
-    shutdown_requested,
+    self, ASAP, ActiveSelect, ClockMode, CommandV1, Domain, Ipc, NONE, PubSub, ReferenceV1,
+    STATE_FINAL, SelectResponseV1, SelectStatus, StateV1, failed, monotonic_ns, shutdown_requested,
 };
 use std::time::{Duration, Instant};
 
@@ -169,10 +168,9 @@ impl Ports {
         &self.domain.names.domain
     }
 
-    /// Whether the plant has gone (killed plants are noticed once iceoryx2 cleans their node).
+    /// Whether the plant has gone ([`ipc::Domain::plant_gone`]).
     fn plant_gone(&self) -> bool {
-        let _ = self.domain.node.try_cleanup_dead_nodes();
-        self.state_service.dynamic_config().number_of_publishers() == 0
+        self.domain.plant_gone(&self.state_service)
     }
 }
 

@@ -18,10 +18,14 @@
 //! Every error names the file's line and the field that is wrong. An event at or after the end
 //! of the run (`at` >= `duration`, or `tick` >= the run's ticks) is refused, naming its `at` or
 //! `tick`: it would never take effect.
+//!
+//! [`write`] is the inverse of [`parse`]: it writes every event by its `tick` and every number
+//! in Rust's shortest round-trip form, so the file reads back to the same scenario bit for bit
+//! (how a co-simulation hands its scenario to the fault-injector process).
 
 use crate::scenario::{Scenario, ScenarioError, tick_of};
 use quad_wire::{InputError, Reference, check_delta, check_rotor};
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use toml::Spanned;
@@ -294,6 +298,119 @@ pub fn parse(text: &str, origin: &str) -> Result<Scenario, ScenarioFileError> {
     Ok(s)
 }
 
+/// Why a scenario could not be written as a file that reads back to it.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum WriteError {
+    /// The TOML serializer refused a value (a tick beyond TOML's 64-bit signed integers).
+    #[error("cannot write scenario {name} as TOML: {message}")]
+    Toml { name: String, message: String },
+    /// The scenario's faults or reference changes are not in tick order, as
+    /// [`Scenario::add_fault`] and [`Scenario::add_reference`] keep them: a file lists them in
+    /// any order and reads back sorted, so it would not be the same scenario.
+    #[error(
+        "scenario {name}: its {what} are not in tick order, so a file would not read back the same"
+    )]
+    Unsorted { name: String, what: &'static str },
+    /// The file would be refused when read back (an event at or after the end of the run, a bad
+    /// rotor or delta, a reference coordinate beyond 1e4, too many events): the reader's
+    /// message, naming the line and field, as `<name>.toml`.
+    #[error("scenario {name} cannot be sent as a file: {problem}")]
+    Unreadable {
+        name: String,
+        problem: ScenarioFileError,
+    },
+    /// The file reads back to another scenario (not expected after the checks above).
+    #[error("scenario {name} does not read back the same from its file")]
+    NotTheSame { name: String },
+}
+
+#[derive(Serialize)]
+struct FileOut<'a> {
+    name: &'a str,
+    duration: f64,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    fault: Vec<FaultOut>,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    reference: Vec<ReferenceOut>,
+}
+
+#[derive(Serialize)]
+struct FaultOut {
+    tick: u64,
+    rotor: usize,
+    delta: f64,
+}
+
+#[derive(Serialize)]
+struct ReferenceOut {
+    tick: u64,
+    x: f64,
+    y: f64,
+    z: f64,
+    psi: f64,
+}
+
+/// The scenario file of `s`: [`parse`] reads it back to `s`, bit for bit (every event by its
+/// `tick`, every coordinate of a reference given, so that a `-0.0` stays one). Refuses, naming
+/// what is wrong, a scenario no file can carry ([`WriteError`]): checked by reading the text
+/// back before it is returned.
+pub fn write(s: &Scenario) -> Result<String, WriteError> {
+    let name = || s.name.clone();
+    let sorted = |ticks: &mut dyn Iterator<Item = u64>, what| {
+        let v: Vec<u64> = ticks.collect();
+        match v.is_sorted() {
+            true => Ok(()),
+            false => Err(WriteError::Unsorted { name: name(), what }),
+        }
+    };
+    sorted(&mut s.faults.iter().map(|e| e.tick), "faults")?;
+    sorted(
+        &mut s.references.iter().map(|e| e.tick),
+        "reference changes",
+    )?;
+    let file = FileOut {
+        name: &s.name,
+        duration: s.duration_ticks as f64 / quad_wire::TICKS_PER_SECOND as f64,
+        fault: s
+            .faults
+            .iter()
+            .map(|e| FaultOut {
+                tick: e.tick,
+                rotor: e.rotor + 1,
+                delta: e.delta,
+            })
+            .collect(),
+        reference: s
+            .references
+            .iter()
+            .map(|e| {
+                let [x, y, z, psi] = e.r.into();
+                ReferenceOut {
+                    tick: e.tick,
+                    x,
+                    y,
+                    z,
+                    psi,
+                }
+            })
+            .collect(),
+    };
+    let text = toml::to_string(&file).map_err(|e| WriteError::Toml {
+        name: name(),
+        message: e.to_string().trim().to_string(),
+    })?;
+    let back =
+        parse(&text, &format!("{}.toml", s.name)).map_err(|problem| WriteError::Unreadable {
+            name: name(),
+            problem,
+        })?;
+    if back != *s {
+        return Err(WriteError::NotTheSame { name: name() });
+    }
+    Ok(text)
+}
+
 /// Reads and parses a scenario file.
 pub fn load(path: &Path) -> Result<Scenario, ScenarioFileError> {
     let text = std::fs::read_to_string(path).map_err(|error| ScenarioFileError::Read {
@@ -306,6 +423,8 @@ pub fn load(path: &Path) -> Result<Scenario, ScenarioFileError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::FaultEvent;
+    use proptest::prelude::*;
 
     #[test]
     fn a_file_gives_the_same_scenario_as_the_preset() {
@@ -477,6 +596,119 @@ mod tests {
             e.to_string(),
             "big.toml: too many events (1001), at most 1000"
         );
+    }
+
+    /// Every number of `s` as bits, so that `-0.0` and `0.0` differ.
+    fn bits(s: &Scenario) -> Vec<u64> {
+        let mut v = vec![s.duration_ticks];
+        for f in &s.faults {
+            v.extend([f.tick, f.rotor as u64, f.delta.to_bits()]);
+        }
+        for r in &s.references {
+            v.push(r.tick);
+            v.extend(r.r.iter().map(|c| c.to_bits()));
+        }
+        v
+    }
+
+    fn assert_reads_back(s: &Scenario) {
+        let text = write(s).unwrap();
+        let back = parse(&text, "w.toml").unwrap_or_else(|e| panic!("{e}\n{text}"));
+        assert_eq!(&back, s, "{text}");
+        assert_eq!(bits(&back), bits(s), "{text}");
+    }
+
+    #[test]
+    fn every_preset_reads_back_from_its_file_bit_for_bit() {
+        use crate::preset::{Params, Preset};
+        for p in Preset::ALL {
+            for params in [
+                Params::DEFAULT,
+                Params {
+                    rotor: 2,
+                    delta: 0.35,
+                    at: 0.001,
+                    from: 0.1234,
+                    to: 9.87654,
+                    duration: 10.0,
+                },
+            ] {
+                assert_reads_back(&p.scenario(&params).unwrap());
+            }
+        }
+        let text = write(&Scenario::hover_fault(1, 0.4, 1.0, 20.0).unwrap()).unwrap();
+        assert_eq!(
+            text,
+            "name = \"hover-fault\"\nduration = 20.0\n\n[[fault]]\ntick = 1000\nrotor = 1\ndelta = 0.4\n"
+        );
+    }
+
+    #[test]
+    fn a_scenario_no_file_can_carry_is_refused_by_name() {
+        let late = Scenario::hover_fault(1, 0.4, 30.0, 20.0).unwrap();
+        let e = write(&late).unwrap_err();
+        assert!(matches!(e, WriteError::Unreadable { .. }), "{e:?}");
+        assert_eq!(
+            e.to_string(),
+            "scenario hover-fault cannot be sent as a file: hover-fault.toml: line 5, field `tick`: fault at tick 30000 (t = 30 s) is at or after the end of the run (duration 20 s, last tick 19999)"
+        );
+        let mut unsorted = Scenario::hover(5.0).unwrap();
+        unsorted.add_fault(2000, 1, 0.5).unwrap();
+        unsorted.faults.push(FaultEvent {
+            tick: 1000,
+            rotor: 0,
+            delta: 1.0,
+        });
+        assert_eq!(
+            write(&unsorted).unwrap_err().to_string(),
+            "scenario hover: its faults are not in tick order, so a file would not read back the same"
+        );
+        let mut far = Scenario::hover(1.0).unwrap();
+        far.add_reference(0, Reference::new(f64::NAN, 0.0, 0.0, 0.0));
+        let e = write(&far).unwrap_err().to_string();
+        assert!(e.contains("field `x`") && e.contains("NaN"), "{e}");
+    }
+
+    fn unit() -> impl Strategy<Value = f64> {
+        // Every double in (0, 1] the eq. 20 check accepts, down to the smallest ones.
+        prop_oneof![
+            (1u64..=1 << 53).prop_map(|k| k as f64 / (1u64 << 53) as f64),
+            (1u64..u64::MAX)
+                .prop_map(|b| f64::from_bits(b >> 2))
+                .prop_filter("in (0, 1]", |d| *d > 0.0 && *d <= 1.0),
+            Just(1.0),
+        ]
+    }
+
+    fn coordinate() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            Just(-0.0),
+            Just(0.0),
+            -1e4..=1e4f64,
+            Just(1e-300),
+            Just(-1.0 / 3.0)
+        ]
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn random_scenarios_read_back_from_their_file_bit_for_bit(
+            name in "[a-z0-9 \"\\\\-]{0,16}",
+            duration_ticks in 1u64..10_000_000,
+            faults in proptest::collection::vec((0.0..1.0f64, 1usize..=4, unit()), 0..12),
+            refs in proptest::collection::vec((0.0..1.0f64, [coordinate(), coordinate(), coordinate(), coordinate()]), 0..12),
+        ) {
+            let mut s = Scenario::hover(quad_wire::Tick(duration_ticks).seconds()).unwrap();
+            s.name = name;
+            let tick = |f: f64| ((f * duration_ticks as f64) as u64).min(duration_ticks - 1);
+            for (at, rotor, delta) in faults {
+                s.add_fault(tick(at), rotor, delta).unwrap();
+            }
+            for (at, r) in refs {
+                s.add_reference(tick(at), Reference::from(r));
+            }
+            assert_reads_back(&s);
+        }
     }
 
     #[test]

@@ -1,8 +1,8 @@
-//! The `fault-injector` process: the paper's fault presets, scenario files, and live faults and
-//! reference changes on a running simulation.
+//! The `fault-injector` process: the presets (`fault_injector::preset`, the same as `bench`'s),
+//! scenario files, and live faults and reference changes on a running simulation.
 
 use clap::{Parser, Subcommand};
-use fault_injector::Scenario;
+use fault_injector::preset::PresetCommand;
 use fault_injector::process::{run_schedule, set_fault, set_reference, status};
 use quad_wire::ipc::DEFAULT_DOMAIN;
 use std::path::PathBuf;
@@ -25,40 +25,9 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Hover at the origin, no fault (a schedule with no events).
-    Hover {
-        #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
-        duration: f64,
-    },
-    /// Paper 5.1: from hover, rotor --rotor drops to --delta at --at seconds.
-    HoverFault {
-        #[arg(long, default_value_t = 1)]
-        rotor: usize,
-        #[arg(long, default_value_t = 0.4, allow_negative_numbers = true)]
-        delta: f64,
-        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-        at: f64,
-        #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
-        duration: f64,
-    },
-    /// Paper Fig. 6: a 1 m step in X and Y at t = 0, no fault.
-    Step {
-        #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
-        duration: f64,
-    },
-    /// Paper 5.2: the 1 m XY step with rotor --rotor at --delta for --from <= t < --to.
-    Intermittent {
-        #[arg(long, default_value_t = 1)]
-        rotor: usize,
-        #[arg(long, default_value_t = 0.4, allow_negative_numbers = true)]
-        delta: f64,
-        #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-        from: f64,
-        #[arg(long, default_value_t = 3.0, allow_negative_numbers = true)]
-        to: f64,
-        #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
-        duration: f64,
-    },
+    /// The presets: one subcommand each (`fault_injector::preset`).
+    #[command(flatten)]
+    Preset(PresetCommand),
     /// A scenario file (TOML): duration, [[fault]] and [[reference]] events.
     Scenario { file: PathBuf },
     /// A live fault on a running plant, at the next tick (or --at-tick).
@@ -115,21 +84,7 @@ fn main() {
 fn dispatch(cli: Cli) -> anyhow::Result<()> {
     let d = &cli.domain;
     let scenario = match cli.command {
-        Command::Hover { duration } => Scenario::hover(duration)?,
-        Command::HoverFault {
-            rotor,
-            delta,
-            at,
-            duration,
-        } => Scenario::hover_fault(rotor, delta, at, duration)?,
-        Command::Step { duration } => Scenario::step(duration)?,
-        Command::Intermittent {
-            rotor,
-            delta,
-            from,
-            to,
-            duration,
-        } => Scenario::intermittent(rotor, delta, from, to, duration)?,
+        Command::Preset(p) => p.scenario()?,
         Command::Scenario { file } => fault_injector::file::load(&file)?,
         Command::Set {
             rotor,

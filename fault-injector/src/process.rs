@@ -13,10 +13,10 @@
 use crate::scenario::Scenario;
 use crate::schedule::event;
 pub use crate::schedule::schedule_events;
-use iceoryx2::port::notifier::{Notifier, NotifierCreateError};
+use iceoryx2::port::notifier::NotifierCreateError;
 use quad_wire::ipc::{
-    self, ASAP, Domain, EventKind, EventV1, MAX_SCHEDULE_EVENTS, PortFactory, PubSub, STATE_FINAL,
-    StateV1, UpdateConnections, failed, shutdown_requested,
+    self, ASAP, Domain, EventKind, EventV1, IpcError, MAX_SCHEDULE_EVENTS, Notifier, PubSub,
+    STATE_FINAL, StateV1, Subscriber, UpdateConnections, failed, shutdown_requested,
 };
 use std::time::{Duration, Instant};
 
@@ -79,19 +79,23 @@ pub struct ScheduleClaim {
 pub fn claim_schedule(d: &Domain) -> Result<ScheduleClaim, InjectorError> {
     let service = d.schedule_sender_service()?;
     for attempt in 0..3 {
-        match service.notifier_builder().create() {
+        match ipc::notifier(&service) {
             Ok(n) => {
                 return Ok(ScheduleClaim {
                     _notifier: n,
                     _service: service,
                 });
             }
-            Err(NotifierCreateError::ExceedsMaxSupportedNotifiers) if attempt < 2 => {
+            Err(IpcError::CreateNotifier(NotifierCreateError::ExceedsMaxSupportedNotifiers))
+                if attempt < 2 =>
+            {
                 ipc::cleanup_dead_nodes();
                 std::thread::sleep(Duration::from_millis(20));
             }
-            Err(NotifierCreateError::ExceedsMaxSupportedNotifiers) => break,
-            Err(e) => return Err(ipc::IpcError::CreateNotifier(e).into()),
+            Err(IpcError::CreateNotifier(NotifierCreateError::ExceedsMaxSupportedNotifiers)) => {
+                break;
+            }
+            Err(e) => return Err(e.into()),
         }
     }
     Err(InjectorError::ScheduleSenderRunning {
@@ -110,16 +114,11 @@ pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), InjectorErr
     let link = join(domain, "fault-injector")?;
     let _claim = claim_schedule(&link.d)?;
     let dom = link.d.names.domain.clone();
-    let events = link.d.events_service()?;
-    let publisher = events
-        .publisher_builder()
-        .create()
-        .map_err(failed("cannot create the events publisher"))?;
-    let states = link
-        .state_svc
-        .subscriber_builder()
-        .create()
-        .map_err(failed("cannot create the state subscriber"))?;
+    let publisher = ipc::publisher(
+        &link.d.events_service()?,
+        "cannot create the events publisher",
+    )?;
+    let states = ipc::subscriber(&link.state_svc, "cannot create the state subscriber")?;
     let id = std::process::id() as u64;
     for e in schedule_events(scenario, id) {
         publisher
@@ -165,11 +164,9 @@ pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), InjectorErr
             }
         }
         polls += 1;
-        if plant.is_some() && polls.is_multiple_of(50) {
-            // A plant killed with SIGKILL is noticed once its dead node is cleaned up.
-            let _ = link.d.node.try_cleanup_dead_nodes();
-        }
-        if plant.is_some() && link.state_svc.dynamic_config().number_of_publishers() == 0 {
+        // A plant that ends its run says so (above); one killed with SIGKILL is gone once its
+        // dead node is cleaned up, looked for twice a second.
+        if plant.is_some() && polls.is_multiple_of(50) && link.d.plant_gone(&link.state_svc) {
             println!("fault-injector: the plant on domain {dom} went away; exiting");
             return Ok(());
         }
@@ -180,7 +177,7 @@ pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), InjectorErr
 /// Waits at most `timeout` for a live plant on the domain and returns its latest state.
 fn wait_for_plant(
     link: &Link,
-    states: &iceoryx2::port::subscriber::Subscriber<ipc::Ipc, StateV1, ()>,
+    states: &Subscriber<ipc::Ipc, StateV1, ()>,
     who: &str,
     timeout: Duration,
 ) -> Result<StateV1, InjectorError> {
@@ -224,16 +221,11 @@ fn one_shot(
     timeout: Duration,
 ) -> Result<(StateV1, u64), InjectorError> {
     let link = join(domain, "fault-injector-live")?;
-    let events = link.d.events_service()?;
-    let publisher = events
-        .publisher_builder()
-        .create()
-        .map_err(failed("cannot create the events publisher"))?;
-    let states = link
-        .state_svc
-        .subscriber_builder()
-        .create()
-        .map_err(failed("cannot create the state subscriber"))?;
+    let publisher = ipc::publisher(
+        &link.d.events_service()?,
+        "cannot create the events publisher",
+    )?;
+    let states = ipc::subscriber(&link.state_svc, "cannot create the state subscriber")?;
     let started = Instant::now();
     let before = wait_for_plant(&link, &states, "fault-injector", timeout)?;
     e.source = std::process::id() as u64;
@@ -285,7 +277,7 @@ pub fn set_fault(
     Ok(format!(
         "fault-injector: rotor {} delta {delta} in force from tick {tick} (t = {:.3} s) on domain {domain}; now {}",
         rotor + 1,
-        tick as f64 / 1000.0,
+        quad_wire::Tick(tick).seconds(),
         describe_faults(&s)
     ))
 }
@@ -306,7 +298,7 @@ pub fn set_reference(
         r[1],
         r[2],
         r[3],
-        tick as f64 / 1000.0
+        quad_wire::Tick(tick).seconds()
     ))
 }
 
@@ -314,11 +306,7 @@ pub fn set_reference(
 /// from the state service's history), waiting at most `timeout` for a plant.
 pub fn status(domain: &str, timeout: Duration) -> Result<String, InjectorError> {
     let link = join(domain, "fault-injector-status")?;
-    let states = link
-        .state_svc
-        .subscriber_builder()
-        .create()
-        .map_err(failed("cannot create the state subscriber"))?;
+    let states = ipc::subscriber(&link.state_svc, "cannot create the state subscriber")?;
     let s = wait_for_plant(&link, &states, "fault-injector", timeout)?;
     Ok(format!(
         "fault-injector: plant {} on domain {domain} at tick {}: {} (delta = {:?}), {} events applied, {} deadline misses",

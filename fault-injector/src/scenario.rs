@@ -23,8 +23,8 @@ pub enum ScenarioError {
     /// which would never take effect.
     #[error(
         "{what} at tick {tick} (t = {} s) is at or after the end of the run (duration {} s, last tick {})",
-        *.tick as f64 / TICKS_PER_SECOND as f64,
-        *.duration_ticks as f64 / TICKS_PER_SECOND as f64,
+        quad_wire::Tick(*.tick).seconds(),
+        quad_wire::Tick(*.duration_ticks).seconds(),
         .duration_ticks.saturating_sub(1)
     )]
     AfterEnd {
@@ -73,8 +73,8 @@ pub struct Scenario {
     pub references: Vec<ReferenceEvent>,
 }
 
-/// Names of the built-in scenarios.
-pub const PRESETS: [&str; 4] = ["hover", "hover-fault", "step", "intermittent"];
+/// Names of the built-in scenarios (defined with their command line in [`crate::preset`]).
+pub use crate::preset::PRESETS;
 
 impl Scenario {
     /// An empty scenario: hover at the origin for `duration` seconds.

@@ -55,7 +55,7 @@ fn spec() -> impl Strategy<Value = Spec> {
 
 fn time(tick: u64, as_seconds: bool) -> String {
     if as_seconds {
-        format!("at = {:?}\n", tick as f64 / 1000.0)
+        format!("at = {:?}\n", quad_wire::Tick(tick).seconds())
     } else {
         format!("tick = {tick}\n")
     }
@@ -65,7 +65,7 @@ fn time(tick: u64, as_seconds: bool) -> String {
 fn render(s: &Spec) -> (String, Vec<usize>) {
     let mut text = format!(
         "name = \"generated\"\nduration = {:?}\n",
-        s.duration_ticks as f64 / 1000.0
+        quad_wire::Tick(s.duration_ticks).seconds()
     );
     let mut lines = Vec::new();
     for &(tick, rotor, delta, secs) in &s.faults {
@@ -87,7 +87,7 @@ fn render(s: &Spec) -> (String, Vec<usize>) {
 
 /// The scenario a spec describes, built event by event.
 fn build(s: &Spec) -> Scenario {
-    let mut sc = Scenario::hover(s.duration_ticks as f64 / 1000.0).unwrap();
+    let mut sc = Scenario::hover(quad_wire::Tick(s.duration_ticks).seconds()).unwrap();
     sc.name = "generated".into();
     for &(tick, rotor, delta, _) in &s.faults {
         sc.add_fault(tick, rotor, delta).unwrap();

@@ -166,10 +166,11 @@ pub struct LogRow {
     pub reference: Reference,
     /// Algorithm of the command applied (`None`: no command yet, hover voltage held).
     pub algorithm: Option<Algorithm>,
-    /// Controller instance of the command applied ([`NONE`] if none, and under the failsafe).
-    pub controller_id: u64,
-    /// Tick the applied command answered (`tick` unless held; [`NONE`] before any command).
-    pub command_tick: u64,
+    /// Controller instance of the command applied (`None` before any command, and under the
+    /// failsafe).
+    pub controller_id: Option<u64>,
+    /// Tick the applied command answered (`tick` unless held; `None` before any command).
+    pub command_tick: Option<u64>,
     /// The command for this tick did not arrive in time: the last one was held.
     pub miss: bool,
     /// The watchdog's failsafe input was applied over this tick (the applied command was older
@@ -247,7 +248,7 @@ pub enum Notice {
     /// than the timeout; `action` is applied from `tick` on.
     Failsafe {
         tick: u64,
-        command_tick: u64,
+        command_tick: Option<u64>,
         action: FailsafeAction,
     },
     /// A controller's answers count from this tick: its first, or its first after it had
@@ -271,8 +272,13 @@ pub enum Notice {
         priority: u8,
         holder: u64,
     },
-    /// The applied command comes from controller `to` from this tick on (`from` before).
-    SourceChanged { tick: u64, from: u64, to: u64 },
+    /// The applied command comes from controller `to` from this tick on (`from` before, `None`
+    /// if no controller's was).
+    SourceChanged {
+        tick: u64,
+        from: Option<u64>,
+        to: u64,
+    },
     /// A valid command was applied again after the failsafe since `since`.
     Resumed {
         tick: u64,
@@ -623,8 +629,8 @@ impl PlantCore {
             delta: self.delta,
             reference: self.reference,
             algorithm: self.last_algorithm,
-            controller_id: self.last_controller.unwrap_or(NONE),
-            command_tick: self.last_command_tick.unwrap_or(NONE),
+            controller_id: self.last_controller,
+            command_tick: self.last_command_tick,
             miss: command.is_none(),
             failsafe: self.failsafe_since.is_some(),
             tick_start_ns: times.0,
@@ -675,7 +681,7 @@ impl PlantCore {
         self.last_controller = None;
         notice(Notice::Failsafe {
             tick: self.tick,
-            command_tick: self.last_command_tick.unwrap_or(NONE),
+            command_tick: self.last_command_tick,
             action,
         });
     }

@@ -12,11 +12,12 @@
 //! The ring is sized for the whole run when its length is known, so it cannot fill; if it ever
 //! does, the tick loop waits for room rather than dropping a row, and counts the wait.
 
-use crate::core::{LogRow, Notice};
-use quad_wire::ipc::NONE;
-use quad_wire::{TickRecord, write_csv_columns};
+use crate::core::{FailsafeAction, LogRow, Notice};
+use quad_wire::{Algorithm, Input, Reference};
 use rtrb::{Consumer, Producer, RingBuffer};
+use serde::{Deserialize, Serialize};
 use std::io::{self, Write};
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{Ordering, fence};
 
 /// One item of the log. Rows are by far the most items, and the ring is preallocated: boxing
@@ -96,63 +97,337 @@ impl LogReceiver {
     }
 }
 
-/// The CSV header: the `bench run` columns (`t`, 12 states, `U1..U4`, `delta1..delta4`,
-/// `controller`, `X_ref..psi_ref`), then `source` (controller instance that answered, `none`
-/// before the first command), `miss` (1: the command for this tick was late and the previous one
-/// was held), `command_tick`, and monotonic timestamps in ns: `tick_start_ns`,
-/// `state_publish_ns`, `tick_deadline_ns` (the tick's absolute deadline; 0 without a period),
-/// then the answer to this tick's state (`state_receive_ns` by the
-/// controller, `command_publish_ns`, `command_receive_ns` by the plant) and the controller's
-/// `compute_ns`; after a miss these describe the late answer if it came within the next tick
-/// (not applied), else 0; last `failsafe` (1: the watchdog's failsafe input was applied).
-pub fn csv_header() -> String {
-    let mut h = vec![TickRecord::csv_header()];
-    for s in [
-        "source",
-        "miss",
-        "command_tick",
-        "tick_start_ns",
-        "state_publish_ns",
-        "tick_deadline_ns",
-        "state_receive_ns",
-        "command_publish_ns",
-        "command_receive_ns",
-        "compute_ns",
-        "failsafe",
-    ] {
-        h.push(s.into());
-    }
-    h.join(",")
+/// One row of the plant's CSV log, a field per column, named as the header names it: the one
+/// definition of the log's columns, written by [`spawn_writer`] (through [`write_row`]) and
+/// read back by [`read_log`], by header name.
+///
+/// The columns are those of `bench run --csv` ([`quad_wire::TickRecord::csv_header`]: `t`, the
+/// 12 states, `U1..U4`, `delta1..delta4`, `controller`, `X_ref..psi_ref`), then `source`
+/// (controller instance that answered, `none` before the first command), `miss` (1: the
+/// command for this tick was late and the previous one was held), `command_tick` (-1 before
+/// the first command), and monotonic timestamps in ns: `tick_start_ns`, `state_publish_ns`,
+/// `tick_deadline_ns` (the tick's absolute deadline; 0 without a period), then the answer to
+/// this tick's state (`state_receive_ns` by the controller, `command_publish_ns`,
+/// `command_receive_ns` by the plant) and the controller's `compute_ns`; after a miss these
+/// describe the late answer if it came within the next tick (not applied), else 0; last
+/// `failsafe` (1: the watchdog's failsafe input was applied). Floats are written in their
+/// shortest round-trip form, so the file reads back to the same bits.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[allow(non_snake_case)]
+pub struct LogLine {
+    /// The tick, written as its time (`t`, s).
+    #[serde(rename = "t", with = "column::seconds")]
+    pub tick: u64,
+    pub U: f64,
+    pub V: f64,
+    pub W: f64,
+    pub P: f64,
+    pub Q: f64,
+    pub R: f64,
+    pub X: f64,
+    pub Y: f64,
+    pub Z: f64,
+    pub phi: f64,
+    pub theta: f64,
+    pub psi: f64,
+    pub U1: f64,
+    pub U2: f64,
+    pub U3: f64,
+    pub U4: f64,
+    pub delta1: f64,
+    pub delta2: f64,
+    pub delta3: f64,
+    pub delta4: f64,
+    #[serde(with = "column::algorithm")]
+    pub controller: Option<Algorithm>,
+    pub X_ref: f64,
+    pub Y_ref: f64,
+    pub Z_ref: f64,
+    pub psi_ref: f64,
+    #[serde(with = "column::instance")]
+    pub source: Option<u64>,
+    #[serde(with = "column::flag")]
+    pub miss: bool,
+    #[serde(with = "column::command_tick")]
+    pub command_tick: Option<u64>,
+    pub tick_start_ns: u64,
+    pub state_publish_ns: u64,
+    pub tick_deadline_ns: u64,
+    pub state_receive_ns: u64,
+    pub command_publish_ns: u64,
+    pub command_receive_ns: u64,
+    pub compute_ns: u64,
+    /// Absent in logs written before the watchdog: 0.
+    #[serde(with = "column::flag", default)]
+    pub failsafe: bool,
 }
 
-/// Writes one row in the same number format as `quad_wire::TickRecord::write_csv` (shortest
-/// round-trip floats, so the file reads back to the same bits).
-pub fn write_row(w: &mut impl Write, r: &LogRow) -> io::Result<()> {
-    write_csv_columns(w, r.tick, &r.x, &r.u, &r.delta, r.algorithm, &r.reference)?;
-    if r.controller_id == NONE {
-        write!(w, ",none")?;
-    } else {
-        write!(w, ",{}", r.controller_id)?;
+impl From<&LogRow> for LogLine {
+    // The columns' names, as the fields'.
+    #[allow(non_snake_case)]
+    fn from(r: &LogRow) -> Self {
+        let [U, V, W, P, Q, R, X, Y, Z, phi, theta, psi] = r.x.into();
+        let [U1, U2, U3, U4] = r.u.into();
+        let [delta1, delta2, delta3, delta4] = r.delta;
+        let [X_ref, Y_ref, Z_ref, psi_ref] = r.reference.into();
+        Self {
+            tick: r.tick,
+            U,
+            V,
+            W,
+            P,
+            Q,
+            R,
+            X,
+            Y,
+            Z,
+            phi,
+            theta,
+            psi,
+            U1,
+            U2,
+            U3,
+            U4,
+            delta1,
+            delta2,
+            delta3,
+            delta4,
+            controller: r.algorithm,
+            X_ref,
+            Y_ref,
+            Z_ref,
+            psi_ref,
+            source: r.controller_id,
+            miss: r.miss,
+            command_tick: r.command_tick,
+            tick_start_ns: r.tick_start_ns,
+            state_publish_ns: r.state_publish_ns,
+            tick_deadline_ns: r.tick_deadline_ns,
+            state_receive_ns: r.state_receive_ns,
+            command_publish_ns: r.command_publish_ns,
+            command_receive_ns: r.command_receive_ns,
+            compute_ns: r.compute_ns,
+            failsafe: r.failsafe,
+        }
     }
-    let ct = if r.command_tick == NONE {
-        -1
-    } else {
-        r.command_tick as i64
-    };
-    writeln!(
-        w,
-        ",{},{},{},{},{},{},{},{},{},{}",
-        u8::from(r.miss),
-        ct,
-        r.tick_start_ns,
-        r.state_publish_ns,
-        r.tick_deadline_ns,
-        r.state_receive_ns,
-        r.command_publish_ns,
-        r.command_receive_ns,
-        r.compute_ns,
-        u8::from(r.failsafe)
-    )
+}
+
+impl LogLine {
+    /// The row the plant logged (the inverse of `LogLine::from`).
+    pub fn row(&self) -> LogRow {
+        let x = [
+            self.U, self.V, self.W, self.P, self.Q, self.R, self.X, self.Y, self.Z, self.phi,
+            self.theta, self.psi,
+        ];
+        LogRow {
+            tick: self.tick,
+            x: x.into(),
+            u: Input::new(self.U1, self.U2, self.U3, self.U4),
+            delta: [self.delta1, self.delta2, self.delta3, self.delta4],
+            reference: Reference::new(self.X_ref, self.Y_ref, self.Z_ref, self.psi_ref),
+            algorithm: self.controller,
+            controller_id: self.source,
+            command_tick: self.command_tick,
+            miss: self.miss,
+            failsafe: self.failsafe,
+            tick_start_ns: self.tick_start_ns,
+            state_publish_ns: self.state_publish_ns,
+            tick_deadline_ns: self.tick_deadline_ns,
+            state_receive_ns: self.state_receive_ns,
+            command_publish_ns: self.command_publish_ns,
+            command_receive_ns: self.command_receive_ns,
+            compute_ns: self.compute_ns,
+        }
+    }
+}
+
+/// How the columns of [`LogLine`] that are not plain numbers are written, and read back with
+/// an error that names the column and the value.
+mod column {
+    use quad_wire::{Algorithm, TICKS_PER_SECOND};
+    use serde::de::Error;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// `t`: the tick's time in s, which must be a tick's time exactly.
+    pub mod seconds {
+        use super::*;
+        pub fn serialize<S: Serializer>(tick: &u64, s: S) -> Result<S::Ok, S::Error> {
+            s.serialize_f64(quad_wire::Tick(*tick).seconds())
+        }
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<u64, D::Error> {
+            let t = f64::deserialize(d)?;
+            let tick = (t * TICKS_PER_SECOND as f64).round();
+            if (0.0..9e15).contains(&tick) && tick / TICKS_PER_SECOND as f64 == t {
+                Ok(tick as u64)
+            } else {
+                Err(D::Error::custom(format!(
+                    "column t: {t} is not the time of a tick (a multiple of 1 ms, >= 0)"
+                )))
+            }
+        }
+    }
+
+    /// `controller`: the algorithm's name, or `none`.
+    pub mod algorithm {
+        use super::*;
+        pub fn serialize<S: Serializer>(a: &Option<Algorithm>, s: S) -> Result<S::Ok, S::Error> {
+            s.serialize_str(a.map_or("none", Algorithm::name))
+        }
+        pub fn deserialize<'de, D>(d: D) -> Result<Option<Algorithm>, D::Error>
+        where
+            D: Deserializer<'de>,
+        {
+            let name = String::deserialize(d)?;
+            match name.as_str() {
+                "none" => Ok(None),
+                n => n.parse().map(Some).map_err(|e: String| {
+                    D::Error::custom(format!("column controller: {e}, or none"))
+                }),
+            }
+        }
+    }
+
+    /// `source`: a controller's instance id, or `none`.
+    pub mod instance {
+        use super::*;
+        pub fn serialize<S: Serializer>(id: &Option<u64>, s: S) -> Result<S::Ok, S::Error> {
+            match id {
+                Some(id) => s.serialize_u64(*id),
+                None => s.serialize_str("none"),
+            }
+        }
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u64>, D::Error> {
+            let text = String::deserialize(d)?;
+            match text.as_str() {
+                "none" => Ok(None),
+                t => t.parse().map(Some).map_err(|_| {
+                    D::Error::custom(format!(
+                        "column source: '{t}' is neither a controller instance id nor none"
+                    ))
+                }),
+            }
+        }
+    }
+
+    /// `command_tick`: a tick, or -1.
+    pub mod command_tick {
+        use super::*;
+        pub fn serialize<S: Serializer>(tick: &Option<u64>, s: S) -> Result<S::Ok, S::Error> {
+            match tick {
+                Some(t) => s.serialize_u64(*t),
+                None => s.serialize_i64(-1),
+            }
+        }
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<u64>, D::Error> {
+            match i64::deserialize(d)? {
+                -1 => Ok(None),
+                t => u64::try_from(t).map(Some).map_err(|_| {
+                    D::Error::custom(format!("column command_tick: {t} is neither a tick nor -1"))
+                }),
+            }
+        }
+    }
+
+    /// `miss`, `failsafe`: 1 or 0.
+    pub mod flag {
+        use super::*;
+        pub fn serialize<S: Serializer>(on: &bool, s: S) -> Result<S::Ok, S::Error> {
+            s.serialize_u8(u8::from(*on))
+        }
+        pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<bool, D::Error> {
+            match u8::deserialize(d)? {
+                0 => Ok(false),
+                1 => Ok(true),
+                v => Err(D::Error::custom(format!(
+                    "a miss or failsafe flag must be 0 or 1, got {v}"
+                ))),
+            }
+        }
+    }
+}
+
+/// The CSV header: the field names of [`LogLine`], comma-separated (no newline).
+pub fn csv_header() -> String {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    // Serializing a row writes the header (the field names) first; the row is dropped.
+    let _ = w.serialize(LogLine::default());
+    let text = w
+        .into_inner()
+        .map(String::from_utf8)
+        .ok()
+        .and_then(Result::ok);
+    text.and_then(|t| t.lines().next().map(str::to_string))
+        .unwrap_or_default()
+}
+
+/// The bytes of the row being formatted. [`csv::Writer`] lends its writer by shared reference
+/// only, so they are taken out through a `RefCell`.
+#[derive(Default)]
+struct LineBuf(std::cell::RefCell<Vec<u8>>);
+
+impl Write for LineBuf {
+    fn write(&mut self, b: &[u8]) -> io::Result<usize> {
+        self.0.get_mut().extend_from_slice(b);
+        Ok(b.len())
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        Ok(())
+    }
+}
+
+/// The CSV writer of one row at a time, without a header (see [`format_row`]).
+fn row_writer() -> csv::Writer<LineBuf> {
+    let buf = LineBuf(std::cell::RefCell::new(Vec::with_capacity(1024)));
+    csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(buf)
+}
+
+/// Formats `r` as one line of the log (with its newline) and writes it to `out` in one piece,
+/// so that a file cut short holds whole rows only.
+fn format_row(
+    csv: &mut csv::Writer<LineBuf>,
+    r: &LogRow,
+    out: &mut (impl Write + ?Sized),
+) -> io::Result<()> {
+    csv.serialize(LogLine::from(r))?;
+    csv.flush()?;
+    let mut line = csv.get_ref().0.borrow_mut();
+    out.write_all(&line)?;
+    line.clear();
+    Ok(())
+}
+
+/// Writes one row of the log (with its newline), as the writer thread does.
+pub fn write_row(w: &mut impl Write, r: &LogRow) -> io::Result<()> {
+    format_row(&mut row_writer(), r, w)
+}
+
+/// The plant's log could not be read.
+#[derive(Debug, thiserror::Error)]
+pub enum LogError {
+    #[error("cannot read the plant log {}: {source}", path.display())]
+    Open { path: PathBuf, source: csv::Error },
+    #[error("the plant log {}: {source}", path.display())]
+    Row { path: PathBuf, source: csv::Error },
+}
+
+/// Reads a plant log back into the rows the plant logged, by header name. A row that does not
+/// read is an error naming the file, the line and the column.
+pub fn read_log(path: &Path) -> Result<Vec<LogRow>, LogError> {
+    let mut reader = csv::Reader::from_path(path).map_err(|source| LogError::Open {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    reader
+        .deserialize::<LogLine>()
+        .map(|line| {
+            line.map(|l| l.row()).map_err(|source| LogError::Row {
+                path: path.to_path_buf(),
+                source,
+            })
+        })
+        .collect()
 }
 
 /// The human-readable line for a notice.
@@ -165,8 +440,8 @@ pub fn notice_line(n: &Notice) -> String {
             source,
             seq,
         } => format!(
-            "plant: fault took effect at tick {tick} (t = {:.3} s): rotor {} delta {delta} (injector {source} event {seq})",
-            tick as f64 / 1000.0,
+            "plant: fault took effect at {}: rotor {} delta {delta} (injector {source} event {seq})",
+            at(tick),
             rotor + 1
         ),
         Notice::Reference {
@@ -175,8 +450,8 @@ pub fn notice_line(n: &Notice) -> String {
             source,
             seq,
         } => format!(
-            "plant: reference took effect at tick {tick} (t = {:.3} s): X {} Y {} Z {} psi {} (injector {source} event {seq})",
-            tick as f64 / 1000.0,
+            "plant: reference took effect at {}: X {} Y {} Z {} psi {} (injector {source} event {seq})",
+            at(tick),
             r[0],
             r[1],
             r[2],
@@ -185,13 +460,6 @@ pub fn notice_line(n: &Notice) -> String {
         Notice::Refused { source, seq, why } => {
             format!("plant: refused event {seq} from injector {source}: {why}")
         }
-        _ => controller_notice_line(n),
-    }
-}
-
-/// The line for a notice about commands and controllers (see [`notice_line`]).
-fn controller_notice_line(n: &Notice) -> String {
-    match *n {
         Notice::RejectedCommand {
             tick,
             controller,
@@ -203,39 +471,20 @@ fn controller_notice_line(n: &Notice) -> String {
             tick,
             command_tick,
             action,
-        } => {
-            let last = if command_tick == NONE {
-                "no command has come".to_string()
-            } else {
-                format!("the last command answered tick {command_tick}")
-            };
-            format!(
-                "plant: command watchdog fired at tick {tick} (t = {:.3} s): {last}; failsafe {} applied until a controller answers",
-                tick as f64 / 1000.0,
-                action.name()
-            )
-        }
+        } => failsafe_line(tick, command_tick, action),
         Notice::ControllerJoined {
             tick,
             controller,
             priority,
         } => format!(
-            "plant: controller {controller} (priority {priority}) answering from tick {tick} (t = {:.3} s)",
-            tick as f64 / 1000.0
+            "plant: controller {controller} (priority {priority}) answering from {}",
+            at(tick)
         ),
         Notice::ControllerLeft {
             tick,
             controller,
             dead,
-        } => format!(
-            "plant: controller {controller} {} at tick {tick} (t = {:.3} s); not waited for until it answers again",
-            if dead {
-                "is dead (iceoryx2 dead-node detection)"
-            } else {
-                "stopped answering"
-            },
-            tick as f64 / 1000.0
-        ),
+        } => left_line(tick, controller, dead),
         Notice::PriorityTaken {
             tick,
             controller,
@@ -245,14 +494,10 @@ fn controller_notice_line(n: &Notice) -> String {
             "plant: ignoring controller {controller} from tick {tick}: priority {priority} is held by controller {holder}"
         ),
         Notice::SourceChanged { tick, from, to } => {
-            let from = if from == NONE {
-                "none".to_string()
-            } else {
-                from.to_string()
-            };
+            let from = instance(from);
             format!(
-                "plant: applied command from controller {to} from tick {tick} (t = {:.3} s), was {from}",
-                tick as f64 / 1000.0
+                "plant: applied command from controller {to} from {}, was {from}",
+                at(tick)
             )
         }
         Notice::Resumed {
@@ -260,13 +505,47 @@ fn controller_notice_line(n: &Notice) -> String {
             since,
             controller,
         } => format!(
-            "plant: commands resumed at tick {tick} (t = {:.3} s) from controller {controller}, after {} ticks of failsafe",
-            tick as f64 / 1000.0,
+            "plant: commands resumed at {} from controller {controller}, after {} ticks of failsafe",
+            at(tick),
             tick - since
         ),
-        // The event notices: [`notice_line`] describes them.
-        other => format!("plant: {other:?}"),
     }
+}
+
+/// `tick K (t = S s)`.
+fn at(tick: u64) -> String {
+    format!("tick {tick} (t = {})", quad_wire::Tick(tick))
+}
+
+/// A controller instance id, `none` for no controller.
+fn instance(id: Option<u64>) -> String {
+    id.map_or_else(|| "none".into(), |id| id.to_string())
+}
+
+/// [`notice_line`] of [`Notice::Failsafe`].
+fn failsafe_line(tick: u64, command_tick: Option<u64>, action: FailsafeAction) -> String {
+    let last = command_tick.map_or_else(
+        || "no command has come".to_string(),
+        |t| format!("the last command answered tick {t}"),
+    );
+    format!(
+        "plant: command watchdog fired at {}: {last}; failsafe {} applied until a controller answers",
+        at(tick),
+        action.name()
+    )
+}
+
+/// [`notice_line`] of [`Notice::ControllerLeft`].
+fn left_line(tick: u64, controller: u64, dead: bool) -> String {
+    let how = if dead {
+        "is dead (iceoryx2 dead-node detection)"
+    } else {
+        "stopped answering"
+    };
+    format!(
+        "plant: controller {controller} {how} at {}; not waited for until it answers again",
+        at(tick)
+    )
 }
 
 /// Most notices about controllers, their commands and the events (joins, departures, changes
@@ -404,7 +683,7 @@ fn lower_priority() {
 /// The writer thread's state: the file, one formatted row, and when it last flushed.
 struct Writer {
     out: Option<Box<dyn Write + Send>>,
-    line: Vec<u8>,
+    line: csv::Writer<LineBuf>,
     stats: WriterStats,
     flushed: std::time::Instant,
     budget: NoticeBudget,
@@ -414,7 +693,7 @@ impl Writer {
     fn new(out: Option<Box<dyn Write + Send>>) -> Self {
         Self {
             out,
-            line: Vec::with_capacity(1024),
+            line: row_writer(),
             stats: WriterStats::default(),
             flushed: std::time::Instant::now(),
             budget: NoticeBudget::default(),
@@ -458,9 +737,7 @@ impl Writer {
             LogItem::Row(r) => {
                 self.stats.rows += 1;
                 if let Some(w) = self.out.as_mut() {
-                    self.line.clear();
-                    write_row(&mut self.line, &r)?;
-                    w.write_all(&self.line)?;
+                    format_row(&mut self.line, &r, w.as_mut())?;
                 }
             }
             LogItem::Notice(n) => {
@@ -489,6 +766,7 @@ impl Writer {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use quad_wire::TickRecord;
 
     fn refused(seq: u64) -> LogItem {
         LogItem::Notice(Notice::Refused {
@@ -511,7 +789,7 @@ mod tests {
         let mut b = NoticeBudget::default();
         let change = |tick| Notice::SourceChanged {
             tick,
-            from: 1,
+            from: Some(1),
             to: 2,
         };
         let mut printed = 0;
@@ -524,7 +802,7 @@ mod tests {
         // The watchdog is always printed, and does not end the second.
         let fired = Notice::Failsafe {
             tick: 1500,
-            command_tick: 3,
+            command_tick: Some(3),
             action: crate::core::FailsafeAction::Hover,
         };
         assert_eq!(b.admit(&fired), (None, true));
@@ -640,8 +918,8 @@ mod tests {
             delta: [1.0, 0.4, 1.0, 1.0],
             reference: Reference::new(1.0, 1.0, 0.0, 0.0),
             algorithm: Some(quad_wire::Algorithm::Lqri),
-            controller_id: 77,
-            command_tick: 1234,
+            controller_id: Some(77),
+            command_tick: Some(1234),
             miss: false,
             failsafe: false,
             tick_start_ns: 1,
@@ -654,26 +932,235 @@ mod tests {
         }
     }
 
+    /// A temporary file named after the test and this process.
+    fn temp(name: &str) -> std::path::PathBuf {
+        std::env::temp_dir().join(format!("plant-log-{name}-{}.csv", std::process::id()))
+    }
+
+    fn write_log(path: &Path, rows: &[LogRow]) {
+        let mut f = std::fs::File::create(path).unwrap();
+        writeln!(f, "{}", csv_header()).unwrap();
+        for r in rows {
+            write_row(&mut f, r).unwrap();
+        }
+    }
+
+    /// Every number of a row as bits, so that `-0.0` and `0.0` (or two NaNs) are told apart.
+    fn bits(r: &LogRow) -> Vec<u64> {
+        let floats =
+            r.x.iter()
+                .chain(r.u.iter())
+                .chain(&r.delta)
+                .chain(r.reference.iter());
+        floats.map(|v| v.to_bits()).collect()
+    }
+
     #[test]
-    fn row_prefix_matches_bench_csv() {
+    fn the_log_reads_back_to_the_rows_the_plant_wrote_bit_for_bit() {
+        let mut awkward = sample_row();
+        awkward.tick = 0;
+        awkward.x = quad_wire::State::from_fn(|i, _| match i {
+            0 => -0.0,
+            1 => 1.0 / 3.0,
+            2 => 5e-324,
+            3 => f64::MAX,
+            4 => -1e-17,
+            5 => f64::NAN,
+            6 => f64::INFINITY,
+            _ => (i as f64 + 0.1) * 1e-3 + 1e-17,
+        });
+        awkward.algorithm = None;
+        awkward.controller_id = None;
+        awkward.command_tick = None;
+        awkward.miss = true;
+        awkward.failsafe = true;
+        let mut l1 = sample_row();
+        l1.tick = 987_654_321;
+        l1.algorithm = Some(quad_wire::Algorithm::L1);
+        let rows = [awkward, sample_row(), l1];
+        let path = temp("roundtrip");
+        write_log(&path, &rows);
+        let back = read_log(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!(back.len(), rows.len());
+        for (b, r) in back.iter().zip(&rows) {
+            assert_eq!(bits(b), bits(r));
+            // (NaN is not equal to itself: compare the rest field by field.)
+            let (mut b, mut r) = (*b, *r);
+            b.x[5] = 0.0;
+            r.x[5] = 0.0;
+            assert_eq!(b, r);
+        }
+    }
+
+    #[test]
+    fn a_bad_value_is_named_with_its_line_and_column() {
+        let path = temp("bad");
+        write_log(&path, &[sample_row(), sample_row()]);
+        let text = std::fs::read_to_string(&path).unwrap();
+        for (from, to, needle) in [
+            (
+                ",lqri,",
+                ",pid,",
+                "column controller: unknown controller 'pid'",
+            ),
+            (",77,", ",x7,", "column source: 'x7' is neither"),
+            (
+                "1.234,",
+                "1.2345,",
+                "column t: 1.2345 is not the time of a tick",
+            ),
+            (",1234,1,2,7", ",-5,1,2,7", "column command_tick: -5"),
+        ] {
+            let lines: Vec<&str> = text.lines().collect();
+            let bad = format!(
+                "{}\n{}\n{}\n",
+                lines[0],
+                lines[1],
+                lines[2].replacen(from, to, 1)
+            );
+            std::fs::write(&path, bad).unwrap();
+            let e = read_log(&path).unwrap_err().to_string();
+            assert!(
+                e.contains(&path.display().to_string())
+                    && e.contains("line: 3")
+                    && e.contains(needle),
+                "{e}"
+            );
+        }
+        std::fs::write(&path, "t,U\n0,1\n").unwrap();
+        let e = read_log(&path).unwrap_err().to_string();
+        assert!(e.contains("missing field `V`"), "{e}");
+        std::fs::remove_file(&path).unwrap();
+        let e = read_log(&path).unwrap_err().to_string();
+        assert!(e.starts_with("cannot read the plant log"), "{e}");
+    }
+
+    #[test]
+    fn the_first_columns_are_bench_runs_and_carry_the_same_values() {
         let row = sample_row();
-        let rec = TickRecord {
-            tick: row.tick,
-            x: row.x,
-            u: row.u,
-            delta: row.delta,
-            reference: row.reference,
-            controller: quad_wire::Algorithm::Lqri,
-        };
+        let rec = row.record(quad_wire::Algorithm::Lqri);
         let mut a = Vec::new();
         rec.write_csv(&mut a).unwrap();
         let mut b = Vec::new();
         write_row(&mut b, &row).unwrap();
         let (a, b) = (String::from_utf8(a).unwrap(), String::from_utf8(b).unwrap());
+        let bench = TickRecord::csv_header();
         assert!(
-            b.starts_with(&format!("{a},77,0,1234,1,2,7,6,3,4,5")),
-            "{a}\n{b}"
+            csv_header().starts_with(&format!("{bench},source,miss,")),
+            "{}",
+            csv_header()
         );
-        assert!(csv_header().starts_with(&TickRecord::csv_header()));
+        let fields: Vec<&str> = b.trim_end().split(',').collect();
+        let same = |x: &str, y: &str| match (x.parse::<f64>(), y.parse::<f64>()) {
+            (Ok(p), Ok(q)) => p.to_bits() == q.to_bits(),
+            _ => x == y,
+        };
+        let columns = bench.split(',').count();
+        for (i, v) in a.split(',').enumerate() {
+            assert!(
+                same(v, fields[i]),
+                "column {i}: {v} vs {}\n{a}\n{b}",
+                fields[i]
+            );
+        }
+        assert_eq!(fields[columns..].join(","), "77,0,1234,1,2,7,6,3,4,5,0");
+        assert_eq!(
+            csv_header(),
+            format!(
+                "{bench},source,miss,command_tick,tick_start_ns,state_publish_ns,tick_deadline_ns,state_receive_ns,command_publish_ns,command_receive_ns,compute_ns,failsafe"
+            )
+        );
+    }
+
+    #[test]
+    fn every_notice_has_its_line() {
+        use crate::core::{CommandRefusal, Refusal};
+        let lines = [
+            Notice::Fault {
+                tick: 1500,
+                rotor: 1,
+                delta: 0.5,
+                source: 9,
+                seq: 2,
+            },
+            Notice::Reference {
+                tick: 1,
+                r: [1.0, 0.0, 0.0, 0.0],
+                source: 9,
+                seq: 3,
+            },
+            Notice::Refused {
+                source: 9,
+                seq: 4,
+                why: Refusal::TooManyPending,
+            },
+            Notice::RejectedCommand {
+                tick: 2,
+                controller: 5,
+                why: CommandRefusal::NonFinite,
+            },
+            Notice::Failsafe {
+                tick: 3,
+                command_tick: None,
+                action: FailsafeAction::Hover,
+            },
+            Notice::ControllerJoined {
+                tick: 4,
+                controller: 5,
+                priority: 100,
+            },
+            Notice::ControllerLeft {
+                tick: 5,
+                controller: 5,
+                dead: true,
+            },
+            Notice::PriorityTaken {
+                tick: 6,
+                controller: 7,
+                priority: 100,
+                holder: 5,
+            },
+            Notice::SourceChanged {
+                tick: 7,
+                from: None,
+                to: 5,
+            },
+            Notice::Resumed {
+                tick: 9,
+                since: 3,
+                controller: 5,
+            },
+        ]
+        .map(|n| notice_line(&n));
+        assert_eq!(
+            lines[0],
+            "plant: fault took effect at tick 1500 (t = 1.500 s): rotor 2 delta 0.5 (injector 9 event 2)"
+        );
+        assert!(
+            lines[4].contains("no command has come; failsafe hover applied"),
+            "{}",
+            lines[4]
+        );
+        assert!(
+            lines[6].contains("controller 5 is dead (iceoryx2"),
+            "{}",
+            lines[6]
+        );
+        assert!(
+            lines[8].ends_with("from tick 7 (t = 0.007 s), was none"),
+            "{}",
+            lines[8]
+        );
+        assert!(
+            lines[9].ends_with("after 6 ticks of failsafe"),
+            "{}",
+            lines[9]
+        );
+        assert!(
+            lines
+                .iter()
+                .all(|l| l.starts_with("plant: ") && !l.contains('\n'))
+        );
     }
 }

@@ -387,7 +387,7 @@ fn announce(cfg: &PlantConfig, core: &PlantCore, domain: &str) {
     let length = if n == u64::MAX {
         "until stopped".to_string()
     } else {
-        format!("{n} ticks ({:.3} s)", n as f64 / 1000.0)
+        format!("{n} ticks ({:.3} s)", quad_wire::Tick(n).seconds())
     };
     let watchdog = match cfg.clock {
         Clock::Realtime => format!(
@@ -673,7 +673,7 @@ impl IpcPort {
         {
             self.log.push(LogItem::Notice(Notice::SourceChanged {
                 tick,
-                from: before.unwrap_or(NONE),
+                from: before,
                 to,
             }));
         }

@@ -6,7 +6,17 @@
 //!
 //! The fault schedule reaches the plant's core as the same event messages the fault-injector
 //! process publishes ([`fault_injector::schedule::schedule_events`]).
+//!
+//! A run without swaps cannot switch (in-process, nothing else can ask for a switch), so its
+//! controller's bank runs the active law only ([`controller::bank::Standby::Idle`]): the standby
+//! laws' state would never be read. The records are the same bit for bit as with tracking
+//! standby laws (`controller::bank`'s tests; whole runs in `campaign/tests/monitor.rs`); the
+//! controller process always tracks.
+//!
+//! [`run_until`] runs a plant whose vehicle differs from the design's (model uncertainty) and
+//! stops where its sink says so; [`run_with`] and [`run`] are it on the design's vehicle.
 
+use controller::bank::{Standby, building_with};
 use controller::core::{ControllerCore, Stamps};
 use controller::swap::SwapSchedule;
 use controller::{Algorithm, Design};
@@ -14,8 +24,9 @@ use fault_injector::Scenario;
 use fault_injector::schedule::schedule_events;
 use plant::core::{Notice, PlantCore, PlantPort, Reply, run_tick};
 use plant::integrator::StepConfig;
-use quad_wire::TickRecord;
 use quad_wire::messages::{CommandV1, ReferenceV1, StateV1};
+use quad_wire::{TickRecord, Vehicle};
+use std::ops::ControlFlow;
 
 /// How to run a scenario.
 #[derive(Clone, Debug)]
@@ -136,7 +147,17 @@ pub fn plant_for(
     scenario: &Scenario,
     step: StepConfig,
 ) -> Result<PlantCore, DirectError> {
-    let mut plant = PlantCore::new(design.vehicle, step, 0);
+    plant_on(&design.vehicle, scenario, step)
+}
+
+/// [`plant_for`] with the plant's own vehicle, which may differ from the one the controller was
+/// designed for (model uncertainty: a perturbed mass, inertia or rotor coefficient).
+pub fn plant_on(
+    vehicle: &Vehicle,
+    scenario: &Scenario,
+    step: StepConfig,
+) -> Result<PlantCore, DirectError> {
+    let mut plant = PlantCore::new(*vehicle, step, 0);
     plant.plant_id = 0;
     for e in schedule_events(scenario, IN_PROCESS_SOURCE) {
         if let Err(Notice::Refused { seq, why, .. }) = plant.receive_event(&e) {
@@ -144,6 +165,19 @@ pub fn plant_for(
         }
     }
     Ok(plant)
+}
+
+/// The controller's core for a run: its bank's standby laws track only where a swap can come
+/// (`cfg.swaps` is not empty).
+pub fn controller_for(design: &Design, cfg: &RunConfig) -> ControllerCore {
+    let standby = if cfg.swaps.swaps().is_empty() {
+        Standby::Idle
+    } else {
+        Standby::Track
+    };
+    building_with(standby, || {
+        ControllerCore::new(design, cfg.algorithm, cfg.swaps.clone())
+    })
 }
 
 /// Runs the scenario and calls `sink` with every tick's record, in order. Allocation-free per
@@ -154,12 +188,33 @@ pub fn run_with(
     cfg: &RunConfig,
     mut sink: impl FnMut(&TickRecord),
 ) -> Result<(), DirectError> {
-    let mut plant = plant_for(design, scenario, cfg.step)?;
-    let mut controller = ControllerCore::new(design, cfg.algorithm, cfg.swaps.clone());
+    run_until(design, &design.vehicle, scenario, cfg, |r| {
+        sink(r);
+        ControlFlow::Continue(())
+    })
+}
+
+/// [`run_with`] on a plant with its own vehicle (`plant`; the controller is designed on
+/// `design.vehicle`), stopping after the first record for which `sink` says
+/// [`ControlFlow::Break`] (a run that has already lost control need not go on). With
+/// `plant == &design.vehicle` and a sink that never breaks, it is [`run_with`] bit for bit.
+pub fn run_until(
+    design: &Design,
+    plant: &Vehicle,
+    scenario: &Scenario,
+    cfg: &RunConfig,
+    mut sink: impl FnMut(&TickRecord) -> ControlFlow<()>,
+) -> Result<(), DirectError> {
+    let mut plant = plant_on(plant, scenario, cfg.step)?;
+    let mut controller = controller_for(design, cfg);
     let mut port = Direct::new(&mut controller, cfg.delay_ticks);
     while !plant.done() {
         match run_tick(&mut plant, &mut port, 0)? {
-            Some(row) => sink(&row.record(cfg.algorithm)),
+            Some(row) => {
+                if sink(&row.record(cfg.algorithm)).is_break() {
+                    break;
+                }
+            }
             None => break,
         }
     }

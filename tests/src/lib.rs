@@ -58,26 +58,18 @@ impl Drop for Reaped {
 pub mod own {
     use controller::{Algorithm, Design};
     use fault_injector::Scenario;
-    use quad_cosim::{Binaries, CosimConfig, Outcome, Role, unique_domain};
+    use quad_cosim::{Binaries, CosimConfig, Injector, Outcome, Role, unique_domain};
     use quad_sim::runner::{RunConfig, run};
     use quad_wire::Vehicle;
-    use quad_wire::ipc::NONE;
     use std::path::PathBuf;
     use std::time::Duration;
 
     /// The rotor-1 fault of section 5.1 at delta 0.6 from 0.5 s, 4 s (the lockstep cases of
-    /// these tests and of failover.rs).
-    pub const FAULT: [&str; 9] = [
-        "hover-fault",
-        "--rotor",
-        "1",
-        "--delta",
-        "0.6",
-        "--at",
-        "0.5",
-        "--duration",
-        "4",
-    ];
+    /// these tests and of failover.rs): what the fault injector sends and the in-process run
+    /// is compared on.
+    pub fn fault() -> Scenario {
+        Scenario::hover_fault(1, 0.6, 0.5, 4.0).expect("a valid preset")
+    }
 
     /// The plant's recommended realtime settings (README, "Timing"): FIFO 80 on CPU 1.
     pub const REALTIME_PLANT: [&str; 5] = ["--fifo", "80", "--cpu", "1", "--mlockall"];
@@ -88,10 +80,9 @@ pub mod own {
         dir: &str,
         clock: &str,
         algorithm: Algorithm,
-        injector: &[&str],
+        injector: impl Into<Injector>,
     ) -> CosimConfig {
         let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");
-        let injector = injector.iter().map(|s| s.to_string()).collect();
         let mut cfg = CosimConfig::new(bins, &unique_domain(label), algorithm, injector);
         cfg.clock = clock.into();
         cfg.stagger = Duration::from_millis(100);
@@ -117,7 +108,7 @@ pub mod own {
         path
     }
 
-    /// The lockstep run of [`FAULT`] flew what `bench run --controller lqr` flies: every tick
+    /// The lockstep run of [`fault`] flew what `bench run --controller lqr` flies: every tick
     /// within 1e-9 in state and command, every command LQR's.
     pub fn assert_flew_the_in_process_lqr_run(o: &Outcome) {
         if let Some(f) = o.failure() {
@@ -125,8 +116,7 @@ pub mod own {
         }
         let got = o.records();
         let d = Design::new(&Vehicle::DRAGANFLY_X_PRO).unwrap();
-        let s = Scenario::hover_fault(1, 0.6, 0.5, 4.0).unwrap();
-        let want = run(&d, &s, &RunConfig::new(Algorithm::Lqr)).unwrap();
+        let want = run(&d, &fault(), &RunConfig::new(Algorithm::Lqr)).unwrap();
         assert_eq!(got.len(), want.len());
         for (g, w) in got.iter().zip(&want) {
             assert_eq!(g.tick, w.tick);
@@ -152,7 +142,7 @@ pub mod own {
             dir,
             "realtime",
             Algorithm::L1,
-            &["hover", "--duration", "6"],
+            Scenario::hover(6.0).expect("a valid preset"),
         );
         cfg.plant_args = REALTIME_PLANT.map(String::from).to_vec();
         cfg.plant_args
@@ -171,7 +161,7 @@ pub mod own {
         pub first: usize,
         pub last: usize,
         /// Who was applied, as runs of ticks: `(id, failsafe, count)`.
-        pub runs: Vec<(u64, bool, usize)>,
+        pub runs: Vec<(Option<u64>, bool, usize)>,
     }
 
     /// The takeover run of 6000 ticks: every tick logged once and in order, no failsafe; L1
@@ -180,7 +170,7 @@ pub mod own {
     /// 0.5 s until it is killed, L1 to the end; in the example's turn only it or L1 (a tick it
     /// answers late applies L1's answer: how often is for the caller to bound).
     pub fn assert_took_over_and_handed_back(o: &Outcome, own_id: u64) -> Turn {
-        let mut runs: Vec<(u64, bool, usize)> = Vec::new();
+        let mut runs: Vec<(Option<u64>, bool, usize)> = Vec::new();
         for r in &o.rows {
             match runs.last_mut() {
                 Some((id, fs, n)) if *id == r.controller_id && *fs == r.failsafe => *n += 1,
@@ -191,20 +181,20 @@ pub mod own {
             .rows
             .iter()
             .find(|r| r.algorithm == Some(Algorithm::L1))
-            .expect("L1 flew first")
-            .controller_id;
+            .and_then(|r| r.controller_id)
+            .expect("L1 flew first");
         assert_eq!(o.rows.len(), 6000);
         assert!(o.rows.iter().enumerate().all(|(i, r)| r.tick == i as u64));
         assert!(o.rows.iter().all(|r| !r.failsafe), "{runs:?}");
         let first = o
             .rows
             .iter()
-            .position(|r| r.controller_id == own_id)
+            .position(|r| r.controller_id == Some(own_id))
             .expect("the example's commands were never applied");
         let last = o
             .rows
             .iter()
-            .rposition(|r| r.controller_id == own_id)
+            .rposition(|r| r.controller_id == Some(own_id))
             .unwrap();
         assert!(
             first > 1000 && last > first + 500 && last < 5900,
@@ -213,16 +203,16 @@ pub mod own {
         assert!(
             o.rows[..first]
                 .iter()
-                .skip_while(|r| r.controller_id == NONE)
+                .skip_while(|r| r.controller_id.is_none())
                 .chain(&o.rows[last + 1..])
-                .all(|r| r.controller_id == l1),
+                .all(|r| r.controller_id == Some(l1)),
             "{runs:?}\n{}",
             o.output("plant")
         );
         assert!(
             o.rows[first..=last]
                 .iter()
-                .all(|r| r.controller_id == own_id || r.controller_id == l1),
+                .all(|r| r.controller_id == Some(own_id) || r.controller_id == Some(l1)),
             "{runs:?}"
         );
         Turn {

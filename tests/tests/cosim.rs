@@ -11,7 +11,8 @@ use controller::swap::SwapSchedule;
 use fault_injector::Scenario;
 use integration_tests::Rng;
 use quad_cosim::{
-    Binaries, CosimConfig, Outcome, Role, Session, first_difference, in_process, unique_domain,
+    Binaries, CosimConfig, Injector, Outcome, Role, Session, first_difference, in_process,
+    unique_domain,
 };
 use quad_wire::state::ix;
 use std::time::Duration;
@@ -22,7 +23,7 @@ fn design() -> controller::Design {
 
 const FINISH: Duration = Duration::from_secs(120);
 
-fn config(label: &str, algorithm: Algorithm, injector: &[&str]) -> CosimConfig {
+fn config(label: &str, algorithm: Algorithm, injector: impl Into<Injector>) -> CosimConfig {
     CosimConfig {
         bins: Binaries::next_to_current_exe().expect("binaries built by cargo test"),
         domain: unique_domain(label),
@@ -31,7 +32,7 @@ fn config(label: &str, algorithm: Algorithm, injector: &[&str]) -> CosimConfig {
         algorithm,
         swaps: SwapSchedule::none(),
         controller_args: Vec::new(),
-        injector_args: injector.iter().map(|s| s.to_string()).collect(),
+        injector: injector.into(),
         order: [Role::Plant, Role::Controller, Role::Injector],
         stagger: Duration::from_millis(100),
         dir: std::env::temp_dir().join("quad-cosim-tests"),
@@ -54,26 +55,22 @@ fn partner() -> Algorithm {
     Algorithm::L1
 }
 
-fn hover_fault(duration: &str) -> Vec<&str> {
-    vec![
-        "hover-fault",
-        "--rotor",
-        "1",
-        "--delta",
-        "0.4",
-        "--at",
-        "1",
-        "--duration",
-        duration,
-    ]
+/// Rotor 1 at delta 0.4 from 1 s, `seconds` long.
+fn hover_fault(seconds: f64) -> Scenario {
+    Scenario::hover_fault(1, 0.4, 1.0, seconds).unwrap()
+}
+
+/// `seconds` at hover, no fault.
+fn hover(seconds: f64) -> Scenario {
+    Scenario::hover(seconds).unwrap()
 }
 
 #[test]
 fn lockstep_is_bit_identical_to_the_in_process_runner_for_every_controller() {
     // Paper 5.1: rotor 1 at delta 0.4 from t = 1 s, the full 20 s.
-    let scenario = Scenario::hover_fault(1, 0.4, 1.0, 20.0).unwrap();
+    let scenario = hover_fault(20.0);
     for a in Algorithm::ALL {
-        let cfg = config(&format!("det-{a}"), a, &hover_fault("20"));
+        let cfg = config(&format!("det-{a}"), a, scenario.clone());
         let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
         assert_all_succeeded(&o);
         let reference = in_process(&design(), &scenario, a, &SwapSchedule::none()).unwrap();
@@ -88,7 +85,7 @@ fn lockstep_is_bit_identical_to_the_in_process_runner_for_every_controller() {
 
 #[test]
 fn every_start_order_gives_the_same_bits() {
-    let scenario = Scenario::hover_fault(1, 0.4, 1.0, 3.0).unwrap();
+    let scenario = hover_fault(3.0);
     let orders = [
         [Role::Plant, Role::Controller, Role::Injector],
         [Role::Plant, Role::Injector, Role::Controller],
@@ -101,7 +98,7 @@ fn every_start_order_gives_the_same_bits() {
         let reference = in_process(&design(), &scenario, a, &SwapSchedule::none()).unwrap();
         for order in orders {
             let label = format!("order-{a}-{}", order.map(|r| &r.name()[..1]).concat());
-            let mut cfg = config(&label, a, &hover_fault("3"));
+            let mut cfg = config(&label, a, scenario.clone());
             cfg.order = order;
             let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
             assert_all_succeeded(&o);
@@ -122,23 +119,7 @@ fn scheduled_swaps_match_the_runner_swaps() {
     let p = partner();
     // Given unsorted, as a user may type them (`--swap 4:lqri --swap 2:lqr`).
     let swaps = SwapSchedule::from_ticks(&[(4000, Algorithm::Lqri), (2000, p)]).unwrap();
-    let mut cfg = config(
-        "sched-swap",
-        Algorithm::Lqri,
-        &[
-            "intermittent",
-            "--rotor",
-            "2",
-            "--delta",
-            "0.5",
-            "--from",
-            "1",
-            "--to",
-            "3",
-            "--duration",
-            "6",
-        ],
-    );
+    let mut cfg = config("sched-swap", Algorithm::Lqri, scenario.clone());
     cfg.swaps = swaps.clone();
     let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
     assert_all_succeeded(&o);
@@ -176,8 +157,8 @@ fn max_displacement(o: &Outcome, from_tick: u64) -> f64 {
 }
 
 /// Live `controller select` lqri -> partner -> lqri on a paced lockstep run.
-fn live_swap(label: &str, injector: &[&str]) -> (Outcome, Vec<String>) {
-    let mut cfg = config(label, Algorithm::Lqri, injector);
+fn live_swap(label: &str, scenario: Scenario) -> (Outcome, Vec<String>) {
+    let mut cfg = config(label, Algorithm::Lqri, scenario);
     cfg.plant_args = vec!["--rate".into(), "1".into()];
     let domain = cfg.domain.clone();
     let s = Session::start(cfg).unwrap();
@@ -206,7 +187,7 @@ fn live_swap(label: &str, injector: &[&str]) -> (Outcome, Vec<String>) {
 
 #[test]
 fn live_swap_at_hover_moves_the_vehicle_less_than_a_centimetre() {
-    let (o, answers) = live_swap("swap-hover", &["hover", "--duration", "4"]);
+    let (o, answers) = live_swap("swap-hover", hover(4.0));
     let switches: Vec<&str> = o
         .output("controller")
         .lines()
@@ -224,22 +205,9 @@ fn live_swap_at_hover_moves_the_vehicle_less_than_a_centimetre() {
 
 #[test]
 fn live_swap_during_the_manoeuvre_stays_bounded() {
-    let (o, answers) = live_swap(
-        "swap-52",
-        &[
-            "intermittent",
-            "--rotor",
-            "2",
-            "--delta",
-            "0.5",
-            "--from",
-            "1",
-            "--to",
-            "3",
-            "--duration",
-            "4",
-        ],
-    );
+    // Section 5.2: rotor 2 at 0.5 for 1 <= t < 3 s during the step.
+    let scenario = Scenario::intermittent(2, 0.5, 1.0, 3.0, 4.0).unwrap();
+    let (o, answers) = live_swap("swap-52", scenario.clone());
     // Bounded (the verdict's limits: finite, position error < 10 m, tilt < 1.2 rad)...
     let v = quad_sim::metrics::verdict(
         &o.records(),
@@ -254,7 +222,6 @@ fn live_swap_during_the_manoeuvre_stays_bounded() {
         "{v:?}"
     );
     // ... and compared with the same manoeuvre without the swaps.
-    let scenario = Scenario::intermittent(2, 0.5, 1.0, 3.0, 4.0).unwrap();
     let plain = in_process(&design(), &scenario, Algorithm::Lqri, &SwapSchedule::none()).unwrap();
     let worst = o
         .rows
@@ -273,7 +240,7 @@ fn live_swap_during_the_manoeuvre_stays_bounded() {
 
 #[test]
 fn live_fault_and_reference_take_effect_at_a_tick_and_late_joiners_learn_them() {
-    let mut cfg = config("live-fault", Algorithm::Lqri, &["hover", "--duration", "4"]);
+    let mut cfg = config("live-fault", Algorithm::Lqri, hover(4.0));
     cfg.plant_args = vec!["--rate".into(), "1".into()];
     let domain = cfg.domain.clone();
     let s = Session::start(cfg).unwrap();
@@ -323,7 +290,7 @@ fn live_fault_and_reference_take_effect_at_a_tick_and_late_joiners_learn_them() 
 
 #[test]
 fn sigterm_and_sigint_shut_down_cleanly_and_release_the_services() {
-    let mut cfg = config("shutdown", Algorithm::Lqri, &["hover", "--duration", "600"]);
+    let mut cfg = config("shutdown", Algorithm::Lqri, hover(600.0));
     cfg.plant_args = vec!["--rate".into(), "1".into()];
     let domain = cfg.domain.clone();
     let s = Session::start(cfg).unwrap();
@@ -458,14 +425,10 @@ fn bad_input_gets_a_one_line_error() {
 
 #[test]
 fn a_normal_start_prints_no_warnings() {
-    let o = Session::start(config(
-        "quiet",
-        Algorithm::Lqri,
-        &["hover", "--duration", "0.5"],
-    ))
-    .unwrap()
-    .finish(FINISH)
-    .unwrap();
+    let o = Session::start(config("quiet", Algorithm::Lqri, hover(0.5)))
+        .unwrap()
+        .finish(FINISH)
+        .unwrap();
     assert_all_succeeded(&o);
     for (name, _, out) in &o.processes {
         assert!(
@@ -483,7 +446,7 @@ fn a_normal_start_prints_no_warnings() {
 
 #[test]
 fn a_killed_plant_is_noticed_by_its_peers() {
-    let mut cfg = config("killed", Algorithm::Lqri, &["hover", "--duration", "600"]);
+    let mut cfg = config("killed", Algorithm::Lqri, hover(600.0));
     cfg.plant_args = vec!["--rate".into(), "1".into()];
     let mut s = Session::start(cfg).unwrap();
     assert!(
@@ -516,15 +479,23 @@ fn a_killed_plant_is_noticed_by_its_peers() {
 
 #[test]
 fn a_scenario_file_runs_as_the_in_process_runner_runs_it() {
-    let path = std::env::temp_dir().join(format!("{}.toml", unique_domain("scenario-file")));
+    // A file as a user writes it (`at` in seconds, events in any order): the session sends the
+    // scenario it reads to, written back as the fault injector's file.
     let text = "name = \"file\"\nduration = 3.0\n[[fault]]\nat = 0.5\nrotor = 3\ndelta = 0.6\n[[reference]]\ntick = 1000\nx = 0.5\npsi = 0.1\n[[fault]]\ntick = 2000\nrotor = 3\ndelta = 1.0\n";
-    std::fs::write(&path, text).unwrap();
-    let scenario = fault_injector::file::load(&path).unwrap();
-    let p = path.display().to_string();
-    let o = Session::start(config("scenario-file", Algorithm::Lqri, &["scenario", &p]))
-        .unwrap()
-        .finish(FINISH)
-        .unwrap();
+    let scenario = fault_injector::file::parse(text, "file.toml").unwrap();
+    let cfg = config("scenario-file", Algorithm::Lqri, scenario.clone());
+    let sent = cfg.scenario_path(Role::Injector.name());
+    let s = Session::start(cfg).unwrap();
+    let file = std::fs::read_to_string(&sent).unwrap();
+    assert_eq!(
+        fault_injector::file::parse(&file, "sent").unwrap(),
+        scenario
+    );
+    let o = s.finish(FINISH).unwrap();
+    assert!(
+        !sent.exists(),
+        "the session removes the scenario file it wrote"
+    );
     assert_all_succeeded(&o);
     let reference =
         in_process(&design(), &scenario, Algorithm::Lqri, &SwapSchedule::none()).unwrap();
@@ -533,12 +504,11 @@ fn a_scenario_file_runs_as_the_in_process_runner_runs_it() {
         o.output("plant")
             .contains("reference took effect at tick 1000")
     );
-    let _ = std::fs::remove_file(path);
 }
 
 #[test]
 fn a_lockstep_plant_waits_for_a_replacement_controller() {
-    let mut cfg = config("replace", Algorithm::Lqri, &["step", "--duration", "2"]);
+    let mut cfg = config("replace", Algorithm::Lqri, Scenario::step(2.0).unwrap());
     cfg.plant_args = vec!["--rate".into(), "2".into()];
     let domain = cfg.domain.clone();
     let mut s = Session::start(cfg).unwrap();
@@ -576,7 +546,7 @@ fn random_case(seed: u64, ticks: u64) -> (String, Vec<controller::swap::Swap>) {
     let mut rng = Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
     let mut toml = format!(
         "name = \"random-{seed}\"\nduration = {}\n",
-        ticks as f64 / 1000.0
+        quad_wire::Tick(ticks).seconds()
     );
     for _ in 0..1 + rng.below(4) {
         let delta = 0.4 + 0.6 * rng.unit();
@@ -611,20 +581,14 @@ fn random_case(seed: u64, ticks: u64) -> (String, Vec<controller::swap::Swap>) {
 
 #[test]
 fn random_cases_are_bit_identical_through_the_three_processes() {
-    let dir = std::env::temp_dir().join("quad-cosim-tests");
-    std::fs::create_dir_all(&dir).unwrap();
     for seed in 1..=3u64 {
         let (toml, swaps) = random_case(seed, 1500);
-        let file = dir.join(format!("random-{seed}-{}.toml", std::process::id()));
-        std::fs::write(&file, &toml).unwrap();
-        let scenario = fault_injector::file::load(&file).unwrap();
+        let scenario = fault_injector::file::parse(&toml, &format!("random-{seed}")).unwrap();
         let initial = Algorithm::ALL[seed as usize % 3];
-        let path = file.display().to_string();
-        let mut cfg = config(&format!("random-{seed}"), initial, &["scenario", &path]);
+        let mut cfg = config(&format!("random-{seed}"), initial, scenario.clone());
         cfg.swaps = SwapSchedule::new(swaps).unwrap();
         let schedule = cfg.swaps.clone();
         let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
-        let _ = std::fs::remove_file(&file);
         assert_all_succeeded(&o);
         let reference = in_process(&design(), &scenario, initial, &schedule).unwrap();
         assert_eq!(

@@ -10,20 +10,27 @@
 
 use controller::Algorithm;
 use controller::swap::SwapSchedule;
+use fault_injector::Scenario;
 use integration_tests::Reaped;
-use integration_tests::own::FAULT;
+use integration_tests::own::fault;
 use plant::core::LogRow;
-use quad_cosim::{Binaries, CosimConfig, Outcome, Role, Session, read_log, unique_domain};
-use quad_wire::ipc::{NONE, monotonic_ns};
+use plant::log::read_log;
+use quad_cosim::{Binaries, CosimConfig, Injector, Outcome, Role, Session, unique_domain};
+use quad_wire::ipc::monotonic_ns;
 use quad_wire::state::ix;
 use std::time::Duration;
 
 const FINISH: Duration = Duration::from_secs(120);
 const WAIT: Duration = Duration::from_secs(30);
 
-fn config(label: &str, clock: &str, algorithm: Algorithm, injector: &[&str]) -> CosimConfig {
+fn config(
+    label: &str,
+    clock: &str,
+    algorithm: Algorithm,
+    injector: impl Into<Injector>,
+) -> CosimConfig {
     let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");
-    let mut cfg = CosimConfig::new(bins, &unique_domain(label), algorithm, strings(injector));
+    let mut cfg = CosimConfig::new(bins, &unique_domain(label), algorithm, injector);
     cfg.clock = clock.into();
     cfg.stagger = Duration::from_millis(100);
     cfg.dir = std::env::temp_dir().join("quad-failover-tests");
@@ -32,6 +39,11 @@ fn config(label: &str, clock: &str, algorithm: Algorithm, injector: &[&str]) -> 
 
 fn strings(a: &[&str]) -> Vec<String> {
     a.iter().map(|s| s.to_string()).collect()
+}
+
+/// `seconds` at hover, no fault.
+fn hover(seconds: f64) -> Scenario {
+    Scenario::hover(seconds).unwrap()
 }
 
 fn controller_args(domain: &str, algorithm: &str, priority: &str) -> Vec<String> {
@@ -55,9 +67,7 @@ fn second_run(s: &mut Session) -> std::path::PathBuf {
     let mut args = strings(&["--domain", &domain, "--clock", "lockstep", "--log"]);
     args.push(log.display().to_string());
     s.add("plant2", Role::Plant, &args).unwrap();
-    let injector = ["--domain", &domain, "hover", "--duration", "1"];
-    s.add("injector2", Role::Injector, &strings(&injector))
-        .unwrap();
+    s.add_injector("injector2", &hover(1.0)).unwrap();
     assert!(s.wait_output_of("plant2", WAIT, |o| o.contains("done after")));
     log
 }
@@ -87,16 +97,16 @@ fn period_p99(rows: &[LogRow]) -> f64 {
     p[((p.len() as f64 * 0.99) as usize).min(p.len() - 1)]
 }
 
-/// Kills the active controller (priority 200, L1) of a run of `injector` with a standby
+/// Kills the active controller (priority 200, L1) of a run of `scenario` with a standby
 /// (priority 100, running `standby`) and returns the outcome and the two process ids.
 fn failover(
     label: &str,
     clock: &str,
     plant_args: &[&str],
-    injector: &[&str],
+    scenario: Scenario,
     standby: &str,
 ) -> (Outcome, u64, u64) {
-    let mut cfg = config(label, clock, Algorithm::L1, injector);
+    let mut cfg = config(label, clock, Algorithm::L1, scenario);
     cfg.plant_args = strings(plant_args);
     cfg.controller_args = strings(&["--priority", "200"]);
     // Both controllers answer from tick 0: the standby is up first, the active one before the
@@ -145,16 +155,16 @@ fn assert_handed_over(o: &Outcome, active: u64, standby: u64) -> usize {
     let last = o
         .rows
         .iter()
-        .rposition(|r| r.controller_id == active)
+        .rposition(|r| r.controller_id == Some(active))
         .expect("the active controller's commands were applied");
     assert!(last > 1000 && last < 3900, "killed at tick {last}");
     let after = &o.rows[last + 1..];
     if let Some(r) = after
         .iter()
-        .find(|r| r.controller_id != standby || r.failsafe)
+        .find(|r| r.controller_id != Some(standby) || r.failsafe)
     {
         panic!(
-            "tick {} after the failover at {last} applied {} (failsafe {}, miss {}), not the standby {standby}",
+            "tick {} after the failover at {last} applied {:?} (failsafe {}, miss {}), not the standby {standby}",
             r.tick, r.controller_id, r.failsafe, r.miss
         );
     }
@@ -164,11 +174,10 @@ fn assert_handed_over(o: &Outcome, active: u64, standby: u64) -> usize {
 #[test]
 fn killing_the_active_controller_hands_over_to_the_standby_in_realtime() {
     // At hover, the standby another law (LQR+I tracking the applied L1 commands).
-    let hover = ["hover", "--duration", "4"];
     // A long command timeout: the failover is under test, not the watchdog (a standby stalled
     // for 10 ms by a loaded machine would otherwise bring in the failsafe).
     let plant = ["--command-timeout", "1000"];
-    let (o, active, standby) = failover("failover-rt", "realtime", &plant, &hover, "lqri");
+    let (o, active, standby) = failover("failover-rt", "realtime", &plant, hover(4.0), "lqri");
     let last = assert_handed_over(&o, active, standby);
     let d = max_distance(&o.rows);
     assert!(d < 0.05, "the vehicle went {d} m from the reference");
@@ -187,13 +196,12 @@ fn killing_the_active_controller_hands_over_to_the_standby_in_lockstep() {
     // in-process simulation of the same failover, tests/standby.rs, is bit for bit; through
     // the processes the standby's first applied command has differed in the last bit).
     let rate = ["--rate", "1"];
-    let (o, active, standby) = failover("failover-lockstep", "lockstep", &rate, &FAULT, "l1");
+    let (o, active, standby) = failover("failover-lockstep", "lockstep", &rate, fault(), "l1");
     let last = assert_handed_over(&o, active, standby);
     assert_eq!(o.misses(), 0, "lockstep never misses");
     let design = controller::Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap();
-    let scenario = fault_injector::Scenario::hover_fault(1, 0.6, 0.5, 4.0).unwrap();
     let none = SwapSchedule::none();
-    let reference = quad_cosim::in_process(&design, &scenario, Algorithm::L1, &none).unwrap();
+    let reference = quad_cosim::in_process(&design, &fault(), Algorithm::L1, &none).unwrap();
     let records = o.records();
     assert_eq!(records.len(), reference.len());
     let apart = records
@@ -224,12 +232,7 @@ fn killing_the_active_controller_hands_over_to_the_standby_in_lockstep() {
 
 #[test]
 fn killing_the_only_controller_fires_the_watchdog_and_a_restarted_controller_recovers() {
-    let mut cfg = config(
-        "watchdog",
-        "realtime",
-        Algorithm::Lqri,
-        &["hover", "--duration", "4"],
-    );
+    let mut cfg = config("watchdog", "realtime", Algorithm::Lqri, hover(4.0));
     let domain = cfg.domain.clone();
     cfg.plant_args = strings(&["--command-timeout", "10", "--failsafe", "hover"]);
     let mut s = Session::start(cfg).unwrap();
@@ -248,18 +251,18 @@ fn killing_the_only_controller_fires_the_watchdog_and_a_restarted_controller_rec
     let o = s.finish(FINISH).unwrap();
     assert_contiguous(&o.rows, 4000);
     let rows = &o.rows;
-    let last = rows.iter().rposition(|r| r.controller_id == first).unwrap();
-    let back = rows.iter().position(|r| r.controller_id == second).unwrap();
+    let last = rows.iter().rposition(|r| r.controller_id == Some(first)).unwrap();
+    let back = rows.iter().position(|r| r.controller_id == Some(second)).unwrap();
     // The last command of the killed controller answered tick k0: it is held until it is
     // older than the timeout (10 ticks), then the failsafe (hover voltage) is applied until the
     // restarted controller answers.
-    let k0 = rows[last].command_tick as usize;
+    let k0 = rows[last].command_tick.expect("the standby answered") as usize;
     let fired = k0 + 11;
     let hover = quad_wire::Vehicle::DRAGANFLY_X_PRO.hover_squared_voltage();
     for r in &rows[last + 1..fired] {
         assert!(
             r.miss && !r.failsafe && r.u == rows[last].u,
-            "tick {} (last {last}): miss {} failsafe {} source {} u {:?} vs {:?}",
+            "tick {} (last {last}): miss {} failsafe {} source {:?} u {:?} vs {:?}",
             r.tick,
             r.miss,
             r.failsafe,
@@ -269,7 +272,7 @@ fn killing_the_only_controller_fires_the_watchdog_and_a_restarted_controller_rec
         );
     }
     for r in &rows[fired..back] {
-        assert!(r.failsafe && r.controller_id == NONE, "tick {}", r.tick);
+        assert!(r.failsafe && r.controller_id.is_none(), "tick {}", r.tick);
         assert!(r.u.iter().all(|&u| u == hover), "tick {}", r.tick);
     }
     assert!(rows[back..].iter().all(|r| !r.failsafe));
@@ -302,12 +305,7 @@ fn killing_the_only_controller_fires_the_watchdog_and_a_restarted_controller_rec
 
 #[test]
 fn a_killed_plant_leaves_a_readable_log_and_a_restarted_plant_runs() {
-    let mut cfg = config(
-        "plant-kill",
-        "lockstep",
-        Algorithm::Lqri,
-        &["hover", "--duration", "600"],
-    );
+    let mut cfg = config("plant-kill", "lockstep", Algorithm::Lqri, hover(600.0));
     cfg.plant_args = strings(&["--rate", "1"]);
     cfg.controller_args = strings(&["--persist"]);
     let log = cfg.log_path();
@@ -341,12 +339,7 @@ fn a_killed_plant_leaves_a_readable_log_and_a_restarted_plant_runs() {
 
 #[test]
 fn a_killed_injector_is_replaced_by_live_events() {
-    let mut cfg = config(
-        "injector-kill",
-        "lockstep",
-        Algorithm::Lqri,
-        &["hover", "--duration", "600"],
-    );
+    let mut cfg = config("injector-kill", "lockstep", Algorithm::Lqri, hover(600.0));
     cfg.plant_args = strings(&["--rate", "1"]);
     let domain = cfg.domain.clone();
     let mut s = Session::start(cfg).unwrap();
@@ -375,12 +368,7 @@ fn a_killed_injector_is_replaced_by_live_events() {
 
 #[test]
 fn a_select_that_gave_up_is_never_carried_out_later() {
-    let mut cfg = config(
-        "select-gave-up",
-        "lockstep",
-        Algorithm::Lqri,
-        &["hover", "--duration", "1"],
-    );
+    let mut cfg = config("select-gave-up", "lockstep", Algorithm::Lqri, hover(1.0));
     cfg.controller_args = strings(&["--persist"]);
     let domain = cfg.domain.clone();
     let mut s = Session::start(cfg).unwrap();
@@ -406,7 +394,8 @@ fn a_plant_without_an_injector_flies_with_a_controller_alone() {
         "no-injector",
         "lockstep",
         Algorithm::Lqri,
-        &["status", "--timeout", "20"],
+        // No schedule: the injector only waits for the plant and prints its status.
+        strings(&["status", "--timeout", "20"]),
     );
     cfg.plant_args = strings(&["--no-injector", "--duration", "1.5"]);
     let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
@@ -421,13 +410,12 @@ fn a_lockstep_failover_is_the_in_process_run_bit_for_bit_every_time() {
     // active controller dies at, the run is the one without a failover, to the last bit.
     let rate = ["--rate", "2"];
     let design = controller::Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap();
-    let scenario = fault_injector::Scenario::hover_fault(1, 0.6, 0.5, 4.0).unwrap();
     let reference =
-        quad_cosim::in_process(&design, &scenario, Algorithm::L1, &SwapSchedule::none()).unwrap();
+        quad_cosim::in_process(&design, &fault(), Algorithm::L1, &SwapSchedule::none()).unwrap();
     let mut differed = Vec::new();
     for i in 0..20 {
         let (o, active, standby) =
-            failover(&format!("repeat-{i}"), "lockstep", &rate, &FAULT, "l1");
+            failover(&format!("repeat-{i}"), "lockstep", &rate, fault(), "l1");
         let last = assert_handed_over(&o, active, standby);
         if let Some(k) = quad_cosim::first_difference(&o.records(), &reference) {
             differed.push(format!(

@@ -10,24 +10,16 @@
 //! Run `cargo build` first: the binaries are found next to the test executable.
 
 use controller::Algorithm;
+use fault_injector::Scenario;
 use quad_cosim::{Binaries, CosimConfig, Outcome, Role, Session, unique_domain};
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
 
-fn domain(label: &str) -> String {
-    static N: AtomicUsize = AtomicUsize::new(0);
-    unique_domain(&format!("{label}{}", N.fetch_add(1, Ordering::Relaxed)))
-}
-
-/// A lockstep run paced at real time (`--rate 1`), so that it lasts while the test works.
-fn paced(domain: &str, injector: &[&str]) -> CosimConfig {
+/// A lockstep run at hover for `seconds`, paced at real time (`--rate 1`), so that it lasts
+/// while the test works.
+fn paced(domain: &str, seconds: f64) -> CosimConfig {
     let bins = Binaries::next_to_current_exe().expect("binaries built by cargo build");
-    let mut cfg = CosimConfig::new(
-        bins,
-        domain,
-        Algorithm::Lqri,
-        injector.iter().map(|s| s.to_string()).collect(),
-    );
+    let hover = Scenario::hover(seconds).unwrap();
+    let mut cfg = CosimConfig::new(bins, domain, Algorithm::Lqri, hover);
     cfg.plant_args = vec!["--rate".into(), "1".into()];
     cfg.dir = std::env::temp_dir().join("quad-injector-tests");
     cfg
@@ -44,9 +36,10 @@ fn started(s: &Session) {
 
 #[test]
 fn a_second_schedule_sender_is_refused_while_set_still_works() {
-    let d = domain("senders");
-    let s = Session::start(paced(&d, &["hover", "--duration", "60"])).unwrap();
+    let d = unique_domain("senders");
+    let s = Session::start(paced(&d, 60.0)).unwrap();
     started(&s);
+    // A user's second schedule, typed as a preset on the command line.
     let (status, out) = s
         .tool(
             Role::Injector,
@@ -107,8 +100,8 @@ fn assert_quiet(o: &Outcome) {
 
 #[test]
 fn after_kill_9_of_all_three_the_next_run_cleans_up_without_warnings() {
-    let d = domain("kill9");
-    let mut s = Session::start(paced(&d, &["hover", "--duration", "60"])).unwrap();
+    let d = unique_domain("kill9");
+    let mut s = Session::start(paced(&d, 60.0)).unwrap();
     started(&s);
     // SIGKILL, reaped here: the session's guard then has nothing to clean up, so what the
     // three left stays for the next run.
@@ -121,7 +114,7 @@ fn after_kill_9_of_all_three_the_next_run_cleans_up_without_warnings() {
         remove_node_details(&format!("quad/{d}/fault-injector")),
         "no node details of the killed fault injector"
     );
-    let o = Session::start(paced(&d, &["hover", "--duration", "0.3"]))
+    let o = Session::start(paced(&d, 0.3))
         .unwrap()
         .finish(Duration::from_secs(60))
         .unwrap();

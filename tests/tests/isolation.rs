@@ -5,6 +5,7 @@
 //! its session is dropped; the client runs as a thread of the test, stopped before the end.
 
 use controller::Algorithm;
+use fault_injector::Scenario;
 use iceoryx2::prelude::ZeroCopySend;
 use integration_tests::Reaped;
 use quad_cosim::{Binaries, CosimConfig, Outcome, Role, Session, unique_domain};
@@ -20,22 +21,13 @@ const FINISH: Duration = Duration::from_secs(120);
 const CLIENT_CPU: usize = 1;
 const WAIT: Duration = Duration::from_secs(30);
 /// The rotor-1 fault of section 5.1 at delta 0.6 from 1 s, 6 s in all: L1 adapts all along.
-const FAULT: [&str; 9] = [
-    "hover-fault",
-    "--rotor",
-    "1",
-    "--delta",
-    "0.6",
-    "--at",
-    "1",
-    "--duration",
-    "6",
-];
+fn fault() -> Scenario {
+    Scenario::hover_fault(1, 0.6, 1.0, 6.0).unwrap()
+}
 
 fn config(label: &str) -> CosimConfig {
     let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");
-    let injector = FAULT.iter().map(|s| s.to_string()).collect();
-    let mut cfg = CosimConfig::new(bins, &unique_domain(label), Algorithm::L1, injector);
+    let mut cfg = CosimConfig::new(bins, &unique_domain(label), Algorithm::L1, fault());
     // The recommended realtime settings (README, "Timing"): plant FIFO 80, controller FIFO 79,
     // both on CPU 1; the client runs there too, at normal priority.
     cfg.clock = "realtime".into();
@@ -286,7 +278,7 @@ fn a_select_flood_leaves_the_active_controller_in_charge() {
 fn eight_controllers_run_at_once_and_a_ninth_is_refused_with_the_limit() {
     let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
     // Lockstep, so that every controller answers every tick however loaded the machine is.
-    let hover = ["hover", "--duration", "2"].map(String::from).to_vec();
+    let hover = Scenario::hover(2.0).unwrap();
     let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");
     let mut cfg = CosimConfig::new(bins, &unique_domain("eight"), Algorithm::Lqri, hover);
     cfg.controller_args = vec!["--priority".into(), "10".into()];

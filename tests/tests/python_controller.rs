@@ -193,7 +193,7 @@ const DEADLINE_RACE_NS: u64 = 50_000;
 fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
     require_iceoryx2();
     let _one = one_run();
-    let mut cfg = own::config("py-lqr", DIR, "lockstep", Algorithm::Lqr, &own::FAULT);
+    let mut cfg = own::config("py-lqr", DIR, "lockstep", Algorithm::Lqr, own::fault());
     let design = own::design_file(&cfg);
     let args = [
         script().display().to_string(),
@@ -339,7 +339,7 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     );
     assert!(
         from <= first as u64
-            && to >= o.rows[last].command_tick
+            && Some(to) >= o.rows[last].command_tick
             && answers.len() as u64 == to - from + 1,
         "it answered {} of the ticks {from}..={to}",
         answers.len()
@@ -359,7 +359,7 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     // applied although L1 answers sooner (~50 us against its ~100). L1 holds no more of its
     // turn than its late answers do, twice over (a late tick and the one after).
     let lost = (first..=last)
-        .filter(|&i| o.rows[i].controller_id == l1 && o.rows[i - 1].controller_id == own_id)
+        .filter(|&i| o.rows[i].controller_id == Some(l1) && o.rows[i - 1].controller_id == Some(own_id))
         .collect::<Vec<_>>();
     let unexplained = |&&i: &&usize| !late(i as u64) && !late(i as u64 - 1);
     assert!(
@@ -371,7 +371,7 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
             .map(|&i| (i, (deadline(i as u64) - answers[&(i as u64)]) as f64 / 1e3))
             .collect::<Vec<_>>()
     );
-    let standby = window.iter().filter(|r| r.controller_id == l1).count();
+    let standby = window.iter().filter(|r| r.controller_id == Some(l1)).count();
     let mut answer_ns: Vec<u64> = (first as u64..=last as u64)
         .filter_map(|k| {
             Some(

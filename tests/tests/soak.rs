@@ -8,7 +8,7 @@
 use controller::Algorithm;
 use controller::swap::SwapSchedule;
 use integration_tests::Rng;
-use quad_cosim::{Binaries, CosimConfig, Role, Session, unique_domain};
+use quad_cosim::{Binaries, CosimConfig, Injector, Role, Session, unique_domain};
 use quad_wire::state::ix;
 use std::time::{Duration, Instant};
 
@@ -91,7 +91,9 @@ fn a_realtime_run_survives_random_kills_and_restarts() {
         algorithm: Algorithm::L1,
         swaps: SwapSchedule::none(),
         controller_args: strings(&["--priority", "200"]),
-        injector_args: strings(&["status", "--timeout", "30"]),
+        // No schedule (`--no-injector`): the injector only waits for the plant and prints its
+        // status; the live faults come from `set` injectors started below.
+        injector: Injector::Command(strings(&["status", "--timeout", "30"])),
         order: [Role::Controller, Role::Plant, Role::Injector],
         stagger: Duration::from_millis(300),
         dir: std::env::temp_dir().join("quad-soak-tests"),

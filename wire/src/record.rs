@@ -1,9 +1,9 @@
-//! One logged tick and its CSV form, shared by `bench run --csv` and the plant process log so
-//! that the two files can be compared column by column.
+//! One logged tick and its CSV form, `bench run --csv`'s. The plant process's log
+//! (`plant::log::LogLine`, its one serde row type) begins with the same columns under the same
+//! names, so the two files can be compared column by column (a test in `plant::log` holds it
+//! to that, value for value, bit for bit).
 
-use crate::{
-    Algorithm, INPUT_NAMES, Input, OUTPUT_NAMES, Reference, STATE_NAMES, State, TICKS_PER_SECOND,
-};
+use crate::{Algorithm, INPUT_NAMES, Input, OUTPUT_NAMES, Reference, STATE_NAMES, State};
 use std::io::{self, Write};
 
 /// What happened at one tick: the state at the start of the tick, the command applied over it,
@@ -27,7 +27,7 @@ pub struct TickRecord {
 impl TickRecord {
     /// Simulated time of the tick, s.
     pub fn t(&self) -> f64 {
-        self.tick as f64 / TICKS_PER_SECOND as f64
+        crate::Tick(self.tick).seconds()
     }
 
     /// The CSV header: `t`, the 12 states, `U1..U4`, `delta1..delta4`, `controller`, and the
@@ -58,8 +58,7 @@ impl TickRecord {
 }
 
 /// Writes the columns of [`TickRecord::csv_header`] for one tick (without newline); a tick
-/// with no controller yet (the plant before its first command) writes `none`. Every log that
-/// shares these columns (the plant's included) writes them through this one function.
+/// with no controller yet writes `none`, as the plant's log does before its first command.
 pub fn write_csv_columns(
     w: &mut impl Write,
     tick: u64,
@@ -69,7 +68,7 @@ pub fn write_csv_columns(
     controller: Option<Algorithm>,
     reference: &Reference,
 ) -> io::Result<()> {
-    write!(w, "{}", tick as f64 / TICKS_PER_SECOND as f64)?;
+    write!(w, "{}", crate::Tick(tick).seconds())?;
     for v in x.iter().chain(u.iter()).chain(delta.iter()) {
         write!(w, ",{v}")?;
     }

@@ -7,8 +7,8 @@ use controller::cli::L1Args;
 use controller::swap::Swap;
 use fault_injector::Scenario;
 use quad_cosim::{
-    Binaries, CosimConfig, Role, Session, first_difference, in_process, log_events, periods,
-    round_trips, unique_domain,
+    Binaries, CosimConfig, Injector, Role, Session, first_difference, in_process, log_events,
+    periods, round_trips, unique_domain,
 };
 use quad_sim::metrics::{StabilityCriteria, summarise, verdict};
 use quad_wire::stats::Summary;
@@ -59,18 +59,16 @@ pub struct CosimArgs {
     pub l1: L1Args,
 }
 
-/// The scenario of a `bench cosim`, and the same as `fault-injector` arguments.
-pub fn cosim_scenario(a: &CosimArgs) -> Result<(Scenario, Vec<String>)> {
+/// The scenario of a `bench cosim`: the one the fault injector is sent and the in-process
+/// runner is compared on.
+pub fn cosim_scenario(a: &CosimArgs) -> Result<Scenario> {
     Ok(match &a.scenario_file {
-        Some(f) => (
-            fault_injector::file::load(f)?,
-            vec!["scenario".to_string(), f.display().to_string()],
-        ),
+        Some(f) => fault_injector::file::load(f)?,
         None => {
             let s = a.scenario.build()?;
             // The fault-injector would refuse it; say so before starting anything.
             s.check_within_run()?;
-            (s, a.scenario.injector_args())
+            s
         }
     })
 }
@@ -82,8 +80,9 @@ pub fn cosim_base_dir() -> PathBuf {
     std::env::temp_dir().join("quad-cosim")
 }
 
-/// Checks the options and builds the session's configuration (every check before any start).
-pub fn cosim_config(a: &CosimArgs, injector_args: Vec<String>) -> Result<CosimConfig> {
+/// Checks the options and builds the session's configuration, the fault injector sending
+/// `scenario` (every check before any start).
+pub fn cosim_config(a: &CosimArgs, scenario: &Scenario) -> Result<CosimConfig> {
     if !(a.timeout.is_finite() && a.timeout > 0.0) {
         bail!(
             "--timeout must be a positive number of seconds, got {}",
@@ -112,7 +111,7 @@ pub fn cosim_config(a: &CosimArgs, injector_args: Vec<String>) -> Result<CosimCo
         algorithm: a.controller,
         swaps: swap_schedule(&a.swap)?,
         controller_args,
-        injector_args,
+        injector: Injector::Scenario(scenario.clone()),
         order: a.order,
         stagger: Duration::from_millis(50),
         dir: quad_cosim::run_dir(&cosim_base_dir()),
@@ -162,8 +161,8 @@ impl CosimReport {
 /// each process gets SIGTERM from the kernel (`PR_SET_PDEATHSIG`) and the next run removes the
 /// files.
 pub fn cmd_cosim(a: CosimArgs) -> Result<()> {
-    let (scenario, injector_args) = cosim_scenario(&a)?;
-    let cfg = cosim_config(&a, injector_args)?;
+    let scenario = cosim_scenario(&a)?;
+    let cfg = cosim_config(&a, &scenario)?;
     quad_wire::ipc::install_signal_handlers();
     quad_cosim::remove_stale_run_dirs(&cosim_base_dir());
     let dir = cfg.dir.clone();
@@ -242,7 +241,7 @@ pub fn print_cosim(r: &CosimReport) {
     println!(
         "{} ticks ({:.1} s simulated) in {:.2} s wall, {} deadline misses; verdict: {}",
         r.ticks,
-        r.ticks as f64 / 1000.0,
+        quad_wire::Tick(r.ticks as u64).seconds(),
         r.wall_seconds,
         r.misses,
         r.verdict

@@ -1,107 +1,42 @@
 //! The `bench` command line, one module per group of subcommands: [`run`] (`bench run`,
 //! `threshold`, `speed`, `compare`, `services`: the in-process engine), [`cosim`] (`bench cosim`:
 //! the three processes), [`timing`] (`bench step`, `lockstep`, `loop`) and [`paper`]
-//! (`bench paper`, `watch`). This module holds what they share: the scenario arguments, the
-//! design from the L1 options, output files. The `bench` binary only parses and dispatches.
+//! (`bench paper`, `watch`). This module holds what they share: the scenario arguments (the
+//! fault injector's presets, `fault_injector::preset`), the design from the L1 options, output
+//! files. The `bench` binary only parses and dispatches.
 
+pub mod campaign;
 pub mod cosim;
 pub mod paper;
 pub mod run;
 pub mod timing;
 
 use anyhow::{Context, Result};
-use clap::ValueEnum;
 use controller::Design;
 use controller::cli::L1Args;
 use controller::design::Weights;
 use controller::swap::{Swap, SwapSchedule};
 use fault_injector::Scenario;
+use fault_injector::preset::PresetArgs;
+use fault_injector::scenario::ScenarioError;
 use quad_wire::{TickRecord, Vehicle};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 
-#[derive(Clone, Copy, ValueEnum)]
-pub enum Preset {
-    /// Hover at the origin, no fault.
-    Hover,
-    /// Paper 5.1: rotor --rotor drops to --delta at --at seconds.
-    HoverFault,
-    /// Paper Fig. 6: 1 m step in X and Y, no fault.
-    Step,
-    /// Paper 5.2: 1 m XY step, rotor --rotor at --delta for --from <= t < --to.
-    Intermittent,
-}
-
-#[derive(clap::Args)]
+/// `--scenario NAME` and the presets' parameters (`--rotor`, `--delta`, `--at`, `--from`,
+/// `--to`, `--duration`): `fault_injector::preset`'s, the ones the `fault-injector`
+/// subcommands take.
+#[derive(clap::Args, Clone, Copy, Debug)]
 pub struct ScenarioArgs {
-    /// Scenario preset.
-    #[arg(long, value_enum, default_value = "hover-fault")]
-    pub scenario: Preset,
-    /// Faulty rotor (1-4).
-    #[arg(long, default_value_t = 1)]
-    pub rotor: usize,
-    /// Fraction of thrust/torque left on the faulty rotor, in (0, 1].
-    #[arg(long, default_value_t = 0.4, allow_negative_numbers = true)]
-    pub delta: f64,
-    /// Fault time for hover-fault, s.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub at: f64,
-    /// Fault start for intermittent, s.
-    #[arg(long, default_value_t = 1.0, allow_negative_numbers = true)]
-    pub from: f64,
-    /// Fault end for intermittent, s.
-    #[arg(long, default_value_t = 3.0, allow_negative_numbers = true)]
-    pub to: f64,
-    /// Run length, s.
-    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
-    pub duration: f64,
+    #[command(flatten)]
+    pub preset: PresetArgs,
 }
 
 impl ScenarioArgs {
-    /// The same scenario as `fault-injector` arguments.
-    pub fn injector_args(&self) -> Vec<String> {
-        let f = |v: f64| v.to_string();
-        let mut a: Vec<String> = match self.scenario {
-            Preset::Hover => vec!["hover".into()],
-            Preset::HoverFault => vec![
-                "hover-fault".into(),
-                "--rotor".into(),
-                self.rotor.to_string(),
-                "--delta".into(),
-                f(self.delta),
-                "--at".into(),
-                f(self.at),
-            ],
-            Preset::Step => vec!["step".into()],
-            Preset::Intermittent => vec![
-                "intermittent".into(),
-                "--rotor".into(),
-                self.rotor.to_string(),
-                "--delta".into(),
-                f(self.delta),
-                "--from".into(),
-                f(self.from),
-                "--to".into(),
-                f(self.to),
-            ],
-        };
-        a.push("--duration".into());
-        a.push(f(self.duration));
-        a
-    }
-
-    pub fn build(&self) -> Result<Scenario, fault_injector::scenario::ScenarioError> {
-        match self.scenario {
-            Preset::Hover => Scenario::hover(self.duration),
-            Preset::HoverFault => {
-                Scenario::hover_fault(self.rotor, self.delta, self.at, self.duration)
-            }
-            Preset::Step => Scenario::step(self.duration),
-            Preset::Intermittent => {
-                Scenario::intermittent(self.rotor, self.delta, self.from, self.to, self.duration)
-            }
-        }
+    /// The scenario the arguments name.
+    pub fn build(&self) -> Result<Scenario, ScenarioError> {
+        self.preset.scenario()
     }
 }
 

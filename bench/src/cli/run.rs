@@ -66,6 +66,9 @@ pub struct SpeedArgs {
     /// Number of timed runs.
     #[arg(long, default_value_t = 30)]
     pub runs: usize,
+    /// Print the timings as JSON (`median_ms`, `rt_factor`, ...).
+    #[arg(long)]
+    pub json: bool,
     #[command(flatten)]
     pub l1: L1Args,
 }
@@ -188,6 +191,16 @@ pub fn cmd_speed(a: SpeedArgs) -> Result<()> {
         ms.push(t0.elapsed().as_secs_f64() * 1e3);
     }
     let s = Summary::of(&ms).expect("at least one run");
+    if a.json {
+        let j = json!({
+            "controller": a.controller.name(), "scenario": scenario.name,
+            "ticks": scenario.duration_ticks, "runs": a.runs, "median_ms": s.median,
+            "p90_ms": s.p90, "max_ms": s.max,
+            "rt_factor": scenario.duration_ticks as f64 / s.median, "checksum": sink,
+        });
+        println!("{}", serde_json::to_string_pretty(&j)?);
+        return Ok(());
+    }
     println!(
         "{} on {} ({} ticks), {} runs: wall time median {:.2} ms, p90 {:.2} ms, max {:.2} ms ({:.0}x real time at the median) [checksum {:.3e}]",
         a.controller,

@@ -3,20 +3,22 @@
 
 use super::{ScenarioArgs, design};
 use crate::timing::baseline::{
-    PingPongConfig, PingPongResult, Placement, TimerConfig, TimerRun, bare_timer_run, ping_pong,
+    ECHO_EXE, Pacing, PingPongConfig, PingPongResult, Placement, ping_pong,
 };
 use crate::timing::canary::{Canary, CanaryConfig, Stalls};
 use crate::timing::latency::{Latency, save_hgrm, us_row};
 use crate::timing::lockstep::{LockstepConfig, LockstepReport, ModeResult, lockstep};
 use crate::timing::loop_timing::{
-    Comparison, LoopConfig, LoopFigures, MissesByStage, compare, excursions, run_loop,
+    Comparison, Excluded, LoopConfig, LoopFigures, MissesByStage, compare, excursions, run_loop,
 };
 use crate::timing::settings::LoopSettings;
 use anyhow::{Context, Result};
 use controller::Algorithm;
 use controller::cli::L1Args;
+use hdrhistogram::Histogram;
 use quad_cosim::Binaries;
-use std::path::PathBuf;
+use quad_wire::ipc::monotonic_ns;
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Args)]
 pub struct StepArgs {
@@ -35,6 +37,9 @@ pub struct StepArgs {
     /// Run the measuring thread at this SCHED_FIFO priority (1-99), where permitted.
     #[arg(long)]
     fifo: Option<i32>,
+    /// Print the README's table (Markdown, with the command, CPU model and date).
+    #[arg(long, conflicts_with = "json")]
+    markdown: bool,
     #[command(flatten)]
     l1: L1Args,
 }
@@ -68,6 +73,10 @@ pub fn cmd_step(a: StepArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
     }
+    if a.markdown {
+        print!("{}", crate::timing::step::markdown(&report));
+        return Ok(());
+    }
     println!("{}", report.config.header());
     print!("{}", crate::timing::step::table(&report));
     if !written.is_empty() {
@@ -92,12 +101,19 @@ pub struct LockstepArgs {
     /// Pin the controller to this CPU.
     #[arg(long)]
     controller_cpu: Option<usize>,
+    /// The blocking mode with plant and controller both on this CPU (they take turns; overrides
+    /// --plant-cpu/--controller-cpu for that mode, the spinning mode keeps them).
+    #[arg(long)]
+    blocking_cpu: Option<usize>,
     /// Print the result as one JSON object.
     #[arg(long)]
     json: bool,
     /// Write the tick-period distribution of each mode as HdrHistogram .hgrm files here (us).
     #[arg(long)]
     hgrm: Option<PathBuf>,
+    /// Print the README's table (Markdown, with the command, CPU model and date).
+    #[arg(long, conflicts_with = "json")]
+    markdown: bool,
     #[command(flatten)]
     l1: L1Args,
 }
@@ -111,10 +127,10 @@ pub fn cmd_lockstep(a: LockstepArgs) -> Result<()> {
         bins: Binaries::next_to_current_exe()?,
         algorithm: a.controller,
         scenario: a.scenario.build()?,
-        injector_args: a.scenario.injector_args(),
         runs: a.runs,
         plant_cpu: a.plant_cpu,
         controller_cpu: a.controller_cpu,
+        blocking_cpu: a.blocking_cpu,
         controller_args: a.l1.to_args(),
     };
     let report = lockstep(&d, &cfg)?;
@@ -122,14 +138,97 @@ pub fn cmd_lockstep(a: LockstepArgs) -> Result<()> {
         for m in [&report.spin, &report.blocking] {
             let p = save_hgrm(dir, &format!("lockstep_{}_tick", m.mode), &m.tick_histogram)?;
             eprintln!("bench: wrote {}", p.display());
+            let name = format!("lockstep_{}_round_trip", m.mode);
+            let p = save_hgrm(dir, &name, &m.round_trip_histogram)?;
+            eprintln!("bench: wrote {}", p.display());
         }
     }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
+    } else if a.markdown {
+        print!("{}", lockstep_markdown(&report));
     } else {
         print_lockstep(&report);
     }
     Ok(())
+}
+
+/// `bench lockstep --markdown`: the README's table, each mode beside its round trip.
+fn lockstep_markdown(r: &LockstepReport) -> String {
+    use crate::timing::markdown::{header, table, us};
+    let pair = |l: &Latency| format!("{} / {}", us(l.p50_ns), us(l.p99_ns));
+    let range = |v: &[f64]| {
+        let (lo, hi) = v.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+        format!("{lo:.0}-{hi:.0}x")
+    };
+    let mut rows = vec![vec![
+        "in-process runner".to_string(),
+        format!("{:.0}x", r.in_process_rt_factor),
+        range(
+            &r.in_process_ms
+                .iter()
+                .map(|ms| r.ticks as f64 / ms)
+                .collect::<Vec<_>>(),
+        ),
+        "-".into(),
+        "-".into(),
+        "-".into(),
+        "(the reference)".into(),
+    ]];
+    for m in [&r.blocking, &r.spin] {
+        rows.push(vec![
+            format!("three processes, {}", m.mode),
+            format!("{:.0}x", m.median_rt_factor),
+            range(&m.rt_factors),
+            pair(&m.tick),
+            pair(&m.round_trip),
+            format!("{:.2}x", m.tick_over_round_trip),
+            if m.identical {
+                "yes".into()
+            } else {
+                "NO".into()
+            },
+        ]);
+    }
+    let heads = [
+        "run",
+        "real-time factor (median)",
+        "runs",
+        "tick p50 / p99 us",
+        "round trip p50 / p99 us",
+        "tick / round trip p50",
+        "bit-identical",
+    ];
+    let mut out = format!("{}\n\n{}\n", header(), table(&heads, &rows));
+    out += &format!(
+        "{} on {}, {} ticks, {} runs of each mode. Round trip: the raw iceoryx2 ping-pong with the loop's messages in the mode's settings, back to back, after each run. Blocking target tick / round trip <= {:.1}x: {}.\n",
+        r.controller,
+        r.scenario,
+        r.ticks,
+        r.blocking.rt_factors.len(),
+        crate::timing::lockstep::BLOCKING_TARGET,
+        if r.blocking.tick_over_round_trip <= crate::timing::lockstep::BLOCKING_TARGET {
+            "met"
+        } else {
+            "missed"
+        }
+    );
+    for m in [&r.blocking, &r.spin] {
+        let s = &m.stages;
+        out += &format!(
+            "\n- {}: {}; tick p50 by stage (us): plant to state out {}, state delivery {}, controller {}, command delivery {}, plant after the command {}.",
+            m.mode,
+            m.config,
+            us(s.plant_before_publish.p50_ns),
+            us(s.state_delivery.p50_ns),
+            us(s.controller.p50_ns),
+            us(s.command_delivery.p50_ns),
+            us(s.plant_after_command.p50_ns)
+        );
+    }
+    out + "\n"
 }
 
 fn print_lockstep(r: &LockstepReport) {
@@ -138,20 +237,29 @@ fn print_lockstep(r: &LockstepReport) {
         r.controller,
         r.scenario,
         r.ticks,
-        r.ticks as f64 / 1000.0
+        quad_wire::Tick(r.ticks).seconds()
     );
     println!(
-        "{:<34} {:>10} {:>12} {:>14}  identical to in-process",
-        "run", "rt factor", "loop ms", "tick p50/p99 us"
+        "{:<26} {:>9} {:>9} {:>15} {:>15} {:>8}  identical to in-process",
+        "run", "rt factor", "loop ms", "tick p50/p99", "round trip", "tick/rt"
     );
     let ms = crate::timing::lockstep::median_of(&r.in_process_ms);
     println!(
-        "{:<34} {:>9.0}x {:>12.2} {:>14}  (the reference)",
-        "in-process runner", r.in_process_rt_factor, ms, "-"
+        "{:<26} {:>8.0}x {:>9.2} {:>15} {:>15} {:>8}  (the reference)",
+        "in-process runner", r.in_process_rt_factor, ms, "-", "-", "-"
     );
     for m in [&r.blocking, &r.spin] {
         print_mode(m);
     }
+    println!(
+        "(us; round trip p50/p99: raw iceoryx2 ping-pong with the loop's messages against ipc-echo in the same settings, back to back, as many as the run's ticks, after each run; tick/rt: tick p50 / round trip p50, blocking target <= {:.1}x: {})",
+        crate::timing::lockstep::BLOCKING_TARGET,
+        if r.blocking.tick_over_round_trip <= crate::timing::lockstep::BLOCKING_TARGET {
+            "met"
+        } else {
+            "MISSED"
+        }
+    );
 }
 
 fn print_mode(m: &ModeResult) {
@@ -161,15 +269,27 @@ fn print_mode(m: &ModeResult) {
         (false, Some(k)) => format!("NO: differs from tick {k}"),
         (false, None) => "NO: different length".to_string(),
     };
+    let pair = |l: &Latency| format!("{:.1}/{:.1}", us(l.p50_ns), us(l.p99_ns));
     println!(
-        "{:<34} {:>9.0}x {:>12.2} {:>6.1}/{:<7.1}  {identical}",
+        "{:<26} {:>8.0}x {:>9.2} {:>15} {:>15} {:>7.2}x  {identical}",
         format!("three processes, {}", m.mode),
         m.median_rt_factor,
         crate::timing::lockstep::median_of(&m.loop_ms),
-        us(m.tick.p50_ns),
-        us(m.tick.p99_ns)
+        pair(&m.tick),
+        pair(&m.round_trip),
+        m.tick_over_round_trip
     );
     println!("    {}", m.config);
+    println!("    round trip: {}", m.baseline);
+    let s = &m.stages;
+    println!(
+        "    tick p50 by stage: plant to state out {:.1}, state delivery {:.1}, controller {:.1}, command delivery {:.1}, plant after the command {:.1}",
+        us(s.plant_before_publish.p50_ns),
+        us(s.state_delivery.p50_ns),
+        us(s.controller.p50_ns),
+        us(s.command_delivery.p50_ns),
+        us(s.plant_after_command.p50_ns)
+    );
 }
 
 /// `bench loop`: the realtime loop and the machine's limits, in one invocation.
@@ -198,6 +318,9 @@ pub struct LoopArgs {
     /// Write every distribution as an HdrHistogram .hgrm file here (us).
     #[arg(long)]
     hgrm: Option<PathBuf>,
+    /// Print the README's timing table (Markdown, with the command, CPU model and date).
+    #[arg(long, conflicts_with = "json")]
+    markdown: bool,
     #[command(flatten)]
     l1: L1Args,
 }
@@ -208,14 +331,20 @@ struct LoopReport {
     ticks: u64,
     deadline_misses: u64,
     misses_by_stage: MissesByStage,
-    /// Bare-timer wake-ups later than 1 ms - loop latency p99, over an equal run.
+    /// Timer-baseline wake-ups later than 1 ms - loop latency p99, over an equal run.
     timer_excursions: u64,
     tick_lateness: Latency,
+    /// Over the ticks answered in time (as compute and the deliveries): see
+    /// `loop_latency_excluded`.
     loop_latency: Latency,
+    /// The ticks left out of loop latency, compute and the deliveries.
+    loop_latency_excluded: Excluded,
     compute: Latency,
     state_delivery: Latency,
     command_delivery: Latency,
     period: Latency,
+    /// The plant's wait at 1 ms deadlines under the loop's conditions (see
+    /// `config.timer_conditions`).
     timer_baseline: Latency,
     ipc_baseline: Latency,
     ipc_state_delivery: Latency,
@@ -232,10 +361,13 @@ struct LoopReport {
 #[derive(serde::Serialize, Default)]
 struct MachineStalls {
     canary: String,
+    /// The canary's wake-ups over the whole invocation (loop and baselines).
     canary_ticks: u64,
-    /// Canary wake-ups later than 200 us.
+    /// Canary wake-ups later than 200 us while the loop ran.
     stalls: u64,
     longest_ns: u64,
+    /// The same while the timer baseline ran (as long as the loop): the conditions compared.
+    timer_stalls: u64,
     /// Misses within 1 ms of a stall of this CPU: the CPU was taken away, not held by the loop.
     misses_during_stalls: u64,
 }
@@ -249,7 +381,11 @@ struct LoopConfigReport {
     seconds: f64,
     cpus: usize,
     rt_throttling: Option<String>,
+    /// How the timer baseline was measured (interleaved with the loop, what ran with it).
+    timer_conditions: String,
     timer_placement: String,
+    /// The controller's stand-in during the timer baseline.
+    timer_echo: String,
     pinger_placement: String,
     echo: String,
 }
@@ -261,55 +397,96 @@ pub fn cmd_loop(a: LoopArgs) -> Result<()> {
     let settings = a.rt.settings()?;
     super::checked(&settings, true)?;
     let scenario = fault_injector::Scenario::hover_fault(a.rotor, a.delta, a.at, a.seconds)?;
-    let injector_args: Vec<String> = [
-        "hover-fault",
-        "--rotor",
-        &a.rotor.to_string(),
-        "--delta",
-        &a.delta.to_string(),
-        "--at",
-        &a.at.to_string(),
-        "--duration",
-        &a.seconds.to_string(),
-    ]
-    .map(String::from)
-    .to_vec();
     let cfg = LoopConfig {
         bins: Binaries::next_to_current_exe()?,
         algorithm: a.controller,
-        injector_args,
+        scenario: scenario.clone(),
         settings: settings.clone(),
         controller_args: a.l1.to_args(),
         timeout: std::time::Duration::from_secs_f64(a.seconds * 3.0 + 60.0),
     };
     if !a.json {
         eprintln!(
-            "bench loop: {} s realtime loop, then the bare timer and the ping-pong for as long ({})",
+            "bench loop: the timer baseline for {} s, then the {} s realtime loop, then the timer again for {} s, then the ping-pong for {} s, canaries running throughout ({})",
+            a.seconds / 2.0,
+            a.seconds,
+            a.seconds / 2.0,
             a.seconds,
             settings.describe(true)
         );
     }
-    let canaries = canary_configs()
-        .into_iter()
-        .map(Canary::start)
-        .collect::<Result<Vec<_>, _>>()?;
-    let run = run_loop(&cfg);
-    let stalls: Vec<Stalls> = canaries.into_iter().map(Canary::stop).collect();
-    let (figures, _) = run?;
-    let ticks = scenario.duration_ticks;
-    let timer = timer_baseline(&settings, ticks)?;
-    let ipc = ipc_baseline(&settings, ticks)?;
-    let mut report = loop_report(&a, &scenario.name, &settings, &figures, &timer, &ipc);
-    report.machine_stalls = stalls.iter().map(|s| machine_stalls(&figures, s)).collect();
+    let m = measure_loop(&cfg, &settings, scenario.duration_ticks)?;
+    let report = loop_report(&a, &scenario.name, &settings, &m);
     if let Some(dir) = &a.hgrm {
-        save_loop_hgrm(dir, &figures, &timer.lateness, &ipc.round_trip)?;
+        save_loop_hgrm(dir, &m.figures, &m.timer, &m.ipc.round_trip)?;
     }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
+    } else if a.markdown {
+        print!("{}", loop_markdown(&report));
     } else {
         print_loop(&report);
     }
     Ok(())
+}
+
+/// What one `bench loop` measured: the loop, and its limits under its conditions.
+struct LoopMeasured {
+    figures: LoopFigures,
+    /// The timer baseline, both halves (before and after the loop) together.
+    timer: Histogram<u64>,
+    timer_placement: String,
+    timer_echo: String,
+    /// Monotonic spans of the timer's two halves.
+    timer_spans: [(u64, u64); 2],
+    ipc: PingPongResult,
+    /// What each CPU's canary saw over the whole invocation.
+    stalls: Vec<Stalls>,
+}
+
+/// How the timer baseline is measured, in words (in the output beside its figures).
+const TIMER_CONDITIONS: &str = "interleaved with the loop (half before it, half after), the canaries running, an ipc-echo answering a state each tick at the controller's wait, priority and CPU";
+
+/// The canaries start first and stop last; in between: the timer's first half, the loop, the
+/// timer's second half and the ping-pong.
+fn measure_loop(cfg: &LoopConfig, s: &LoopSettings, ticks: u64) -> Result<LoopMeasured> {
+    let canaries = canary_configs()
+        .into_iter()
+        .map(Canary::start)
+        .collect::<Result<Vec<_>, _>>()?;
+    let measured = measure_under_canaries(cfg, s, ticks);
+    let stalls: Vec<Stalls> = canaries.into_iter().map(Canary::stop).collect();
+    let mut m = measured?;
+    m.stalls = stalls;
+    Ok(m)
+}
+
+fn measure_under_canaries(cfg: &LoopConfig, s: &LoopSettings, ticks: u64) -> Result<LoopMeasured> {
+    let echo = cfg.bins.dir.join(ECHO_EXE);
+    let t0 = monotonic_ns();
+    let first = ping_pong(&pinger_config(s, ticks / 2, Pacing::TimerOnly, &echo))?;
+    let t1 = monotonic_ns();
+    let (figures, _) = run_loop(cfg)?;
+    let t2 = monotonic_ns();
+    let second = ping_pong(&pinger_config(
+        s,
+        ticks - ticks / 2,
+        Pacing::TimerOnly,
+        &echo,
+    ))?;
+    let t3 = monotonic_ns();
+    let ipc = ping_pong(&pinger_config(s, ticks, Pacing::Deadlines, &echo))?;
+    let mut timer = first.publish_lateness;
+    timer.add(&second.publish_lateness)?;
+    Ok(LoopMeasured {
+        figures,
+        timer,
+        timer_placement: first.pinger_placement.to_string(),
+        timer_echo: first.echo_report,
+        timer_spans: [(t0, t1), (t2, t3)],
+        ipc,
+        stalls: Vec::new(),
+    })
 }
 
 /// One canary per CPU, at SCHED_FIFO 99: it sleeps almost all the time, and nothing of the loop
@@ -326,19 +503,34 @@ fn canary_configs() -> Vec<CanaryConfig> {
         .collect()
 }
 
-/// Which misses fell within 1 ms of a stall of this canary's CPU.
-fn machine_stalls(f: &LoopFigures, stalls: &Stalls) -> MachineStalls {
+/// The stalls of one canary while the loop ran and while the timer did, and which misses fell
+/// within 1 ms of a stall of its CPU.
+fn machine_stalls(m: &LoopMeasured, stalls: &Stalls) -> MachineStalls {
+    let f = &m.figures;
     let deadline = |tick: u64| f.deadlines.get(tick as usize).copied().unwrap_or_default();
     let during = f
         .misses
         .iter()
         .filter(|(k, _)| stalls.covers(deadline(*k), 1_000_000))
         .count() as u64;
+    let first = f.deadlines.iter().copied().find(|&d| d > 0).unwrap_or(0);
+    let last = f.deadlines.last().copied().unwrap_or(0) + 1_000_000;
+    let in_span = |(from, to): (u64, u64)| {
+        stalls
+            .windows
+            .iter()
+            .filter(move |w| w.0 >= from && w.0 < to)
+    };
     MachineStalls {
         canary: stalls.placement.clone(),
         canary_ticks: stalls.ticks,
-        stalls: stalls.windows.len() as u64,
-        longest_ns: stalls.windows.iter().map(|w| w.1 - w.0).max().unwrap_or(0),
+        stalls: in_span((first, last)).count() as u64,
+        longest_ns: in_span((first, last)).map(|w| w.1 - w.0).max().unwrap_or(0),
+        timer_stalls: m
+            .timer_spans
+            .iter()
+            .map(|&s| in_span(s).count() as u64)
+            .sum(),
         misses_during_stalls: during,
     }
 }
@@ -351,43 +543,39 @@ fn placement(fifo: Option<i32>, cpu: Option<usize>, mlockall: bool) -> Placement
     }
 }
 
-/// The bare timer with the plant's wait strategy, priority and CPU.
-fn timer_baseline(s: &LoopSettings, ticks: u64) -> Result<TimerRun> {
-    let mut t = TimerConfig::new(s.plant_wait, ticks);
-    t.spin_margin_ns = s.spin_margin_us * 1000;
-    t.placement = placement(s.plant_fifo, s.plant_cpu, s.mlockall);
-    Ok(bare_timer_run(&t)?)
-}
-
-/// The raw ping-pong: the pinger waits as the plant does, the echo as the controller does.
-fn ipc_baseline(s: &LoopSettings, ticks: u64) -> Result<PingPongResult> {
+/// The pinger placed and waiting as the plant (wait strategy, priority, CPU, mlockall), the
+/// echo at `echo` as the controller: `Deadlines`, the raw ping-pong; `TimerOnly`, the timer
+/// baseline with the echo woken each tick.
+fn pinger_config(s: &LoopSettings, ticks: u64, pacing: Pacing, echo: &Path) -> PingPongConfig {
     let mut p = PingPongConfig::new(s.plant_wait, ticks);
+    p.pacing = pacing;
     p.spin_margin_ns = s.spin_margin_us * 1000;
     p.pinger = placement(s.plant_fifo, s.plant_cpu, s.mlockall);
     p.echo = placement(s.controller_fifo, s.controller_cpu, false);
     p.echo_spin = s.controller_spin;
-    Ok(ping_pong(&p)?)
+    p.echo_exe = Some(echo.to_path_buf());
+    p
 }
 
 fn loop_report(
     a: &LoopArgs,
     scenario: &str,
     settings: &LoopSettings,
-    f: &LoopFigures,
-    timer: &TimerRun,
-    ipc: &PingPongResult,
+    m: &LoopMeasured,
 ) -> LoopReport {
+    let (f, ipc) = (&m.figures, &m.ipc);
     let h = &f.histograms;
-    let (timer_l, ipc_l) = (Latency::of(&timer.lateness), Latency::of(&ipc.round_trip));
+    let (timer_l, ipc_l) = (Latency::of(&m.timer), Latency::of(&ipc.round_trip));
     let loop_latency = Latency::of(&h.loop_latency);
     let budget = 1_000_000u64.saturating_sub(loop_latency.p99_ns);
     LoopReport {
         ticks: f.ticks,
         deadline_misses: f.deadline_misses,
         misses_by_stage: f.misses_by_stage,
-        timer_excursions: excursions(&timer.lateness, budget),
+        timer_excursions: excursions(&m.timer, budget),
         tick_lateness: Latency::of(&h.tick_lateness),
         loop_latency,
+        loop_latency_excluded: f.latency_excluded,
         compute: Latency::of(&h.compute),
         state_delivery: Latency::of(&h.state_delivery),
         command_delivery: Latency::of(&h.command_delivery),
@@ -403,7 +591,7 @@ fn loop_report(
             .take(50)
             .map(|(k, s)| (*k, format!("{s:?}")))
             .collect(),
-        machine_stalls: Vec::new(),
+        machine_stalls: m.stalls.iter().map(|s| machine_stalls(m, s)).collect(),
         config: LoopConfigReport {
             settings: settings.clone(),
             described: settings.describe(true),
@@ -413,7 +601,9 @@ fn loop_report(
             cpus: quad_wire::ipc::rt::allowed_cpus().len(),
             rt_throttling: quad_wire::ipc::rt::RtThrottling::current()
                 .map(|t| format!("{} of {} us", t.runtime_us, t.period_us)),
-            timer_placement: timer.placement.to_string(),
+            timer_conditions: TIMER_CONDITIONS.into(),
+            timer_placement: m.timer_placement.clone(),
+            timer_echo: m.timer_echo.clone(),
             pinger_placement: ipc.pinger_placement.to_string(),
             echo: ipc.echo_report.clone(),
         },
@@ -466,10 +656,13 @@ fn print_loop(r: &LoopReport) {
             &r.tick_lateness,
         ),
         (
-            "  limit: bare timer, same wait/priority/CPU",
+            "  limit: timer, plant's wait/priority/CPU (a)",
             &r.timer_baseline,
         ),
-        ("loop latency (state out -> command in)", &r.loop_latency),
+        (
+            "loop latency (state out -> command in) (b)",
+            &r.loop_latency,
+        ),
         (
             "  limit: raw iceoryx2 ping-pong round trip",
             &r.ipc_baseline,
@@ -487,8 +680,128 @@ fn print_loop(r: &LoopReport) {
     for (name, l) in rows {
         println!("{name:<44} {}", us_row(l));
     }
+    println!("(a) {TIMER_CONDITIONS}: {}", c.timer_echo);
+    let x = &r.loop_latency_excluded;
+    println!(
+        "(b) and its stages and compute: over the {} ticks answered in time; {} excluded ({} missed ticks, {} without a complete answer)",
+        r.loop_latency.samples,
+        x.total(),
+        x.missed_ticks,
+        x.unanswered_ticks
+    );
     print_comparisons(&r.comparisons);
     print_misses(r);
+}
+
+/// `bench loop --markdown`: the README's table of the loop beside its limits, then the misses.
+fn loop_markdown(r: &LoopReport) -> String {
+    use crate::timing::markdown::{header, table};
+    let heads = [
+        "figure (us)",
+        "p50",
+        "p99",
+        "p99.9",
+        "max",
+        "limit (same run)",
+        "ratio",
+        "target",
+    ];
+    let c = &r.config;
+    format!(
+        "{}\n\n{}\n{}; {} CPUs, RT throttling {}. (a) {TIMER_CONDITIONS}.\n\n{}\n",
+        header(),
+        table(&heads, &loop_markdown_rows(r)),
+        c.described,
+        c.cpus,
+        c.rt_throttling.as_deref().unwrap_or("off"),
+        loop_markdown_misses(r)
+    )
+}
+
+/// The rows of [`loop_markdown`]'s table: each figure, its limit, ratio and target.
+fn loop_markdown_rows(r: &LoopReport) -> Vec<Vec<String>> {
+    use crate::timing::markdown::us;
+    let verdict = |name: &str| match r.comparisons.iter().find(|c| c.figure == name) {
+        Some(c) => [
+            format!("{} {:.2}x", &name[name.len() - 3..], c.ratio),
+            format!(
+                "<= {:.1}x, {}",
+                c.target,
+                if c.met() { "met" } else { "missed" }
+            ),
+        ],
+        None => [String::new(), String::new()],
+    };
+    let row = |name: String, l: &Latency, limit: String, [ratio, target]: [String; 2]| {
+        let mut v = vec![
+            name,
+            us(l.p50_ns),
+            us(l.p99_ns),
+            us(l.p999_ns),
+            us(l.max_ns),
+        ];
+        v.extend([limit, ratio, target]);
+        v
+    };
+    let plain = |name: &str, l: &Latency| row(name.into(), l, String::new(), Default::default());
+    let x = &r.loop_latency_excluded;
+    vec![
+        row(
+            "tick lateness".into(),
+            &r.tick_lateness,
+            format!("timer p99 {} (a)", us(r.timer_baseline.p99_ns)),
+            verdict("tick lateness p99"),
+        ),
+        row(
+            format!(
+                "loop latency ({} missed, {} unanswered ticks excluded)",
+                x.missed_ticks, x.unanswered_ticks
+            ),
+            &r.loop_latency,
+            format!(
+                "ping-pong p50 {} + compute p50 {}",
+                us(r.ipc_baseline.p50_ns),
+                us(r.compute.p50_ns)
+            ),
+            verdict("loop latency p50"),
+        ),
+        plain("controller compute in the loop", &r.compute),
+        plain("tick period", &r.period),
+        plain("timer baseline (a)", &r.timer_baseline),
+        plain("ping-pong round trip", &r.ipc_baseline),
+    ]
+}
+
+/// The misses, the timer's excursions and the canaries' stalls, in sentences.
+fn loop_markdown_misses(r: &LoopReport) -> String {
+    let m = &r.misses_by_stage;
+    let mut out = format!(
+        "{} deadline misses in {} ticks (tick start {}, state delivery {}, compute {}, command delivery {}, no answer {}); the timer baseline woke later than 1 ms - loop latency p99 {} times over an equal run (target: misses no more than that, {}).",
+        r.deadline_misses,
+        r.ticks,
+        m.tick_start,
+        m.state_delivery,
+        m.compute,
+        m.command_delivery,
+        m.no_answer,
+        r.timer_excursions,
+        if r.deadline_misses <= r.timer_excursions {
+            "met"
+        } else {
+            "missed"
+        }
+    );
+    for s in &r.machine_stalls {
+        out += &format!(
+            " Canary {}: {} stalls over 200 us during the loop (longest {:.2} ms), {} during the timer baseline; {} misses within 1 ms of one.",
+            s.canary,
+            s.stalls,
+            s.longest_ns as f64 / 1e6,
+            s.timer_stalls,
+            s.misses_during_stalls
+        );
+    }
+    out
 }
 
 /// Each loop figure against its limit, with the target's verdict.
@@ -518,7 +831,7 @@ fn print_comparisons(comparisons: &[Comparison]) {
 fn print_misses(r: &LoopReport) {
     let m = &r.misses_by_stage;
     println!(
-        "deadline misses: {} (tick start {}, state delivery {}, compute {}, command delivery {}, no answer {}); the bare timer woke later than 1 ms - loop latency p99 {} times over an equal run{}",
+        "deadline misses: {} (tick start {}, state delivery {}, compute {}, command delivery {}, no answer {}); the timer baseline woke later than 1 ms - loop latency p99 {} times over an equal run{}",
         r.deadline_misses,
         m.tick_start,
         m.state_delivery,
@@ -534,11 +847,12 @@ fn print_misses(r: &LoopReport) {
     );
     for s in &r.machine_stalls {
         println!(
-            "machine stalls: a FIFO 99 canary ({}) woke more than 200 us late {} times in {} ticks, longest {:.1} ms; {} of the {} misses fell within 1 ms of a stall of that CPU",
+            "machine stalls: a FIFO 99 canary ({}) woke more than 200 us late {} times during the loop (longest {:.1} ms), {} times during the timer baseline ({} ticks in all); {} of the {} misses fell within 1 ms of a stall of that CPU",
             s.canary,
             s.stalls,
-            s.canary_ticks,
             s.longest_ns as f64 / 1e6,
+            s.timer_stalls,
+            s.canary_ticks,
             s.misses_during_stalls,
             r.deadline_misses
         );

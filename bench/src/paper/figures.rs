@@ -5,8 +5,10 @@
 //! Sans, embedded in the binary (`bench/assets/`, its licence beside it), so no system font or
 //! library is needed.
 
-use super::{Case, FAULT_TIME, INTERMITTENT_DELTA, INTERMITTENT_ROTOR, INTERMITTENT_TO, PAIR};
-use super::{HOVER_ROTOR, PaperError, RunResult, figure_deltas, find};
+use super::claims::{
+    FAULT_TIME, HOVER_ROTOR, INTERMITTENT_DELTA, INTERMITTENT_ROTOR, INTERMITTENT_TO, PAIR,
+};
+use super::{Case, PaperError, RunResult, figure_deltas, find};
 use crate::paper::map::FaultToleranceMap;
 use controller::Algorithm;
 use plotters::coord::Shift;

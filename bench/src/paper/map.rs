@@ -138,7 +138,7 @@ pub fn compute(
             Ok((point, t.trials.len()))
         })
         .collect::<Result<_, ExperimentError>>()?;
-    crate::paper::finish(pb, "done");
+    crate::progress::finish(pb, "done");
     Ok(FaultToleranceMap {
         runs: points.iter().map(|p| p.1).sum(),
         points: points.into_iter().map(|p| p.0).collect(),

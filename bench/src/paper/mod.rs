@@ -18,14 +18,14 @@ pub mod report;
 use crate::timing::lockstep::{loop_wall_ns, mode_settings};
 use controller::{Algorithm, Design};
 use fault_injector::Scenario;
-use indicatif::{ProgressBar, ProgressStyle};
+use crate::progress::{finish, progress};
 use quad_cosim::{Binaries, CosimConfig, CosimError, Session, first_difference, unique_domain};
 use quad_sim::runner::{RunConfig, run};
 use quad_wire::TickRecord;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-pub use crate::paper::claims::{
+use crate::paper::claims::{
     FAULT_TIME, HOVER_DELTAS, HOVER_ROTOR, INTERMITTENT_DELTA, INTERMITTENT_ROTOR, INTERMITTENT_TO,
     PAIR,
 };
@@ -47,16 +47,15 @@ pub enum Case {
     Intermittent,
 }
 
-/// One run of section 5: a case, a controller, its scenario and the same scenario as
-/// `fault-injector` arguments.
+/// One run of section 5: a case, a controller and its scenario.
 #[derive(Clone, Debug)]
 pub struct Experiment {
     /// File stem of its CSV (`hover-fault-d0.35-lqri`).
     pub name: String,
     pub case: Case,
     pub algorithm: Algorithm,
+    /// What the fault injector sends, and the in-process runner is compared on.
     pub scenario: Scenario,
-    pub injector_args: Vec<String>,
 }
 
 /// Run lengths, s: long enough to see the recovery (the figures' time axis).
@@ -73,65 +72,28 @@ impl Durations {
     };
 }
 
-fn args(words: &[&str], duration: f64) -> Vec<String> {
-    let mut a: Vec<String> = words.iter().map(|w| w.to_string()).collect();
-    a.extend(["--duration".to_string(), duration.to_string()]);
-    a
-}
-
 /// Every experiment of section 5, for both controllers.
 pub fn experiments(
     d: Durations,
 ) -> Result<Vec<Experiment>, fault_injector::scenario::ScenarioError> {
     let mut out = Vec::new();
     for a in PAIR {
-        let mut push = |name: String, case, scenario, injector_args| {
+        let mut push = |name: String, case, scenario| {
             out.push(Experiment {
                 name: format!("{name}-{}", a.name()),
                 case,
                 algorithm: a,
                 scenario,
-                injector_args,
             })
         };
-        push(
-            "step".into(),
-            Case::Step,
-            Scenario::step(d.step)?,
-            args(&["step"], d.step),
-        );
+        push("step".into(), Case::Step, Scenario::step(d.step)?);
         for delta in HOVER_DELTAS {
-            let (r, ds, at) = (
-                HOVER_ROTOR.to_string(),
-                delta.to_string(),
-                FAULT_TIME.to_string(),
-            );
             push(
                 format!("hover-fault-d{delta}"),
                 Case::HoverFault { delta },
                 Scenario::hover_fault(HOVER_ROTOR, delta, FAULT_TIME, d.hover_fault)?,
-                args(
-                    &["hover-fault", "--rotor", &r, "--delta", &ds, "--at", &at],
-                    d.hover_fault,
-                ),
             );
         }
-        let (r, ds) = (
-            INTERMITTENT_ROTOR.to_string(),
-            INTERMITTENT_DELTA.to_string(),
-        );
-        let (from, to) = (FAULT_TIME.to_string(), INTERMITTENT_TO.to_string());
-        let words = [
-            "intermittent",
-            "--rotor",
-            &r,
-            "--delta",
-            &ds,
-            "--from",
-            &from,
-            "--to",
-            &to,
-        ];
         push(
             "intermittent".into(),
             Case::Intermittent,
@@ -142,7 +104,6 @@ pub fn experiments(
                 INTERMITTENT_TO,
                 d.step,
             )?,
-            args(&words, d.step),
         );
     }
     Ok(out)
@@ -184,27 +145,6 @@ pub enum PaperError {
     Figure { path: PathBuf, what: String },
 }
 
-/// A progress bar in the bench's style: `label [bar] pos/len eta`.
-pub fn progress(len: u64, label: &str) -> ProgressBar {
-    let pb = ProgressBar::new(len);
-    let style = ProgressStyle::with_template(
-        "{prefix:>12} [{bar:32}] {pos:>4}/{len} {msg} ({elapsed}, eta {eta})",
-    )
-    .expect("valid template")
-    .progress_chars("=> ");
-    pb.set_style(style);
-    pb.set_prefix(label.to_string());
-    pb
-}
-
-/// Finishes a bar made by [`progress`] and ends its line (the next output starts below it).
-pub fn finish(pb: &ProgressBar, message: &str) {
-    pb.finish_with_message(message.to_string());
-    if !pb.is_hidden() {
-        eprintln!();
-    }
-}
-
 /// Runs one experiment through `plant`, `controller run` and `fault-injector` in spinning
 /// lockstep (`spin`) or blocking lockstep, keeping the plant's log in `csv_dir`.
 pub fn run_cosim(
@@ -219,7 +159,7 @@ pub fn run_cosim(
         bins.clone(),
         &unique_domain(&format!("paper-{}", e.name)),
         e.algorithm,
-        e.injector_args.clone(),
+        e.scenario.clone(),
     );
     c.plant_args = settings.plant_args(false);
     c.controller_args = settings.controller_args();
@@ -364,22 +304,25 @@ mod tests {
     use super::*;
 
     #[test]
-    fn every_case_runs_for_both_controllers_and_the_injector_says_the_same() {
+    fn every_case_runs_for_both_controllers_as_the_paper_ran_it() {
         let list = experiments(Durations::FULL).unwrap();
         assert_eq!(list.len(), 2 * (2 + HOVER_DELTAS.len()));
         for e in &list {
-            assert_eq!(*e.injector_args.last().unwrap(), {
-                (e.scenario.duration_ticks as f64 / 1000.0).to_string()
-            });
+            // The scenario reaches the fault injector as its file, which reads back to it.
+            let text = fault_injector::file::write(&e.scenario).unwrap();
+            let back = fault_injector::file::parse(&text, &e.name).unwrap();
+            assert_eq!(back, e.scenario, "{}", e.name);
         }
         let i = list.iter().find(|e| e.case == Case::Intermittent).unwrap();
-        assert_eq!(i.scenario.faults.len(), 2);
-        assert_eq!(i.scenario.faults[0].tick, 1000);
-        assert_eq!(i.scenario.faults[1].tick, 3000);
-        assert_eq!(
-            i.injector_args[..5].join(" "),
-            "intermittent --rotor 2 --delta 0.5"
-        );
+        let faults: Vec<_> = i
+            .scenario
+            .faults
+            .iter()
+            .map(|f| (f.tick, f.rotor, f.delta))
+            .collect();
+        // Section 5.2: rotor 2 (index 1) at 0.5 for 1 <= t < 3 s, during the 1 m XY step.
+        assert_eq!(faults, [(1000, 1, 0.5), (3000, 1, 1.0)]);
+        assert_eq!(i.scenario.references.len(), 1);
     }
 
     #[test]

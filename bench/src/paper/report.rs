@@ -6,8 +6,8 @@
 //! computed here from this run's design, runs and map.
 
 use super::figures::{Figure, controller_label};
-use super::{Case, FAULT_TIME, HOVER_DELTAS, HOVER_ROTOR, INTERMITTENT_ROTOR};
-use super::{PAIR, RunResult, find};
+use super::claims::{FAULT_TIME, HOVER_DELTAS, HOVER_ROTOR, INTERMITTENT_ROTOR, PAIR};
+use super::{Case, RunResult, find};
 use crate::paper::claims::{
     Claim, Evidence, HoverRun, IntermittentRun, Threshold, intermittent_measure, peaks_after_fault,
     recovery_time, saturation, settled_ripple,

@@ -50,7 +50,6 @@ use std::fmt;
 use std::io::{self, BufRead, BufReader, Read};
 use std::path::{Path, PathBuf};
 use std::process::{Child, ChildStderr, ChildStdout, Command, ExitStatus, Stdio};
-use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -192,24 +191,9 @@ impl fmt::Display for PlacementReport {
     }
 }
 
-/// The CPUs the calling thread may run on (its affinity mask), in ascending order: where a
-/// [`Placement::cpu`] can go. Empty if the mask cannot be read.
-pub fn allowed_cpus() -> Vec<usize> {
-    // SAFETY: `cpu_set_t` is a plain bit array, for which all-zero bytes are the valid empty
-    // set.
-    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
-    // SAFETY: `set` is a valid, writable `cpu_set_t` that outlives the call, and the size
-    // passed is its size, so the kernel writes only that struct; pid 0 is the calling thread.
-    if unsafe { libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) } != 0
-    {
-        return Vec::new();
-    }
-    (0..libc::CPU_SETSIZE as usize)
-        // SAFETY: `CPU_ISSET` only reads the bit array, and `cpu < CPU_SETSIZE` keeps the
-        // index inside it.
-        .filter(|&cpu| unsafe { libc::CPU_ISSET(cpu, &set) })
-        .collect()
-}
+/// The CPUs the calling thread may run on, where a [`Placement::cpu`] can go: the one
+/// definition, `quad_wire::ipc::rt`'s (the CPUs `--cpu` is checked against).
+pub use quad_wire::ipc::rt::allowed_cpus;
 
 /// The number of periods in `duration` (at least 1).
 pub fn ticks_in(duration: Duration, period_ns: u64) -> u64 {
@@ -429,16 +413,6 @@ pub fn trip_times(state_publish_ns: u64, c: &CommandV1, received_ns: u64) -> (u6
     )
 }
 
-/// A domain no other run uses: `baseline-<pid>-<n>`.
-pub fn unique_domain() -> String {
-    static NEXT: AtomicU64 = AtomicU64::new(0);
-    format!(
-        "baseline-{}-{}",
-        std::process::id(),
-        NEXT.fetch_add(1, Ordering::Relaxed)
-    )
-}
-
 /// The `ipc-echo` executable: `explicit` if given, else next to the current executable or one
 /// directory up (cargo puts tests and examples in `target/<profile>/deps` and `.../examples`,
 /// the binaries in `target/<profile>`).
@@ -464,11 +438,30 @@ pub fn find_echo(explicit: Option<&Path>) -> Result<PathBuf, BaselineError> {
     Err(BaselineError::EchoMissing { searched })
 }
 
+/// How the pinger paces its round trips.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Pacing {
+    /// One round trip per deadline `t0 + k * period`, none skipped (the realtime loop).
+    #[default]
+    Deadlines,
+    /// No deadlines: each state goes out as soon as the last reply is taken (the lockstep
+    /// loop's pattern); [`PingPongResult::publish_lateness`] is then the pinger's turnaround
+    /// (publish minus the previous reply's receipt), and no reply counts as late.
+    BackToBack,
+    /// One state per deadline, not waited for: the pinger goes straight back to its timer
+    /// and takes the replies (without waiting) at its next wake-up. Only
+    /// [`PingPongResult::publish_lateness`] is recorded: the timer's lateness with the echo,
+    /// the controller's stand-in, woken and answering once per tick as in the loop.
+    TimerOnly,
+}
+
 /// How to run [`ping_pong`].
 #[derive(Clone, Debug, PartialEq)]
 pub struct PingPongConfig {
     /// How the pinger waits for each deadline and for the reply (the plant's `--wait`).
     pub wait: WaitStrategy,
+    /// Deadlines (the default), back to back, or the timer with the echo answering.
+    pub pacing: Pacing,
     /// Hybrid: the spin margin, ns.
     pub spin_margin_ns: u64,
     /// Deadline spacing, ns.
@@ -485,7 +478,7 @@ pub struct PingPongConfig {
     pub echo_spin: bool,
     /// The echo executable; default: [`find_echo`]`(None)`.
     pub echo_exe: Option<PathBuf>,
-    /// The domain; default: [`unique_domain`].
+    /// The domain; default: `quad_cosim::unique_domain("baseline")`.
     pub domain: Option<String>,
     /// Give up on a reply after this long.
     pub reply_timeout: Duration,
@@ -498,6 +491,7 @@ impl PingPongConfig {
     pub fn new(wait: WaitStrategy, round_trips: u64) -> Self {
         Self {
             wait,
+            pacing: Pacing::Deadlines,
             spin_margin_ns: SPIN_MARGIN_NS,
             period_ns: PERIOD_NS,
             round_trips,
@@ -526,9 +520,12 @@ impl PingPongConfig {
     }
 }
 
-/// What [`ping_pong`] measured, ns, one sample per round trip in each histogram.
+/// What [`ping_pong`] measured, ns, one sample per round trip in each histogram
+/// ([`Pacing::TimerOnly`]: only [`PingPongResult::publish_lateness`], the others are empty).
 #[derive(Debug)]
 pub struct PingPongResult {
+    /// How the round trips were paced.
+    pub pacing: Pacing,
     /// Reply received - state published (the plant's `receive_ns - publish_ns`).
     pub round_trip: Histogram<u64>,
     /// State published -> echo received it (one way, includes the echo's wake-up).
@@ -536,11 +533,13 @@ pub struct PingPongResult {
     /// Echo published -> pinger received it (one way, includes the pinger's wake-up).
     pub command_delivery: Histogram<u64>,
     /// State published - its deadline: the pinger's own timer lateness (the bare timer's
-    /// quantity, under IPC load).
+    /// quantity, under IPC load); [`Pacing::BackToBack`]: the pinger's turnaround.
     pub publish_lateness: Histogram<u64>,
     /// Replies published at or after the next deadline: what the plant would count as
-    /// deadline misses.
+    /// deadline misses (0 back to back: there are no deadlines).
     pub late_replies: u64,
+    /// Replies the pinger took (every state is answered: as many as round trips).
+    pub replies: u64,
     /// What the pinger thread's placement got.
     pub pinger_placement: PlacementReport,
     /// The echo's ready line: its wait mode and its placement as it applied it.
@@ -565,7 +564,7 @@ pub fn ping_pong(cfg: &PingPongConfig) -> Result<PingPongResult, BaselineError> 
     let program = find_echo(cfg.echo_exe.as_deref())?;
     let domain = match &cfg.domain {
         Some(d) => check_domain(d)?,
-        None => unique_domain(),
+        None => quad_cosim::unique_domain("baseline"),
     };
     let mut echo = EchoChild::start(&program, &cfg.echo_args(&domain))?;
     let echo_report = echo.wait_ready(cfg.start_timeout)?;
@@ -581,11 +580,13 @@ pub fn ping_pong(cfg: &PingPongConfig) -> Result<PingPongResult, BaselineError> 
     })??;
     echo.finish(cfg.start_timeout)?;
     Ok(PingPongResult {
+        pacing: cfg.pacing,
         round_trip: run.round_trip,
         state_delivery: run.state_delivery,
         command_delivery: run.command_delivery,
         publish_lateness: run.publish_lateness,
         late_replies: run.late_replies,
+        replies: run.replies,
         pinger_placement: run.placement,
         echo_report,
         echo_pid: echo.id(),
@@ -750,6 +751,7 @@ struct PingRun {
     command_delivery: Histogram<u64>,
     publish_lateness: Histogram<u64>,
     late_replies: u64,
+    replies: u64,
     placement: PlacementReport,
     loop_allocations: u64,
 }
@@ -763,6 +765,7 @@ fn pinger_thread(cfg: &PingPongConfig, domain: &str) -> Result<PingRun, Baseline
         command_delivery: histogram(),
         publish_lateness: histogram(),
         late_replies: 0,
+        replies: 0,
         placement,
         loop_allocations: 0,
     };
@@ -858,15 +861,30 @@ impl<'a> Pinger<'a> {
         Ok(())
     }
 
-    /// The measured loop: one round trip per deadline, none skipped.
+    /// The measured loop: one round trip per deadline, none skipped (or back to back, or
+    /// the timer alone with the echo answering, as [`Pacing`] says).
     fn measure(&mut self, run: &mut PingRun) -> Result<(), BaselineError> {
+        if self.cfg.pacing == Pacing::TimerOnly {
+            return self.measure_timer(run);
+        }
+        let back_to_back = self.cfg.pacing == Pacing::BackToBack;
         let period = self.cfg.period_ns;
         let t0 = monotonic_ns() + period;
+        let mut ready = monotonic_ns();
         for k in 0..self.cfg.round_trips {
-            let deadline = t0 + k * period;
-            wait_until(deadline, self.cfg.wait, self.cfg.spin_margin_ns);
+            let deadline = if back_to_back { ready } else { t0 + k * period };
+            if !back_to_back {
+                wait_until(deadline, self.cfg.wait, self.cfg.spin_margin_ns);
+            }
             let publish_ns = self.publish(k)?;
-            let (c, received_ns) = self.await_reply(k, publish_ns, deadline + period)?;
+            // Back to back, there is no next deadline to wait for: the reply is waited for
+            // as the lockstep plant waits (blocking, or spinning), up to the reply timeout.
+            let next_deadline = if back_to_back {
+                publish_ns
+            } else {
+                deadline + period
+            };
+            let (c, received_ns) = self.await_reply(k, publish_ns, next_deadline)?;
             let (rt, out, back) = trip_times(publish_ns, &c, received_ns);
             record(&mut run.round_trip, rt);
             record(&mut run.state_delivery, out);
@@ -875,11 +893,57 @@ impl<'a> Pinger<'a> {
                 &mut run.publish_lateness,
                 publish_ns.saturating_sub(deadline),
             );
-            if c.publish_ns >= deadline + period {
+            run.replies += 1;
+            if !back_to_back && c.publish_ns >= deadline + period {
                 run.late_replies += 1;
             }
+            ready = received_ns;
         }
         Ok(())
+    }
+
+    /// [`Pacing::TimerOnly`]: at each deadline, records the wake-up's lateness, takes the
+    /// replies that came (without waiting) and publishes the next state; at the end waits
+    /// for the last reply, so that every state is known to have been answered.
+    fn measure_timer(&mut self, run: &mut PingRun) -> Result<(), BaselineError> {
+        let period = self.cfg.period_ns;
+        let t0 = monotonic_ns() + period;
+        for k in 0..self.cfg.round_trips {
+            let deadline = t0 + k * period;
+            wait_until(deadline, self.cfg.wait, self.cfg.spin_margin_ns);
+            let wake = monotonic_ns();
+            record(&mut run.publish_lateness, wake.saturating_sub(deadline));
+            run.replies += self.drain_replies()?;
+            self.publish(k)?;
+        }
+        let timeout_ns = self.cfg.reply_timeout.as_nanos() as u64;
+        let give_up = monotonic_ns() + timeout_ns;
+        run.replies += self.drain_replies()?;
+        while run.replies < self.cfg.round_trips {
+            if monotonic_ns() >= give_up {
+                return Err(BaselineError::NoReply {
+                    tick: run.replies,
+                    waited_ms: timeout_ns / 1_000_000,
+                });
+            }
+            ipc::wait_for(&self.command_ready, Duration::from_millis(1));
+            run.replies += self.drain_replies()?;
+        }
+        Ok(())
+    }
+
+    /// Takes every command received, without waiting; returns how many.
+    fn drain_replies(&self) -> Result<u64, BaselineError> {
+        let mut n = 0;
+        while self
+            .command
+            .receive()
+            .map_err(failed("receiving commands"))?
+            .is_some()
+        {
+            n += 1;
+        }
+        Ok(n)
     }
 
     /// Waits for the reply to `tick` as the plant waits for a command: `spin` busy-polls,
@@ -1026,13 +1090,6 @@ mod tests {
         let now = unsafe { libc::sched_getcpu() };
         assert!(cpus.contains(&(now as usize)), "{now} not in {cpus:?}");
         assert!(cpus.windows(2).all(|w| w[0] < w[1]), "{cpus:?}");
-    }
-
-    #[test]
-    fn domains_are_unique_and_valid() {
-        let (a, b) = (unique_domain(), unique_domain());
-        assert_ne!(a, b);
-        assert!(check_domain(&a).is_ok() && a.starts_with("baseline-"));
     }
 
     #[test]

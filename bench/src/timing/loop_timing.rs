@@ -6,7 +6,9 @@
 //! - **tick lateness**: tick start minus its absolute deadline `t0 + k * 1 ms`. Every tick has its
 //!   own deadline and none is skipped, so a stall shows as a run of late ticks, not as one
 //!   sample: the figure is free of coordinated omission by construction;
-//! - **loop latency**: state published to its command taken by the plant;
+//! - **loop latency**: state published to its command taken by the plant, over the ticks
+//!   answered in time: a missed tick (its answer came late or never) is left out of it, and
+//!   of compute and the two deliveries, and counted in [`LoopFigures::latency_excluded`];
 //! - **compute**: the controller's time for the answer (the L1 step's jitter inside the loop);
 //! - **state delivery** (state published to taken by the controller) and **command delivery**
 //!   (end of compute to the command taken by the plant);
@@ -76,10 +78,29 @@ pub struct LoopHistograms {
     pub period: Histogram<u64>,
 }
 
+/// The ticks left out of loop latency, compute and the deliveries.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct Excluded {
+    /// Deadline misses: their answer came after the deadline (its stamps describe the miss,
+    /// not the loop) or never.
+    pub missed_ticks: u64,
+    /// Ticks that were not misses but carry no complete answer (no deadline, or no command
+    /// stamps: the run's last tick).
+    pub unanswered_ticks: u64,
+}
+
+impl Excluded {
+    pub fn total(&self) -> u64 {
+        self.missed_ticks + self.unanswered_ticks
+    }
+}
+
 /// What the log of a realtime run says about its timing.
 #[derive(Clone, Debug)]
 pub struct LoopFigures {
     pub ticks: u64,
+    /// The ticks left out of [`LoopHistograms::loop_latency`] (and compute, the deliveries).
+    pub latency_excluded: Excluded,
     pub deadline_misses: u64,
     pub misses_by_stage: MissesByStage,
     /// Ticks `(tick, stage)` of every miss, in order.
@@ -105,7 +126,7 @@ fn stages(r: &LogRow) -> Option<[u64; 4]> {
 
 /// Reads the timing of a realtime run from the plant's log (rows in tick order).
 pub fn loop_figures(rows: &[LogRow]) -> LoopFigures {
-    let h = histograms(rows);
+    let (h, latency_excluded) = histograms(rows);
     let medians = [
         &h.tick_lateness,
         &h.state_delivery,
@@ -122,6 +143,7 @@ pub fn loop_figures(rows: &[LogRow]) -> LoopFigures {
     }
     LoopFigures {
         ticks: rows.len() as u64,
+        latency_excluded,
         deadline_misses: misses.len() as u64,
         misses_by_stage: by_stage,
         misses,
@@ -130,7 +152,8 @@ pub fn loop_figures(rows: &[LogRow]) -> LoopFigures {
     }
 }
 
-fn histograms(rows: &[LogRow]) -> LoopHistograms {
+fn histograms(rows: &[LogRow]) -> (LoopHistograms, Excluded) {
+    let mut excluded = Excluded::default();
     let mut h = LoopHistograms {
         tick_lateness: histogram(),
         loop_latency: histogram(),
@@ -153,19 +176,22 @@ fn histograms(rows: &[LogRow]) -> LoopHistograms {
             );
         }
         if r.miss {
+            excluded.missed_ticks += 1;
             continue;
         }
-        if let Some([_, state, compute, command]) = stages(r) {
-            record(
-                &mut h.loop_latency,
-                r.command_receive_ns - r.state_publish_ns,
-            );
-            record(&mut h.state_delivery, state);
-            record(&mut h.compute, compute);
-            record(&mut h.command_delivery, command);
-        }
+        let Some([_, state, compute, command]) = stages(r) else {
+            excluded.unanswered_ticks += 1;
+            continue;
+        };
+        record(
+            &mut h.loop_latency,
+            r.command_receive_ns.saturating_sub(r.state_publish_ns),
+        );
+        record(&mut h.state_delivery, state);
+        record(&mut h.compute, compute);
+        record(&mut h.command_delivery, command);
     }
-    h
+    (h, excluded)
 }
 
 /// The stage of a missed tick that exceeded its median by the most.
@@ -225,7 +251,7 @@ impl Comparison {
 }
 
 /// The loop's figures beside the machine's limits: loop latency p50 against ping-pong p50 plus
-/// compute p50 (target 1.5x), tick lateness p99 against the bare timer's p99 (target 1.2x).
+/// compute p50 (target 1.5x), tick lateness p99 against the timer's p99 (measured under the loop's conditions) (target 1.2x).
 pub fn compare(loop_: &LoopFigures, timer: &Latency, ipc: &Latency) -> Vec<Comparison> {
     let lat = Latency::of(&loop_.histograms.loop_latency);
     let compute = Latency::of(&loop_.histograms.compute);
@@ -248,35 +274,35 @@ pub fn compare(loop_: &LoopFigures, timer: &Latency, ipc: &Latency) -> Vec<Compa
         Comparison::new(
             "tick lateness p50",
             late.p50_ns,
-            "bare timer p50",
+            "timer p50",
             timer.p50_ns,
             f64::INFINITY,
         ),
         Comparison::new(
             "tick lateness p99",
             late.p99_ns,
-            "bare timer p99",
+            "timer p99",
             timer.p99_ns,
             1.2,
         ),
         Comparison::new(
             "tick lateness p99.9",
             late.p999_ns,
-            "bare timer p99.9",
+            "timer p99.9",
             timer.p999_ns,
             f64::INFINITY,
         ),
         Comparison::new(
             "tick lateness max",
             late.max_ns,
-            "bare timer max",
+            "timer max",
             timer.max_ns,
             f64::INFINITY,
         ),
     ]
 }
 
-/// How many of the bare timer's wake-ups were later than `budget_ns`: the misses the machine
+/// How many of the timer baseline's wake-ups were later than `budget_ns`: the misses the machine
 /// alone would cause to a loop whose answer takes `1 ms - budget_ns`.
 pub fn excursions(timer: &Histogram<u64>, budget_ns: u64) -> u64 {
     timer.count_between(budget_ns.saturating_add(1), u64::MAX)
@@ -287,8 +313,8 @@ pub fn excursions(timer: &Histogram<u64>, budget_ns: u64) -> u64 {
 pub struct LoopConfig {
     pub bins: quad_cosim::Binaries,
     pub algorithm: controller::Algorithm,
-    /// The scenario as `fault-injector` arguments (its duration is the run's).
-    pub injector_args: Vec<String>,
+    /// The scenario the fault injector sends (its duration is the run's).
+    pub scenario: fault_injector::Scenario,
     pub settings: crate::timing::settings::LoopSettings,
     /// Extra controller arguments (L1 tunables).
     pub controller_args: Vec<String>,
@@ -303,7 +329,7 @@ pub fn run_loop(cfg: &LoopConfig) -> Result<(LoopFigures, quad_cosim::Outcome), 
         cfg.bins.clone(),
         &unique_domain("bench-loop"),
         cfg.algorithm,
-        cfg.injector_args.clone(),
+        cfg.scenario.clone(),
     );
     c.clock = "realtime".into();
     c.plant_args = cfg.settings.plant_args(true);
@@ -341,8 +367,8 @@ mod tests {
             delta: [1.0; 4],
             reference: Default::default(),
             algorithm: None,
-            controller_id: 1,
-            command_tick: k,
+            controller_id: Some(1),
+            command_tick: Some(k),
             miss,
             failsafe: false,
             tick_start_ns: publish,
@@ -390,8 +416,35 @@ mod tests {
         assert_eq!(f.misses[0], (10, Stage::TickStart));
         let lat = Latency::of(&f.histograms.loop_latency);
         assert_eq!(lat.samples, 94);
+        assert_eq!(
+            f.latency_excluded,
+            Excluded {
+                missed_ticks: 6,
+                unanswered_ticks: 0
+            }
+        );
         assert!((lat.p50_ns as f64 - 25_500.0).abs() < 50.0, "{lat:?}");
         assert_eq!(Latency::of(&f.histograms.tick_lateness).samples, 100);
+    }
+
+    #[test]
+    fn ticks_without_a_complete_answer_are_counted_as_excluded() {
+        let mut rows: Vec<LogRow> = (0..10)
+            .map(|k| row(k, 10_000, 20_000, 500, 5_000, false))
+            .collect();
+        // The last tick of a run: no answer stamps, not a miss.
+        rows[9] = row(9, 10_000, 0, 0, u64::MAX, false);
+        rows[4] = row(4, 10_000, 0, 0, u64::MAX, true);
+        let f = loop_figures(&rows);
+        assert_eq!(
+            f.latency_excluded,
+            Excluded {
+                missed_ticks: 1,
+                unanswered_ticks: 1
+            }
+        );
+        assert_eq!(f.latency_excluded.total(), 2);
+        assert_eq!(f.histograms.loop_latency.len(), 8);
     }
 
     #[test]

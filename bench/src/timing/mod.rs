@@ -4,14 +4,16 @@
 //! whole machine), [`latency`] (histograms, their summary: the keys of every timing `--json`,
 //! and `.hgrm` files), [`step`] (per-call timing of the hot path with allocations per call),
 //! [`lockstep`] (real-time factor of the deterministic loop, blocking and spinning, beside the
-//! in-process runner), [`loop_timing`] (the realtime loop's lateness, latency, compute and
-//! attributed misses from the plant log's stamps) and [`settings`] (how the plant and the
-//! controller wait and where they run, checked before a run and named beside every figure).
+//! in-process runner and each mode's ping-pong round trip), [`loop_timing`] (the realtime loop's lateness, latency, compute and
+//! attributed misses from the plant log's stamps), [`markdown`] (the README's tables, with the
+//! command, CPU model and date) and [`settings`] (how the plant and the controller wait and
+//! where they run, checked before a run and named beside every figure).
 
 pub mod baseline;
 pub mod canary;
 pub mod latency;
 pub mod lockstep;
 pub mod loop_timing;
+pub mod markdown;
 pub mod settings;
 pub mod step;

@@ -557,6 +557,42 @@ fn placed(r: Result<String, IpcError>, setting: &str) -> Result<Placed, IpcError
 }
 
 /// The human table: one row per entry (ns), then the note on clock pairs.
+/// The README's table of `r` (Markdown, ns), with the command, CPU model and date above it.
+pub fn markdown(r: &Report) -> String {
+    let rows: Vec<Vec<String>> = r
+        .entries()
+        .iter()
+        .map(|(key, e)| {
+            let l = &e.latency;
+            let cells = [l.p50_ns, l.p99_ns, l.p999_ns, l.max_ns].map(|v| v.to_string());
+            let mut row = vec![format!("`{key}`")];
+            row.extend(cells);
+            row.push(format!("{}", e.allocs_per_step));
+            row
+        })
+        .collect();
+    let heads = [
+        "entry (ns per call)",
+        "p50",
+        "p99",
+        "p99.9",
+        "max",
+        "allocs/call",
+    ];
+    let (new, old) = (
+        r.l1_adaptation.latency.p50_ns,
+        r.l1_adaptation_gradient.latency.p50_ns,
+    );
+    format!(
+        "{}\n\n{}\n{}; `l1_adaptation` p50 / `l1_adaptation_gradient` p50 = {:.2}; {}.\n",
+        crate::timing::markdown::header(),
+        crate::timing::markdown::table(&heads, &rows),
+        r.config.header(),
+        new as f64 / old.max(1) as f64,
+        r.config.note
+    )
+}
+
 pub fn table(r: &Report) -> String {
     let mut out = format!(
         "{:<22} {:>7} {:>7} {:>7} {:>7} {:>8} {:>8} {:>9} {:>9} {:>12}\n",

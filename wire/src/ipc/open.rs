@@ -260,6 +260,15 @@ impl Domain {
         })
     }
 
+    /// Whether the domain's plant has gone: nobody publishes on `states` (this domain's
+    /// [`Domain::state_service`]). Dead nodes are cleaned up first, so a plant killed with
+    /// SIGKILL counts as gone as soon as iceoryx2 finds its node dead. The one check of every
+    /// process that follows a plant (the controller, the fault injector).
+    pub fn plant_gone(&self, states: &PubSub<StateV1>) -> bool {
+        let _ = self.node.try_cleanup_dead_nodes();
+        states.dynamic_config().number_of_publishers() == 0
+    }
+
     /// [`ServiceNames::state_ready`].
     pub fn state_ready_service(&self) -> Result<EventService, IpcError> {
         self.event(&self.names.state_ready())

@@ -1,0 +1,285 @@
+//! What a campaign's rows say: the probability of loss of control (a verdict other than
+//! `stable`) against a variable, per controller, with Wilson score intervals; and the report's
+//! markdown tables. `bench campaign --report` draws the figures from the same [`Curve`]s.
+
+use crate::row::Row;
+use std::fmt::Write;
+
+/// `z` of a two-sided 95 % interval: the 0.975 quantile of the standard normal.
+pub const Z95: f64 = 1.959_963_984_540_054;
+
+/// The Wilson score interval of a proportion: `k` successes in `n` trials at `z` (Wilson 1927).
+/// `(0, 1)` when `n` is 0.
+pub fn wilson(k: u64, n: u64, z: f64) -> (f64, f64) {
+    if n == 0 {
+        return (0.0, 1.0);
+    }
+    let (k, n) = (k as f64, n as f64);
+    let p = k / n;
+    let z2 = z * z;
+    let centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
+    let half = z / (1.0 + z2 / n) * (p * (1.0 - p) / n + z2 / (4.0 * n * n)).sqrt();
+    // At 0 and n the bound is 0 or 1 exactly (the formula's two terms cancel there).
+    let lo = if k == 0.0 {
+        0.0
+    } else {
+        (centre - half).max(0.0)
+    };
+    let hi = if k == n {
+        1.0
+    } else {
+        (centre + half).min(1.0)
+    };
+    (lo, hi)
+}
+
+/// The cases whose variable falls in `[lo, hi)` (the last bin includes `hi`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bin {
+    pub lo: f64,
+    pub hi: f64,
+    /// Cases, and those that lost control.
+    pub n: u64,
+    pub lost: u64,
+}
+
+impl Bin {
+    /// The observed probability of loss of control (NaN for an empty bin).
+    pub fn p(&self) -> f64 {
+        self.lost as f64 / self.n as f64
+    }
+
+    /// Its Wilson 95 % interval.
+    pub fn interval(&self) -> (f64, f64) {
+        wilson(self.lost, self.n, Z95)
+    }
+
+    /// The middle of the bin.
+    pub fn mid(&self) -> f64 {
+        0.5 * (self.lo + self.hi)
+    }
+}
+
+/// The probability of loss of control of one group of rows against a variable.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Curve {
+    /// The group: a controller, or a controller and a rotor.
+    pub label: String,
+    pub bins: Vec<Bin>,
+}
+
+/// `n` equal bins over `[lo, hi]`, as edges.
+pub fn edges(lo: f64, hi: f64, n: usize) -> Vec<f64> {
+    let n = n.max(1);
+    (0..=n)
+        .map(|i| lo + (hi - lo) * i as f64 / n as f64)
+        .collect()
+}
+
+/// For each group of rows (`group`, `None`: left out), in order of first appearance, the loss
+/// of control against `x` in the bins between `edges`.
+pub fn curves(
+    rows: &[Row],
+    group: impl Fn(&Row) -> Option<String>,
+    x: impl Fn(&Row) -> f64,
+    edges: &[f64],
+) -> Vec<Curve> {
+    let mut out: Vec<Curve> = Vec::new();
+    let empty: Vec<Bin> = edges
+        .windows(2)
+        .map(|w| Bin {
+            lo: w[0],
+            hi: w[1],
+            n: 0,
+            lost: 0,
+        })
+        .collect();
+    for r in rows {
+        let Some(label) = group(r) else { continue };
+        let at = match out.iter().position(|c| c.label == label) {
+            Some(i) => i,
+            None => {
+                let bins = empty.clone();
+                out.push(Curve { label, bins });
+                out.len() - 1
+            }
+        };
+        let Some(b) = bin_of(edges, x(r)) else {
+            continue;
+        };
+        let bin = &mut out[at].bins[b];
+        bin.n += 1;
+        bin.lost += u64::from(r.lost());
+    }
+    out
+}
+
+/// The bin between `edges` that holds `v`: `[e_i, e_i+1)`, the last one closed; `None` outside
+/// (or NaN).
+pub fn bin_of(edges: &[f64], v: f64) -> Option<usize> {
+    let (first, last) = (*edges.first()?, *edges.last()?);
+    if edges.len() < 2 || !(v >= first && v <= last) {
+        return None;
+    }
+    Some((edges.partition_point(|&e| e <= v) - 1).min(edges.len() - 2))
+}
+
+/// The report of a campaign's rows.
+#[derive(Clone, Debug)]
+pub struct Report {
+    pub cases: usize,
+    /// Loss of control against the deepest fault of a case, per controller.
+    pub by_depth: Vec<Curve>,
+    /// The same per (first) faulty rotor, in rotor order: the rotor and its curves.
+    pub by_rotor: Vec<(u8, Vec<Curve>)>,
+    /// Loss of control against the onset, per controller.
+    pub by_onset: Vec<Curve>,
+    /// Per controller: cases, losses, and how many were diverged, non-finite, not settled.
+    pub totals: Vec<(String, Bin, [u64; 3])>,
+}
+
+impl Report {
+    /// Bins the depth into `depth_bins` over `(0, 1]` and the onset into `onset_bins` over the
+    /// onsets seen.
+    pub fn of(rows: &[Row], depth_bins: usize, onset_bins: usize) -> Self {
+        let controller = |r: &Row| Some(r.controller.clone());
+        let depth_edges = edges(0.0, 1.0, depth_bins);
+        let (lo, hi) = rows.iter().fold((f64::MAX, f64::MIN), |(a, b), r| {
+            (a.min(r.onset), b.max(r.onset))
+        });
+        let onset_edges = if lo < hi {
+            edges(lo, hi, onset_bins)
+        } else {
+            edges(lo, lo + 1.0, 1)
+        };
+        let mut rotors: Vec<u8> = rows.iter().map(|r| r.rotor).collect();
+        rotors.sort_unstable();
+        rotors.dedup();
+        let by_rotor = rotors
+            .iter()
+            .map(|&n| {
+                let group = |r: &Row| (r.rotor == n).then(|| r.controller.clone());
+                (n, curves(rows, group, Row::deepest, &depth_edges))
+            })
+            .collect();
+        Self {
+            cases: rows.len(),
+            by_depth: curves(rows, controller, Row::deepest, &depth_edges),
+            by_rotor,
+            by_onset: curves(rows, controller, |r| r.onset, &onset_edges),
+            totals: totals(rows),
+        }
+    }
+
+    /// The tables, as markdown.
+    pub fn markdown(&self) -> String {
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "{} cases. Loss of control: a verdict other than `stable`.\n",
+            self.cases
+        );
+        let _ = writeln!(
+            s,
+            "| controller | cases | lost | P(loss) | Wilson 95 % | diverged | non-finite | not settled |"
+        );
+        let _ = writeln!(s, "|---|---:|---:|---:|---|---:|---:|---:|");
+        for (name, b, [d, nf, ns]) in &self.totals {
+            let (lo, hi) = b.interval();
+            let _ = writeln!(
+                s,
+                "| {name} | {} | {} | {:.4} | [{lo:.4}, {hi:.4}] | {d} | {nf} | {ns} |",
+                b.n,
+                b.lost,
+                b.p()
+            );
+        }
+        table(
+            &mut s,
+            "Loss of control against the deepest fault (delta kept)",
+            "delta",
+            &self.by_depth,
+        );
+        let per_rotor: Vec<Curve> = self
+            .by_rotor
+            .iter()
+            .flat_map(|(n, cs)| {
+                cs.iter().map(move |c| Curve {
+                    label: format!("{}, rotor {n}", c.label),
+                    bins: c.bins.clone(),
+                })
+            })
+            .collect();
+        table(
+            &mut s,
+            "Loss of control against the deepest fault, per first faulty rotor",
+            "delta",
+            &per_rotor,
+        );
+        table(
+            &mut s,
+            "Loss of control against the fault onset",
+            "onset (s)",
+            &self.by_onset,
+        );
+        s
+    }
+}
+
+fn totals(rows: &[Row]) -> Vec<(String, Bin, [u64; 3])> {
+    let mut out: Vec<(String, Bin, [u64; 3])> = Vec::new();
+    for r in rows {
+        let i = match out.iter().position(|t| t.0 == r.controller) {
+            Some(i) => i,
+            None => {
+                let bin = Bin {
+                    lo: 0.0,
+                    hi: 1.0,
+                    n: 0,
+                    lost: 0,
+                };
+                out.push((r.controller.clone(), bin, [0; 3]));
+                out.len() - 1
+            }
+        };
+        let t = &mut out[i];
+        t.1.n += 1;
+        t.1.lost += u64::from(r.lost());
+        match r.verdict.as_str() {
+            "diverged" => t.2[0] += 1,
+            "non-finite" => t.2[1] += 1,
+            "not-settled" => t.2[2] += 1,
+            _ => {}
+        }
+    }
+    out
+}
+
+/// One markdown table: a row per bin that holds a case, a column per curve
+/// (`lost/n = p [lo, hi]`).
+fn table(s: &mut String, title: &str, x: &str, curves: &[Curve]) {
+    let _ = writeln!(s, "\n### {title}\n");
+    let _ = write!(s, "| {x} |");
+    for c in curves {
+        let _ = write!(s, " {} |", c.label);
+    }
+    let _ = writeln!(s, "\n|---|{}", "---|".repeat(curves.len()));
+    let bins = curves.first().map_or(0, |c| c.bins.len());
+    for i in 0..bins {
+        if curves.iter().all(|c| c.bins[i].n == 0) {
+            continue;
+        }
+        let b0 = &curves[0].bins[i];
+        let _ = write!(s, "| {:.3}-{:.3} |", b0.lo, b0.hi);
+        for c in curves {
+            let b = &c.bins[i];
+            if b.n == 0 {
+                let _ = write!(s, " - |");
+                continue;
+            }
+            let (lo, hi) = b.interval();
+            let _ = write!(s, " {}/{} = {:.3} [{lo:.3}, {hi:.3}] |", b.lost, b.n, b.p());
+        }
+        let _ = writeln!(s);
+    }
+}

@@ -1,0 +1,314 @@
+//! A running co-simulation ([`Session`]): starting its processes in order, more processes and
+//! tools beside them, stopping them, and what a finished one left ([`Outcome`]): every
+//! process's exit and output, and the plant's log read back with `plant::log::read_log`.
+
+use crate::binaries::{Children, Role, STOP_GRACE, signal, spawn};
+use crate::config::{CosimConfig, Injector};
+use crate::error::CosimError;
+use controller::Algorithm;
+use fault_injector::Scenario;
+use plant::core::LogRow;
+use quad_wire::TickRecord;
+use std::path::{Path, PathBuf};
+use std::process::{Command, ExitStatus, Stdio};
+use std::time::{Duration, Instant};
+
+/// A running co-simulation.
+pub struct Session {
+    pub cfg: CosimConfig,
+    pub children: Children,
+    roles: Vec<Role>,
+    /// The scenario files written for fault injectors, removed with the run's other files.
+    files: Vec<PathBuf>,
+}
+
+/// Writes `scenario` to `path` as the fault injector reads it (`fault_injector::file::write`:
+/// it reads back to the same scenario bit for bit).
+fn write_scenario(path: &Path, scenario: &Scenario) -> Result<(), CosimError> {
+    let text = fault_injector::file::write(scenario)?;
+    std::fs::write(path, text).map_err(|e| CosimError::write(path, e))
+}
+
+/// What a finished co-simulation left.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// The plant's log, row by row, as the plant wrote it.
+    pub rows: Vec<LogRow>,
+    /// The algorithm active at tick 0 (named in the records of ticks before the first command).
+    pub initial: Algorithm,
+    /// Exit status and output of each process, by name.
+    pub processes: Vec<(String, Option<ExitStatus>, String)>,
+}
+
+impl Outcome {
+    pub fn output(&self, name: &str) -> &str {
+        self.processes
+            .iter()
+            .find(|p| p.0 == name)
+            .map(|p| p.2.as_str())
+            .unwrap_or("")
+    }
+    pub fn records(&self) -> Vec<TickRecord> {
+        self.rows.iter().map(|r| r.record(self.initial)).collect()
+    }
+    /// The first process that did not exit successfully, in one line: name, how it ended, and
+    /// its output.
+    pub fn failure(&self) -> Option<String> {
+        self.processes.iter().find_map(|(name, status, out)| {
+            if status.is_some_and(|s| s.success()) {
+                return None;
+            }
+            let how = status.map_or("did not exit".to_string(), |s| s.to_string());
+            Some(format!(
+                "{name} failed ({how}): {}",
+                out.trim().replace('\n', " | ")
+            ))
+        })
+    }
+
+    pub fn misses(&self) -> usize {
+        self.rows.iter().filter(|r| r.miss).count()
+    }
+}
+
+impl Session {
+    /// Starts the three processes in `cfg.order`, having written the fault injector's scenario
+    /// file first ([`Injector::Scenario`]).
+    pub fn start(cfg: CosimConfig) -> Result<Self, CosimError> {
+        std::fs::create_dir_all(&cfg.dir).map_err(|e| CosimError::write(&cfg.dir, e))?;
+        let _ = std::fs::remove_file(cfg.log_path());
+        let mut s = Session {
+            cfg,
+            children: Children::default(),
+            roles: Vec::new(),
+            files: Vec::new(),
+        };
+        if let Injector::Scenario(scenario) = &s.cfg.injector {
+            let path = s.cfg.scenario_path(Role::Injector.name());
+            write_scenario(&path, scenario)?;
+            s.files.push(path);
+        }
+        for (i, role) in s.cfg.order.into_iter().enumerate() {
+            if i > 0 && !s.cfg.stagger.is_zero() {
+                std::thread::sleep(s.cfg.stagger);
+            }
+            let (program, args) = s.cfg.program(role);
+            let child = spawn(&program, &args, &s.cfg.output_path(role.name()))?;
+            s.children.list.push((role.name().to_string(), child));
+            s.roles.push(role);
+        }
+        Ok(s)
+    }
+
+    /// Runs one more tool to completion (e.g. `controller select ...`) and returns its output.
+    pub fn tool(&self, role: Role, args: &[&str]) -> Result<(ExitStatus, String), CosimError> {
+        let out = Command::new(self.cfg.bins.path(role))
+            .args(args)
+            .stdin(Stdio::null())
+            .output()
+            .map_err(|source| CosimError::Start {
+                program: self.cfg.bins.path(role),
+                source,
+            })?;
+        let mut text = String::from_utf8_lossy(&out.stdout).to_string();
+        text.push_str(&String::from_utf8_lossy(&out.stderr));
+        Ok((out.status, text))
+    }
+
+    /// Output of a process so far.
+    pub fn output(&self, role: Role) -> String {
+        std::fs::read_to_string(self.cfg.output_path(role.name())).unwrap_or_default()
+    }
+
+    /// Waits until `pred` holds for a process's output (or `timeout`).
+    pub fn wait_output(&self, role: Role, timeout: Duration, pred: impl Fn(&str) -> bool) -> bool {
+        self.wait_output_of(role.name(), timeout, pred)
+    }
+
+    /// Starts one more process of `role` under `name` (its output goes to the run's
+    /// directory, as the others'), reaped with the others.
+    pub fn add(&mut self, name: &str, role: Role, args: &[String]) -> Result<(), CosimError> {
+        let child = spawn(&self.cfg.bins.path(role), args, &self.cfg.output_path(name))?;
+        self.children.list.push((name.to_string(), child));
+        Ok(())
+    }
+
+    /// Starts one more fault injector under `name`, sending `scenario` as the session's own
+    /// does (a scenario file in the run's directory), reaped with the others.
+    pub fn add_injector(&mut self, name: &str, scenario: &Scenario) -> Result<(), CosimError> {
+        let path = self.cfg.scenario_path(name);
+        write_scenario(&path, scenario)?;
+        self.files.push(path.clone());
+        self.add(name, Role::Injector, &self.cfg.scenario_args(&path))
+    }
+
+    /// Output so far of the process started under `name`.
+    pub fn output_of(&self, name: &str) -> String {
+        std::fs::read_to_string(self.cfg.output_path(name)).unwrap_or_default()
+    }
+
+    /// Waits until `pred` holds for the output of the process started under `name` (or
+    /// `timeout`).
+    pub fn wait_output_of(
+        &self,
+        name: &str,
+        timeout: Duration,
+        pred: impl Fn(&str) -> bool,
+    ) -> bool {
+        let t0 = Instant::now();
+        while t0.elapsed() < timeout {
+            if pred(&self.output_of(name)) {
+                return true;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        false
+    }
+
+    /// Kills the process started under `name` with SIGKILL (it cannot clean up or say
+    /// goodbye) and reaps it. Returns whether it was running.
+    pub fn kill(&mut self, name: &str) -> bool {
+        let Some((_, c)) = self.children.list.iter_mut().find(|(n, _)| n == name) else {
+            return false;
+        };
+        let running = c.try_wait().ok().flatten().is_none();
+        let _ = c.kill();
+        let _ = c.wait();
+        running
+    }
+
+    /// The process id of the process started under `name`.
+    pub fn pid(&self, name: &str) -> Option<u32> {
+        self.children
+            .list
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, c)| c.id())
+    }
+
+    /// Sends SIGTERM to one process.
+    pub fn terminate(&self, role: Role) {
+        if let Some((_, c)) = self.children.list.iter().find(|(n, _)| n == role.name()) {
+            signal(c, libc::SIGTERM);
+        }
+    }
+
+    /// Removes the plant's log, the scenario files and every process's output file.
+    fn remove_files(&self) {
+        let _ = std::fs::remove_file(self.cfg.log_path());
+        for f in &self.files {
+            let _ = std::fs::remove_file(f);
+        }
+        for r in &self.roles {
+            let _ = std::fs::remove_file(self.cfg.output_path(r.name()));
+        }
+        for (name, _) in &self.children.list {
+            let _ = std::fs::remove_file(self.cfg.output_path(name));
+        }
+    }
+
+    /// Waits until every process has exited, `timeout` has passed, or `interrupted` names a
+    /// signal; returns each exit status so far.
+    fn wait_all(
+        &mut self,
+        timeout: Duration,
+        interrupted: &dyn Fn() -> Option<&'static str>,
+    ) -> Result<Vec<Option<ExitStatus>>, &'static str> {
+        let t0 = Instant::now();
+        let mut statuses: Vec<Option<ExitStatus>> = vec![None; self.children.list.len()];
+        loop {
+            if let Some(sig) = interrupted() {
+                return Err(sig);
+            }
+            for (i, (_, c)) in self.children.list.iter_mut().enumerate() {
+                if statuses[i].is_none() {
+                    statuses[i] = c.try_wait().ok().flatten();
+                }
+            }
+            if statuses.iter().all(Option::is_some) || t0.elapsed() > timeout {
+                return Ok(statuses);
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+
+    /// [`Session::finish`], unless `interrupted` names a signal first: then every process is
+    /// stopped ([`Children::stop`], SIGTERM then SIGKILL after [`STOP_GRACE`]), the run's
+    /// files are removed, and the error is [`CosimError::Interrupted`].
+    pub fn finish_unless(
+        mut self,
+        timeout: Duration,
+        interrupted: impl Fn() -> Option<&'static str>,
+    ) -> Result<Outcome, CosimError> {
+        match self.wait_all(timeout, &interrupted) {
+            Ok(statuses) => self.collect(statuses, timeout),
+            Err(signal) => {
+                let stopped = self.children.stop(STOP_GRACE);
+                self.remove_files();
+                Err(CosimError::Interrupted {
+                    signal,
+                    stopped: if stopped.is_empty() {
+                        "nothing (every process had exited)".into()
+                    } else {
+                        stopped.join(", ")
+                    },
+                })
+            }
+        }
+    }
+
+    /// Waits for every process to exit (at most `timeout` in all), then reads the plant's log.
+    pub fn finish(self, timeout: Duration) -> Result<Outcome, CosimError> {
+        self.finish_unless(timeout, || None)
+    }
+
+    /// Reads every output and the plant's log after [`Session::wait_all`], reaps the
+    /// processes, and removes the run's files.
+    fn collect(
+        mut self,
+        statuses: Vec<Option<ExitStatus>>,
+        timeout: Duration,
+    ) -> Result<Outcome, CosimError> {
+        let processes: Vec<(String, Option<ExitStatus>, String)> = self
+            .children
+            .list
+            .iter()
+            .zip(&statuses)
+            .map(|((n, _), s)| {
+                (
+                    n.clone(),
+                    *s,
+                    std::fs::read_to_string(self.cfg.output_path(n)).unwrap_or_default(),
+                )
+            })
+            .collect();
+        drop(std::mem::take(&mut self.children));
+        if statuses.iter().any(Option::is_none) {
+            let report: Vec<String> = processes
+                .iter()
+                .map(|(n, s, o)| {
+                    let how = s.map_or("still running".to_string(), |s| s.to_string());
+                    format!("{n} ({how}): {}", o.trim().replace('\n', " | "))
+                })
+                .collect();
+            return Err(CosimError::Timeout {
+                seconds: timeout.as_secs_f64(),
+                report: report.join("; "),
+            });
+        }
+        let rows = plant::log::read_log(&self.cfg.log_path())?;
+        if let Some(p) = &self.cfg.keep_log {
+            std::fs::copy(self.cfg.log_path(), p).map_err(|e| CosimError::write(p, e))?;
+        }
+        // Everything is in memory now; leave nothing behind.
+        self.remove_files();
+        for (n, _, _) in &processes {
+            let _ = std::fs::remove_file(self.cfg.output_path(n));
+        }
+        Ok(Outcome {
+            rows,
+            initial: self.cfg.algorithm,
+            processes,
+        })
+    }
+}

@@ -1,0 +1,154 @@
+"""Type stubs of ``quadl1._quadl1``, the native (PyO3) half of :mod:`quadl1`.
+
+Every function runs the Rust in-process engine (``quad_sim``) with the GIL released. Every
+refusal is an exception carrying the Rust message: ``ValueError`` for an argument the command
+line would refuse, ``MemoryError`` for a run too long to hold in memory, ``TypeError`` for an
+argument of the wrong type or an unknown keyword.
+"""
+
+from os import PathLike
+from typing import Any, Literal, Sequence, overload
+
+import numpy as np
+import numpy.typing as npt
+import pyarrow
+
+__version__: str
+COLUMNS: list[str]
+"""The plant log's columns, in order: the header of ``bench run --csv``."""
+PRESETS: list[str]
+"""The scenario presets: hover, hover-fault, step, intermittent."""
+CONTROLLERS: list[str]
+"""The controllers: lqr, lqri, l1."""
+L1_DEFAULTS: dict[str, float | str]
+"""The L1 options' defaults (those of the command line's ``--l1-*`` flags)."""
+
+Controller = Literal["lqr", "lqri", "l1"]
+Preset = Literal["hover", "hover-fault", "step", "intermittent"]
+Swap = str | tuple[float, str]
+
+def design(
+    *,
+    l1_k: float = ...,
+    l1_gamma: float = ...,
+    l1_eta2m: str = ...,
+    l1_adaptation: str = ...,
+    l1_discretisation: str = ...,
+    l1_delta_min: float = ...,
+    l1_sigma2_max: float = ...,
+) -> dict[str, Any]:
+    """The controller design, as ``controller design --json`` gives it.
+
+    Every matrix (``A``, ``B_m``, ``Lambda``, ``B``, ``C``, ``K1``, ``Kg``, ``Kp``, ``Ki``,
+    and under ``L1``: ``P``, ``B_um``, ``eta2m_gain``, ``predictor_Phi``, ``predictor_Gamma_m``,
+    ``predictor_Gamma_um``) is a 2-D float64 numpy array; ``vehicle``, ``weights`` and
+    ``L1.params`` are dicts; the rest are floats and strings.
+
+    The keyword arguments are the ``--l1-*`` options (``l1_k`` is ``--l1-k``, ...); their
+    defaults are :data:`L1_DEFAULTS`. ``l1_eta2m`` is ``dc-gain``, ``off`` or ``low-pass:W``;
+    ``l1_adaptation`` is ``piecewise-constant`` or ``gradient``; ``l1_discretisation`` is
+    ``zoh`` or ``euler``.
+
+    Raises:
+        ValueError: the design is refused (e.g. ``l1_k`` too high), with the Rust message.
+    """
+
+@overload
+def run(
+    controller: Controller = "lqri",
+    scenario: Preset | None = None,
+    *,
+    rotor: int = 1,
+    delta: float = 0.4,
+    at: float = 1.0,
+    from_: float = 1.0,
+    to: float = 3.0,
+    duration: float = 20.0,
+    swaps: Sequence[Swap] | None = None,
+    delay_ticks: int = 0,
+    scenario_file: str | PathLike[str] | None = None,
+    as_arrow: Literal[False] = False,
+    l1_k: float = ...,
+    l1_gamma: float = ...,
+    l1_eta2m: str = ...,
+    l1_adaptation: str = ...,
+    l1_discretisation: str = ...,
+    l1_delta_min: float = ...,
+    l1_sigma2_max: float = ...,
+) -> dict[str, npt.NDArray[Any]]:
+    """One in-process run, as ``bench run`` runs it.
+
+    Args:
+        controller: the algorithm at t = 0 (``lqr``, ``lqri``, ``l1``).
+        scenario: a preset (default ``hover-fault``); ``rotor``, ``delta``, ``at`` (hover-fault),
+            ``from_`` and ``to`` (intermittent) and ``duration`` are its parameters, as
+            ``--rotor`` ... ``--duration``.
+        swaps: controller swaps, ``"SECONDS:ALGORITHM"`` (as ``--swap``) or
+            ``(seconds, algorithm)``, any order, at most one per tick.
+        delay_ticks: every command acts that many ticks late (the hover voltage before).
+        scenario_file: a TOML scenario file instead of a preset (not both).
+        as_arrow: return a ``pyarrow.Table`` instead of a dict.
+        l1_*: the L1 options, as for :func:`design`.
+
+    Returns:
+        The plant log, one row per tick: a dict from each of :data:`COLUMNS` to a numpy
+        array (float64; ``controller`` a str array), the same values bit for bit as
+        ``bench run --csv`` writes.
+
+    Raises:
+        ValueError: anything the command line refuses, with the Rust message.
+        MemoryError: a run too long to hold in memory.
+    """
+
+@overload
+def run(
+    controller: Controller = "lqri",
+    scenario: Preset | None = None,
+    *,
+    rotor: int = 1,
+    delta: float = 0.4,
+    at: float = 1.0,
+    from_: float = 1.0,
+    to: float = 3.0,
+    duration: float = 20.0,
+    swaps: Sequence[Swap] | None = None,
+    delay_ticks: int = 0,
+    scenario_file: str | PathLike[str] | None = None,
+    as_arrow: Literal[True],
+    l1_k: float = ...,
+    l1_gamma: float = ...,
+    l1_eta2m: str = ...,
+    l1_adaptation: str = ...,
+    l1_discretisation: str = ...,
+    l1_delta_min: float = ...,
+    l1_sigma2_max: float = ...,
+) -> pyarrow.Table: ...
+
+def threshold(
+    controller: Controller = "lqri",
+    *,
+    rotor: int = 1,
+    resolution: float = 0.001,
+    duration: float = 20.0,
+    delay_ticks: int = 0,
+    l1_k: float = ...,
+    l1_gamma: float = ...,
+    l1_eta2m: str = ...,
+    l1_adaptation: str = ...,
+    l1_discretisation: str = ...,
+    l1_delta_min: float = ...,
+    l1_sigma2_max: float = ...,
+) -> dict[str, Any]:
+    """The deepest rotor fault tolerated from hover (section 5.1), as ``bench threshold --json``.
+
+    Bisection on delta, each trial a run of ``duration`` seconds with the fault at 1 s.
+
+    Returns:
+        A dict: ``controller``, ``rotor``, ``resolution``, ``stable`` (the smallest delta
+        found stable), ``unstable`` (the largest found unstable, or None), ``physical_limit``,
+        ``criteria`` and ``trials`` (a list of dicts: ``delta``, ``stable``, ``verdict``).
+
+    Raises:
+        ValueError: a bad rotor or resolution (outside (0, 0.5)), a run unstable even at
+            delta = 1, a refused design; the Rust message.
+    """
