@@ -18,7 +18,12 @@ fn row(case: u64) -> Row {
         case,
         draw: case / 2,
         seed: u64::MAX - case,
-        controller: if case.is_multiple_of(2) { "LQR+I" } else { "L1 ✓" }.to_string(),
+        controller: if case.is_multiple_of(2) {
+            "LQR+I"
+        } else {
+            "L1 ✓"
+        }
+        .to_string(),
         algorithm: "l1".into(),
         rotor: (case % 4 + 1) as u8,
         depth: 0.1 + f * 1e-3,

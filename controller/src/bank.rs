@@ -14,7 +14,6 @@ use crate::law::ControlLaw;
 use crate::lqr::Lqr;
 use crate::lqri::LqrI;
 use quad_wire::{Input, Reference, State};
-use std::cell::Cell;
 
 /// What the laws that are not active do each tick.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -26,40 +25,6 @@ pub enum Standby {
     /// switch to one of them ([`ControllerBank::select`]) starts it from its initial state, so
     /// its first command is not bumpless.
     Idle,
-}
-
-thread_local! {
-    /// The [`Standby`] of the banks [`ControllerBank::new`] builds on this thread.
-    static BUILD_STANDBY: Cell<Standby> = const { Cell::new(Standby::Track) };
-}
-
-/// Restores the thread's previous [`Standby`] on drop (also when the closure panics).
-struct RestoreStandby(Standby);
-
-impl Drop for RestoreStandby {
-    fn drop(&mut self) {
-        BUILD_STANDBY.with(|s| s.set(self.0));
-    }
-}
-
-/// Calls `f` with every bank that [`ControllerBank::new`] builds on this thread meanwhile set to
-/// `standby`, then restores the previous setting. This is how a caller that holds no bank itself
-/// (the in-process runner builds a [`crate::core::ControllerCore`], which builds its bank)
-/// chooses idle standby laws for a run in which no switch can come:
-///
-/// ```
-/// use controller::bank::{Standby, building_with};
-/// use controller::core::ControllerCore;
-/// use controller::{Algorithm, Design, swap::SwapSchedule};
-/// let design = Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap();
-/// let core = building_with(Standby::Idle, || {
-///     ControllerCore::new(&design, Algorithm::L1, SwapSchedule::none())
-/// });
-/// # drop(core);
-/// ```
-pub fn building_with<R>(standby: Standby, f: impl FnOnce() -> R) -> R {
-    let _restore = RestoreStandby(BUILD_STANDBY.with(|s| s.replace(standby)));
-    f()
 }
 
 /// Every algorithm, designed once; one is active, the others track the applied command (or,
@@ -74,10 +39,9 @@ pub struct ControllerBank {
 }
 
 impl ControllerBank {
-    /// Builds every algorithm from one design, its standby laws tracking (unless built inside
-    /// [`building_with`]).
+    /// Builds every algorithm from one design, its standby laws tracking.
     pub fn new(design: &Design, active: Algorithm) -> Self {
-        Self::with_standby(design, active, BUILD_STANDBY.with(Cell::get))
+        Self::with_standby(design, active, Standby::Track)
     }
 
     /// Builds every algorithm from one design, with the standby laws doing `standby`.
@@ -198,26 +162,5 @@ mod tests {
         assert_eq!(idle.lqri.integral(), fresh.lqri.integral());
         assert_ne!(tracking.l1.predictor_state(), fresh.l1.predictor_state());
         assert_ne!(tracking.lqri.integral(), fresh.lqri.integral());
-    }
-
-    #[test]
-    fn building_with_sets_the_standby_of_new_banks_and_restores_it() {
-        let d = design();
-        assert_eq!(
-            ControllerBank::new(&d, Algorithm::L1).standby(),
-            Standby::Track
-        );
-        let inner = building_with(Standby::Idle, || {
-            ControllerBank::new(&d, Algorithm::L1).standby()
-        });
-        assert_eq!(inner, Standby::Idle);
-        let after_panic = std::panic::catch_unwind(|| {
-            building_with(Standby::Idle, || panic!("inside"));
-        });
-        assert!(after_panic.is_err());
-        assert_eq!(
-            ControllerBank::new(&d, Algorithm::L1).standby(),
-            Standby::Track
-        );
     }
 }

@@ -9,7 +9,7 @@
 //! [`CommandV1`]), so both transports hand it the same values. [`ControllerCore::answer`]
 //! allocates nothing (`tests/alloc.rs`).
 
-use crate::bank::ControllerBank;
+use crate::bank::{ControllerBank, Standby};
 use crate::design::Design;
 use crate::swap::SwapSchedule;
 use quad_wire::messages::{COMMAND_SWITCHED, CommandV1, ReferenceV1, StateV1};
@@ -159,12 +159,24 @@ pub struct ControllerCore {
 }
 
 impl ControllerCore {
-    /// `algorithm` active at tick 0, then the swaps of `swaps`.
+    /// `algorithm` active at tick 0, then the swaps of `swaps`; the standby laws track (a
+    /// `controller select` may come at any tick).
     pub fn new(design: &Design, algorithm: Algorithm, swaps: SwapSchedule) -> Self {
+        Self::with_standby(design, algorithm, swaps, Standby::Track)
+    }
+
+    /// As [`ControllerCore::new`], the standby laws doing `standby`: [`Standby::Idle`] only
+    /// where no switch can come (an in-process run without swaps).
+    pub fn with_standby(
+        design: &Design,
+        algorithm: Algorithm,
+        swaps: SwapSchedule,
+        standby: Standby,
+    ) -> Self {
         Self {
             id: 0,
             rewind: None,
-            bank: ControllerBank::new(design, algorithm),
+            bank: ControllerBank::with_standby(design, algorithm, standby),
             design: design.clone(),
             initial: algorithm,
             swaps,

@@ -663,7 +663,9 @@ impl PlantCore {
             self.misses += 1;
             self.last_missed = true;
         }
-        let age = self.last_command_tick.map_or(self.tick + 1, |t| self.tick - t);
+        let age = self
+            .last_command_tick
+            .map_or(self.tick + 1, |t| self.tick - t);
         if self.failsafe_since.is_some() || age <= self.watchdog.timeout_ticks {
             return;
         }

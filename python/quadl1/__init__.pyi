@@ -14,16 +14,26 @@ from ._quadl1 import (
     design as design,
     run as run,
     threshold as threshold,
-    Controller,
-    Preset,
-    Swap,
+    _Controller,
+    _Preset,
+    _Swap,
 )
 
-__all__: list[str]
+__all__ = [
+    "COLUMNS",
+    "CONTROLLERS",
+    "L1_DEFAULTS",
+    "PRESETS",
+    "__version__",
+    "design",
+    "run",
+    "run_table",
+    "threshold",
+]
 
 def run_table(
-    controller: Controller = "lqri",
-    scenario: Preset | None = None,
+    controller: _Controller = "lqri",
+    scenario: _Preset | None = None,
     *,
     rotor: int = 1,
     delta: float = 0.4,
@@ -31,7 +41,7 @@ def run_table(
     from_: float = 1.0,
     to: float = 3.0,
     duration: float = 20.0,
-    swaps: Sequence[Swap] | None = None,
+    swaps: Sequence[_Swap] | None = None,
     delay_ticks: int = 0,
     scenario_file: str | PathLike[str] | None = None,
     l1_k: float = ...,

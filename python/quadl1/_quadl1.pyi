@@ -13,6 +13,21 @@ import numpy as np
 import numpy.typing as npt
 import pyarrow
 
+__all__ = [
+    "design",
+    "run",
+    "threshold",
+    "campaign_info",
+    "campaign_run",
+    "campaign_write",
+    "campaign_chunk_len",
+    "COLUMNS",
+    "PRESETS",
+    "CONTROLLERS",
+    "L1_DEFAULTS",
+    "__version__",
+]
+
 __version__: str
 COLUMNS: list[str]
 """The plant log's columns, in order: the header of ``bench run --csv``."""
@@ -23,9 +38,9 @@ CONTROLLERS: list[str]
 L1_DEFAULTS: dict[str, float | str]
 """The L1 options' defaults (those of the command line's ``--l1-*`` flags)."""
 
-Controller = Literal["lqr", "lqri", "l1"]
-Preset = Literal["hover", "hover-fault", "step", "intermittent"]
-Swap = str | tuple[float, str]
+_Controller = Literal["lqr", "lqri", "l1"]
+_Preset = Literal["hover", "hover-fault", "step", "intermittent"]
+_Swap = str | tuple[float, str]
 
 def design(
     *,
@@ -55,8 +70,8 @@ def design(
 
 @overload
 def run(
-    controller: Controller = "lqri",
-    scenario: Preset | None = None,
+    controller: _Controller = "lqri",
+    scenario: _Preset | None = None,
     *,
     rotor: int = 1,
     delta: float = 0.4,
@@ -64,7 +79,7 @@ def run(
     from_: float = 1.0,
     to: float = 3.0,
     duration: float = 20.0,
-    swaps: Sequence[Swap] | None = None,
+    swaps: Sequence[_Swap] | None = None,
     delay_ticks: int = 0,
     scenario_file: str | PathLike[str] | None = None,
     as_arrow: Literal[False] = False,
@@ -102,8 +117,8 @@ def run(
 
 @overload
 def run(
-    controller: Controller = "lqri",
-    scenario: Preset | None = None,
+    controller: _Controller = "lqri",
+    scenario: _Preset | None = None,
     *,
     rotor: int = 1,
     delta: float = 0.4,
@@ -111,7 +126,7 @@ def run(
     from_: float = 1.0,
     to: float = 3.0,
     duration: float = 20.0,
-    swaps: Sequence[Swap] | None = None,
+    swaps: Sequence[_Swap] | None = None,
     delay_ticks: int = 0,
     scenario_file: str | PathLike[str] | None = None,
     as_arrow: Literal[True],
@@ -125,7 +140,7 @@ def run(
 ) -> pyarrow.Table: ...
 
 def threshold(
-    controller: Controller = "lqri",
+    controller: _Controller = "lqri",
     *,
     rotor: int = 1,
     resolution: float = 0.001,
@@ -152,3 +167,37 @@ def threshold(
         ValueError: a bad rotor or resolution (outside (0, 0.5)), a run unstable even at
             delta = 1, a refused design; the Rust message.
     """
+
+def campaign_info(text: str, origin: str = "campaign") -> dict[str, Any]:
+    """Checks a campaign file's text (``origin`` names it in errors) and describes it: a dict
+    with ``name``, ``duration`` and ``controllers`` (their labels, in the order cases cycle
+    through them).
+
+    Raises:
+        ValueError: the campaign is refused; the message names the line and the field.
+    """
+
+def campaign_run(
+    text: str, origin: str, seed: int, start: int, stop: int, threads: int | None = None
+) -> bytes:
+    """Runs cases ``start..stop`` of the campaign in ``text`` under ``seed`` (the Rust
+    ``quad_campaign::run_range``) on ``threads`` threads (None: every core), GIL released.
+
+    Returns their rows in case order as an opaque chunk for :func:`campaign_write`.
+
+    Raises:
+        ValueError: the campaign is refused, or ``stop < start``.
+        MemoryError: the rows of the range cannot be held.
+    """
+
+def campaign_write(chunks: list[bytes], path: str | PathLike[str]) -> int:
+    """Writes the rows of ``chunks`` (in case order) to a Parquet file at ``path`` with the
+    Rust writer: the schema of ``bench campaign --out``. Returns the number of rows.
+
+    Raises:
+        ValueError: a chunk is not one, the cases do not follow one another, or the file
+            cannot be written.
+    """
+
+def campaign_chunk_len(chunk: bytes) -> int:
+    """The number of rows in a chunk from :func:`campaign_run`."""

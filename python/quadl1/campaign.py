@@ -31,7 +31,7 @@ from typing import TYPE_CHECKING, Any, Callable, Sequence
 from . import _quadl1
 
 if TYPE_CHECKING:
-    import pyarrow
+    import pyarrow as _pa
 
 __all__ = ["Campaign", "run_local", "run_ray", "chunks", "main"]
 
@@ -101,7 +101,7 @@ def write_chunks(parts: Sequence[bytes], out: str | os.PathLike[str]) -> int:
     return _quadl1.campaign_write(list(parts), os.fspath(out))
 
 
-def _table(parts: Sequence[bytes], out: str | os.PathLike[str] | None) -> "pyarrow.Table":
+def _table(parts: Sequence[bytes], out: str | os.PathLike[str] | None) -> "_pa.Table":
     """Writes the rows (to ``out``, or a temporary file) and reads them back as a table."""
     import pyarrow.parquet as pq
 
@@ -120,7 +120,7 @@ def run_local(
     seed: int,
     out: str | os.PathLike[str] | None = None,
     threads: int | None = None,
-) -> "pyarrow.Table":
+) -> "_pa.Table":
     """Runs cases ``0..cases`` under ``seed`` on this machine (the Rust campaign, in parallel on
     ``threads`` threads, default every core), with the GIL released.
 
@@ -159,7 +159,7 @@ def run_ray(
     chunk: int | None = None,
     address: str | None = None,
     progress: Callable[[int, int], None] | None = None,
-) -> "pyarrow.Table":
+) -> "_pa.Table":
     """Runs cases ``0..cases`` under ``seed`` as Ray tasks, ``chunk`` cases each.
 
     Each task runs its indices through the Rust ``run_case`` on one CPU; the rows are

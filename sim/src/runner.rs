@@ -16,7 +16,7 @@
 //! [`run_until`] runs a plant whose vehicle differs from the design's (model uncertainty) and
 //! stops where its sink says so; [`run_with`] and [`run`] are it on the design's vehicle.
 
-use controller::bank::{Standby, building_with};
+use controller::bank::Standby;
 use controller::core::{ControllerCore, Stamps};
 use controller::swap::SwapSchedule;
 use controller::{Algorithm, Design};
@@ -175,9 +175,7 @@ pub fn controller_for(design: &Design, cfg: &RunConfig) -> ControllerCore {
     } else {
         Standby::Track
     };
-    building_with(standby, || {
-        ControllerCore::new(design, cfg.algorithm, cfg.swaps.clone())
-    })
+    ControllerCore::with_standby(design, cfg.algorithm, cfg.swaps.clone(), standby)
 }
 
 /// Runs the scenario and calls `sink` with every tick's record, in order. Allocation-free per

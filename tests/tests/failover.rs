@@ -251,8 +251,14 @@ fn killing_the_only_controller_fires_the_watchdog_and_a_restarted_controller_rec
     let o = s.finish(FINISH).unwrap();
     assert_contiguous(&o.rows, 4000);
     let rows = &o.rows;
-    let last = rows.iter().rposition(|r| r.controller_id == Some(first)).unwrap();
-    let back = rows.iter().position(|r| r.controller_id == Some(second)).unwrap();
+    let last = rows
+        .iter()
+        .rposition(|r| r.controller_id == Some(first))
+        .unwrap();
+    let back = rows
+        .iter()
+        .position(|r| r.controller_id == Some(second))
+        .unwrap();
     // The last command of the killed controller answered tick k0: it is held until it is
     // older than the timeout (10 ticks), then the failsafe (hover voltage) is applied until the
     // restarted controller answers.

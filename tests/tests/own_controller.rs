@@ -88,7 +88,10 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     // on its load) applies L1's answer, the settled standby's: allowed, but the example flies
     // most of its turn. (python_controller.rs checks that each such tick was a late one.)
     let window = &o.rows[t.first..=t.last];
-    let standby = window.iter().filter(|r| r.controller_id == Some(t.l1)).count();
+    let standby = window
+        .iter()
+        .filter(|r| r.controller_id == Some(t.l1))
+        .count();
     assert!(
         standby * 4 <= window.len(),
         "{standby} of {} ticks of the example's turn applied L1: {:?}",

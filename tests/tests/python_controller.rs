@@ -359,7 +359,9 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     // applied although L1 answers sooner (~50 us against its ~100). L1 holds no more of its
     // turn than its late answers do, twice over (a late tick and the one after).
     let lost = (first..=last)
-        .filter(|&i| o.rows[i].controller_id == Some(l1) && o.rows[i - 1].controller_id == Some(own_id))
+        .filter(|&i| {
+            o.rows[i].controller_id == Some(l1) && o.rows[i - 1].controller_id == Some(own_id)
+        })
         .collect::<Vec<_>>();
     let unexplained = |&&i: &&usize| !late(i as u64) && !late(i as u64 - 1);
     assert!(
@@ -371,7 +373,10 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
             .map(|&i| (i, (deadline(i as u64) - answers[&(i as u64)]) as f64 / 1e3))
             .collect::<Vec<_>>()
     );
-    let standby = window.iter().filter(|r| r.controller_id == Some(l1)).count();
+    let standby = window
+        .iter()
+        .filter(|r| r.controller_id == Some(l1))
+        .count();
     let mut answer_ns: Vec<u64> = (first as u64..=last as u64)
         .filter_map(|k| {
             Some(

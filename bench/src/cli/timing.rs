@@ -195,7 +195,7 @@ fn lockstep_markdown(r: &LockstepReport) -> String {
     let heads = [
         "run",
         "real-time factor (median)",
-        "runs",
+        "range over runs",
         "tick p50 / p99 us",
         "round trip p50 / p99 us",
         "tick / round trip p50",

@@ -15,10 +15,10 @@ pub mod figures;
 pub mod map;
 pub mod report;
 
+use crate::progress::{finish, progress};
 use crate::timing::lockstep::{loop_wall_ns, mode_settings};
 use controller::{Algorithm, Design};
 use fault_injector::Scenario;
-use crate::progress::{finish, progress};
 use quad_cosim::{Binaries, CosimConfig, CosimError, Session, first_difference, unique_domain};
 use quad_sim::runner::{RunConfig, run};
 use quad_wire::TickRecord;

@@ -5,8 +5,8 @@
 //! differ from the paper (linking `docs/paper-notes.md`) and the per-tick CSVs. Every number is
 //! computed here from this run's design, runs and map.
 
-use super::figures::{Figure, controller_label};
 use super::claims::{FAULT_TIME, HOVER_DELTAS, HOVER_ROTOR, INTERMITTENT_ROTOR, PAIR};
+use super::figures::{Figure, controller_label};
 use super::{Case, RunResult, find};
 use crate::paper::claims::{
     Claim, Evidence, HoverRun, IntermittentRun, Threshold, intermittent_measure, peaks_after_fault,

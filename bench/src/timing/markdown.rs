@@ -68,6 +68,13 @@ pub fn command_line() -> String {
         .join(" ")
 }
 
+/// The CPUs online on this machine (not this thread's affinity mask, which `--cpu` narrows).
+pub fn online_cpus() -> usize {
+    // SAFETY: `sysconf` takes a constant by value and only returns a number.
+    let n = unsafe { libc::sysconf(libc::_SC_NPROCESSORS_ONLN) };
+    usize::try_from(n).unwrap_or(0).max(1)
+}
+
 /// The line above a table: the command, CPU model, CPUs, date and the 1-minute load average.
 pub fn header() -> String {
     let load = std::fs::read_to_string("/proc/loadavg")
@@ -78,7 +85,7 @@ pub fn header() -> String {
         "`{}` on {} ({} CPUs), {}, load average {load} at the end:",
         command_line(),
         cpu_model(),
-        quad_wire::ipc::rt::allowed_cpus().len(),
+        online_cpus(),
         today()
     )
 }
@@ -134,5 +141,7 @@ mod tests {
         assert_eq!(t, "| a | b | c |\n|---|---|---|\n| 1 | 2 | 3 |\n");
         assert_eq!(us(1_260), "1.3");
         assert!(command_line().starts_with("bench"));
+        // At least the CPUs this thread may use.
+        assert!(online_cpus() >= quad_wire::ipc::rt::allowed_cpus().len());
     }
 }
