@@ -24,21 +24,7 @@ fn design() -> controller::Design {
 const FINISH: Duration = Duration::from_secs(120);
 
 fn config(label: &str, algorithm: Algorithm, injector: impl Into<Injector>) -> CosimConfig {
-    CosimConfig {
-        bins: Binaries::next_to_current_exe().expect("binaries built by cargo test"),
-        domain: unique_domain(label),
-        clock: "lockstep".into(),
-        plant_args: Vec::new(),
-        algorithm,
-        swaps: SwapSchedule::none(),
-        controller_args: Vec::new(),
-        injector: injector.into(),
-        order: [Role::Plant, Role::Controller, Role::Injector],
-        stagger: Duration::from_millis(100),
-        dir: std::env::temp_dir().join("quad-cosim-tests"),
-        keep_log: None,
-        own_controller: None,
-    }
+    integration_tests::own::config(label, "quad-cosim-tests", "lockstep", algorithm, injector)
 }
 
 fn assert_all_succeeded(o: &Outcome) {
