@@ -133,7 +133,6 @@ pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), InjectorErr
         scenario.duration_ticks
     );
     let mut plant: Option<u64> = None;
-    let mut polls = 0u64;
     loop {
         if shutdown_requested() {
             println!("fault-injector: {}; exiting", ipc::shutdown_signal());
@@ -163,10 +162,10 @@ pub fn run_schedule(domain: &str, scenario: &Scenario) -> Result<(), InjectorErr
                 );
             }
         }
-        polls += 1;
         // A plant that ends its run says so (above); one killed with SIGKILL is gone once its
-        // dead node is cleaned up, looked for twice a second.
-        if plant.is_some() && polls.is_multiple_of(50) && link.d.plant_gone(&link.state_svc) {
+        // dead node is cleaned up. Looked for at every poll: a new plant on the domain must not
+        // be taken for the one that went (it would get this schedule's history).
+        if plant.is_some() && link.d.plant_gone(&link.state_svc) {
             println!("fault-injector: the plant on domain {dom} went away; exiting");
             return Ok(());
         }
