@@ -353,26 +353,37 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
             .is_none_or(|&p| p + DEADLINE_RACE_NS >= deadline(tick))
     };
     let late_ticks = (first as u64..=last as u64).filter(|&k| late(k)).count();
-    // It loses the turn (L1, the
-    // settled standby, applied) only at a tick it answered late or the tick after one: after a
-    // late answer the plant still waits for it (a hiccup), so its next answer in time is
-    // applied although L1 answers sooner (~50 us against its ~100). L1 holds no more of its
-    // turn than its late answers do, twice over (a late tick and the one after).
+    // L1 (the settled standby) holds a tick of its turn only where the arbiter's rules (plant
+    // arbiter.rs) say so: a tick it answered late or the tick after one (after a late answer the
+    // plant still waits for it, a hiccup, so its next answer in time is applied although L1
+    // answers sooner, ~50 us against its ~100); or, once it stayed away for the rejoin grace
+    // (REJOIN_GRACE_TICKS late in a row: reported gone), until it has answered --takeover-ticks
+    // ticks again (a returning controller re-earns the turn). Two ticks of margin on each.
+    let returning = returning_ticks(first as u64..=last as u64, &late);
+    let unexplained = |&&i: &&usize| {
+        let k = i as u64;
+        !late(k) && !late(k - 1) && !returning.contains(&k)
+    };
+    let lost = (first..=last)
+        .filter(|&i| o.rows[i].controller_id == Some(l1))
+        .collect::<Vec<_>>();
+    assert!(
+        !lost.iter().any(|i| unexplained(&i)),
+        "L1 applied at ticks the arbiter's rules do not explain (tick, us before the deadline): \
+         {:?}\n{runs:?}",
+        lost.iter()
+            .filter(unexplained)
+            .map(|&i| (
+                i,
+                (deadline(i as u64) as f64 - answers[&(i as u64)] as f64) / 1e3
+            ))
+            .collect::<Vec<_>>()
+    );
     let lost = (first..=last)
         .filter(|&i| {
             o.rows[i].controller_id == Some(l1) && o.rows[i - 1].controller_id == Some(own_id)
         })
         .collect::<Vec<_>>();
-    let unexplained = |&&i: &&usize| !late(i as u64) && !late(i as u64 - 1);
-    assert!(
-        !lost.iter().any(|i| unexplained(&i)),
-        "L1 applied after ticks the example answered in time (tick, us before the deadline): \
-         {:?}\n{runs:?}",
-        lost.iter()
-            .filter(unexplained)
-            .map(|&i| (i, (deadline(i as u64) - answers[&(i as u64)]) as f64 / 1e3))
-            .collect::<Vec<_>>()
-    );
     let standby = window
         .iter()
         .filter(|r| r.controller_id == Some(l1))
@@ -405,15 +416,56 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     );
     // How often an interpreter at normal priority is late depends on this VM's load (0-2 %
     // quiet, up to 15 % seen): not the protocol's to promise. It must still fly most of its
-    // turn, and L1 may hold only what its late ticks explain (below).
+    // turn, and L1 may hold only what its late ticks explain (above).
     assert!(
         late_ticks * 4 <= window.len(),
         "{late_ticks} of the {} ticks of its turn answered late: {runs:?}",
         window.len()
     );
-    assert!(
-        standby <= 2 * late_ticks,
-        "{standby} of the {} ticks of its turn applied L1, with {late_ticks} answered late: {runs:?}",
-        window.len()
+}
+
+/// The ticks of `turn` at which the example was a *returning* controller (plant arbiter.rs):
+/// from the tick it had been away for the rejoin grace (that many ticks answered `late` in a
+/// row) until it had answered the takeover streak in time again, with two ticks' margin.
+fn returning_ticks(
+    turn: std::ops::RangeInclusive<u64>,
+    late: impl Fn(u64) -> bool,
+) -> std::collections::BTreeSet<u64> {
+    let (grace, takeover) = (
+        plant::arbiter::REJOIN_GRACE_TICKS,
+        plant::arbiter::DEFAULT_TAKEOVER_TICKS,
     );
+    let mut returning = std::collections::BTreeSet::new();
+    let (mut late_in_a_row, mut answered_since) = (0, None::<u64>);
+    for k in turn {
+        late_in_a_row = if late(k) { late_in_a_row + 1 } else { 0 };
+        if late_in_a_row + 1 >= grace {
+            answered_since = Some(0);
+        } else if let Some(n) = answered_since.as_mut() {
+            *n += u64::from(!late(k));
+        }
+        if answered_since.is_some_and(|n| n <= takeover + 2) {
+            returning.extend([k, k + 1, k + 2]);
+        } else {
+            answered_since = None;
+        }
+    }
+    returning
+}
+
+#[test]
+fn a_returning_example_re_earns_the_turn_and_a_hiccup_does_not_count() {
+    let (grace, takeover) = (
+        plant::arbiter::REJOIN_GRACE_TICKS,
+        plant::arbiter::DEFAULT_TAKEOVER_TICKS,
+    );
+    assert!(returning_ticks(0..=1000, |_| false).is_empty());
+    // A hiccup (fewer late ticks in a row than the grace) does not make it returning.
+    assert!(returning_ticks(0..=1000, |k| (100..100 + grace - 2).contains(&k)).is_empty());
+    // Away for the grace from tick 100: returning until it has answered the streak again.
+    let away = 100..100 + grace;
+    let r = returning_ticks(0..=1000, |k| away.contains(&k));
+    let back = 100 + grace;
+    assert!(r.contains(&(back + takeover - 1)) && !r.contains(&(back + takeover + 5)));
+    assert!(!r.contains(&99));
 }
