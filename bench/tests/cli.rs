@@ -108,6 +108,15 @@ fn bad_input_is_refused_clearly() {
         &bench(&["run", "--csv", "/nonexistent-dir/x.csv"]),
         "/nonexistent-dir/x.csv",
     );
+    assert_refused(
+        &bench(&["run", "--scenario-file", "x.toml", "--rotor", "2"]),
+        "'--scenario-file <FILE>' cannot be used with '--rotor <ROTOR>'",
+    );
+    assert_refused(
+        &bench(&["run", "--scenario-file", "/nonexistent-dir/s.toml"]),
+        "/nonexistent-dir/s.toml",
+    );
+    assert_refused(&bench(&["run", "--delay-ticks=-1"]), "--delay-ticks");
     assert_refused(&bench(&["threshold", "--rotor", "0"]), "rotor");
     assert_refused(
         &bench(&["step", "--calls", "0"]),

@@ -309,6 +309,11 @@ pub struct PresetArgs {
 const SCENARIO: &str = "scenario";
 
 impl PresetArgs {
+    /// The ids of its options (`scenario`, `rotor`, ...), for an option that excludes them.
+    pub fn arg_ids() -> impl Iterator<Item = &'static str> {
+        std::iter::once(SCENARIO).chain(Param::ALL.map(Param::name))
+    }
+
     /// The scenario these arguments name (see [`Preset::scenario`]).
     pub fn scenario(&self) -> Result<Scenario, ScenarioError> {
         self.preset.scenario(&self.params)

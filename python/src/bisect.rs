@@ -40,10 +40,9 @@ fn trial_ticks(duration: f64) -> Option<u64> {
     fault_injector::scenario::tick_of(duration).ok()
 }
 
-/// The configuration of every trial (the delay cut to the trial's length, the same log).
-pub fn config(algorithm: Algorithm, delay: usize, duration: f64) -> RunConfig {
-    let ticks = trial_ticks(duration).unwrap_or(0);
-    crate::columns::config(algorithm, Default::default(), delay, ticks)
+/// The configuration of every trial.
+pub fn config(algorithm: Algorithm, delay: usize) -> RunConfig {
+    crate::columns::config(algorithm, Default::default(), delay)
 }
 
 impl ThresholdJob {

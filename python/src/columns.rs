@@ -110,13 +110,12 @@ pub fn scenario(preset: Option<&str>, args: &Params, file: Option<&PathBuf>) -> 
     }
 }
 
-/// The run configuration: the algorithm at tick 0, the swaps, the command delay. A delay of at
-/// least the run's length delays every command past its end, so it is cut to that length
-/// (the same log, without a delay line longer than the run).
-pub fn config(algorithm: Algorithm, swaps: SwapSchedule, delay: usize, ticks: u64) -> RunConfig {
+/// The run configuration: the algorithm at tick 0, the swaps, the command delay (the runner
+/// cuts a delay longer than the run to its length).
+pub fn config(algorithm: Algorithm, swaps: SwapSchedule, delay: usize) -> RunConfig {
     RunConfig {
         swaps,
-        delay_ticks: delay.min(usize::try_from(ticks).unwrap_or(usize::MAX)),
+        delay_ticks: delay,
         ..RunConfig::new(algorithm)
     }
 }

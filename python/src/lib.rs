@@ -104,7 +104,7 @@ fn run<'py>(
     let delay = options::count("delay_ticks", delay_ticks)?;
     let l1 = options::l1_args(l1)?;
     let design = py.detach(|| options::design(&l1))?;
-    let cfg = columns::config(algorithm, swaps, delay, scenario.duration_ticks);
+    let cfg = columns::config(algorithm, swaps, delay);
     let job = columns::RunJob {
         design,
         scenario,
@@ -141,7 +141,7 @@ fn threshold<'py>(
     let job = py.detach(|| -> Result<_, PyErr> {
         Ok(bisect::ThresholdJob {
             design: options::design(&l1)?,
-            cfg: bisect::config(algorithm, delay, duration),
+            cfg: bisect::config(algorithm, delay),
             search: bisect::search_for(rotor, resolution, duration),
         })
     })?;

@@ -78,6 +78,18 @@ CASES = [
         id="l1-options",
     ),
     pytest.param(
+        ["--controller", "l1", "--rotor", "4", "--delta", "0.5", "--duration", "5",
+         "--delay-ticks", "3"],
+        dict(controller="l1", rotor=4, delta=0.5, duration=5.0, delay_ticks=3),
+        id="l1-delayed-3-ticks",
+    ),
+    pytest.param(
+        ["--controller", "lqri", "--scenario", "hover", "--duration", "0.05",
+         "--delay-ticks", "500"],
+        dict(controller="lqri", scenario="hover", duration=0.05, delay_ticks=500),
+        id="delay-longer-than-the-run",
+    ),
+    pytest.param(
         ["--controller", "lqr", "--scenario", "hover", "--duration", "1.2345"],
         dict(controller="lqr", scenario="hover", duration=1.2345),
         id="hover-odd-length",
@@ -98,6 +110,16 @@ def test_scenario_file_is_its_preset_bit_for_bit(bench: Path, tmp_path: Path, da
     run_bench(bench, "run", "--controller", "l1", "--scenario", "intermittent",
               "--duration", "6", "--csv", str(csv_path))
     assert_same_log(quadl1.run("l1", scenario_file=data / "intermittent.toml"), csv_path)
+
+
+def test_scenario_file_is_bench_run_scenario_file(bench: Path, tmp_path: Path, data: Path) -> None:
+    csv_path = tmp_path / "bench.csv"
+    run_bench(bench, "run", "--controller", "lqri", "--scenario-file",
+              str(data / "intermittent.toml"), "--delay-ticks", "2", "--swap", "2:l1",
+              "--csv", str(csv_path))
+    log = quadl1.run("lqri", scenario_file=data / "intermittent.toml", delay_ticks=2,
+                     swaps=["2:l1"])
+    assert_same_log(log, csv_path)
 
 
 def test_arrow_table_holds_the_same_columns(bench: Path, tmp_path: Path) -> None:

@@ -39,7 +39,9 @@ pub struct RunConfig {
     pub step: StepConfig,
     /// Transport delay of the command in ticks (0: tick k's command acts over tick k, as in the
     /// co-simulation). With n > 0 the plant applies the command computed n ticks earlier
-    /// (and holds the hover voltage before that): a robustness probe for late commands.
+    /// (and holds the hover voltage before that): a robustness probe for late commands. A
+    /// delay of at least the run's length delays every command past its end: the run holds
+    /// the hover voltage throughout, with a delay line no longer than the run.
     pub delay_ticks: usize,
 }
 
@@ -205,7 +207,10 @@ pub fn run_until(
 ) -> Result<(), DirectError> {
     let mut plant = plant_on(plant, scenario, cfg.step)?;
     let mut controller = controller_for(design, cfg);
-    let mut port = Direct::new(&mut controller, cfg.delay_ticks);
+    let delay = cfg
+        .delay_ticks
+        .min(usize::try_from(scenario.duration_ticks).unwrap_or(usize::MAX));
+    let mut port = Direct::new(&mut controller, delay);
     while !plant.done() {
         match run_tick(&mut plant, &mut port, 0)? {
             Some(row) => {

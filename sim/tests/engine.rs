@@ -151,3 +151,49 @@ fn the_issue_s_unsorted_swaps_give_the_sorted_run() {
     assert_eq!(unsorted[5000].controller, Algorithm::Lqr);
     assert_eq!(unsorted[10_000].controller, Algorithm::Lqri);
 }
+
+/// `RunConfig::delay_ticks`: the plant holds the hover voltage for the first n ticks, then
+/// applies, at tick n + j, the command computed at tick j; the controller's first command, at
+/// the common initial state, is the undelayed run's first, bit for bit.
+#[test]
+fn a_delayed_command_arrives_that_many_ticks_late() {
+    let hover = Vehicle::DRAGANFLY_X_PRO.hover_squared_voltage();
+    let scenario = Scenario::hover_fault(1, 0.5, 0.0, 2.0).unwrap();
+    for algorithm in Algorithm::ALL {
+        let prompt = run(design(), &scenario, &RunConfig::new(algorithm)).unwrap();
+        for n in [1, 3, 17] {
+            let cfg = RunConfig {
+                delay_ticks: n,
+                ..RunConfig::new(algorithm)
+            };
+            let late = run(design(), &scenario, &cfg).unwrap();
+            assert_eq!(late.len(), prompt.len());
+            assert!(
+                late[..n].iter().all(|r| r.u.iter().all(|&u| u == hover)),
+                "{algorithm} n {n}"
+            );
+            assert_eq!(late[n].u, prompt[0].u, "{algorithm} n {n}");
+            assert_ne!(late[n + 100].x, prompt[n + 100].x, "{algorithm} n {n}");
+        }
+    }
+}
+
+/// A delay of at least the run's length: every command lands past the end, the whole run holds
+/// the hover voltage, and no delay line longer than the run is allocated (usize::MAX runs).
+#[test]
+fn a_delay_past_the_run_holds_the_hover_voltage_throughout() {
+    let hover = Vehicle::DRAGANFLY_X_PRO.hover_squared_voltage();
+    let scenario = Scenario::hover_fault(1, 0.5, 0.0, 0.2).unwrap();
+    for n in [200, 201, usize::MAX] {
+        let cfg = RunConfig {
+            delay_ticks: n,
+            ..RunConfig::new(Algorithm::L1)
+        };
+        let records = run(design(), &scenario, &cfg).unwrap();
+        assert_eq!(records.len(), 200);
+        assert!(
+            records.iter().all(|r| r.u.iter().all(|&u| u == hover)),
+            "delay {n}"
+        );
+    }
+}

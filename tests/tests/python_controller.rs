@@ -359,7 +359,7 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     // answers sooner, ~50 us against its ~100); or, once it stayed away for the rejoin grace
     // (REJOIN_GRACE_TICKS late in a row: reported gone), until it has answered --takeover-ticks
     // ticks again (a returning controller re-earns the turn). Two ticks of margin on each.
-    let returning = returning_ticks(first as u64..=last as u64, &late);
+    let returning = returning_ticks(first as u64..=last as u64, late);
     let unexplained = |&&i: &&usize| {
         let k = i as u64;
         !late(k) && !late(k - 1) && !returning.contains(&k)

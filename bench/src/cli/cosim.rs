@@ -22,9 +22,6 @@ pub struct CosimArgs {
     pub controller: Algorithm,
     #[command(flatten)]
     pub scenario: ScenarioArgs,
-    /// A scenario file (TOML) instead of a preset.
-    #[arg(long)]
-    pub scenario_file: Option<PathBuf>,
     /// The plant's clock.
     #[arg(long, default_value = "lockstep", value_parser = ["lockstep", "realtime"])]
     pub clock: String,
@@ -62,15 +59,12 @@ pub struct CosimArgs {
 /// The scenario of a `bench cosim`: the one the fault injector is sent and the in-process
 /// runner is compared on.
 pub fn cosim_scenario(a: &CosimArgs) -> Result<Scenario> {
-    Ok(match &a.scenario_file {
-        Some(f) => fault_injector::file::load(f)?,
-        None => {
-            let s = a.scenario.build()?;
-            // The fault-injector would refuse it; say so before starting anything.
-            s.check_within_run()?;
-            s
-        }
-    })
+    let s = a.scenario.build()?;
+    if a.scenario.scenario_file.is_none() {
+        // The fault-injector would refuse it; say so before starting anything.
+        s.check_within_run()?;
+    }
+    Ok(s)
 }
 
 /// Where `bench cosim` keeps its runs' files: one `run-<pid>` directory per run under it,

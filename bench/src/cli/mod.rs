@@ -18,7 +18,6 @@ use controller::design::Weights;
 use controller::swap::{Swap, SwapSchedule};
 use fault_injector::Scenario;
 use fault_injector::preset::PresetArgs;
-use fault_injector::scenario::ScenarioError;
 use quad_wire::{TickRecord, Vehicle};
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -26,17 +25,28 @@ use std::path::PathBuf;
 
 /// `--scenario NAME` and the presets' parameters (`--rotor`, `--delta`, `--at`, `--from`,
 /// `--to`, `--duration`): `fault_injector::preset`'s, the ones the `fault-injector`
-/// subcommands take.
-#[derive(clap::Args, Clone, Copy, Debug)]
+/// subcommands take; or `--scenario-file FILE`, a scenario file as `fault-injector scenario`
+/// reads it (not both).
+#[derive(clap::Args, Clone, Debug)]
 pub struct ScenarioArgs {
     #[command(flatten)]
     pub preset: PresetArgs,
+    /// A scenario file (TOML, as `fault-injector scenario FILE` reads it) instead of a preset.
+    #[arg(
+        long,
+        value_name = "FILE",
+        conflicts_with_all = PresetArgs::arg_ids()
+    )]
+    pub scenario_file: Option<PathBuf>,
 }
 
 impl ScenarioArgs {
-    /// The scenario the arguments name.
-    pub fn build(&self) -> Result<Scenario, ScenarioError> {
-        self.preset.scenario()
+    /// The scenario the arguments name: the file's, else the preset's.
+    pub fn build(&self) -> Result<Scenario> {
+        Ok(match &self.scenario_file {
+            Some(f) => fault_injector::file::load(f)?,
+            None => self.preset.scenario()?,
+        })
     }
 }
 

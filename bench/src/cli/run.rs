@@ -31,6 +31,9 @@ pub struct RunArgs {
     /// Swap the controller at a tick boundary: SECONDS:ALGORITHM (repeatable).
     #[arg(long)]
     pub swap: Vec<Swap>,
+    /// Delay every command by this many ticks (the hover voltage before the first).
+    #[arg(long, default_value_t = 0)]
+    pub delay_ticks: usize,
     #[command(flatten)]
     pub l1: L1Args,
 }
@@ -91,6 +94,7 @@ pub fn cmd_run(a: RunArgs) -> Result<()> {
     let d = design(&a.l1)?;
     let mut cfg = RunConfig::new(a.controller);
     cfg.swaps = swap_schedule(&a.swap)?;
+    cfg.delay_ticks = a.delay_ticks;
     let started = Instant::now();
     let records = run(&d, &scenario, &cfg)?;
     let elapsed = started.elapsed();
@@ -103,7 +107,8 @@ pub fn cmd_run(a: RunArgs) -> Result<()> {
     if a.json {
         let j = json!({
             "controller": a.controller.name(), "scenario": scenario.name,
-            "ticks": records.len(), "verdict": v, "summary_from_tick": from,
+            "ticks": records.len(), "delay_ticks": a.delay_ticks, "verdict": v,
+            "summary_from_tick": from,
             "summary": summary, "wall_seconds": elapsed.as_secs_f64(),
         });
         println!("{}", serde_json::to_string_pretty(&j)?);
