@@ -4,7 +4,8 @@
 //!
 //! The pipeline is the one a user reads in the paper: [`actuator`] turns commanded squared
 //! voltages and faults into thrust and moments, [`model`] turns thrust and moments into the
-//! state derivative, and [`integrator`] advances the state. [`integrator::step`] is a pure
+//! state derivative (its rotations' sines and cosines from [`trig`]), and [`integrator`]
+//! advances the state. [`integrator::step`] is a pure
 //! function of `(vehicle, state, U, delta, dt)`, shared exactly by the in-process runner and the
 //! plant process, which is what makes their trajectories bit-identical.
 //!
@@ -35,3 +36,4 @@ pub mod model;
 pub mod process;
 #[cfg(feature = "process")]
 pub mod realtime;
+pub mod trig;

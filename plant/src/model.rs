@@ -3,6 +3,7 @@
 //! `R` and `Z`, and its moment rows divide by the wrong inertias); see `docs/paper-notes.md`.
 
 use crate::actuator::Wrench;
+use crate::trig::sin_cos3;
 use quad_wire::{State, Vehicle};
 
 /// The state derivative for thrust and moments `gamma = [T L M N]`.
@@ -13,10 +14,9 @@ pub fn derivative(v: &Vehicle, x: &State, gamma: &Wrench) -> State {
     let (p, q, r) = (x[3], x[4], x[5]);
     let (phi, theta, psi) = (x[9], x[10], x[11]);
     let (t, l, m, n) = (gamma[0], gamma[1], gamma[2], gamma[3]);
-    let (sf, cf) = phi.sin_cos();
-    let (st, ct) = theta.sin_cos();
-    let (sp, cp) = psi.sin_cos();
-    let tt = st / ct;
+    let [(sf, cf), (st, ct), (sp, cp)] = sin_cos3([phi, theta, psi]);
+    let sec_t = 1.0 / ct;
+    let tt = st * sec_t;
     let g = v.g;
 
     // Eq. 5: translational dynamics in the body frame.
@@ -37,7 +37,7 @@ pub fn derivative(v: &Vehicle, x: &State, gamma: &Wrench) -> State {
     // Eq. 10: Euler angle rates.
     let phi_dot = p + tt * sf * q + tt * cf * r;
     let theta_dot = cf * q - sf * r;
-    let psi_dot = (sf / ct) * q + (cf / ct) * r;
+    let psi_dot = (sf * sec_t) * q + (cf * sec_t) * r;
 
     State::from_column_slice(&[
         u_dot, v_dot, w_dot, p_dot, q_dot, r_dot, x_dot, y_dot, z_dot, phi_dot, theta_dot, psi_dot,

@@ -1,0 +1,143 @@
+//! Sine and cosine of the three Euler angles at once, for the model's rotation matrices
+//! (eqs. 8 and 10), evaluated four times per tick by the RK4 integrator.
+//!
+//! An attitude angle is almost always within `pi/4` of level. There the sine and cosine are
+//! the minimax polynomials of FreeBSD's (and musl's) `k_sin.c` and `k_cos.c` kernels (Sun
+//! Microsystems' fdlibm, error under 1 ulp), evaluated for the three angles side by side in
+//! plain multiplications and additions, which the compiler packs into SIMD registers: no
+//! function call, no range reduction. An angle outside `[-pi/4, pi/4]`, or not finite, takes
+//! the standard library's `sin_cos` instead.
+//!
+//! The polynomials use no fused multiply-add, so they give the same bits on every x86-64 and
+//! ARM machine; a libm's own `sincos` may choose an FMA variant at run time on one worker of a
+//! campaign and not on another.
+
+// The coefficients keep the digits fdlibm prints (each rounds to the same double).
+#![allow(clippy::excessive_precision)]
+
+use std::f64::consts::FRAC_PI_4;
+
+// k_sin.c: sin(x) ~ x + S1 x^3 + ... + S6 x^13 on [-pi/4, pi/4].
+const S1: f64 = -1.666_666_666_666_663_243_48e-1;
+const S2: f64 = 8.333_333_333_322_489_461_24e-3;
+const S3: f64 = -1.984_126_982_985_794_931_34e-4;
+const S4: f64 = 2.755_731_370_707_006_767_89e-6;
+const S5: f64 = -2.505_076_025_340_686_341_95e-8;
+const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+// k_cos.c: cos(x) ~ 1 - x^2/2 + C1 x^4 + ... + C6 x^14 on [-pi/4, pi/4].
+const C1: f64 = 4.166_666_666_666_660_190_37e-2;
+const C2: f64 = -1.388_888_888_887_410_957_49e-3;
+const C3: f64 = 2.480_158_728_947_672_941_78e-5;
+const C4: f64 = -2.755_731_435_139_066_330_35e-7;
+const C5: f64 = 2.087_572_321_298_174_827_90e-9;
+const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+
+/// `(sin a_i, cos a_i)` for each of the three angles `a`.
+#[inline]
+pub fn sin_cos3(a: [f64; 3]) -> [(f64, f64); 3] {
+    // Four lanes (the last idle), so that each step of the polynomials is two packed
+    // operations of two lanes.
+    let x = [a[0], a[1], a[2], 0.0];
+    let (s, c) = (kernel_sin(x), kernel_cos(x));
+    let mut out = [(0.0, 0.0); 3];
+    for i in 0..3 {
+        out[i] = if a[i] == 0.0 {
+            // The polynomial would turn -0 into +0.
+            (a[i], 1.0)
+        } else if a[i].abs() <= FRAC_PI_4 {
+            (s[i], c[i])
+        } else {
+            a[i].sin_cos()
+        };
+    }
+    out
+}
+
+/// Lane by lane, `f(x_i)`.
+#[inline(always)]
+fn lanes(x: [f64; 4], f: impl Fn(f64) -> f64) -> [f64; 4] {
+    [f(x[0]), f(x[1]), f(x[2]), f(x[3])]
+}
+
+/// `k_sin.c`'s `__kernel_sin(x, 0, 0)`, for `|x| <= pi/4`.
+#[inline(always)]
+fn kernel_sin(x: [f64; 4]) -> [f64; 4] {
+    lanes(x, |x| {
+        let z = x * x;
+        let w = z * z;
+        let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+        let v = z * x;
+        x + v * (S1 + z * r)
+    })
+}
+
+/// `k_cos.c`'s `__kernel_cos(x, 0)`, for `|x| <= pi/4`.
+#[inline(always)]
+fn kernel_cos(x: [f64; 4]) -> [f64; 4] {
+    lanes(x, |x| {
+        let z = x * x;
+        let w = z * z;
+        let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+        let hz = 0.5 * z;
+        let one_minus_hz = 1.0 - hz;
+        one_minus_hz + (((1.0 - one_minus_hz) - hz) + z * r)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Distance in units in the last place between two finite doubles of the same sign.
+    fn ulps(a: f64, b: f64) -> u64 {
+        (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs()
+    }
+
+    #[test]
+    fn within_an_ulp_of_the_standard_library_on_the_kernels_range() {
+        let n = 200_001;
+        let mut worst = (0, 0);
+        for i in 0..n {
+            let x = -FRAC_PI_4 + 2.0 * FRAC_PI_4 * i as f64 / (n - 1) as f64;
+            let [(s, c), _, _] = sin_cos3([x, 0.0, 0.0]);
+            let (ws, wc) = x.sin_cos();
+            if x != 0.0 {
+                worst.0 = worst.0.max(ulps(s, ws));
+            }
+            worst.1 = worst.1.max(ulps(c, wc));
+        }
+        assert!(
+            worst.0 <= 1 && worst.1 <= 1,
+            "worst ulps (sin, cos): {worst:?}"
+        );
+    }
+
+    #[test]
+    fn small_and_signed_angles_are_exact_where_the_functions_are() {
+        assert_eq!(
+            sin_cos3([0.0, -0.0, 1e-300]),
+            [(0.0, 1.0), (-0.0, 1.0), (1e-300, 1.0)]
+        );
+        assert!(sin_cos3([-0.0, 0.0, 0.0])[0].0.is_sign_negative());
+        let [(s, c), (s2, c2), _] = sin_cos3([0.3, -0.3, 0.0]);
+        assert_eq!((s, c), (-s2, c2), "odd sine, even cosine");
+    }
+
+    #[test]
+    fn each_angle_outside_the_range_takes_the_standard_library() {
+        for a in [FRAC_PI_4 * 1.000001, -2.0, 3.0, 1e6, f64::MAX] {
+            let [(s, c), (s0, c0), (s2, c2)] = sin_cos3([a, 0.1, a]);
+            assert_eq!((s, c), a.sin_cos(), "{a}");
+            assert_eq!((s2, c2), a.sin_cos(), "{a}");
+            assert_eq!(
+                (s0, c0),
+                sin_cos3([0.1, 0.1, 0.1])[0],
+                "the others keep the kernel"
+            );
+        }
+        for a in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let [(s, c), ..] = sin_cos3([a, 0.0, 0.0]);
+            assert!(s.is_nan() && c.is_nan(), "{a}");
+        }
+    }
+}
