@@ -24,8 +24,8 @@ echo "### Measured here"
 echo
 echo "Produced by \`scripts/timing-tables.sh $seconds\`; each table names the command that printed it."
 echo
-"$bench" step --cpu 1 --markdown
+"$bench" step --cpu 1
 echo
-"$bench" loop --seconds "$seconds" --fifo 80 --mlockall --plant-cpu 1 --controller-cpu 1 --markdown
+"$bench" loop --seconds "$seconds" --fifo 80 --mlockall --plant-cpu 1 --controller-cpu 1
 echo
-"$bench" lockstep --duration 20 --runs 3 --blocking-cpu 1 --plant-cpu 0 --controller-cpu 1 --markdown
+"$bench" lockstep --duration 20 --runs 3 --blocking-cpu 1 --plant-cpu 0 --controller-cpu 1

@@ -62,8 +62,17 @@ fn every_entry_has_a_sample_per_call_and_the_controllers_do_not_allocate() {
     );
     assert!(first.contains(&bench::timing::markdown::today()), "{first}");
     for key in KEYS {
-        let row = format!("| `{key}` | {} |", report_p50(&j, key));
-        assert!(md.contains(&row), "no {row} in\n{md}");
+        let name = format!("`{key}`");
+        let row = md
+            .lines()
+            .filter_map(bench::timing::markdown::cells)
+            .find(|c| c[0] == name)
+            .unwrap_or_else(|| panic!("no row {name} in\n{md}"));
+        assert_eq!(
+            row[2],
+            report_p50(&j, key).to_string(),
+            "{key} p50 in\n{md}"
+        );
     }
 }
 

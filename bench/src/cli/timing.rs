@@ -6,8 +6,8 @@ use crate::timing::baseline::{
     ECHO_EXE, Pacing, PingPongConfig, PingPongResult, Placement, ping_pong,
 };
 use crate::timing::canary::{Canary, CanaryConfig, Stalls};
-use crate::timing::latency::{Latency, save_hgrm, us_row};
-use crate::timing::lockstep::{LockstepConfig, LockstepReport, ModeResult, lockstep};
+use crate::timing::latency::{Latency, save_hgrm};
+use crate::timing::lockstep::{LockstepConfig, LockstepReport, lockstep};
 use crate::timing::loop_timing::{
     Comparison, Excluded, LoopConfig, LoopFigures, MissesByStage, compare, excursions, run_loop,
 };
@@ -37,9 +37,6 @@ pub struct StepArgs {
     /// Run the measuring thread at this SCHED_FIFO priority (1-99), where permitted.
     #[arg(long)]
     fifo: Option<i32>,
-    /// Print the README's table (Markdown, with the command, CPU model and date).
-    #[arg(long, conflicts_with = "json")]
-    markdown: bool,
     #[command(flatten)]
     l1: L1Args,
 }
@@ -73,12 +70,7 @@ pub fn cmd_step(a: StepArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
     }
-    if a.markdown {
-        print!("{}", crate::timing::step::markdown(&report));
-        return Ok(());
-    }
-    println!("{}", report.config.header());
-    print!("{}", crate::timing::step::table(&report));
+    print!("{}", crate::timing::step::markdown(&report));
     if !written.is_empty() {
         println!("wrote {}", written.join(", "));
     }
@@ -111,9 +103,6 @@ pub struct LockstepArgs {
     /// Write the tick-period distribution of each mode as HdrHistogram .hgrm files here (us).
     #[arg(long)]
     hgrm: Option<PathBuf>,
-    /// Print the README's table (Markdown, with the command, CPU model and date).
-    #[arg(long, conflicts_with = "json")]
-    markdown: bool,
     #[command(flatten)]
     l1: L1Args,
 }
@@ -145,16 +134,15 @@ pub fn cmd_lockstep(a: LockstepArgs) -> Result<()> {
     }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
-    } else if a.markdown {
-        print!("{}", lockstep_markdown(&report));
     } else {
-        print_lockstep(&report);
+        print!("{}", lockstep_markdown(&report));
     }
     Ok(())
 }
 
-/// `bench lockstep --markdown`: the README's table, each mode beside its round trip.
+/// `bench lockstep`'s report: each mode beside its round trip, then how each ran.
 fn lockstep_markdown(r: &LockstepReport) -> String {
+    use crate::timing::lockstep::{BLOCKING_TARGET, median_of};
     use crate::timing::markdown::{header, table, us};
     let pair = |l: &Latency| format!("{} / {}", us(l.p50_ns), us(l.p99_ns));
     let range = |v: &[f64]| {
@@ -172,6 +160,7 @@ fn lockstep_markdown(r: &LockstepReport) -> String {
                 .map(|ms| r.ticks as f64 / ms)
                 .collect::<Vec<_>>(),
         ),
+        format!("{:.2}", median_of(&r.in_process_ms)),
         "-".into(),
         "-".into(),
         "-".into(),
@@ -182,13 +171,14 @@ fn lockstep_markdown(r: &LockstepReport) -> String {
             format!("three processes, {}", m.mode),
             format!("{:.0}x", m.median_rt_factor),
             range(&m.rt_factors),
+            format!("{:.2}", median_of(&m.loop_ms)),
             pair(&m.tick),
             pair(&m.round_trip),
             format!("{:.2}x", m.tick_over_round_trip),
-            if m.identical {
-                "yes".into()
-            } else {
-                "NO".into()
+            match (m.identical, m.first_difference_tick) {
+                (true, _) => "yes".to_string(),
+                (false, Some(k)) => format!("NO: differs from tick {k}"),
+                (false, None) => "NO: different length".to_string(),
             },
         ]);
     }
@@ -196,6 +186,7 @@ fn lockstep_markdown(r: &LockstepReport) -> String {
         "run",
         "real-time factor (median)",
         "range over runs",
+        "loop ms (median)",
         "tick p50 / p99 us",
         "round trip p50 / p99 us",
         "tick / round trip p50",
@@ -203,13 +194,13 @@ fn lockstep_markdown(r: &LockstepReport) -> String {
     ];
     let mut out = format!("{}\n\n{}\n", header(), table(&heads, &rows));
     out += &format!(
-        "{} on {}, {} ticks, {} runs of each mode. Round trip: the raw iceoryx2 ping-pong with the loop's messages in the mode's settings, back to back, after each run. Blocking target tick / round trip <= {:.1}x: {}.\n",
+        "{} on {}, {} ticks ({} simulated), {} runs of each mode; real-time factor: simulated time / wall time of the tick loop. Round trip: the raw iceoryx2 ping-pong with the loop's messages in the mode's settings, back to back, as many as the run's ticks, after each run. Blocking target tick / round trip <= {BLOCKING_TARGET:.1}x: {}.\n",
         r.controller,
         r.scenario,
         r.ticks,
+        quad_wire::Tick(r.ticks),
         r.blocking.rt_factors.len(),
-        crate::timing::lockstep::BLOCKING_TARGET,
-        if r.blocking.tick_over_round_trip <= crate::timing::lockstep::BLOCKING_TARGET {
+        if r.blocking.tick_over_round_trip <= BLOCKING_TARGET {
             "met"
         } else {
             "missed"
@@ -218,9 +209,10 @@ fn lockstep_markdown(r: &LockstepReport) -> String {
     for m in [&r.blocking, &r.spin] {
         let s = &m.stages;
         out += &format!(
-            "\n- {}: {}; tick p50 by stage (us): plant to state out {}, state delivery {}, controller {}, command delivery {}, plant after the command {}.",
+            "\n- {}: {}; round trip: {}; tick p50 by stage (us): plant to state out {}, state delivery {}, controller {}, command delivery {}, plant after the command {}.",
             m.mode,
             m.config,
+            m.baseline,
             us(s.plant_before_publish.p50_ns),
             us(s.state_delivery.p50_ns),
             us(s.controller.p50_ns),
@@ -229,67 +221,6 @@ fn lockstep_markdown(r: &LockstepReport) -> String {
         );
     }
     out + "\n"
-}
-
-fn print_lockstep(r: &LockstepReport) {
-    println!(
-        "bench lockstep: {} on {} ({} ticks = {:.1} s simulated); real-time factor = simulated time / wall time of the tick loop (median of runs)",
-        r.controller,
-        r.scenario,
-        r.ticks,
-        quad_wire::Tick(r.ticks).seconds()
-    );
-    println!(
-        "{:<26} {:>9} {:>9} {:>15} {:>15} {:>8}  identical to in-process",
-        "run", "rt factor", "loop ms", "tick p50/p99", "round trip", "tick/rt"
-    );
-    let ms = crate::timing::lockstep::median_of(&r.in_process_ms);
-    println!(
-        "{:<26} {:>8.0}x {:>9.2} {:>15} {:>15} {:>8}  (the reference)",
-        "in-process runner", r.in_process_rt_factor, ms, "-", "-", "-"
-    );
-    for m in [&r.blocking, &r.spin] {
-        print_mode(m);
-    }
-    println!(
-        "(us; round trip p50/p99: raw iceoryx2 ping-pong with the loop's messages against ipc-echo in the same settings, back to back, as many as the run's ticks, after each run; tick/rt: tick p50 / round trip p50, blocking target <= {:.1}x: {})",
-        crate::timing::lockstep::BLOCKING_TARGET,
-        if r.blocking.tick_over_round_trip <= crate::timing::lockstep::BLOCKING_TARGET {
-            "met"
-        } else {
-            "MISSED"
-        }
-    );
-}
-
-fn print_mode(m: &ModeResult) {
-    let us = |ns: u64| ns as f64 / 1e3;
-    let identical = match (m.identical, m.first_difference_tick) {
-        (true, _) => "yes, bit for bit".to_string(),
-        (false, Some(k)) => format!("NO: differs from tick {k}"),
-        (false, None) => "NO: different length".to_string(),
-    };
-    let pair = |l: &Latency| format!("{:.1}/{:.1}", us(l.p50_ns), us(l.p99_ns));
-    println!(
-        "{:<26} {:>8.0}x {:>9.2} {:>15} {:>15} {:>7.2}x  {identical}",
-        format!("three processes, {}", m.mode),
-        m.median_rt_factor,
-        crate::timing::lockstep::median_of(&m.loop_ms),
-        pair(&m.tick),
-        pair(&m.round_trip),
-        m.tick_over_round_trip
-    );
-    println!("    {}", m.config);
-    println!("    round trip: {}", m.baseline);
-    let s = &m.stages;
-    println!(
-        "    tick p50 by stage: plant to state out {:.1}, state delivery {:.1}, controller {:.1}, command delivery {:.1}, plant after the command {:.1}",
-        us(s.plant_before_publish.p50_ns),
-        us(s.state_delivery.p50_ns),
-        us(s.controller.p50_ns),
-        us(s.command_delivery.p50_ns),
-        us(s.plant_after_command.p50_ns)
-    );
 }
 
 /// `bench loop`: the realtime loop and the machine's limits, in one invocation.
@@ -318,9 +249,6 @@ pub struct LoopArgs {
     /// Write every distribution as an HdrHistogram .hgrm file here (us).
     #[arg(long)]
     hgrm: Option<PathBuf>,
-    /// Print the README's timing table (Markdown, with the command, CPU model and date).
-    #[arg(long, conflicts_with = "json")]
-    markdown: bool,
     #[command(flatten)]
     l1: L1Args,
 }
@@ -422,10 +350,8 @@ pub fn cmd_loop(a: LoopArgs) -> Result<()> {
     }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
-    } else if a.markdown {
-        print!("{}", loop_markdown(&report));
     } else {
-        print_loop(&report);
+        print!("{}", loop_markdown(&report));
     }
     Ok(())
 }
@@ -634,66 +560,7 @@ fn save_loop_hgrm(
     Ok(())
 }
 
-fn print_loop(r: &LoopReport) {
-    let c = &r.config;
-    println!(
-        "bench loop: {} on {}, {} s realtime ({} ticks); {}; {} CPUs, RT throttling {}",
-        c.controller,
-        c.scenario,
-        c.seconds,
-        r.ticks,
-        c.described,
-        c.cpus,
-        c.rt_throttling.as_deref().unwrap_or("off")
-    );
-    println!(
-        "{:<44} {:>9} {:>9} {:>9} {:>10}",
-        "us", "p50", "p99", "p99.9", "max"
-    );
-    let rows = [
-        (
-            "tick lateness (CO-free: own deadline each tick)",
-            &r.tick_lateness,
-        ),
-        (
-            "  limit: timer, plant's wait/priority/CPU (a)",
-            &r.timer_baseline,
-        ),
-        (
-            "loop latency (state out -> command in) (b)",
-            &r.loop_latency,
-        ),
-        (
-            "  limit: raw iceoryx2 ping-pong round trip",
-            &r.ipc_baseline,
-        ),
-        ("  state delivery (loop)", &r.state_delivery),
-        ("  state delivery (ping-pong)", &r.ipc_state_delivery),
-        (
-            "  command delivery (loop, after compute)",
-            &r.command_delivery,
-        ),
-        ("  command delivery (ping-pong)", &r.ipc_command_delivery),
-        ("controller compute (in the loop)", &r.compute),
-        ("tick period", &r.period),
-    ];
-    for (name, l) in rows {
-        println!("{name:<44} {}", us_row(l));
-    }
-    println!("(a) {TIMER_CONDITIONS}: {}", c.timer_echo);
-    let x = &r.loop_latency_excluded;
-    println!(
-        "(b) and its stages and compute: over the {} ticks answered in time; {} excluded ({} missed ticks, {} without a complete answer)",
-        r.loop_latency.samples,
-        x.total(),
-        x.missed_ticks,
-        x.unanswered_ticks
-    );
-    print_comparisons(&r.comparisons);
-    print_misses(r);
-}
-
-/// `bench loop --markdown`: the README's table of the loop beside its limits, then the misses.
+/// `bench loop`'s report: the loop's figures beside their limits, then the misses.
 fn loop_markdown(r: &LoopReport) -> String {
     use crate::timing::markdown::{header, table};
     let heads = [
@@ -708,12 +575,17 @@ fn loop_markdown(r: &LoopReport) -> String {
     ];
     let c = &r.config;
     format!(
-        "{}\n\n{}\n{}; {} CPUs, RT throttling {}. (a) {TIMER_CONDITIONS}.\n\n{}\n",
+        "{}\n\n{}\n{} on {}, {} s realtime ({} ticks); {}; {} CPUs, RT throttling {}. (a) {TIMER_CONDITIONS}: {}.\n\n{}\n",
         header(),
         table(&heads, &loop_markdown_rows(r)),
+        c.controller,
+        c.scenario,
+        c.seconds,
+        r.ticks,
         c.described,
         c.cpus,
         c.rt_throttling.as_deref().unwrap_or("off"),
+        c.timer_echo,
         loop_markdown_misses(r)
     )
 }
@@ -765,6 +637,13 @@ fn loop_markdown_rows(r: &LoopReport) -> Vec<Vec<String>> {
             ),
             verdict("loop latency p50"),
         ),
+        plain("  state delivery (loop)", &r.state_delivery),
+        plain("  state delivery (ping-pong)", &r.ipc_state_delivery),
+        plain(
+            "  command delivery (loop, after compute)",
+            &r.command_delivery,
+        ),
+        plain("  command delivery (ping-pong)", &r.ipc_command_delivery),
         plain("controller compute in the loop", &r.compute),
         plain("tick period", &r.period),
         plain("timer baseline (a)", &r.timer_baseline),
@@ -802,59 +681,4 @@ fn loop_markdown_misses(r: &LoopReport) -> String {
         );
     }
     out
-}
-
-/// Each loop figure against its limit, with the target's verdict.
-fn print_comparisons(comparisons: &[Comparison]) {
-    for cmp in comparisons {
-        let target = if cmp.target.is_finite() {
-            format!(
-                " (target <= {:.1}x: {})",
-                cmp.target,
-                if cmp.met() { "met" } else { "MISSED" }
-            )
-        } else {
-            String::new()
-        };
-        println!(
-            "{} {:.1} us vs {} {:.1} us: {:.2}x{target}",
-            cmp.figure,
-            cmp.value_ns as f64 / 1e3,
-            cmp.limit,
-            cmp.limit_ns as f64 / 1e3,
-            cmp.ratio
-        );
-    }
-}
-
-/// The misses by stage, the timer's excursions, and the canaries' stalls.
-fn print_misses(r: &LoopReport) {
-    let m = &r.misses_by_stage;
-    println!(
-        "deadline misses: {} (tick start {}, state delivery {}, compute {}, command delivery {}, no answer {}); the timer baseline woke later than 1 ms - loop latency p99 {} times over an equal run{}",
-        r.deadline_misses,
-        m.tick_start,
-        m.state_delivery,
-        m.compute,
-        m.command_delivery,
-        m.no_answer,
-        r.timer_excursions,
-        if r.deadline_misses <= r.timer_excursions {
-            " (target met)"
-        } else {
-            " (target MISSED)"
-        }
-    );
-    for s in &r.machine_stalls {
-        println!(
-            "machine stalls: a FIFO 99 canary ({}) woke more than 200 us late {} times during the loop (longest {:.1} ms), {} times during the timer baseline ({} ticks in all); {} of the {} misses fell within 1 ms of a stall of that CPU",
-            s.canary,
-            s.stalls,
-            s.longest_ns as f64 / 1e6,
-            s.timer_stalls,
-            s.canary_ticks,
-            s.misses_during_stalls,
-            r.deadline_misses
-        );
-    }
 }

@@ -1,14 +1,15 @@
-//! The README's timing tables, printed by the benches themselves (`bench step --markdown`,
-//! `bench loop --markdown`, `bench lockstep --markdown`; `scripts/timing-tables.sh` runs all
-//! three): each table comes with the command that produced it, the CPU model (`/proc/cpuinfo`
-//! "model name"), the number of CPUs, the date (UTC) and the load average when it was taken,
-//! so a table pasted into the README says where and when it was measured.
+//! The one layout of the timing benches' reports (`bench step`, `bench loop`, `bench
+//! lockstep`): Markdown, its columns padded so that it reads as well in a terminal as pasted
+//! into the README (`scripts/timing-tables.sh` runs all three). Each report comes with the
+//! command that produced it, the CPU model (`/proc/cpuinfo` "model name"), the number of CPUs,
+//! the date (UTC) and the load average when it was taken, so a table says where and when it
+//! was measured.
 //!
 //! ```
 //! use bench::timing::markdown::{civil_from_days, table};
 //! assert_eq!(civil_from_days(0), (1970, 1, 1));
 //! let t = table(&["entry", "p50"], &[vec!["clock".into(), "30".into()]]);
-//! assert_eq!(t, "| entry | p50 |\n|---|---|\n| clock | 30 |\n");
+//! assert_eq!(t, "| entry | p50 |\n|-------|-----|\n| clock | 30  |\n");
 //! ```
 
 use std::time::{SystemTime, UNIX_EPOCH};
@@ -90,15 +91,42 @@ pub fn header() -> String {
     )
 }
 
-/// A Markdown table: a header row, the separator, one line per row (cells as given).
+/// A Markdown table: a header row, the separator, one line per row (cells as given), each
+/// column padded to its widest cell.
 pub fn table(headers: &[&str], rows: &[Vec<String>]) -> String {
-    let line = |cells: &[String]| format!("| {} |\n", cells.join(" | "));
-    let mut out = line(&headers.iter().map(|h| h.to_string()).collect::<Vec<_>>());
-    out += &format!("|{}\n", "---|".repeat(headers.len()));
+    let head: Vec<String> = headers.iter().map(|h| h.to_string()).collect();
+    let width = |c: usize| {
+        std::iter::once(&head)
+            .chain(rows)
+            .filter_map(|r| r.get(c))
+            .map(|cell| cell.chars().count())
+            .max()
+            .unwrap_or(0)
+    };
+    let widths: Vec<usize> = (0..headers.len()).map(width).collect();
+    let line = |cells: &[String]| {
+        let padded: Vec<String> = cells
+            .iter()
+            .enumerate()
+            .map(|(c, cell)| format!("{cell:<w$}", w = widths.get(c).copied().unwrap_or(0)))
+            .collect();
+        format!("| {} |\n", padded.join(" | "))
+    };
+    let mut out = line(&head);
+    for w in &widths {
+        out += &format!("|{}", "-".repeat(w + 2));
+    }
+    out += "|\n";
     for r in rows {
         out += &line(r);
     }
     out
+}
+
+/// The cells of a [`table`] line, trimmed (`None` for a line that is not a row).
+pub fn cells(line: &str) -> Option<Vec<&str>> {
+    let inner = line.trim().strip_prefix('|')?.strip_suffix('|')?;
+    Some(inner.split('|').map(str::trim).collect())
 }
 
 /// Microseconds with one decimal, from nanoseconds.
@@ -139,6 +167,13 @@ mod tests {
             &[vec!["1".into(), "2".into(), "3".into()]],
         );
         assert_eq!(t, "| a | b | c |\n|---|---|---|\n| 1 | 2 | 3 |\n");
+        let t = table(&["figure", "p50"], &[vec!["tick".into(), "12.5".into()]]);
+        assert_eq!(
+            t,
+            "| figure | p50  |\n|--------|------|\n| tick   | 12.5 |\n"
+        );
+        assert_eq!(cells(t.lines().nth(2).unwrap()), Some(vec!["tick", "12.5"]));
+        assert_eq!(cells("not a row"), None);
         assert_eq!(us(1_260), "1.3");
         assert!(command_line().starts_with("bench"));
         // At least the CPUs this thread may use.

@@ -556,27 +556,36 @@ fn placed(r: Result<String, IpcError>, setting: &str) -> Result<Placed, IpcError
     }
 }
 
-/// The human table: one row per entry (ns), then the note on clock pairs.
-/// The README's table of `r` (Markdown, ns), with the command, CPU model and date above it.
+/// The report of `r`: the command, CPU model and date, one table row per entry (ns), the
+/// placement, the two laws' ratio and the note on clock pairs.
 pub fn markdown(r: &Report) -> String {
     let rows: Vec<Vec<String>> = r
         .entries()
         .iter()
         .map(|(key, e)| {
             let l = &e.latency;
-            let cells = [l.p50_ns, l.p99_ns, l.p999_ns, l.max_ns].map(|v| v.to_string());
             let mut row = vec![format!("`{key}`")];
-            row.extend(cells);
+            row.extend(
+                [
+                    l.min_ns, l.p50_ns, l.p90_ns, l.p99_ns, l.p999_ns, l.p9999_ns, l.max_ns,
+                ]
+                .map(|v| v.to_string()),
+            );
+            row.push(format!("{:.1}", l.mean_ns));
             row.push(format!("{}", e.allocs_per_step));
             row
         })
         .collect();
     let heads = [
         "entry (ns per call)",
+        "min",
         "p50",
+        "p90",
         "p99",
         "p99.9",
+        "p99.99",
         "max",
+        "mean",
         "allocs/call",
     ];
     let (new, old) = (
@@ -584,42 +593,11 @@ pub fn markdown(r: &Report) -> String {
         r.l1_adaptation_gradient.latency.p50_ns,
     );
     format!(
-        "{}\n\n{}\n{}; `l1_adaptation` p50 / `l1_adaptation_gradient` p50 = {:.2}; {}.\n",
+        "{}\n\n{}\n{}; `l1_adaptation` p50 / `l1_adaptation_gradient` p50 = {:.2} (the default law against the printed one, same run); {}.\n",
         crate::timing::markdown::header(),
         crate::timing::markdown::table(&heads, &rows),
         r.config.header(),
         new as f64 / old.max(1) as f64,
         r.config.note
     )
-}
-
-pub fn table(r: &Report) -> String {
-    let mut out = format!(
-        "{:<22} {:>7} {:>7} {:>7} {:>7} {:>8} {:>8} {:>9} {:>9} {:>12}\n",
-        "ns per call", "min", "p50", "p90", "p99", "p99.9", "p99.99", "max", "mean", "allocs/call"
-    );
-    for (key, e) in r.entries() {
-        let l = &e.latency;
-        out += &format!(
-            "{key:<22} {:>7} {:>7} {:>7} {:>7} {:>8} {:>8} {:>9} {:>9.1} {:>12}\n",
-            l.min_ns,
-            l.p50_ns,
-            l.p90_ns,
-            l.p99_ns,
-            l.p999_ns,
-            l.p9999_ns,
-            l.max_ns,
-            l.mean_ns,
-            e.allocs_per_step
-        );
-    }
-    let (new, old) = (
-        r.l1_adaptation.latency.p50_ns,
-        r.l1_adaptation_gradient.latency.p50_ns,
-    );
-    out += &format!(
-        "l1_adaptation p50 / l1_adaptation_gradient p50 = {:.2} (the default law against the printed one, same run)\n",
-        new as f64 / old.max(1) as f64
-    );
-    out + &format!("({})\n", r.config.note)
 }
