@@ -142,8 +142,53 @@ pub fn cmd_lockstep(a: LockstepArgs) -> Result<()> {
 
 /// `bench lockstep`'s report: each mode beside its round trip, then how each ran.
 fn lockstep_markdown(r: &LockstepReport) -> String {
-    use crate::timing::lockstep::{BLOCKING_TARGET, median_of};
+    use crate::timing::lockstep::BLOCKING_TARGET;
     use crate::timing::markdown::{header, table, us};
+    let heads = [
+        "run",
+        "real-time factor (median)",
+        "range over runs",
+        "loop ms (median)",
+        "tick p50 / p99 us",
+        "round trip p50 / p99 us",
+        "tick / round trip p50",
+        "bit-identical",
+    ];
+    let mut out = format!("{}\n\n{}\n", header(), table(&heads, &lockstep_rows(r)));
+    out += &format!(
+        "{} on {}, {} ticks ({} simulated), {} runs of each mode; real-time factor: simulated time / wall time of the tick loop. Round trip: the raw iceoryx2 ping-pong with the loop's messages in the mode's settings, back to back, as many as the run's ticks, after each run. Blocking target tick / round trip <= {BLOCKING_TARGET:.1}x: {}.\n",
+        r.controller,
+        r.scenario,
+        r.ticks,
+        quad_wire::Tick(r.ticks),
+        r.blocking.rt_factors.len(),
+        if r.blocking.tick_over_round_trip <= BLOCKING_TARGET {
+            "met"
+        } else {
+            "missed"
+        }
+    );
+    for m in [&r.blocking, &r.spin] {
+        let s = &m.stages;
+        out += &format!(
+            "\n- {}: {}; round trip: {}; tick p50 by stage (us): plant to state out {}, state delivery {}, controller {}, command delivery {}, plant after the command {}.",
+            m.mode,
+            m.config,
+            m.baseline,
+            us(s.plant_before_publish.p50_ns),
+            us(s.state_delivery.p50_ns),
+            us(s.controller.p50_ns),
+            us(s.command_delivery.p50_ns),
+            us(s.plant_after_command.p50_ns)
+        );
+    }
+    out + "\n"
+}
+
+/// The rows of [`lockstep_markdown`]'s table: the in-process reference, then each mode.
+fn lockstep_rows(r: &LockstepReport) -> Vec<Vec<String>> {
+    use crate::timing::lockstep::median_of;
+    use crate::timing::markdown::us;
     let pair = |l: &Latency| format!("{} / {}", us(l.p50_ns), us(l.p99_ns));
     let range = |v: &[f64]| {
         let (lo, hi) = v.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| {
@@ -182,45 +227,7 @@ fn lockstep_markdown(r: &LockstepReport) -> String {
             },
         ]);
     }
-    let heads = [
-        "run",
-        "real-time factor (median)",
-        "range over runs",
-        "loop ms (median)",
-        "tick p50 / p99 us",
-        "round trip p50 / p99 us",
-        "tick / round trip p50",
-        "bit-identical",
-    ];
-    let mut out = format!("{}\n\n{}\n", header(), table(&heads, &rows));
-    out += &format!(
-        "{} on {}, {} ticks ({} simulated), {} runs of each mode; real-time factor: simulated time / wall time of the tick loop. Round trip: the raw iceoryx2 ping-pong with the loop's messages in the mode's settings, back to back, as many as the run's ticks, after each run. Blocking target tick / round trip <= {BLOCKING_TARGET:.1}x: {}.\n",
-        r.controller,
-        r.scenario,
-        r.ticks,
-        quad_wire::Tick(r.ticks),
-        r.blocking.rt_factors.len(),
-        if r.blocking.tick_over_round_trip <= BLOCKING_TARGET {
-            "met"
-        } else {
-            "missed"
-        }
-    );
-    for m in [&r.blocking, &r.spin] {
-        let s = &m.stages;
-        out += &format!(
-            "\n- {}: {}; round trip: {}; tick p50 by stage (us): plant to state out {}, state delivery {}, controller {}, command delivery {}, plant after the command {}.",
-            m.mode,
-            m.config,
-            m.baseline,
-            us(s.plant_before_publish.p50_ns),
-            us(s.state_delivery.p50_ns),
-            us(s.controller.p50_ns),
-            us(s.command_delivery.p50_ns),
-            us(s.plant_after_command.p50_ns)
-        );
-    }
-    out + "\n"
+    rows
 }
 
 /// `bench loop`: the realtime loop and the machine's limits, in one invocation.
