@@ -3,14 +3,16 @@
 //!
 //! An attitude angle is almost always within `pi/4` of level. There the sine and cosine are
 //! the minimax polynomials of FreeBSD's (and musl's) `k_sin.c` and `k_cos.c` kernels (Sun
-//! Microsystems' fdlibm, error under 1 ulp), evaluated for the three angles side by side in
-//! plain multiplications and additions, which the compiler packs into SIMD registers: no
-//! function call, no range reduction. An angle outside `[-pi/4, pi/4]`, or not finite, takes
-//! the standard library's `sin_cos` instead.
+//! Microsystems' fdlibm, error under 1 ulp), in plain multiplications and additions: no
+//! function call, no range reduction. The three angles are written side by side as lanes for
+//! the compiler to pack where it can (in the release build it packs only part of them; the
+//! gain measured, `plant_step` p50 210 -> 198 ns, is mostly the calls saved). An angle outside
+//! `[-pi/4, pi/4]`, or not finite, takes the standard library's `sin_cos` instead.
 //!
-//! The polynomials use no fused multiply-add, so they give the same bits on every x86-64 and
-//! ARM machine; a libm's own `sincos` may choose an FMA variant at run time on one worker of a
-//! campaign and not on another.
+//! The polynomials use no fused multiply-add, so within `pi/4` they give the same bits on every
+//! x86-64 and ARM machine, where a libm's own `sincos` may choose an FMA variant at run time on
+//! one worker of a campaign and not on another. Beyond `pi/4` (a vehicle losing control) the
+//! libm's result is used, as before.
 
 // The coefficients keep the digits fdlibm prints (each rounds to the same double).
 #![allow(clippy::excessive_precision)]
@@ -35,8 +37,8 @@ const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 /// `(sin a_i, cos a_i)` for each of the three angles `a`.
 #[inline]
 pub fn sin_cos3(a: [f64; 3]) -> [(f64, f64); 3] {
-    // Four lanes (the last idle), so that each step of the polynomials is two packed
-    // operations of two lanes.
+    // Four lanes (the last idle): each step of the polynomials is the same operation on all
+    // four, for the compiler to pack into two-lane registers where it can.
     let x = [a[0], a[1], a[2], 0.0];
     let (s, c) = (kernel_sin(x), kernel_cos(x));
     let mut out = [(0.0, 0.0); 3];
