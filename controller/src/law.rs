@@ -40,6 +40,7 @@ pub trait ControlLaw {
 /// let u = to_rotors(&Input::new(1.0, -100.0, 100.0, f64::NAN), 50.0, 144.0);
 /// assert_eq!(u, Input::new(51.0, 0.0, 144.0, 50.0));
 /// ```
+#[inline(always)]
 pub fn to_rotors(u: &Input, u_hover: f64, u_max: f64) -> Input {
     u.map(|ui| {
         if ui.is_finite() {

@@ -24,6 +24,7 @@ pub fn allocation(v: &Vehicle) -> Matrix4<f64> {
 
 /// Saturates commanded squared voltages to what the battery can give, `[0, v_max^2]`
 /// (section 2.1). A NaN command is treated as 0 V: a rotor cannot be driven by a NaN.
+#[inline(always)]
 pub fn saturate(v: &Vehicle, u: &Input) -> Input {
     let u_max = v.u_max();
     u.map(|ui| {
@@ -40,6 +41,7 @@ pub fn saturate(v: &Vehicle, u: &Input) -> Input {
 /// `delta[i]` is the thrust/torque fraction left on rotor `i + 1` (eq. 20). The fault scales the
 /// rotor's effect after saturation, so a rotor at `delta` can give at most `delta v_max^2`: the
 /// "reduced maximum supply voltage" of section 5 (8.76 V at `delta = 0.35`).
+#[inline(always)]
 pub fn wrench(v: &Vehicle, u: &Input, delta: &[f64; 4]) -> Wrench {
     let us = saturate(v, u);
     let effective = Input::from_fn(|i, _| delta[i] * us[i]);

@@ -8,7 +8,9 @@ use quad_wire::{State, Vehicle};
 
 /// The state derivative for thrust and moments `gamma = [T L M N]`.
 ///
-/// NED frame: `Z` is down, thrust `T` acts along body `-z`.
+/// NED frame: `Z` is down, thrust `T` acts along body `-z`. Always inlined, so that it is
+/// compiled into each code path of [`crate::integrator::step`].
+#[inline(always)]
 pub fn derivative(v: &Vehicle, x: &State, gamma: &Wrench) -> State {
     let (u, vv, w) = (x[0], x[1], x[2]);
     let (p, q, r) = (x[3], x[4], x[5]);

@@ -4,10 +4,14 @@
 //! An attitude angle is almost always within `pi/4` of level. There the sine and cosine are
 //! the minimax polynomials of FreeBSD's (and musl's) `k_sin.c` and `k_cos.c` kernels (Sun
 //! Microsystems' fdlibm, error under 1 ulp), in plain multiplications and additions: no
-//! function call, no range reduction. The three angles are written side by side as lanes for
-//! the compiler to pack where it can (in the release build it packs only part of them; the
-//! gain measured, `plant_step` p50 210 -> 198 ns, is mostly the calls saved). An angle outside
-//! `[-pi/4, pi/4]`, or not finite, takes the standard library's `sin_cos` instead.
+//! function call, no range reduction. The three angles are written side by side as four lanes
+//! (the last idle). An angle outside `[-pi/4, pi/4]`, or not finite, takes the standard
+//! library's `sin_cos` instead.
+//!
+//! On an x86-64 CPU with AVX the four lanes are one 256-bit register ([`kernels_avx`], chosen
+//! at run time): the same IEEE operations in the same order, no FMA, so the same bits as the
+//! lanes one by one (tested). The compiler had left the lanes almost all scalar; packed and
+//! inlined into the AVX code of [`crate::integrator::step`], a 20 s L1 case ran ~7 % faster.
 //!
 //! The polynomials use no fused multiply-add, so within `pi/4` they give the same bits on every
 //! x86-64 and ARM machine, where a libm's own `sincos` may choose an FMA variant at run time on
@@ -35,12 +39,12 @@ const C5: f64 = 2.087_572_321_298_174_827_90e-9;
 const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
 /// `(sin a_i, cos a_i)` for each of the three angles `a`.
-#[inline]
+#[inline(always)]
 pub fn sin_cos3(a: [f64; 3]) -> [(f64, f64); 3] {
     // Four lanes (the last idle): each step of the polynomials is the same operation on all
-    // four, for the compiler to pack into two-lane registers where it can.
+    // four, one packed operation under AVX.
     let x = [a[0], a[1], a[2], 0.0];
-    let (s, c) = (kernel_sin(x), kernel_cos(x));
+    let (s, c) = kernels(x);
     let mut out = [(0.0, 0.0); 3];
     for i in 0..3 {
         out[i] = if a[i] == 0.0 {
@@ -53,6 +57,64 @@ pub fn sin_cos3(a: [f64; 3]) -> [(f64, f64); 3] {
         };
     }
     out
+}
+
+/// Both kernels on the four lanes: packed into one AVX register where the CPU has AVX, else
+/// lane by lane. The same bits either way.
+#[inline(always)]
+fn kernels(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: `kernels_avx` is compiled for AVX, and this CPU has it (the check above,
+        // which also checks that the OS saves the registers).
+        return unsafe { kernels_avx(x) };
+    }
+    (kernel_sin(x), kernel_cos(x))
+}
+
+/// [`kernel_sin`] and [`kernel_cos`] with the four lanes in one 256-bit register: each
+/// operation and its operands as there, in the same order (multiplication commutes exactly).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline]
+fn kernels_avx(x: [f64; 4]) -> ([f64; 4], [f64; 4]) {
+    use std::arch::x86_64::{
+        __m256d, _mm256_add_pd, _mm256_loadu_pd, _mm256_mul_pd, _mm256_set1_pd, _mm256_storeu_pd,
+        _mm256_sub_pd,
+    };
+    let k = |c: f64| _mm256_set1_pd(c);
+    let mul = |a: __m256d, b: __m256d| _mm256_mul_pd(a, b);
+    let add = |a: __m256d, b: __m256d| _mm256_add_pd(a, b);
+    let sub = |a: __m256d, b: __m256d| _mm256_sub_pd(a, b);
+    // SAFETY: reads the four elements of `x`.
+    let x = unsafe { _mm256_loadu_pd(x.as_ptr()) };
+    let z = mul(x, x);
+    let w = mul(z, z);
+    // kernel_sin.
+    let r = add(
+        add(k(S2), mul(z, add(k(S3), mul(z, k(S4))))),
+        mul(mul(z, w), add(k(S5), mul(z, k(S6)))),
+    );
+    let v = mul(z, x);
+    let sin = add(x, mul(v, add(k(S1), mul(z, r))));
+    // kernel_cos.
+    let r = add(
+        mul(z, add(k(C1), mul(z, add(k(C2), mul(z, k(C3)))))),
+        mul(mul(w, w), add(k(C4), mul(z, add(k(C5), mul(z, k(C6)))))),
+    );
+    let hz = mul(k(0.5), z);
+    let one_minus_hz = sub(k(1.0), hz);
+    let cos = add(
+        one_minus_hz,
+        add(sub(sub(k(1.0), one_minus_hz), hz), mul(z, r)),
+    );
+    let (mut s, mut c) = ([0.0; 4], [0.0; 4]);
+    // SAFETY: writes the four elements of `s` and of `c`.
+    unsafe {
+        _mm256_storeu_pd(s.as_mut_ptr(), sin);
+        _mm256_storeu_pd(c.as_mut_ptr(), cos);
+    }
+    (s, c)
 }
 
 /// Lane by lane, `f(x_i)`.
@@ -112,6 +174,24 @@ mod tests {
             worst.0 <= 1 && worst.1 <= 1,
             "worst ulps (sin, cos): {worst:?}"
         );
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx_kernels_give_the_lanes_bits() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            return;
+        }
+        let n = 100_003;
+        let bits = |v: [f64; 4]| v.map(f64::to_bits);
+        for i in 0..n {
+            let t = -FRAC_PI_4 + 2.0 * FRAC_PI_4 * i as f64 / (n - 1) as f64;
+            let x = [t, -0.5 * t, t * t, 1e-3 * t];
+            // SAFETY: this CPU has AVX (checked above).
+            let (s, c) = unsafe { kernels_avx(x) };
+            assert_eq!(bits(s), bits(kernel_sin(x)), "sin at {x:?}");
+            assert_eq!(bits(c), bits(kernel_cos(x)), "cos at {x:?}");
+        }
     }
 
     #[test]

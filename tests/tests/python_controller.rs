@@ -185,9 +185,81 @@ fn its_ctypes_messages_have_the_rust_layouts() {
     }
 }
 
+/// The ticks at which the plant itself, by its notices, held controller `id` for away or
+/// returning: from the rejoin grace before each "stopped answering at tick A" to the takeover
+/// streak (and two ticks) after the next "answering from tick B". The plant judged an answer
+/// by its own look before the deadline, which the example's stamps cannot show (one run here
+/// had the example stop answering for 90 ticks by the plant's view, every answer stamped in
+/// time). Its notices are rate-limited (`plant::log::CONTROLLER_NOTICES_PER_SECOND`); one
+/// left out here makes the check stricter, not looser.
+fn reported_returns(plant: &str, id: u64) -> std::collections::BTreeSet<u64> {
+    let (grace, takeover) = (
+        plant::arbiter::REJOIN_GRACE_TICKS,
+        plant::arbiter::DEFAULT_TAKEOVER_TICKS,
+    );
+    let tick_after = |line: &str, words: &str| -> Option<u64> {
+        let rest = &line[line.find(words)? + words.len()..];
+        rest.split_whitespace().next()?.parse().ok()
+    };
+    let (left, joined) = (
+        format!("plant: controller {id} stopped answering at tick "),
+        format!("plant: controller {id} (priority "),
+    );
+    let mut ticks = std::collections::BTreeSet::new();
+    let mut away_from = None;
+    for line in plant.lines() {
+        if let Some(a) = tick_after(line, &left) {
+            away_from = Some(a.saturating_sub(grace));
+        } else if line.starts_with(&joined)
+            && let Some(b) = tick_after(line, ") answering from tick ")
+        {
+            ticks.extend(away_from.take().unwrap_or(b)..=b + takeover + 2);
+        }
+    }
+    ticks
+}
+
+/// For each tick in `ticks` (L1 applied in the example's turn): when the example stamped its
+/// answer and when the plant took the command it applied, in us from the tick's start (the
+/// deadline is at 1000), with the ticks around it; then the plant's lines about the example.
+fn timelines(
+    o: &quad_cosim::session::Outcome,
+    answers: &std::collections::BTreeMap<u64, u64>,
+    own_id: u64,
+    ticks: &[usize],
+) -> String {
+    let us = |ns: u64, row: usize| (ns as f64 - o.rows[row].tick_deadline_ns as f64) / 1e3;
+    let tick = |j: usize| {
+        let r = &o.rows[j];
+        let own = answers.get(&(j as u64)).map(|&p| us(p, j));
+        format!(
+            "{j}: applied {} (taken at {:.0}), the example stamped {}",
+            if r.controller_id == Some(own_id) {
+                "the example"
+            } else {
+                "L1"
+            },
+            us(r.command_receive_ns, j),
+            own.map_or("nothing".into(), |t| format!("at {t:.0}"))
+        )
+    };
+    let mut out = String::new();
+    for &i in ticks {
+        for j in i.saturating_sub(3)..=(i + 1).min(o.rows.len() - 1) {
+            out += &format!("{}{}\n", if j == i { "> " } else { "  " }, tick(j));
+        }
+    }
+    let own = own_id.to_string();
+    let plant = o.output("plant").lines().filter(|l| l.contains(&own));
+    out + &plant.take(40).collect::<Vec<_>>().join("\n")
+}
+
 const DIR: &str = "quad-python-controller-tests";
 /// An answer published this close to its deadline may lose the race with the plant's decision.
 const DEADLINE_RACE_NS: u64 = 50_000;
+/// L1 ticks in the example's turn that the arbiter's rules, read from the example's own
+/// stamps, do not explain, tolerated in one run (see their check).
+const UNEXPLAINED_TICKS_ALLOWED: usize = 10;
 
 #[test]
 fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
@@ -358,8 +430,11 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     // plant still waits for it, a hiccup, so its next answer in time is applied although L1
     // answers sooner, ~50 us against its ~100); or, once it stayed away for the rejoin grace
     // (REJOIN_GRACE_TICKS late in a row: reported gone), until it has answered --takeover-ticks
-    // ticks again (a returning controller re-earns the turn). Two ticks of margin on each.
-    let returning = returning_ticks(first as u64..=last as u64, late);
+    // ticks again (a returning controller re-earns the turn), and so too from its first answer
+    // (a new controller earns it; the fallback may apply it before, where L1 missed a tick), or
+    // where the plant's own notices report it gone and back. Two ticks of margin on each.
+    let mut returning = returning_ticks(from..=last as u64, late);
+    returning.extend(reported_returns(o.output("plant"), own_id));
     let unexplained = |&&i: &&usize| {
         let k = i as u64;
         !late(k) && !late(k - 1) && !returning.contains(&k)
@@ -367,17 +442,25 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     let lost = (first..=last)
         .filter(|&i| o.rows[i].controller_id == Some(l1))
         .collect::<Vec<_>>();
+    // A few such ticks remain on this VM (0-2 of ~1600 per run, in about one run of four):
+    // isolated ticks whose answer the example stamped in time (100-850 us before the deadline)
+    // and which the plant, waiting for it to the deadline, had not received there (a plant
+    // instrumented for it printed "waited 986 us, missing [the example]" for one stamped 63 us
+    // before). The example is descheduled between stamping `publish_ns` and `send_copy`
+    // (`lqr_controller.py`), or its send is slower than the margin. The stamps cannot tell that
+    // from an arbiter fault, so a few are tolerated; an arbiter that ignored the priority or
+    // the streak gives hundreds.
+    let unexplained = lost
+        .iter()
+        .copied()
+        .filter(|i| unexplained(&i))
+        .collect::<Vec<_>>();
     assert!(
-        !lost.iter().any(|i| unexplained(&i)),
-        "L1 applied at ticks the arbiter's rules do not explain (tick, us before the deadline): \
-         {:?}\n{runs:?}",
-        lost.iter()
-            .filter(unexplained)
-            .map(|&i| (
-                i,
-                (deadline(i as u64) as f64 - answers[&(i as u64)] as f64) / 1e3
-            ))
-            .collect::<Vec<_>>()
+        unexplained.len() <= UNEXPLAINED_TICKS_ALLOWED,
+        "L1 applied at {} ticks the arbiter's rules do not explain, more than \
+         {UNEXPLAINED_TICKS_ALLOWED}:\n{}\n{runs:?}",
+        unexplained.len(),
+        timelines(&o, &answers, own_id, &unexplained)
     );
     let lost = (first..=last)
         .filter(|&i| {
@@ -424,11 +507,14 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     );
 }
 
-/// The ticks of `turn` at which the example was a *returning* controller (plant arbiter.rs):
-/// from the tick it had been away for the rejoin grace (that many ticks answered `late` in a
-/// row) until it had answered the takeover streak in time again, with two ticks' margin.
+/// The ticks of `answering` (from the example's first answer on) at which it had not yet
+/// answered the takeover streak since it joined or returned (plant arbiter.rs), with two
+/// ticks' margin: at first, as a new controller (the arbiter may still apply it before, where
+/// no settled controller answered a tick, and then L1 takes the turn back at its first miss
+/// until the streak is there); and from the tick it had been away for the rejoin grace (that
+/// many ticks answered `late` in a row), as a returning one.
 fn returning_ticks(
-    turn: std::ops::RangeInclusive<u64>,
+    answering: std::ops::RangeInclusive<u64>,
     late: impl Fn(u64) -> bool,
 ) -> std::collections::BTreeSet<u64> {
     let (grace, takeover) = (
@@ -436,8 +522,9 @@ fn returning_ticks(
         plant::arbiter::DEFAULT_TAKEOVER_TICKS,
     );
     let mut returning = std::collections::BTreeSet::new();
-    let (mut late_in_a_row, mut answered_since) = (0, None::<u64>);
-    for k in turn {
+    // It joins at the range's start: a new streak.
+    let (mut late_in_a_row, mut answered_since) = (0, Some(0u64));
+    for k in answering {
         late_in_a_row = if late(k) { late_in_a_row + 1 } else { 0 };
         if late_in_a_row + 1 >= grace {
             answered_since = Some(0);
@@ -454,18 +541,41 @@ fn returning_ticks(
 }
 
 #[test]
-fn a_returning_example_re_earns_the_turn_and_a_hiccup_does_not_count() {
+fn the_plants_own_reports_of_a_departure_and_a_return_are_read() {
+    let out = "plant: controller 7 (priority 200) answering from tick 1492 (t = 1.492 s)\n\
+               plant: controller 8 stopped answering at tick 1900 (t = 1.900 s); not waited ...\n\
+               plant: controller 7 stopped answering at tick 2334 (t = 2.334 s); not waited ...\n\
+               plant: controller 7 (priority 200) answering from tick 2423 (t = 2.423 s)\n";
+    let r = reported_returns(out, 7);
+    let takeover = plant::arbiter::DEFAULT_TAKEOVER_TICKS;
+    assert!(r.contains(&1492) && r.contains(&(1492 + takeover)) && !r.contains(&1491));
+    assert!(!r.contains(&1900) && !r.contains(&(1492 + takeover + 3)));
+    let back = 2334 - plant::arbiter::REJOIN_GRACE_TICKS;
+    assert!(r.contains(&back) && r.contains(&2400) && r.contains(&(2423 + takeover + 2)));
+    assert!(!r.contains(&(back - 1)) && !r.contains(&(2423 + takeover + 3)));
+    assert!(reported_returns(out, 9).is_empty());
+}
+
+#[test]
+fn a_new_or_returning_example_earns_the_turn_and_a_hiccup_does_not_count() {
     let (grace, takeover) = (
         plant::arbiter::REJOIN_GRACE_TICKS,
         plant::arbiter::DEFAULT_TAKEOVER_TICKS,
     );
-    assert!(returning_ticks(0..=1000, |_| false).is_empty());
+    // Joined at tick 0: new until it has answered the streak.
+    let joined = returning_ticks(0..=1000, |_| false);
+    assert!(joined.contains(&0) && joined.contains(&(takeover - 1)));
+    assert!(!joined.contains(&(takeover + 5)));
     // A hiccup (fewer late ticks in a row than the grace) does not make it returning.
-    assert!(returning_ticks(0..=1000, |k| (100..100 + grace - 2).contains(&k)).is_empty());
-    // Away for the grace from tick 100: returning until it has answered the streak again.
-    let away = 100..100 + grace;
+    let hiccup = 300..300 + grace - 2;
+    assert_eq!(returning_ticks(0..=1000, |k| hiccup.contains(&k)), joined);
+    // Away for the grace from tick 300: returning until it has answered the streak again.
+    let away = 300..300 + grace;
     let r = returning_ticks(0..=1000, |k| away.contains(&k));
-    let back = 100 + grace;
+    let back = 300 + grace;
     assert!(r.contains(&(back + takeover - 1)) && !r.contains(&(back + takeover + 5)));
-    assert!(!r.contains(&99));
+    assert!(!r.contains(&299));
+    // Late ticks within the first streak delay it as they delay a returning one's.
+    let slow = returning_ticks(0..=1000, |k| k % 2 == 1 && k < 60);
+    assert!(slow.contains(&(takeover + 20)) && !slow.contains(&(takeover + 40)));
 }

@@ -315,9 +315,31 @@ impl L1 {
         self.est.sigma2 = self.sigma2.step_each(&sigma2, &neg_g_um, h);
     }
 
-    /// `u2` that was effectively applied, given the rotor command and the state.
-    fn applied_u2(&self, x: &State, applied: &Input) -> Vector4<f64> {
-        applied.add_scalar(-self.u_hover) + self.k1 * x
+    /// `u2` that was effectively applied, given the rotor command and `K1 x` (the inner loop's
+    /// term of the same tick, computed once for the command and for this).
+    fn applied_u2(&self, k1_x: &Vector4<f64>, applied: &Input) -> Vector4<f64> {
+        applied.add_scalar(-self.u_hover) + k1_x
+    }
+
+    /// [`ControlLaw::command`]: the adaptation step, the inner loop `u = u2 - K1 x` (eq. 41)
+    /// on the hover voltage, and the `u2` the saturated command applies.
+    #[inline(always)]
+    fn command_body(&mut self, x: &State, r: &Reference) -> Input {
+        let u2 = self.step(x, r);
+        let k1_x = self.k1 * x;
+        let u = to_rotors(&(u2 - k1_x), self.u_hover, self.u_max);
+        let applied = self.applied_u2(&k1_x, &u);
+        if applied.iter().all(|v| v.is_finite()) {
+            self.u2_applied = applied;
+        }
+        u
+    }
+
+    /// [`L1::command_body`] compiled for AVX (as [`L1::adaptation_step_avx`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn command_avx(&mut self, x: &State, r: &Reference) -> Input {
+        self.command_body(x, r)
     }
 }
 
@@ -369,24 +391,22 @@ impl ControlLaw for L1 {
     }
 
     fn command(&mut self, x: &State, r: &Reference) -> Input {
-        let u2 = self.adaptation_step(x, r);
-        let u = to_rotors(&(u2 - self.k1 * x), self.u_hover, self.u_max);
-        let applied = self.applied_u2(x, &u);
-        if applied.iter().all(|v| v.is_finite()) {
-            self.u2_applied = applied;
+        #[cfg(target_arch = "x86_64")]
+        if self.avx {
+            // SAFETY: as in `L1::adaptation_step`: `self.avx` is true only where AVX was found.
+            return unsafe { self.command_avx(x, r) };
         }
-        u
+        self.command_body(x, r)
     }
 
     fn track(&mut self, x: &State, r: &Reference, applied: &Input) {
         self.adaptation_step(x, r);
-        let a = self.applied_u2(x, applied);
+        let a = self.applied_u2(&(self.k1 * x), applied);
         if a.iter().all(|v| v.is_finite()) {
             self.u2_applied = a;
             self.u2 = a;
         }
     }
-
     fn reset(&mut self) {
         self.started = false;
         self.x_hat = State::zeros();
