@@ -132,6 +132,14 @@ fn the_report_writes_figures_and_tables() {
         "{md}"
     );
     assert!(md.contains("Wilson 95 %"), "{md}");
+    // What produced the results is in the file, and the report names it.
+    let made_by = quad_campaign::read_provenance(&results).unwrap().unwrap();
+    assert_eq!((made_by.seed, made_by.cases), (1, 40));
+    assert_eq!(made_by.file, CAMPAIGN);
+    assert!(
+        md.contains(&format!("Campaign `{}`, seed 1, cases 0..40", made_by.name)),
+        "{md}"
+    );
 }
 
 #[test]

@@ -108,6 +108,9 @@ pub struct Campaign {
     pub name: String,
     /// Where it was read from, as errors name it.
     pub origin: String,
+    /// The file's text as parsed: a results file carries it ([`crate::Provenance`]), so that
+    /// the cases can be drawn again from the file alone.
+    pub text: String,
     /// Run length of every case, s.
     pub duration: f64,
     /// What the vehicle is doing: hover at the origin, or the 1 m XY step at t = 0.

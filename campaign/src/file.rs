@@ -223,6 +223,7 @@ pub fn parse(text: &str, origin: &str) -> Result<Campaign, CampaignError> {
     Ok(Campaign {
         name: raw.name.clone().unwrap_or_else(|| "campaign".into()),
         origin: origin.to_string(),
+        text: text.to_string(),
         duration,
         manoeuvre,
         fault: fault(&src, &raw.fault, duration)?,

@@ -14,7 +14,8 @@
 //! - [`run_case`] runs it and returns its [`Row`]: parameters, verdict, peak deviations,
 //!   recovery time, time at a rotor's limit, peak voltage;
 //! - [`run_local`] runs `0..N` on every core (rayon), [`run_range`] one worker's share;
-//! - [`write_parquet`] / [`read_parquet`] store rows in one fixed Parquet schema;
+//! - [`write_parquet`] / [`read_parquet`] store rows in one fixed Parquet schema, with the
+//!   campaign's name, seed, number of cases and file text in its metadata ([`Provenance`]);
 //! - [`report`] turns rows into the probability of loss of control against a variable, with
 //!   Wilson 95 % intervals.
 //!
@@ -55,4 +56,4 @@ pub use error::CampaignError;
 pub use local::{run_local, run_range};
 pub use row::Row;
 pub use run::run_case;
-pub use table::{read_parquet, write_parquet};
+pub use table::{Provenance, read_parquet, read_provenance, write_parquet};

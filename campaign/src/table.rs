@@ -24,6 +24,68 @@ use std::sync::Arc;
 pub const SCHEMA_KEY: &str = "quad_campaign.schema";
 pub const SCHEMA_VERSION: &str = "1";
 
+/// What produced a results file, kept in its Parquet key-value metadata: the campaign's
+/// name (`quad_campaign.name`), the seed (`quad_campaign.seed`), the number of cases drawn
+/// (`quad_campaign.cases`, the rows `0..cases`) and the campaign file's text
+/// (`quad_campaign.file`). With them the file's cases can be drawn and run again.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Provenance {
+    pub name: String,
+    pub seed: u64,
+    pub cases: u64,
+    pub file: String,
+}
+
+impl Provenance {
+    /// Cases `0..cases` of `campaign` under `seed`.
+    pub fn of(campaign: &crate::Campaign, seed: u64, cases: u64) -> Self {
+        Self {
+            name: campaign.name.clone(),
+            seed,
+            cases,
+            file: campaign.text.clone(),
+        }
+    }
+
+    const NAME: &str = "quad_campaign.name";
+    const SEED: &str = "quad_campaign.seed";
+    const CASES: &str = "quad_campaign.cases";
+    const FILE: &str = "quad_campaign.file";
+
+    fn key_values(&self) -> [KeyValue; 4] {
+        [
+            KeyValue::new(Self::NAME.into(), self.name.clone()),
+            KeyValue::new(Self::SEED.into(), self.seed.to_string()),
+            KeyValue::new(Self::CASES.into(), self.cases.to_string()),
+            KeyValue::new(Self::FILE.into(), self.file.clone()),
+        ]
+    }
+
+    /// From a file's key-value metadata: `None` without it (a file written without one), an
+    /// error naming the key if an entry is there but unreadable.
+    fn from_key_values(kv: &[KeyValue]) -> Result<Option<Self>, String> {
+        let get = |key: &str| {
+            kv.iter()
+                .find(|e| e.key == key)
+                .and_then(|e| e.value.clone())
+        };
+        let Some(name) = get(Self::NAME) else {
+            return Ok(None);
+        };
+        let number = |key: &str| -> Result<u64, String> {
+            let v = get(key).ok_or_else(|| format!("metadata `{key}` is missing"))?;
+            v.parse()
+                .map_err(|_| format!("metadata `{key}` should be a whole number, found `{v}`"))
+        };
+        Ok(Some(Self {
+            name,
+            seed: number(Self::SEED)?,
+            cases: number(Self::CASES)?,
+            file: get(Self::FILE).ok_or_else(|| format!("metadata `{}` is missing", Self::FILE))?,
+        }))
+    }
+}
+
 /// Rows per record batch written.
 const BATCH_ROWS: usize = 65_536;
 
@@ -163,17 +225,24 @@ fn results_error(path: &Path) -> impl Fn(String) -> CampaignError + '_ {
     }
 }
 
-/// Writes `rows` to a Parquet file at `path` (replacing it) in the campaign schema.
-pub fn write_parquet(rows: &[Row], path: impl AsRef<Path>) -> Result<(), CampaignError> {
+/// Writes `rows` to a Parquet file at `path` (replacing it) in the campaign schema, with
+/// what produced them in its metadata where given.
+pub fn write_parquet(
+    rows: &[Row],
+    path: impl AsRef<Path>,
+    provenance: Option<&Provenance>,
+) -> Result<(), CampaignError> {
     let path = path.as_ref();
     let fail = results_error(path);
     let file = File::create(path).map_err(|e| fail(format!("cannot write: {e}")))?;
+    let mut metadata = vec![KeyValue::new(
+        SCHEMA_KEY.to_string(),
+        SCHEMA_VERSION.to_string(),
+    )];
+    metadata.extend(provenance.into_iter().flat_map(Provenance::key_values));
     let props = WriterProperties::builder()
         .set_compression(Compression::SNAPPY)
-        .set_key_value_metadata(Some(vec![KeyValue::new(
-            SCHEMA_KEY.to_string(),
-            SCHEMA_VERSION.to_string(),
-        )]))
+        .set_key_value_metadata(Some(metadata))
         .build();
     let mut w =
         ArrowWriter::try_new(file, schema(), Some(props)).map_err(|e| fail(e.to_string()))?;
@@ -191,9 +260,7 @@ pub fn write_parquet(rows: &[Row], path: impl AsRef<Path>) -> Result<(), Campaig
 pub fn read_parquet(path: impl AsRef<Path>) -> Result<Vec<Row>, CampaignError> {
     let path = path.as_ref();
     let fail = results_error(path);
-    let file = File::open(path).map_err(|e| fail(format!("cannot read: {e}")))?;
-    let builder = ParquetRecordBatchReaderBuilder::try_new(file)
-        .map_err(|e| fail(format!("not a Parquet file: {e}")))?;
+    let builder = open(path)?;
     check_schema(builder.schema()).map_err(|problem| CampaignError::Schema {
         path: path.to_path_buf(),
         problem,
@@ -205,6 +272,23 @@ pub fn read_parquet(path: impl AsRef<Path>) -> Result<Vec<Row>, CampaignError> {
         read_batch(&batch, &mut rows).map_err(&fail)?;
     }
     Ok(rows)
+}
+
+/// What produced a results file ([`Provenance`]), from its metadata; `None` for a file
+/// written without it.
+pub fn read_provenance(path: impl AsRef<Path>) -> Result<Option<Provenance>, CampaignError> {
+    let path = path.as_ref();
+    let builder = open(path)?;
+    let kv = builder.metadata().file_metadata().key_value_metadata();
+    Provenance::from_key_values(kv.map_or(&[], |v| v.as_slice())).map_err(results_error(path))
+}
+
+/// A reader of the Parquet file at `path`, its metadata read.
+fn open(path: &Path) -> Result<ParquetRecordBatchReaderBuilder<File>, CampaignError> {
+    let fail = results_error(path);
+    let file = File::open(path).map_err(|e| fail(format!("cannot read: {e}")))?;
+    ParquetRecordBatchReaderBuilder::try_new(file)
+        .map_err(|e| fail(format!("not a Parquet file: {e}")))
 }
 
 /// Whether `found` is the campaign schema; else the first difference.

@@ -3,7 +3,7 @@
 
 use quad_campaign::row::Row;
 use quad_campaign::table::schema;
-use quad_campaign::{CampaignError, read_parquet, write_parquet};
+use quad_campaign::{CampaignError, Provenance, read_parquet, read_provenance, write_parquet};
 use std::path::PathBuf;
 
 fn tmp(name: &str) -> PathBuf {
@@ -59,7 +59,7 @@ fn row(case: u64) -> Row {
 fn rows_round_trip_bit_for_bit() {
     let rows: Vec<Row> = (0..70_000).map(row).collect();
     let path = tmp("round-trip.parquet");
-    write_parquet(&rows, &path).unwrap();
+    write_parquet(&rows, &path, None).unwrap();
     let back = read_parquet(&path).unwrap();
     assert_eq!(back.len(), rows.len());
     for (a, b) in rows.iter().zip(&back) {
@@ -68,8 +68,28 @@ fn rows_round_trip_bit_for_bit() {
     // The NaN of `peak_psi` and the -0.0 of `ix_scale` came back as themselves.
     assert!(back[0].peak_psi.is_nan() && back[0].ix_scale.is_sign_negative());
     let empty = tmp("empty.parquet");
-    write_parquet(&[], &empty).unwrap();
+    write_parquet(&[], &empty, None).unwrap();
     assert!(read_parquet(&empty).unwrap().is_empty());
+    assert_eq!(read_provenance(&empty).unwrap(), None);
+}
+
+#[test]
+fn what_produced_the_rows_is_in_the_file() {
+    let p = Provenance {
+        name: "rotor faults".into(),
+        seed: u64::MAX,
+        cases: 3,
+        file: "name = \"rotor faults\"\n# any text, kept as it was\n".into(),
+    };
+    let path = tmp("provenance.parquet");
+    let rows: Vec<Row> = (0..3).map(row).collect();
+    write_parquet(&rows, &path, Some(&p)).unwrap();
+    assert_eq!(read_provenance(&path).unwrap(), Some(p));
+    assert_eq!(
+        read_parquet(&path).unwrap().len(),
+        3,
+        "the rows are read as before"
+    );
 }
 
 #[test]
@@ -108,7 +128,7 @@ fn other_files_are_refused_with_the_reason() {
     assert!(e.to_string().contains("not a Parquet file"), "{e}");
     let missing = read_parquet(tmp("missing.parquet")).unwrap_err();
     assert!(missing.to_string().contains("cannot read"), "{missing}");
-    let e = write_parquet(&[row(0)], "/nonexistent/dir/out.parquet").unwrap_err();
+    let e = write_parquet(&[row(0)], "/nonexistent/dir/out.parquet", None).unwrap_err();
     assert!(
         e.to_string()
             .starts_with("/nonexistent/dir/out.parquet: cannot write"),

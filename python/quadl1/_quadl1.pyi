@@ -190,13 +190,22 @@ def campaign_run(
         MemoryError: the rows of the range cannot be held.
     """
 
-def campaign_write(chunks: list[bytes], path: str | PathLike[str]) -> int:
+def campaign_write(
+    chunks: list[bytes],
+    path: str | PathLike[str],
+    name: str | None = None,
+    text: str | None = None,
+    seed: int | None = None,
+) -> int:
     """Writes the rows of ``chunks`` (in case order) to a Parquet file at ``path`` with the
-    Rust writer: the schema of ``bench campaign --out``. Returns the number of rows.
+    Rust writer: the schema of ``bench campaign --out``. Given the campaign's ``name`` and
+    ``text`` and the ``seed``, the file's metadata names what produced it, as ``bench
+    campaign``'s does (keys ``quad_campaign.name``, ``.seed``, ``.cases``, ``.file``).
+    Returns the number of rows.
 
     Raises:
-        ValueError: a chunk is not one, the cases do not follow one another, or the file
-            cannot be written.
+        ValueError: a chunk is not one, the cases do not follow one another, only some of
+            ``name``, ``text`` and ``seed`` are given, or the file cannot be written.
     """
 
 def campaign_chunk_len(chunk: bytes) -> int:

@@ -33,7 +33,7 @@ from . import _quadl1
 if TYPE_CHECKING:
     import pyarrow as _pa
 
-__all__ = ["Campaign", "run_local", "run_ray", "chunks", "main"]
+__all__ = ["Campaign", "run_local", "run_ray", "chunks", "provenance", "main"]
 
 MAX_SEED = 2**64 - 1
 
@@ -93,24 +93,57 @@ def chunks(cases: int, chunk: int) -> list[tuple[int, int]]:
     return [(s, min(s + chunk, cases)) for s in range(0, cases, chunk)]
 
 
-def write_chunks(parts: Sequence[bytes], out: str | os.PathLike[str]) -> int:
+def write_chunks(
+    parts: Sequence[bytes],
+    out: str | os.PathLike[str],
+    campaign: Campaign | None = None,
+    seed: int | None = None,
+) -> int:
     """Writes the rows of ``parts`` (chunks in case order) to ``out`` with the Rust writer.
 
-    Returns the number of rows. Raises ValueError if the chunks are not in case order.
+    Given the ``campaign`` and ``seed`` they came from, the file's metadata names them (its
+    name and text, the seed and the number of cases), as ``bench campaign``'s file does.
+    Returns the number of rows. Raises ValueError if the chunks are not in case order, or
+    only one of ``campaign`` and ``seed`` is given.
     """
-    return _quadl1.campaign_write(list(parts), os.fspath(out))
+    if (campaign is None) != (seed is None):
+        raise ValueError("campaign and seed come together (what produced the rows) or not at all")
+    if campaign is None:
+        return _quadl1.campaign_write(list(parts), os.fspath(out))
+    return _quadl1.campaign_write(list(parts), os.fspath(out), campaign.name, campaign.text, seed)
 
 
-def _table(parts: Sequence[bytes], out: str | os.PathLike[str] | None) -> "_pa.Table":
+def provenance(path: str | os.PathLike[str]) -> dict[str, Any] | None:
+    """What produced the results file at ``path``: ``name``, ``seed``, ``cases`` and ``file``
+    (the campaign file's text), from its metadata; None for a file written without them."""
+    import pyarrow.parquet as pq
+
+    kv = pq.read_metadata(os.fspath(path)).metadata or {}
+
+    def get(key: str) -> str | None:
+        v = kv.get(f"quad_campaign.{key}".encode())
+        return None if v is None else v.decode()
+
+    name, seed, cases, file = get("name"), get("seed"), get("cases"), get("file")
+    if name is None:
+        return None
+    if seed is None or cases is None or file is None:
+        raise ValueError(f"{os.fspath(path)}: its quad_campaign metadata is incomplete")
+    return {"name": name, "seed": int(seed), "cases": int(cases), "file": file}
+
+
+def _table(
+    parts: Sequence[bytes], out: str | os.PathLike[str] | None, campaign: Campaign, seed: int
+) -> "_pa.Table":
     """Writes the rows (to ``out``, or a temporary file) and reads them back as a table."""
     import pyarrow.parquet as pq
 
     if out is not None:
-        write_chunks(parts, out)
+        write_chunks(parts, out, campaign, seed)
         return pq.read_table(os.fspath(out))
     with tempfile.TemporaryDirectory(prefix="quadl1-campaign-") as d:
         path = os.path.join(d, "rows.parquet")
-        write_chunks(parts, path)
+        write_chunks(parts, path, campaign, seed)
         return pq.read_table(path)
 
 
@@ -129,7 +162,7 @@ def run_local(
     """
     c = _campaign(file)
     _check_cases(cases, seed)
-    return _table([c.run_range(0, cases, seed, threads)], out)
+    return _table([c.run_range(0, cases, seed, threads)], out, c, seed)
 
 
 def _run_chunk(text: str, origin: str, seed: int, start: int, stop: int) -> bytes:
@@ -194,7 +227,7 @@ def run_ray(
             done_cases += ranges[i][1] - ranges[i][0]
             if progress is not None:
                 progress(done_cases, cases)
-    return _table([p for p in parts if p is not None], out)
+    return _table([p for p in parts if p is not None], out, c, seed)
 
 
 def _parser() -> argparse.ArgumentParser:

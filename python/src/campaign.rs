@@ -6,7 +6,7 @@
 use crate::{Failure, value_error};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
-use quad_campaign::{Campaign, Row, run_range, write_parquet};
+use quad_campaign::{Campaign, Provenance, Row, run_range, write_parquet};
 use std::path::PathBuf;
 
 /// Parses a campaign file's text (`origin` names it in errors), designing each controller.
@@ -115,21 +115,43 @@ fn assemble(chunks: &[Vec<u8>]) -> Result<Vec<Row>, Failure> {
 }
 
 /// Writes the rows of `chunks` (from `campaign_run`, in case order) to a Parquet file at
-/// `path` with the Rust writer (the schema of `bench campaign --out`). Returns the number of
-/// rows written.
+/// `path` with the Rust writer (the schema of `bench campaign --out`). Given the campaign's
+/// `name` and `text` and the `seed`, the file's metadata says what produced it, as `bench
+/// campaign`'s does (`quad_campaign::Provenance`, the rows' count as the cases). Returns the
+/// number of rows written.
 ///
-/// Raises ValueError if a chunk is not one, the cases do not follow one another, or the file
-/// cannot be written.
+/// Raises ValueError if a chunk is not one, the cases do not follow one another, only some
+/// of name, text and seed are given, or the file cannot be written.
 #[pyfunction]
+#[pyo3(signature = (chunks, path, name = None, text = None, seed = None))]
 pub fn campaign_write(
     py: Python<'_>,
     chunks: Vec<Bound<'_, PyBytes>>,
     path: PathBuf,
+    name: Option<String>,
+    text: Option<String>,
+    seed: Option<u64>,
 ) -> PyResult<usize> {
     let chunks: Vec<Vec<u8>> = chunks.iter().map(|b| b.as_bytes().to_vec()).collect();
     let n = py.detach(|| -> Result<usize, Failure> {
         let rows = assemble(&chunks)?;
-        write_parquet(&rows, &path).map_err(|e| Failure::Value(e.to_string()))?;
+        let provenance = match (name, text, seed) {
+            (Some(name), Some(file), Some(seed)) => Some(Provenance {
+                name,
+                seed,
+                cases: rows.len() as u64,
+                file,
+            }),
+            (None, None, None) => None,
+            _ => {
+                return Err(Failure::Value(
+                    "name, text and seed come together (what produced the rows) or not at all"
+                        .into(),
+                ));
+            }
+        };
+        write_parquet(&rows, &path, provenance.as_ref())
+            .map_err(|e| Failure::Value(e.to_string()))?;
         Ok(rows.len())
     })?;
     Ok(n)

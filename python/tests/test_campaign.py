@@ -66,6 +66,25 @@ def test_ray_rows_are_bench_campaign_rows(ray_two_cpus, bench_rows: Path, data: 
     assert_same_tables(table, want)
     assert schema_marker(out) == schema_marker(bench_rows) == b"1"
     assert seen[-1] == CASES and len(seen) == 14  # ceil(500 / 37) chunks
+    assert qc.provenance(out) == qc.provenance(bench_rows) == expected_provenance(data)
+
+
+def expected_provenance(data: Path) -> dict:
+    text = (data / "small-campaign.toml").read_text(encoding="utf-8")
+    name = qc.Campaign(text).name
+    return {"name": name, "seed": SEED, "cases": CASES, "file": text}
+
+
+def test_what_produced_a_file_is_in_it_or_not_at_all(data: Path, tmp_path: Path) -> None:
+    c = qc.Campaign.load(data / "small-campaign.toml")
+    part = c.run_range(0, 5, SEED, threads=1)
+    assert qc.write_chunks([part], tmp_path / "bare.parquet") == 5
+    assert qc.provenance(tmp_path / "bare.parquet") is None
+    qc.write_chunks([part], tmp_path / "named.parquet", c, SEED)
+    assert qc.provenance(tmp_path / "named.parquet") == {
+        "name": c.name, "seed": SEED, "cases": 5, "file": c.text}
+    with pytest.raises(ValueError, match="come together"):
+        qc.write_chunks([part], tmp_path / "half.parquet", c)
 
 
 def test_local_rows_are_bench_campaign_rows(bench_rows: Path, data: Path, tmp_path: Path) -> None:
@@ -73,6 +92,8 @@ def test_local_rows_are_bench_campaign_rows(bench_rows: Path, data: Path, tmp_pa
     table = qc.run_local(data / "small-campaign.toml", CASES, SEED, out=out)
     assert_same_tables(table, pq.read_table(bench_rows))
     assert_same_tables(pq.read_table(out), pq.read_table(bench_rows))
+    assert qc.provenance(out) == expected_provenance(data)
+    assert out.read_bytes() == bench_rows.read_bytes(), "the same file, byte for byte"
     # On one thread, the same rows.
     one = qc.run_local(data / "small-campaign.toml", 60, SEED, threads=1)
     assert_same_tables(one, pq.read_table(bench_rows).slice(0, 60))

@@ -10,7 +10,9 @@ use crate::progress::{finish, progress};
 use anyhow::{Context, Result, bail};
 use plotters::style::RGBColor;
 use quad_campaign::report::{Curve, Report};
-use quad_campaign::{Campaign, Row, read_parquet, run_local, write_parquet};
+use quad_campaign::{
+    Campaign, Provenance, Row, read_parquet, read_provenance, run_local, write_parquet,
+};
 use quad_wire::{Algorithm, Vehicle};
 use serde_json::json;
 use std::path::{Path, PathBuf};
@@ -86,7 +88,11 @@ fn cmd_run(file: &Path, cases: u64, a: &CampaignArgs) -> Result<()> {
     let rows = pool.install(|| run_local(&campaign, cases, a.seed, |_| pb.inc(1)));
     let wall = t0.elapsed().as_secs_f64();
     finish(&pb, "done");
-    write_parquet(&rows, &a.out)?;
+    write_parquet(
+        &rows,
+        &a.out,
+        Some(&Provenance::of(&campaign, a.seed, cases)),
+    )?;
     summary(&campaign, &rows, wall, threads, a)
 }
 
@@ -142,9 +148,16 @@ fn cmd_report(results: &Path, a: &CampaignArgs) -> Result<()> {
         .with_context(|| format!("cannot create report directory {}", a.out.display()))?;
     let report = Report::of(&rows, a.depth_bins, a.onset_bins);
     let figures = figures(&rows, &report);
+    let made_by = match read_provenance(results)? {
+        Some(p) => format!(
+            " Campaign `{}`, seed {}, cases 0..{} (its file is in the results' metadata).",
+            p.name, p.seed, p.cases
+        ),
+        None => String::new(),
+    };
     let mut md = format!(
         "# Campaign report\n\nFrom `{}` (`bench campaign --report`; the format is in \
-         docs/campaigns.md).\n\n",
+         docs/campaigns.md).{made_by}\n\n",
         results.display()
     );
     for f in &figures {
