@@ -321,7 +321,7 @@ impl L1 {
         applied.add_scalar(-self.u_hover) + k1_x
     }
 
-    /// [`ControlLaw::command`]: the adaptation step, the inner loop `u = u2 - K1 x` (eq. 41)
+    /// [`ControlLaw::command`]: the adaptation step, `u = u1 + u2` with `u1 = -K1 x` (eq. 24)
     /// on the hover voltage, and the `u2` the saturated command applies.
     #[inline(always)]
     fn command_body(&mut self, x: &State, r: &Reference) -> Input {
@@ -407,6 +407,7 @@ impl ControlLaw for L1 {
             self.u2 = a;
         }
     }
+
     fn reset(&mut self) {
         self.started = false;
         self.x_hat = State::zeros();
