@@ -446,8 +446,9 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     // isolated ticks whose answer the example stamped in time (100-850 us before the deadline)
     // and which the plant, waiting for it to the deadline, had not received there (a plant
     // instrumented for it printed "waited 986 us, missing [the example]" for one stamped 63 us
-    // before). The example is descheduled between stamping `publish_ns` and `send_copy`
-    // (`lqr_controller.py`), or its send is slower than the margin. The stamps cannot tell that
+    // before). So the answer was not sent yet: the example, most likely, was descheduled
+    // between stamping `publish_ns` and `send_copy` (`lqr_controller.py`), or its send took
+    // longer than the race margin (not measured on its side). The stamps cannot tell that
     // from an arbiter fault, so a few are tolerated; an arbiter that ignored the priority or
     // the streak gives hundreds.
     let unexplained = lost
