@@ -22,7 +22,7 @@ use std::path::PathBuf;
 use std::time::Duration;
 
 #[global_allocator]
-static A: quad_wire::alloc_counter::CountingAllocator = quad_wire::alloc_counter::CountingAllocator;
+static A: counting_alloc::CountingAllocator = counting_alloc::CountingAllocator;
 
 /// The machine baselines.
 #[derive(Parser)]

@@ -7,8 +7,7 @@ use clap::{Parser, Subcommand};
 
 /// Counts heap allocations per thread, so the timing benches can report allocations per call.
 #[global_allocator]
-static ALLOCATOR: quad_wire::alloc_counter::CountingAllocator =
-    quad_wire::alloc_counter::CountingAllocator;
+static ALLOCATOR: counting_alloc::CountingAllocator = counting_alloc::CountingAllocator;
 /// Experiments on the L1 fault-tolerant quadrotor.
 #[derive(Parser)]
 #[command(
@@ -95,9 +94,9 @@ enum Command {
 }
 
 fn main() {
-    let cli = quad_wire::cli::parse_or_exit::<Cli>("bench");
+    let cli = quad_cli::parse_or_exit::<Cli>("bench");
     if let Err(e) = dispatch(cli) {
-        quad_wire::cli::fail("bench", &format!("{e:#}"));
+        quad_cli::fail("bench", &format!("{e:#}"));
     }
 }
 

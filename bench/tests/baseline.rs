@@ -13,7 +13,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
 #[global_allocator]
-static A: quad_wire::alloc_counter::CountingAllocator = quad_wire::alloc_counter::CountingAllocator;
+static A: counting_alloc::CountingAllocator = counting_alloc::CountingAllocator;
 
 /// One measurement at a time: two spinning loops would compete for this machine's two cores.
 static SERIAL: Mutex<()> = Mutex::new(());

@@ -4,13 +4,13 @@
 
 use bench::paper::claims::{SMOOTH_RIPPLE, settled_ripple};
 use bench::paper::compare::compare;
-use controller::design::{Adaptation, L1Params, Weights};
-use controller::{Algorithm, Design};
-use fault_injector::Scenario;
-use quad_sim::metrics::{StabilityCriteria, summarise, verdict};
-use quad_sim::runner::{RunConfig, run};
-use quad_sim::threshold::{ThresholdSearch, search, trial};
-use quad_wire::Vehicle;
+use quad_engine::Vehicle;
+use quad_engine::control::design::{Adaptation, L1Params, Weights};
+use quad_engine::control::{Algorithm, Design};
+use quad_engine::scenario::Scenario;
+use quad_engine::sim::metrics::{StabilityCriteria, summarise, verdict};
+use quad_engine::sim::runner::{RunConfig, run};
+use quad_engine::sim::threshold::{ThresholdSearch, search, trial};
 
 fn design() -> Design {
     Design::new(&Vehicle::DRAGANFLY_X_PRO).unwrap()
@@ -144,7 +144,7 @@ fn a_bumpless_swap_at_hover_moves_the_vehicle_less_than_a_centimetre() {
     let d = design();
     let s = Scenario::hover(6.0).unwrap();
     let mut cfg = RunConfig::new(Algorithm::Lqri);
-    cfg.swaps = controller::swap::SwapSchedule::from_ticks(&[
+    cfg.swaps = quad_engine::control::swap::SwapSchedule::from_ticks(&[
         (2000, Algorithm::L1),
         (4000, Algorithm::Lqri),
     ])
@@ -163,7 +163,7 @@ fn a_swap_during_a_fault_keeps_the_vehicle_stable() {
     let d = design();
     let s = Scenario::intermittent(2, 0.5, 1.0, 3.0, 15.0).unwrap();
     let mut cfg = RunConfig::new(Algorithm::Lqri);
-    cfg.swaps = controller::swap::SwapSchedule::from_ticks(&[
+    cfg.swaps = quad_engine::control::swap::SwapSchedule::from_ticks(&[
         (1500, Algorithm::L1),
         (6000, Algorithm::Lqri),
     ])

@@ -2,17 +2,17 @@
 //! bits, and the stamps `bench loop` reads from a realtime plant log are complete and causal.
 //! The real binaries, each test on its own domain, every process reaped by its session.
 
-use controller::Algorithm;
-use controller::swap::SwapSchedule;
-use fault_injector::Scenario;
 use integration_tests::own;
 use quad_cosim::{Outcome, Session, first_difference, in_process};
+use quad_engine::control::Algorithm;
+use quad_engine::control::swap::SwapSchedule;
+use quad_engine::scenario::Scenario;
 use std::time::Duration;
 
 const FINISH: Duration = Duration::from_secs(120);
 
-fn design() -> controller::Design {
-    controller::Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap()
+fn design() -> quad_engine::control::Design {
+    quad_engine::control::Design::new(&quad_engine::Vehicle::DRAGANFLY_X_PRO).unwrap()
 }
 
 /// A lockstep session of `algorithm` whose fault injector sends `scenario`.

@@ -3,12 +3,12 @@
 //! inside a timed section seen, and zero calls refused.
 
 use bench::timing::step::{Config, KEYS, StepError, current_cpu, place, time_calls, time_hot_path};
-use controller::Design;
-use quad_wire::Vehicle;
+use quad_engine::Vehicle;
+use quad_engine::control::Design;
 use std::hint::black_box;
 
 #[global_allocator]
-static A: quad_wire::alloc_counter::CountingAllocator = quad_wire::alloc_counter::CountingAllocator;
+static A: counting_alloc::CountingAllocator = counting_alloc::CountingAllocator;
 
 fn design() -> Design {
     Design::new(&Vehicle::DRAGANFLY_X_PRO).unwrap()

@@ -4,8 +4,8 @@
 //! co-simulation processes) is stopped and reaped when the test ends, passed or failed. Needs
 //! tmux, and the `plant`, `controller` and `fault-injector` binaries (`cargo build --workspace`).
 
-use controller::Algorithm;
 use quad_cosim::{Binaries, CosimConfig, Role, Session, unique_domain};
+use quad_engine::control::Algorithm;
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::{Duration, Instant};

@@ -5,11 +5,11 @@
 
 use crate::error::CampaignError;
 use crate::rng::SplitMix64;
-use controller::design::L1Params;
-use controller::{Algorithm, Design};
-use quad_sim::metrics::StabilityCriteria;
-use quad_sim::threshold::Manoeuvre;
-use quad_wire::Vehicle;
+use quad_engine::Vehicle;
+use quad_engine::control::design::L1Params;
+use quad_engine::control::{Algorithm, Design};
+use quad_engine::sim::metrics::StabilityCriteria;
+use quad_engine::sim::threshold::Manoeuvre;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -117,7 +117,7 @@ pub struct Campaign {
     pub manoeuvre: Manoeuvre,
     pub fault: FaultSpec,
     pub uncertainty: Uncertainty,
-    /// Command delay, ticks (`quad_sim::runner::RunConfig::delay_ticks`).
+    /// Command delay, ticks (`quad_engine::sim::runner::RunConfig::delay_ticks`).
     pub delay: IntDist,
     /// Case `i` runs controller `i % controllers.len()` (see [`Campaign::case`]).
     pub controllers: Vec<ControllerSpec>,

@@ -11,12 +11,12 @@
 
 use crate::campaign::{Campaign, Uncertainty};
 use crate::rng::SplitMix64;
-use controller::{Algorithm, Design};
-use fault_injector::Scenario;
-use fault_injector::scenario::tick_of;
-use quad_sim::metrics::StabilityCriteria;
-use quad_sim::threshold::Manoeuvre;
-use quad_wire::Vehicle;
+use quad_engine::Vehicle;
+use quad_engine::control::{Algorithm, Design};
+use quad_engine::scenario::Scenario;
+use quad_engine::scenario::tick_of;
+use quad_engine::sim::metrics::StabilityCriteria;
+use quad_engine::sim::threshold::Manoeuvre;
 use std::sync::Arc;
 
 /// One faulty rotor.

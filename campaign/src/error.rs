@@ -1,7 +1,7 @@
 //! Why a campaign could not be loaded, or its rows not written or read. `Display` is always a
 //! complete one-line message; a fault in the campaign file names the file, the line and the
 //! field (`` rotor-faults.toml: line 7, field `depth`: min 0.6 is above max 0.2 ``), as the
-//! scenario files of `fault_injector::file` do.
+//! scenario files of `quad_engine::scenario::file` do.
 
 use std::path::PathBuf;
 

@@ -4,11 +4,11 @@
 
 use crate::campaign::{Campaign, ControllerSpec, Dist, FaultSpec, IntDist, Uncertainty};
 use crate::error::CampaignError;
-use controller::Design;
-use controller::design::{L1Params, Weights};
-use quad_sim::metrics::StabilityCriteria;
-use quad_sim::threshold::Manoeuvre;
-use quad_wire::{Algorithm, DT, Vehicle};
+use quad_engine::control::Design;
+use quad_engine::control::design::{L1Params, Weights};
+use quad_engine::sim::metrics::StabilityCriteria;
+use quad_engine::sim::threshold::Manoeuvre;
+use quad_engine::{Algorithm, DT, Vehicle};
 use serde::Deserialize;
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use std::fmt;
@@ -268,7 +268,7 @@ fn fault(src: &Source, f: &Spanned<RawFault>, duration: f64) -> Result<FaultSpec
         return Err(src.field(&span, "second", why));
     }
     let depth = src.dist(&raw.depth, "depth", "in (0, 1] (eq. 20)", |d| {
-        quad_wire::check_delta(d).is_ok()
+        quad_engine::check_delta(d).is_ok()
     })?;
     let before_end = format!("a time in [0, {duration}) s (before the end of the run)");
     let onset = src.dist(&raw.onset, "onset", &before_end, |t| {
@@ -297,7 +297,7 @@ fn rotor_list(src: &Source, r: &Spanned<Vec<i64>>) -> Result<Vec<usize>, Campaig
     let mut out = Vec::with_capacity(list.len());
     for &n in list {
         let rotor = usize::try_from(n).unwrap_or(0);
-        quad_wire::check_rotor(rotor).map_err(|e| src.field(&r.span(), "rotors", e))?;
+        quad_engine::check_rotor(rotor).map_err(|e| src.field(&r.span(), "rotors", e))?;
         if out.contains(&rotor) {
             let why = format!("rotor {rotor} is listed twice");
             return Err(src.field(&r.span(), "rotors", why));
@@ -452,8 +452,8 @@ fn l1_params(src: &Source, c: &RawController, a: Algorithm) -> Result<L1Params, 
     }
     p.validate().map_err(|e| {
         let bad = match &e {
-            controller::design::DesignError::L1Parameter { name, .. }
-            | controller::design::DesignError::L1GainTooHigh { name, .. } => *name,
+            quad_engine::control::design::DesignError::L1Parameter { name, .. }
+            | quad_engine::control::design::DesignError::L1GainTooHigh { name, .. } => *name,
             _ => "algorithm",
         };
         let span = spans

@@ -39,7 +39,7 @@ pub struct Row {
     pub delay_ticks: u32,
     /// Run length asked for, s.
     pub duration: f64,
-    /// The stability verdict (`quad_sim::metrics::verdict`): `stable` or not, and which.
+    /// The stability verdict (`quad_engine::sim::metrics::verdict`): `stable` or not, and which.
     pub stable: bool,
     pub verdict: String,
     /// When a state became non-finite or the vehicle left the bounds, s.

@@ -1,17 +1,17 @@
-//! Running a case: the in-process engine ([`quad_sim::runner::run_until`]) on the case's plant,
+//! Running a case: the in-process engine ([`quad_engine::sim::runner::run_until`]) on the case's plant,
 //! with a [`Monitor`] that reads each tick's record as it comes (no trajectory is kept) and
 //! stops the run once control is lost.
 
 use crate::case::Case;
 use crate::row::Row;
-use quad_sim::metrics::{StabilityCriteria, Verdict, errors};
-use quad_sim::runner::{RunConfig, run_until};
-use quad_wire::state::ix;
-use quad_wire::{DT, TickRecord};
+use quad_engine::sim::metrics::{StabilityCriteria, Verdict, errors};
+use quad_engine::sim::runner::{RunConfig, run_until};
+use quad_engine::state::ix;
+use quad_engine::{DT, TickRecord};
 use std::ops::ControlFlow;
 
 /// What a run showed, read one record at a time. Its verdict and peaks are those of
-/// [`quad_sim::metrics::verdict`] and [`quad_sim::metrics::summarise`] (from tick 0) over the
+/// [`quad_engine::sim::metrics::verdict`] and [`quad_engine::sim::metrics::summarise`] (from tick 0) over the
 /// same records (`tests/monitor.rs`).
 #[derive(Clone, Debug)]
 pub struct Monitor {

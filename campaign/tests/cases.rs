@@ -125,7 +125,7 @@ fn fixing_one_variable_leaves_the_other_draws_as_they_were() {
     for i in 0..50 {
         let (a, b) = (ranged.case(3, i), fixed.case(3, i));
         assert_eq!(b.scales.mass, 1.0);
-        assert_eq!(b.plant.mass, quad_wire::Vehicle::DRAGANFLY_X_PRO.mass);
+        assert_eq!(b.plant.mass, quad_engine::Vehicle::DRAGANFLY_X_PRO.mass);
         assert_ne!(a.scales.mass, 1.0);
         assert_eq!((a.scales.ix, a.scales.km), (b.scales.ix, b.scales.km));
         assert_eq!(format!("{:?}", a.faults), format!("{:?}", b.faults));

@@ -53,7 +53,7 @@ fn a_good_file_reads_as_written() {
     assert_eq!(c.controllers[0].design.l1.params.k, 15.0);
     assert_eq!(
         c.controllers[0].design.vehicle,
-        quad_wire::Vehicle::DRAGANFLY_X_PRO
+        quad_engine::Vehicle::DRAGANFLY_X_PRO
     );
 }
 

@@ -1,17 +1,17 @@
 //! The monitor that reads a case's run tick by tick gives the verdict and peaks of
-//! `quad_sim::metrics` over the whole trajectory; a case's row is the same however it is run;
+//! `quad_engine::sim::metrics` over the whole trajectory; a case's row is the same however it is run;
 //! the in-process runner gives the same records with idle standby laws as with tracking ones,
 //! and on a plant given as the design's own vehicle.
 
-use controller::core::ControllerCore;
-use controller::{Algorithm, Design};
-use fault_injector::Scenario;
-use plant::core::run_tick;
 use quad_campaign::run::Monitor;
 use quad_campaign::{Campaign, run_case};
-use quad_sim::metrics::{StabilityCriteria, summarise, verdict};
-use quad_sim::runner::{Direct, RunConfig, plant_for, run, run_until};
-use quad_wire::{TickRecord, Vehicle};
+use quad_engine::control::core::ControllerCore;
+use quad_engine::control::{Algorithm, Design};
+use quad_engine::plant::core::run_tick;
+use quad_engine::scenario::Scenario;
+use quad_engine::sim::metrics::{StabilityCriteria, summarise, verdict};
+use quad_engine::sim::runner::{Direct, RunConfig, plant_for, run, run_until};
+use quad_engine::{TickRecord, Vehicle};
 use std::ops::ControlFlow;
 
 fn design() -> Design {
@@ -66,7 +66,7 @@ fn the_monitor_agrees_with_the_metrics() {
         let want = verdict(&recs, &crit);
         assert_eq!(m.outcome().verdict, want);
         seen.push(want.to_string());
-        if !matches!(want, quad_sim::metrics::Verdict::Diverged { .. }) {
+        if !matches!(want, quad_engine::sim::metrics::Verdict::Diverged { .. }) {
             let sum = summarise(&recs, 0, d.vehicle.u_max());
             assert_eq!(m.peak_error, sum.peak_error);
             assert_eq!(m.peak_tilt, sum.peak_tilt[0].max(sum.peak_tilt[1]));
@@ -97,7 +97,7 @@ fn recovery_is_measured_from_the_onset() {
     let t = out.recovery_time.expect("a stable run recovers");
     // The last tick outside the settle band, found the slow way.
     let outside = |r: &TickRecord| {
-        let e = quad_sim::metrics::errors(r);
+        let e = quad_engine::sim::metrics::errors(r);
         e[0].abs().max(e[1].abs()).max(e[2].abs()) > c.settle_position || e[3].abs() > c.settle_yaw
     };
     let last = recs
@@ -152,7 +152,7 @@ fn a_perturbed_plant_changes_the_run() {
     };
     let mut z = Vec::new();
     run_until(&d, &heavy, &s, &RunConfig::new(Algorithm::Lqr), |r| {
-        z.push(r.x[quad_wire::state::ix::Z]);
+        z.push(r.x[quad_engine::state::ix::Z]);
         ControlFlow::Continue(())
     })
     .unwrap();

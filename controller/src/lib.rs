@@ -1,38 +1,8 @@
-//! `controller` owns the control algorithms of the paper and their design: the LQR inner loop
-//! (section 4.1), the LQR+I baseline (section 4.3) and, built on them, the L1 adaptive
-//! controller (sections 3 and 4.2).
-//!
-//! Design happens once, at start-up, in [`design`] (faer: Riccati, Lyapunov, transfer
-//! matrices). The resulting laws ([`lqr::Lqr`], [`lqri::LqrI`]) run at 1 kHz on fixed-size
-//! nalgebra matrices and never allocate. [`bank::ControllerBank`] holds every algorithm, runs
-//! the active one and keeps the others tracking the applied command, so a swap is bumpless.
-//! [`core`] is the controller's per-tick logic on the wire's messages (shared by the in-process
-//! engine and the process). With the default `process` feature, [`process`] is the controller
-//! process over iceoryx2 (answer each state, serve `controller select`) and the `select` client.
-//!
-//! ```
-//! use controller::{Algorithm, ControllerBank, design::Design};
-//! use quad_wire::{Reference, State, Vehicle};
-//! let design = Design::new(&Vehicle::DRAGANFLY_X_PRO).unwrap();
-//! let mut bank = ControllerBank::new(&design, Algorithm::Lqri);
-//! let u = bank.command(&State::zeros(), &Reference::zeros());
-//! assert!((u[0] - design.u_hover).abs() < 1e-9); // hover needs the hover voltage
-//! ```
+//! `controller` is the controller process: the engine's control laws
+//! ([`quad_engine::control`]: LQR, LQR+I and L1, their design, the bank that keeps the standby
+//! laws tracking, and the per-tick core) answering every state of the plant over iceoryx2.
+//! [`process`] is the answer loop and the service `controller select` talks to; [`select`] is
+//! that client, which asks a running controller to switch algorithm.
 
-pub mod bank;
-pub mod cli;
-pub mod core;
-pub mod design;
-pub mod l1;
-pub mod law;
-pub mod lqr;
-pub mod lqri;
-#[cfg(feature = "process")]
 pub mod process;
-#[cfg(feature = "process")]
 pub mod select;
-pub mod swap;
-
-pub use bank::ControllerBank;
-pub use design::Design;
-pub use law::{Algorithm, ControlLaw};

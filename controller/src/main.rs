@@ -3,12 +3,12 @@
 
 use anyhow::Result;
 use clap::{Parser, Subcommand};
-use controller::Algorithm;
-use controller::design::Design;
 use controller::process::ControllerConfig;
 use controller::select::select;
-use controller::swap::{Swap, SwapSchedule};
-use quad_wire::Vehicle;
+use quad_engine::Vehicle;
+use quad_engine::control::Algorithm;
+use quad_engine::control::design::Design;
+use quad_engine::control::swap::{Swap, SwapSchedule};
 use quad_wire::ipc::{ASAP, DEFAULT_DOMAIN};
 use std::time::Duration;
 
@@ -33,7 +33,7 @@ enum Command {
         #[arg(long)]
         json: bool,
         #[command(flatten)]
-        l1: controller::cli::L1Args,
+        l1: quad_cli::l1::L1Args,
     },
     /// Run the controller process: answer every state of the plant on the domain.
     #[command(
@@ -66,7 +66,7 @@ enum Command {
         #[arg(long)]
         cpu: Option<usize>,
         #[command(flatten)]
-        l1: controller::cli::L1Args,
+        l1: quad_cli::l1::L1Args,
     },
     /// Ask the running controller to switch algorithm; prints the answer.
     #[command(
@@ -87,9 +87,9 @@ enum Command {
 }
 
 fn main() {
-    let cli = quad_wire::cli::parse_or_exit::<Cli>("controller");
+    let cli = quad_cli::parse_or_exit::<Cli>("controller");
     if let Err(e) = run(cli) {
-        quad_wire::cli::fail("controller", &format!("{e:#}"));
+        quad_cli::fail("controller", &format!("{e:#}"));
     }
 }
 

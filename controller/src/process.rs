@@ -2,14 +2,14 @@
 //! [`ControllerCore::answer`] (the same per-state rules as the in-process runner), stamps the
 //! command with its timing, and serves `controller select` requests over iceoryx2. A switch
 //! happens at a tick boundary and is bumpless where the law has a state to align
-//! ([`crate::ControllerBank`] keeps every standby law tracking the applied command).
+//! ([`quad_engine::control::ControllerBank`] keeps every standby law tracking the applied command).
 
-use crate::core::{Answer, ControllerCore, Granted, MAX_REQUESTS, Stamps, Switch};
-use crate::design::{Design, L1Params};
-use crate::swap::SwapSchedule;
 use iceoryx2::port::publisher::PublisherCreateError;
+use quad_engine::Vehicle;
+use quad_engine::control::core::{Answer, ControllerCore, Granted, MAX_REQUESTS, Stamps, Switch};
+use quad_engine::control::design::{Design, L1Params};
+use quad_engine::control::swap::SwapSchedule;
 use quad_wire::Algorithm;
-use quad_wire::Vehicle;
 use quad_wire::ipc::{
     self, ASAP, ActiveSelect, ClockMode, CommandV1, Domain, Ipc, NONE, PubSub, ReferenceV1,
     STATE_FINAL, SelectResponseV1, SelectStatus, StateV1, failed, monotonic_ns, shutdown_requested,
@@ -22,7 +22,7 @@ pub struct ControllerConfig {
     pub domain: String,
     /// Algorithm active at tick 0.
     pub algorithm: Algorithm,
-    /// Scheduled swaps (the same semantics as `quad_sim::runner::RunConfig::swaps`).
+    /// Scheduled swaps (the same semantics as `quad_engine::sim::runner::RunConfig::swaps`).
     pub swaps: SwapSchedule,
     /// Priority written into every command: the plant applies the highest-priority live
     /// controller's (warm standby); distinct per domain.

@@ -3,12 +3,12 @@
 //! in-process runner ([`first_difference`], [`in_process`]), and its timing ([`periods`],
 //! [`round_trips`]).
 
-use controller::swap::SwapSchedule;
-use controller::{Algorithm, Design};
-use fault_injector::Scenario;
-use plant::core::LogRow;
-use quad_sim::runner::{RunConfig, run};
-use quad_wire::TickRecord;
+use quad_engine::TickRecord;
+use quad_engine::control::swap::SwapSchedule;
+use quad_engine::control::{Algorithm, Design};
+use quad_engine::plant::core::LogRow;
+use quad_engine::scenario::Scenario;
+use quad_engine::sim::runner::{RunConfig, run};
 
 /// A change the plant's log shows: what `bench cosim` reports, read from the rows (facts), not
 /// from what the processes print.
@@ -60,7 +60,7 @@ pub fn log_events(records: &[TickRecord]) -> Vec<LogEvent> {
     for r in records {
         let (delta0, ref0, alg0) = match before {
             Some(p) => (p.delta, p.reference, Some(p.controller)),
-            None => ([1.0; 4], quad_wire::Reference::zeros(), None),
+            None => ([1.0; 4], quad_engine::Reference::zeros(), None),
         };
         for (i, (&now, &was)) in r.delta.iter().zip(&delta0).enumerate() {
             if now != was {
@@ -116,7 +116,7 @@ pub fn in_process(
     scenario: &Scenario,
     algorithm: Algorithm,
     swaps: &SwapSchedule,
-) -> Result<Vec<TickRecord>, quad_sim::runner::DirectError> {
+) -> Result<Vec<TickRecord>, quad_engine::sim::runner::DirectError> {
     let mut cfg = RunConfig::new(algorithm);
     cfg.swaps = swaps.clone();
     run(design, scenario, &cfg)

@@ -2,9 +2,9 @@
 //! ([`Injector`]), and the domains runs are named by ([`unique_domain`]).
 
 use crate::binaries::{Binaries, Role};
-use controller::Algorithm;
-use controller::swap::SwapSchedule;
-use fault_injector::Scenario;
+use quad_engine::control::Algorithm;
+use quad_engine::control::swap::SwapSchedule;
+use quad_engine::scenario::Scenario;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
@@ -13,7 +13,7 @@ use std::time::Duration;
 #[derive(Clone, Debug, PartialEq)]
 pub enum Injector {
     /// A scenario, handed over as a scenario: the session writes it to
-    /// [`CosimConfig::scenario_path`] (`fault_injector::file::write`, which reads back bit for
+    /// [`CosimConfig::scenario_path`] (`quad_engine::scenario::file::write`, which reads back bit for
     /// bit) and starts `fault-injector --domain D scenario FILE`. Compare the run with the
     /// in-process runner ([`crate::in_process`]) on this same value.
     Scenario(Scenario),

@@ -19,7 +19,7 @@ pub enum CosimError {
     },
     /// The scenario cannot be handed to the fault injector as a file.
     #[error(transparent)]
-    Scenario(#[from] fault_injector::file::WriteError),
+    Scenario(#[from] quad_engine::scenario::file::WriteError),
     #[error("cannot start {}: {source}", program.display())]
     Start {
         program: PathBuf,

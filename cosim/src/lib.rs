@@ -19,7 +19,7 @@
 //! [`remove_stale_run_dirs`] keep `bench cosim`'s files in one directory per run, so those of a
 //! killed run are removed by the next.
 //!
-//! [`Scenario`]: fault_injector::Scenario
+//! [`Scenario`]: quad_engine::scenario::Scenario
 
 pub mod binaries;
 pub mod compare;

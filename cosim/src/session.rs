@@ -5,10 +5,10 @@
 use crate::binaries::{Children, Role, STOP_GRACE, signal, spawn};
 use crate::config::{CosimConfig, Injector};
 use crate::error::CosimError;
-use controller::Algorithm;
-use fault_injector::Scenario;
-use plant::core::LogRow;
-use quad_wire::TickRecord;
+use quad_engine::TickRecord;
+use quad_engine::control::Algorithm;
+use quad_engine::plant::core::LogRow;
+use quad_engine::scenario::Scenario;
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
@@ -22,10 +22,10 @@ pub struct Session {
     files: Vec<PathBuf>,
 }
 
-/// Writes `scenario` to `path` as the fault injector reads it (`fault_injector::file::write`:
+/// Writes `scenario` to `path` as the fault injector reads it (`quad_engine::scenario::file::write`:
 /// it reads back to the same scenario bit for bit).
 fn write_scenario(path: &Path, scenario: &Scenario) -> Result<(), CosimError> {
-    let text = fault_injector::file::write(scenario)?;
+    let text = quad_engine::scenario::file::write(scenario)?;
     std::fs::write(path, text).map_err(|e| CosimError::write(path, e))
 }
 

@@ -1,9 +1,9 @@
-//! The `fault-injector` process: the presets (`fault_injector::preset`, the same as `bench`'s),
+//! The `fault-injector` process: the presets (`quad_engine::scenario::preset`, the same as `bench`'s),
 //! scenario files, and live faults and reference changes on a running simulation.
 
 use clap::{Parser, Subcommand};
-use fault_injector::preset::PresetCommand;
 use fault_injector::process::{run_schedule, set_fault, set_reference, status};
+use quad_cli::preset::PresetCommand;
 use quad_wire::ipc::DEFAULT_DOMAIN;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -25,7 +25,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// The presets: one subcommand each (`fault_injector::preset`).
+    /// The presets: one subcommand each (`quad_engine::scenario::preset`).
     #[command(flatten)]
     Preset(PresetCommand),
     /// A scenario file (TOML): duration, [[fault]] and [[reference]] events.
@@ -75,9 +75,9 @@ fn timeout(s: f64) -> anyhow::Result<Duration> {
 }
 
 fn main() {
-    let cli = quad_wire::cli::parse_or_exit::<Cli>("fault-injector");
+    let cli = quad_cli::parse_or_exit::<Cli>("fault-injector");
     if let Err(e) = dispatch(cli) {
-        quad_wire::cli::fail("fault-injector", &format!("{e:#}"));
+        quad_cli::fail("fault-injector", &format!("{e:#}"));
     }
 }
 
@@ -85,15 +85,15 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
     let d = &cli.domain;
     let scenario = match cli.command {
         Command::Preset(p) => p.scenario()?,
-        Command::Scenario { file } => fault_injector::file::load(&file)?,
+        Command::Scenario { file } => quad_engine::scenario::file::load(&file)?,
         Command::Set {
             rotor,
             delta,
             at_tick,
             timeout: t,
         } => {
-            let r = quad_wire::check_rotor(rotor)?;
-            let delta = quad_wire::check_delta(delta)?;
+            let r = quad_engine::check_rotor(rotor)?;
+            let delta = quad_engine::check_delta(delta)?;
             println!("{}", set_fault(d, r, delta, at_tick, timeout(t)?)?);
             return Ok(());
         }

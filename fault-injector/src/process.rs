@@ -10,10 +10,10 @@
 //! `reference` and `status` never touch the marker, and give up after their timeout when no
 //! plant runs on the domain ([`InjectorError::NoPlant`]).
 
-use crate::scenario::Scenario;
-use crate::schedule::event;
-pub use crate::schedule::schedule_events;
 use iceoryx2::port::notifier::NotifierCreateError;
+use quad_engine::scenario::Scenario;
+use quad_engine::scenario::schedule::event;
+pub use quad_engine::scenario::schedule::schedule_events;
 use quad_wire::ipc::{
     self, ASAP, Domain, EventKind, EventV1, IpcError, MAX_SCHEDULE_EVENTS, Notifier, PubSub,
     STATE_FINAL, StateV1, Subscriber, UpdateConnections, failed, shutdown_requested,

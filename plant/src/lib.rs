@@ -1,39 +1,10 @@
-//! `plant` owns the simulated world: the paper's 12-state Newton-Euler quadrotor model
-//! (section 2), the actuator and rotor-fault model `Gamma = Lambda Delta U` (eqs. 18-21) with
-//! voltage saturation, and the fixed-step RK4 integrator that advances it by one tick.
-//!
-//! The pipeline is the one a user reads in the paper: [`actuator`] turns commanded squared
-//! voltages and faults into thrust and moments, [`model`] turns thrust and moments into the
-//! state derivative (its rotations' sines and cosines from [`trig`]), and [`integrator`]
-//! advances the state. [`integrator::step`] is a pure
-//! function of `(vehicle, state, U, delta, dt)`, shared exactly by the in-process runner and the
-//! plant process, which is what makes their trajectories bit-identical.
-//!
-//! [`core`] holds the plant's per-tick logic (events by tick number, state message, command or
-//! hold, the command watchdog, step) and [`arbiter`] the choice among warm-standby controllers;
-//! both speak the wire's messages by value and build without the IPC stack, so the in-process
-//! engine runs exactly the plant process's tick. With the default `process` feature, [`log`] is
-//! the process's off-tick CSV log, [`realtime`] the clock and scheduling settings, and
-//! [`process`] the loop over iceoryx2.
-//!
-//! ```
-//! use plant::integrator::{step, StepConfig};
-//! use quad_wire::{Input, State, Vehicle};
-//! let v = Vehicle::DRAGANFLY_X_PRO;
-//! let u = Input::repeat(v.hover_squared_voltage());
-//! let x1 = step(&v, &State::zeros(), &u, &[1.0; 4], &StepConfig::default());
-//! assert!(x1.norm() < 1e-12); // hover is an equilibrium
-//! ```
+//! `plant` is the plant process: the engine's simulated quadrotor
+//! ([`quad_engine::plant`]: model, faults, RK4 step, the per-tick core and the arbiter) on a
+//! 1 kHz clock, speaking to the controllers and the fault injector over iceoryx2. This crate
+//! adds only what a process needs: [`process`] the loop over iceoryx2 (lockstep or realtime),
+//! [`realtime`] the clock and scheduling settings, and [`log`] the off-tick CSV log (written by
+//! a thread of its own, read back by header name).
 
-pub mod actuator;
-pub mod arbiter;
-pub mod core;
-pub mod integrator;
-#[cfg(feature = "process")]
 pub mod log;
-pub mod model;
-#[cfg(feature = "process")]
 pub mod process;
-#[cfg(feature = "process")]
 pub mod realtime;
-pub mod trig;

@@ -12,8 +12,8 @@
 //! The ring is sized for the whole run when its length is known, so it cannot fill; if it ever
 //! does, the tick loop waits for room rather than dropping a row, and counts the wait.
 
-use crate::core::{FailsafeAction, LogRow, Notice};
-use quad_wire::{Algorithm, Input, Reference};
+use quad_engine::plant::core::{FailsafeAction, LogRow, Notice};
+use quad_engine::{Algorithm, Input, Reference};
 use rtrb::{Consumer, Producer, RingBuffer};
 use serde::{Deserialize, Serialize};
 use std::io::{self, Write};
@@ -101,7 +101,7 @@ impl LogReceiver {
 /// definition of the log's columns, written by [`spawn_writer`] (through [`write_row`]) and
 /// read back by [`read_log`], by header name.
 ///
-/// The columns are those of `bench run --csv` ([`quad_wire::TickRecord::csv_header`]: `t`, the
+/// The columns are those of `bench run --csv` ([`quad_engine::TickRecord::csv_header`]: `t`, the
 /// 12 states, `U1..U4`, `delta1..delta4`, `controller`, `X_ref..psi_ref`), then `source`
 /// (controller instance that answered, `none` before the first command), `miss` (1: the
 /// command for this tick was late and the previous one was held), `command_tick` (-1 before
@@ -766,13 +766,13 @@ impl Writer {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use quad_wire::TickRecord;
+    use quad_engine::TickRecord;
 
     fn refused(seq: u64) -> LogItem {
         LogItem::Notice(Notice::Refused {
             source: 1,
             seq,
-            why: crate::core::Refusal::TooManyPending,
+            why: quad_engine::plant::core::Refusal::TooManyPending,
         })
     }
 
@@ -803,13 +803,13 @@ mod tests {
         let fired = Notice::Failsafe {
             tick: 1500,
             command_tick: Some(3),
-            action: crate::core::FailsafeAction::Hover,
+            action: quad_engine::plant::core::FailsafeAction::Hover,
         };
         assert_eq!(b.admit(&fired), (None, true));
         let (summary, print) = b.admit(&Notice::RejectedCommand {
             tick: 1001,
             controller: 3,
-            why: crate::core::CommandRefusal::NonFinite,
+            why: quad_engine::plant::core::CommandRefusal::NonFinite,
         });
         let summary = summary.unwrap();
         assert!(print);
@@ -910,7 +910,7 @@ mod tests {
     }
 
     fn sample_row() -> LogRow {
-        use quad_wire::{Input, Reference, State};
+        use quad_engine::{Input, Reference, State};
         LogRow {
             tick: 1234,
             x: State::from_fn(|i, _| i as f64 * 0.1 + 1e-17),
@@ -959,7 +959,7 @@ mod tests {
     fn the_log_reads_back_to_the_rows_the_plant_wrote_bit_for_bit() {
         let mut awkward = sample_row();
         awkward.tick = 0;
-        awkward.x = quad_wire::State::from_fn(|i, _| match i {
+        awkward.x = quad_engine::State::from_fn(|i, _| match i {
             0 => -0.0,
             1 => 1.0 / 3.0,
             2 => 5e-324,
@@ -1075,7 +1075,7 @@ mod tests {
 
     #[test]
     fn every_notice_has_its_line() {
-        use crate::core::{CommandRefusal, Refusal};
+        use quad_engine::plant::core::{CommandRefusal, Refusal};
         let lines = [
             Notice::Fault {
                 tick: 1500,

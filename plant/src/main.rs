@@ -73,14 +73,14 @@ struct Cli {
     mlockall: bool,
     /// Realtime: the command watchdog fires when the applied command is older than this many
     /// milliseconds (ticks); then --failsafe is applied until a controller answers again.
-    #[arg(long, default_value_t = plant::core::DEFAULT_COMMAND_TIMEOUT_TICKS)]
+    #[arg(long, default_value_t = quad_engine::plant::core::DEFAULT_COMMAND_TIMEOUT_TICKS)]
     command_timeout: u64,
     /// What the watchdog applies (the plant holds no control law).
     #[arg(long, value_enum, default_value = "hover")]
     failsafe: FailsafeArg,
     /// A returning higher-priority controller takes over after answering this many ticks in a
     /// row (it tracks the applied command meanwhile).
-    #[arg(long, default_value_t = plant::arbiter::DEFAULT_TAKEOVER_TICKS)]
+    #[arg(long, default_value_t = quad_engine::plant::arbiter::DEFAULT_TAKEOVER_TICKS)]
     takeover_ticks: u64,
     /// Start without a fault injector's schedule; the run lasts --duration (or until stopped).
     /// Live `fault-injector set` / `reference` events are still applied.
@@ -92,11 +92,11 @@ struct Cli {
 }
 
 fn main() {
-    let cli = quad_wire::cli::parse_or_exit::<Cli>("plant");
+    let cli = quad_cli::parse_or_exit::<Cli>("plant");
     let clock = match cli.clock {
         ClockArg::Lockstep => {
             if !(cli.rate.is_finite() && cli.rate >= 0.0) {
-                quad_wire::cli::fail("plant", &format!("--rate must be >= 0, got {}", cli.rate));
+                quad_cli::fail("plant", &format!("--rate must be >= 0, got {}", cli.rate));
             }
             Clock::Lockstep { rate: cli.rate }
         }
@@ -113,32 +113,32 @@ fn main() {
     if let Some(d) = cli.duration {
         match quad_wire_tick(d) {
             Ok(t) => cfg.duration_ticks = Some(t),
-            Err(e) => quad_wire::cli::fail("plant", &e),
+            Err(e) => quad_cli::fail("plant", &e),
         }
     }
     if cli.substeps == 0 {
-        quad_wire::cli::fail("plant", &"--substeps must be at least 1");
+        quad_cli::fail("plant", &"--substeps must be at least 1");
     }
     cfg.step.substeps = cli.substeps;
     cfg.fifo_priority = cli.fifo;
     cfg.cpu = cli.cpu;
     cfg.mlockall = cli.mlockall;
     if cli.command_timeout == 0 {
-        quad_wire::cli::fail("plant", &"--command-timeout must be at least 1 ms");
+        quad_cli::fail("plant", &"--command-timeout must be at least 1 ms");
     }
-    cfg.watchdog = plant::core::Watchdog {
+    cfg.watchdog = quad_engine::plant::core::Watchdog {
         timeout_ticks: cli.command_timeout,
         action: match cli.failsafe {
-            FailsafeArg::HoldLast => plant::core::FailsafeAction::HoldLast,
-            FailsafeArg::Hover => plant::core::FailsafeAction::Hover,
-            FailsafeArg::MotorsOff => plant::core::FailsafeAction::MotorsOff,
+            FailsafeArg::HoldLast => quad_engine::plant::core::FailsafeAction::HoldLast,
+            FailsafeArg::Hover => quad_engine::plant::core::FailsafeAction::Hover,
+            FailsafeArg::MotorsOff => quad_engine::plant::core::FailsafeAction::MotorsOff,
         },
     };
     cfg.takeover_ticks = cli.takeover_ticks;
     cfg.no_injector = cli.no_injector;
     match run(&cfg) {
         Ok(s) => println!("{}", report(&s)),
-        Err(e) => quad_wire::cli::fail("plant", &e),
+        Err(e) => quad_cli::fail("plant", &e),
     }
 }
 

@@ -7,16 +7,18 @@
 //! clock and holds the last command (a deadline miss, counted and logged) if the answer was not
 //! published before tick k+1 starts.
 
-use crate::arbiter::{Arbiter, Offer};
-use crate::core::{LogRow, Notice, PlantCore, PlantPort, Reply, Watchdog, check_command, run_tick};
-use crate::integrator::StepConfig;
 use crate::log::{LogItem, LogSender, channel, spawn_writer};
 use crate::realtime::{self, WaitStrategy, wait_until};
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
-use quad_wire::Vehicle;
+use quad_engine::Vehicle;
+use quad_engine::plant::arbiter::{Arbiter, Offer};
+use quad_engine::plant::core::{
+    LogRow, Notice, PlantCore, PlantPort, Reply, Watchdog, check_command, run_tick,
+};
+use quad_engine::plant::integrator::StepConfig;
 use quad_wire::ipc::{
     self, ClockMode, CommandV1, Domain, EventV1, Ipc, NONE, PortFactory, PubSub, ReferenceV1,
     STATE_FINAL, StateV1, UpdateConnections, failed, monotonic_ns, shutdown_requested,
@@ -75,7 +77,7 @@ impl PlantConfig {
             mlockall: false,
             step: StepConfig::default(),
             watchdog: Watchdog::default(),
-            takeover_ticks: crate::arbiter::DEFAULT_TAKEOVER_TICKS,
+            takeover_ticks: quad_engine::plant::arbiter::DEFAULT_TAKEOVER_TICKS,
             no_injector: false,
         }
     }
@@ -118,9 +120,9 @@ pub struct PlantSummary {
     /// Times the tick loop had to wait for room in the log ring (0: it never did).
     pub log_stalls: u64,
     /// Achieved tick period, ns.
-    pub period_ns: Option<quad_wire::stats::Summary>,
+    pub period_ns: Option<quad_engine::stats::Summary>,
     /// How late each tick started after its deadline `t0 + k * period`, ns.
-    pub start_lateness_ns: Option<quad_wire::stats::Summary>,
+    pub start_lateness_ns: Option<quad_engine::stats::Summary>,
     /// Stopped by SIGINT / SIGTERM before the end.
     pub interrupted: bool,
 }
@@ -637,7 +639,7 @@ impl IpcPort {
         let alive = ipc::alive_node_pids();
         let _ = self.ports.domain.node.try_cleanup_dead_nodes();
         let others_answered = self.arbiter.choice().is_some();
-        let mut left = [None; crate::arbiter::MAX_CONTROLLERS];
+        let mut left = [None; quad_engine::plant::arbiter::MAX_CONTROLLERS];
         for (slot, p) in left.iter_mut().zip(self.arbiter.missing()) {
             let dead = alive.binary_search(&p.id).is_err();
             if dead || (others_answered && waited_ns > STANDBY_PATIENCE_NS) {

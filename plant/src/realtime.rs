@@ -84,7 +84,7 @@ pub fn wait_until(deadline_ns: u64, strategy: WaitStrategy, margin_ns: u64) {
 
 pub use quad_wire::ipc::rt::{lock_memory, set_affinity, set_fifo_priority};
 
-use quad_wire::stats::Summary;
+use quad_engine::stats::Summary;
 
 /// Period statistics of a sequence of tick start times (the differences), ns.
 pub fn period_stats(starts_ns: &[u64]) -> Option<Summary> {

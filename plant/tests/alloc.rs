@@ -2,15 +2,15 @@
 //! (events due, state message, command or hold, saturation, RK4 step), with every row and notice
 //! going into the log ring, and live events queued mid-run.
 
-use plant::core::{Notice, PlantCore, PlantPort, Reply, run_tick};
-use plant::integrator::StepConfig;
 use plant::log::{LogItem, LogSender, channel};
-use quad_wire::Vehicle;
+use quad_engine::Vehicle;
+use quad_engine::plant::core::{Notice, PlantCore, PlantPort, Reply, run_tick};
+use quad_engine::plant::integrator::StepConfig;
 use quad_wire::ipc::{CommandV1, EVENT_FAULT, EVENT_REFERENCE, EventV1, ReferenceV1, StateV1};
 
 #[global_allocator]
-static A: quad_wire::alloc_counter::CountingAllocator = quad_wire::alloc_counter::CountingAllocator;
-use quad_wire::alloc_counter::allocations;
+static A: counting_alloc::CountingAllocator = counting_alloc::CountingAllocator;
+use counting_alloc::allocations;
 
 fn event(kind: u32, tick: u64, seq: u64) -> EventV1 {
     EventV1 {
@@ -115,7 +115,7 @@ fn the_plant_tick_allocates_nothing() {
 /// controllers answering, one of them dying, one returning.
 #[test]
 fn the_standby_arbiter_allocates_nothing() {
-    use plant::arbiter::Arbiter;
+    use quad_engine::plant::arbiter::Arbiter;
     let command = |tick: u64, id: u64, priority: u8| CommandV1 {
         tick,
         u: [50.0; 4],

@@ -1,10 +1,10 @@
 //! `quadl1.threshold`: the deepest tolerable rotor fault by bisection (`bench threshold`).
 
 use crate::Failure;
-use controller::{Algorithm, Design};
-use quad_sim::runner::RunConfig;
-use quad_sim::threshold::{ThresholdSearch, search};
-use quad_wire::TickRecord;
+use quad_engine::TickRecord;
+use quad_engine::control::{Algorithm, Design};
+use quad_engine::sim::runner::RunConfig;
+use quad_engine::sim::threshold::{ThresholdSearch, search};
 use serde_json::{Value, json};
 
 /// A threshold search, checked as `bench threshold` checks it.
@@ -16,7 +16,7 @@ pub struct ThresholdJob {
 
 /// What `bench threshold` refuses before it searches: a bad rotor or resolution.
 pub fn check(rotor: usize, resolution: f64) -> Result<(), String> {
-    quad_wire::check_rotor(rotor).map_err(|e| e.to_string())?;
+    quad_engine::check_rotor(rotor).map_err(|e| e.to_string())?;
     if !(resolution > 0.0 && resolution < 0.5) {
         return Err(format!(
             "--resolution must be in (0, 0.5), got {resolution}"
@@ -37,7 +37,7 @@ pub fn search_for(rotor: usize, resolution: f64, duration: f64) -> ThresholdSear
 
 /// Ticks of one trial, if `duration` is a valid run length.
 fn trial_ticks(duration: f64) -> Option<u64> {
-    fault_injector::scenario::tick_of(duration).ok()
+    quad_engine::scenario::tick_of(duration).ok()
 }
 
 /// The configuration of every trial.

@@ -2,15 +2,15 @@
 
 use crate::options;
 use crate::{Failure, value_error};
-use controller::Algorithm;
-use controller::swap::SwapSchedule;
-use fault_injector::Scenario;
-use fault_injector::preset::Params;
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use quad_sim::runner::{RunConfig, run_with};
-use quad_wire::TickRecord;
+use quad_engine::TickRecord;
+use quad_engine::control::Algorithm;
+use quad_engine::control::swap::SwapSchedule;
+use quad_engine::scenario::Scenario;
+use quad_engine::scenario::preset::Params;
+use quad_engine::sim::runner::{RunConfig, run_with};
 use std::path::PathBuf;
 
 /// The plant log's columns ([`TickRecord::csv_header`]), in order.
@@ -82,7 +82,7 @@ impl Columns {
 
 /// Everything one run needs, checked, before the GIL is released.
 pub struct RunJob {
-    pub design: controller::Design,
+    pub design: quad_engine::control::Design,
     pub scenario: Scenario,
     pub cfg: RunConfig,
 }
@@ -105,7 +105,7 @@ pub fn scenario(preset: Option<&str>, args: &Params, file: Option<&PathBuf>) -> 
             "give a scenario preset or a scenario file, not both (got '{p}' and {})",
             f.display()
         ))),
-        (None, Some(f)) => fault_injector::file::load(f).map_err(value_error),
+        (None, Some(f)) => quad_engine::scenario::file::load(f).map_err(value_error),
         (p, None) => options::preset(p.unwrap_or("hover-fault"), args),
     }
 }

@@ -13,10 +13,10 @@ mod columns;
 mod convert;
 mod options;
 
-use fault_injector::preset::Params;
 use pyo3::exceptions::{PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use quad_engine::scenario::preset::Params;
 use std::path::PathBuf;
 
 /// A `ValueError` with `message`.
@@ -173,10 +173,12 @@ fn _quadl1(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(campaign::campaign_write, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::campaign_chunk_len, m)?)?;
     m.add("COLUMNS", columns::column_names())?;
-    m.add("PRESETS", fault_injector::preset::PRESETS.to_vec())?;
+    m.add("PRESETS", quad_engine::scenario::preset::PRESETS.to_vec())?;
     m.add(
         "CONTROLLERS",
-        controller::Algorithm::ALL.map(|a| a.name()).to_vec(),
+        quad_engine::control::Algorithm::ALL
+            .map(|a| a.name())
+            .to_vec(),
     )?;
     m.add("L1_DEFAULTS", l1_defaults(m.py())?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;

@@ -2,16 +2,16 @@
 //! L1 options (`l1_k=` ... for `--l1-k` ...), the controller, the swaps, the scenario presets.
 
 use crate::value_error;
-use controller::cli::L1Args;
-use controller::design::{L1Params, Weights};
-use controller::swap::{Swap, SwapSchedule};
-use controller::{Algorithm, Design};
-use fault_injector::Scenario;
-use fault_injector::preset::{PRESETS, Params, Preset};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
-use quad_wire::Vehicle;
+use quad_cli::l1::L1Args;
+use quad_engine::Vehicle;
+use quad_engine::control::design::{L1Params, Weights};
+use quad_engine::control::swap::{Swap, SwapSchedule};
+use quad_engine::control::{Algorithm, Design};
+use quad_engine::scenario::Scenario;
+use quad_engine::scenario::preset::{PRESETS, Params, Preset};
 use std::str::FromStr;
 
 /// The keyword arguments of the L1 options, in the order of `controller design --help`.

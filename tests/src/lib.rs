@@ -56,11 +56,11 @@ impl Drop for Reaped {
 /// The harness of the tests of controllers that are not this project's
 /// (`examples/rust-lqr-controller`, `examples/python-lqr-controller`).
 pub mod own {
-    use controller::{Algorithm, Design};
-    use fault_injector::Scenario;
     use quad_cosim::{Binaries, CosimConfig, Injector, Outcome, Role, unique_domain};
-    use quad_sim::runner::{RunConfig, run};
-    use quad_wire::Vehicle;
+    use quad_engine::Vehicle;
+    use quad_engine::control::{Algorithm, Design};
+    use quad_engine::scenario::Scenario;
+    use quad_engine::sim::runner::{RunConfig, run};
     use std::path::PathBuf;
     use std::time::Duration;
 

@@ -6,19 +6,19 @@
 //! holds only "with no misses", it is asserted only when the run had none, and reported
 //! otherwise.
 
-use controller::Algorithm;
-use controller::swap::SwapSchedule;
-use fault_injector::Scenario;
 use integration_tests::Rng;
 use quad_cosim::{
     Binaries, CosimConfig, Injector, Outcome, Role, Session, first_difference, in_process,
     unique_domain,
 };
-use quad_wire::state::ix;
+use quad_engine::control::Algorithm;
+use quad_engine::control::swap::SwapSchedule;
+use quad_engine::scenario::Scenario;
+use quad_engine::state::ix;
 use std::time::Duration;
 
-fn design() -> controller::Design {
-    controller::Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap()
+fn design() -> quad_engine::control::Design {
+    quad_engine::control::Design::new(&quad_engine::Vehicle::DRAGANFLY_X_PRO).unwrap()
 }
 
 const FINISH: Duration = Duration::from_secs(120);
@@ -64,7 +64,7 @@ fn lockstep_is_bit_identical_to_the_in_process_runner_for_every_controller() {
         assert_eq!(
             first_difference(&o.records(), &reference),
             None,
-            "{a}: three-process lockstep differs from quad_sim::runner::run"
+            "{a}: three-process lockstep differs from quad_engine::sim::runner::run"
         );
     }
 }
@@ -195,15 +195,15 @@ fn live_swap_during_the_manoeuvre_stays_bounded() {
     let scenario = Scenario::intermittent(2, 0.5, 1.0, 3.0, 4.0).unwrap();
     let (o, answers) = live_swap("swap-52", scenario.clone());
     // Bounded (the verdict's limits: finite, position error < 10 m, tilt < 1.2 rad)...
-    let v = quad_sim::metrics::verdict(
+    let v = quad_engine::sim::metrics::verdict(
         &o.records(),
-        &quad_sim::metrics::StabilityCriteria::default(),
+        &quad_engine::sim::metrics::StabilityCriteria::default(),
     );
     assert!(
         !matches!(
             v,
-            quad_sim::metrics::Verdict::NonFinite { .. }
-                | quad_sim::metrics::Verdict::Diverged { .. }
+            quad_engine::sim::metrics::Verdict::NonFinite { .. }
+                | quad_engine::sim::metrics::Verdict::Diverged { .. }
         ),
         "{v:?}"
     );
@@ -468,13 +468,13 @@ fn a_scenario_file_runs_as_the_in_process_runner_runs_it() {
     // A file as a user writes it (`at` in seconds, events in any order): the session sends the
     // scenario it reads to, written back as the fault injector's file.
     let text = "name = \"file\"\nduration = 3.0\n[[fault]]\nat = 0.5\nrotor = 3\ndelta = 0.6\n[[reference]]\ntick = 1000\nx = 0.5\npsi = 0.1\n[[fault]]\ntick = 2000\nrotor = 3\ndelta = 1.0\n";
-    let scenario = fault_injector::file::parse(text, "file.toml").unwrap();
+    let scenario = quad_engine::scenario::file::parse(text, "file.toml").unwrap();
     let cfg = config("scenario-file", Algorithm::Lqri, scenario.clone());
     let sent = cfg.scenario_path(Role::Injector.name());
     let s = Session::start(cfg).unwrap();
     let file = std::fs::read_to_string(&sent).unwrap();
     assert_eq!(
-        fault_injector::file::parse(&file, "sent").unwrap(),
+        quad_engine::scenario::file::parse(&file, "sent").unwrap(),
         scenario
     );
     let o = s.finish(FINISH).unwrap();
@@ -528,7 +528,7 @@ fn a_lockstep_plant_waits_for_a_replacement_controller() {
 
 /// A random scenario file (faults and references at random ticks) and an unsorted swap list
 /// with distinct ticks.
-fn random_case(seed: u64, ticks: u64) -> (String, Vec<controller::swap::Swap>) {
+fn random_case(seed: u64, ticks: u64) -> (String, Vec<quad_engine::control::swap::Swap>) {
     let mut rng = Rng(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1);
     let mut toml = format!(
         "name = \"random-{seed}\"\nduration = {}\n",
@@ -555,7 +555,7 @@ fn random_case(seed: u64, ticks: u64) -> (String, Vec<controller::swap::Swap>) {
     for _ in 0..rng.below(4) {
         let tick = rng.below(ticks);
         if used.insert(tick) {
-            swaps.push(controller::swap::Swap {
+            swaps.push(quad_engine::control::swap::Swap {
                 tick,
                 algorithm: Algorithm::ALL[rng.below(3) as usize],
             });
@@ -569,7 +569,8 @@ fn random_case(seed: u64, ticks: u64) -> (String, Vec<controller::swap::Swap>) {
 fn random_cases_are_bit_identical_through_the_three_processes() {
     for seed in 1..=3u64 {
         let (toml, swaps) = random_case(seed, 1500);
-        let scenario = fault_injector::file::parse(&toml, &format!("random-{seed}")).unwrap();
+        let scenario =
+            quad_engine::scenario::file::parse(&toml, &format!("random-{seed}")).unwrap();
         let initial = Algorithm::ALL[seed as usize % 3];
         let mut cfg = config(&format!("random-{seed}"), initial, scenario.clone());
         cfg.swaps = SwapSchedule::new(swaps).unwrap();

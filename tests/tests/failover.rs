@@ -8,16 +8,16 @@
 //! Timing is asserted only with wide margins (this runs on shared, noisy machines): the
 //! watchdog's tick is exact by construction; the period checks compare against the same run.
 
-use controller::Algorithm;
-use controller::swap::SwapSchedule;
-use fault_injector::Scenario;
 use integration_tests::Reaped;
 use integration_tests::own::fault;
-use plant::core::LogRow;
 use plant::log::read_log;
 use quad_cosim::{Binaries, CosimConfig, Injector, Outcome, Role, Session, unique_domain};
+use quad_engine::control::Algorithm;
+use quad_engine::control::swap::SwapSchedule;
+use quad_engine::plant::core::LogRow;
+use quad_engine::scenario::Scenario;
+use quad_engine::state::ix;
 use quad_wire::ipc::monotonic_ns;
-use quad_wire::state::ix;
 use std::time::Duration;
 
 const FINISH: Duration = Duration::from_secs(120);
@@ -199,7 +199,7 @@ fn killing_the_active_controller_hands_over_to_the_standby_in_lockstep() {
     let (o, active, standby) = failover("failover-lockstep", "lockstep", &rate, fault(), "l1");
     let last = assert_handed_over(&o, active, standby);
     assert_eq!(o.misses(), 0, "lockstep never misses");
-    let design = controller::Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap();
+    let design = quad_engine::control::Design::new(&quad_engine::Vehicle::DRAGANFLY_X_PRO).unwrap();
     let none = SwapSchedule::none();
     let reference = quad_cosim::in_process(&design, &fault(), Algorithm::L1, &none).unwrap();
     let records = o.records();
@@ -264,7 +264,7 @@ fn killing_the_only_controller_fires_the_watchdog_and_a_restarted_controller_rec
     // restarted controller answers.
     let k0 = rows[last].command_tick.expect("the standby answered") as usize;
     let fired = k0 + 11;
-    let hover = quad_wire::Vehicle::DRAGANFLY_X_PRO.hover_squared_voltage();
+    let hover = quad_engine::Vehicle::DRAGANFLY_X_PRO.hover_squared_voltage();
     for r in &rows[last + 1..fired] {
         assert!(
             r.miss && !r.failsafe && r.u == rows[last].u,
@@ -415,7 +415,7 @@ fn a_lockstep_failover_is_the_in_process_run_bit_for_bit_every_time() {
     // The standby saw every state and tracked every applied command: whichever tick the
     // active controller dies at, the run is the one without a failover, to the last bit.
     let rate = ["--rate", "2"];
-    let design = controller::Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap();
+    let design = quad_engine::control::Design::new(&quad_engine::Vehicle::DRAGANFLY_X_PRO).unwrap();
     let reference =
         quad_cosim::in_process(&design, &fault(), Algorithm::L1, &SwapSchedule::none()).unwrap();
     let mut differed = Vec::new();

@@ -9,9 +9,9 @@
 //!
 //! Run `cargo build` first: the binaries are found next to the test executable.
 
-use controller::Algorithm;
-use fault_injector::Scenario;
 use quad_cosim::{Binaries, CosimConfig, Outcome, Role, Session, unique_domain};
+use quad_engine::control::Algorithm;
+use quad_engine::scenario::Scenario;
 use std::time::Duration;
 
 /// A lockstep run at hover for `seconds`, paced at real time (`--rate 1`), so that it lasts

@@ -9,8 +9,8 @@
 use quad_wire::ipc::{self, CommandV1, Domain, StateV1};
 
 #[global_allocator]
-static A: quad_wire::alloc_counter::CountingAllocator = quad_wire::alloc_counter::CountingAllocator;
-use quad_wire::alloc_counter::allocations;
+static A: counting_alloc::CountingAllocator = counting_alloc::CountingAllocator;
+use counting_alloc::allocations;
 
 #[test]
 fn the_ipc_calls_of_a_tick_allocate_one_block_per_publish_and_nothing_else() {

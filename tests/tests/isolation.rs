@@ -4,14 +4,14 @@
 //! within 0.2 m of the reference). Each test has its own domain; every process is reaped when
 //! its session is dropped; the client runs as a thread of the test, stopped before the end.
 
-use controller::Algorithm;
-use fault_injector::Scenario;
 use iceoryx2::prelude::ZeroCopySend;
 use integration_tests::Reaped;
 use quad_cosim::{Binaries, CosimConfig, Outcome, Role, Session, unique_domain};
+use quad_engine::control::Algorithm;
+use quad_engine::scenario::Scenario;
+use quad_engine::state::ix;
 use quad_wire::Algorithm as Code;
 use quad_wire::ipc::{self, CommandV1, Domain};
-use quad_wire::state::ix;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};

@@ -1,11 +1,11 @@
 //! The plant's nonlinear model agrees with the controller's hover linearisation (eqs. 45-47),
 //! and the integrator converges at fourth order.
 
-use controller::design::linear::HoverModel;
-use plant::actuator::wrench;
-use plant::integrator::{StepConfig, step};
-use plant::model::derivative;
-use quad_wire::{Input, State, Vehicle};
+use quad_engine::control::design::linear::HoverModel;
+use quad_engine::plant::actuator::wrench;
+use quad_engine::plant::integrator::{StepConfig, step};
+use quad_engine::plant::model::derivative;
+use quad_engine::{Input, State, Vehicle};
 
 #[test]
 fn numerical_jacobian_at_hover_equals_a_and_b() {

@@ -5,9 +5,9 @@
 //! - beside a running `controller run --algorithm l1`, started later with a higher priority, it
 //!   takes over at runtime and hands back when it is killed, every tick logged once.
 
-use controller::Algorithm;
 use integration_tests::{Reaped, own};
 use quad_cosim::{Binaries, Role, Session};
+use quad_engine::control::Algorithm;
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::{Duration, Instant};

@@ -11,9 +11,9 @@
 //! These tests need `python3` with `iceoryx2` 0.10 (`python3 -m pip install iceoryx2==0.10.0`):
 //! without them they fail, saying so.
 
-use controller::Algorithm;
 use integration_tests::{Reaped, own};
 use quad_cosim::{Role, Session};
+use quad_engine::control::Algorithm;
 use quad_wire::ipc::{self, CommandV1, Domain, ReferenceV1, StateV1};
 use std::path::PathBuf;
 use std::process::Command;
@@ -194,8 +194,8 @@ fn its_ctypes_messages_have_the_rust_layouts() {
 /// left out here makes the check stricter, not looser.
 fn reported_returns(plant: &str, id: u64) -> std::collections::BTreeSet<u64> {
     let (grace, takeover) = (
-        plant::arbiter::REJOIN_GRACE_TICKS,
-        plant::arbiter::DEFAULT_TAKEOVER_TICKS,
+        quad_engine::plant::arbiter::REJOIN_GRACE_TICKS,
+        quad_engine::plant::arbiter::DEFAULT_TAKEOVER_TICKS,
     );
     let tick_after = |line: &str, words: &str| -> Option<u64> {
         let rest = &line[line.find(words)? + words.len()..];
@@ -519,8 +519,8 @@ fn returning_ticks(
     late: impl Fn(u64) -> bool,
 ) -> std::collections::BTreeSet<u64> {
     let (grace, takeover) = (
-        plant::arbiter::REJOIN_GRACE_TICKS,
-        plant::arbiter::DEFAULT_TAKEOVER_TICKS,
+        quad_engine::plant::arbiter::REJOIN_GRACE_TICKS,
+        quad_engine::plant::arbiter::DEFAULT_TAKEOVER_TICKS,
     );
     let mut returning = std::collections::BTreeSet::new();
     // It joins at the range's start: a new streak.
@@ -548,10 +548,10 @@ fn the_plants_own_reports_of_a_departure_and_a_return_are_read() {
                plant: controller 7 stopped answering at tick 2334 (t = 2.334 s); not waited ...\n\
                plant: controller 7 (priority 200) answering from tick 2423 (t = 2.423 s)\n";
     let r = reported_returns(out, 7);
-    let takeover = plant::arbiter::DEFAULT_TAKEOVER_TICKS;
+    let takeover = quad_engine::plant::arbiter::DEFAULT_TAKEOVER_TICKS;
     assert!(r.contains(&1492) && r.contains(&(1492 + takeover)) && !r.contains(&1491));
     assert!(!r.contains(&1900) && !r.contains(&(1492 + takeover + 3)));
-    let back = 2334 - plant::arbiter::REJOIN_GRACE_TICKS;
+    let back = 2334 - quad_engine::plant::arbiter::REJOIN_GRACE_TICKS;
     assert!(r.contains(&back) && r.contains(&2400) && r.contains(&(2423 + takeover + 2)));
     assert!(!r.contains(&(back - 1)) && !r.contains(&(2423 + takeover + 3)));
     assert!(reported_returns(out, 9).is_empty());
@@ -560,8 +560,8 @@ fn the_plants_own_reports_of_a_departure_and_a_return_are_read() {
 #[test]
 fn a_new_or_returning_example_earns_the_turn_and_a_hiccup_does_not_count() {
     let (grace, takeover) = (
-        plant::arbiter::REJOIN_GRACE_TICKS,
-        plant::arbiter::DEFAULT_TAKEOVER_TICKS,
+        quad_engine::plant::arbiter::REJOIN_GRACE_TICKS,
+        quad_engine::plant::arbiter::DEFAULT_TAKEOVER_TICKS,
     );
     // Joined at tick 0: new until it has answered the streak.
     let joined = returning_ticks(0..=1000, |_| false);

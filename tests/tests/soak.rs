@@ -5,11 +5,11 @@
 //! tick is logged once, the period's p99 has held, and the vehicle stayed within 0.3 m of the
 //! reference.
 
-use controller::Algorithm;
-use controller::swap::SwapSchedule;
 use integration_tests::Rng;
 use quad_cosim::{Binaries, CosimConfig, Injector, Role, Session, unique_domain};
-use quad_wire::state::ix;
+use quad_engine::control::Algorithm;
+use quad_engine::control::swap::SwapSchedule;
+use quad_engine::state::ix;
 use std::time::{Duration, Instant};
 
 fn strings(a: &[&str]) -> Vec<String> {

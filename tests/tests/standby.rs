@@ -3,14 +3,14 @@
 //! state and tracked every applied command, so with the same law the run is bit for bit the run
 //! of one controller, and with another law it continues from what was applied.
 
-use controller::core::{ControllerCore, Stamps};
-use controller::swap::SwapSchedule;
-use controller::{Algorithm, Design};
-use fault_injector::Scenario;
-use plant::core::{Notice, PlantCore, PlantPort, Reply, run_tick};
-use quad_sim::runner::{RunConfig, plant_for, run};
+use quad_engine::control::core::{ControllerCore, Stamps};
+use quad_engine::control::swap::SwapSchedule;
+use quad_engine::control::{Algorithm, Design};
+use quad_engine::plant::core::{Notice, PlantCore, PlantPort, Reply, run_tick};
+use quad_engine::scenario::Scenario;
+use quad_engine::sim::runner::{RunConfig, plant_for, run};
+use quad_engine::{TickRecord, Vehicle};
 use quad_wire::ipc::{ReferenceV1, StateV1};
-use quad_wire::{TickRecord, Vehicle};
 
 /// Both cores answer each state; the command of `active` is applied before `failover`, the
 /// standby's from then on.

@@ -13,7 +13,7 @@ use quad_campaign::report::{Curve, Report};
 use quad_campaign::{
     Campaign, Provenance, Row, read_parquet, read_provenance, run_local, write_parquet,
 };
-use quad_wire::{Algorithm, Vehicle};
+use quad_engine::{Algorithm, Vehicle};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 use std::time::Instant;

@@ -2,16 +2,16 @@
 
 use super::{RtArgs, ScenarioArgs, checked, create, design, swap_schedule};
 use anyhow::{Result, bail};
-use controller::Algorithm;
-use controller::cli::L1Args;
-use controller::swap::Swap;
-use fault_injector::Scenario;
+use quad_cli::l1::L1Args;
 use quad_cosim::{
     Binaries, CosimConfig, Injector, Role, Session, first_difference, in_process, log_events,
     periods, round_trips, unique_domain,
 };
-use quad_sim::metrics::{StabilityCriteria, summarise, verdict};
-use quad_wire::stats::Summary;
+use quad_engine::control::Algorithm;
+use quad_engine::control::swap::Swap;
+use quad_engine::scenario::Scenario;
+use quad_engine::sim::metrics::{StabilityCriteria, summarise, verdict};
+use quad_engine::stats::Summary;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -123,9 +123,9 @@ pub struct CosimReport {
     pub domain: String,
     pub ticks: usize,
     pub misses: usize,
-    pub verdict: quad_sim::metrics::Verdict,
+    pub verdict: quad_engine::sim::metrics::Verdict,
     pub summary_from_tick: u64,
-    pub summary: quad_sim::metrics::OutputSummary,
+    pub summary: quad_engine::sim::metrics::OutputSummary,
     pub period_ns: Option<Summary>,
     pub round_trip_ns: Option<Summary>,
     pub events: Vec<String>,
@@ -306,7 +306,7 @@ mod tests {
             domain: "d".into(),
             ticks: 100,
             misses,
-            verdict: quad_sim::metrics::Verdict::Stable,
+            verdict: quad_engine::sim::metrics::Verdict::Stable,
             summary_from_tick: 0,
             summary: Default::default(),
             period_ns: None,

@@ -2,7 +2,7 @@
 //! `threshold`, `speed`, `compare`, `services`: the in-process engine), [`cosim`] (`bench cosim`:
 //! the three processes), [`timing`] (`bench step`, `lockstep`, `loop`) and [`paper`]
 //! (`bench paper`, `watch`). This module holds what they share: the scenario arguments (the
-//! fault injector's presets, `fault_injector::preset`), the design from the L1 options, output
+//! fault injector's presets, `quad_engine::scenario::preset`), the design from the L1 options, output
 //! files. The `bench` binary only parses and dispatches.
 
 pub mod campaign;
@@ -12,19 +12,19 @@ pub mod run;
 pub mod timing;
 
 use anyhow::{Context, Result};
-use controller::Design;
-use controller::cli::L1Args;
-use controller::design::Weights;
-use controller::swap::{Swap, SwapSchedule};
-use fault_injector::Scenario;
-use fault_injector::preset::PresetArgs;
-use quad_wire::{TickRecord, Vehicle};
+use quad_cli::l1::L1Args;
+use quad_cli::preset::PresetArgs;
+use quad_engine::control::Design;
+use quad_engine::control::design::Weights;
+use quad_engine::control::swap::{Swap, SwapSchedule};
+use quad_engine::scenario::Scenario;
+use quad_engine::{TickRecord, Vehicle};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 
 /// `--scenario NAME` and the presets' parameters (`--rotor`, `--delta`, `--at`, `--from`,
-/// `--to`, `--duration`): `fault_injector::preset`'s, the ones the `fault-injector`
+/// `--to`, `--duration`): `quad_engine::scenario::preset`'s, the ones the `fault-injector`
 /// subcommands take; or `--scenario-file FILE`, a scenario file as `fault-injector scenario`
 /// reads it (not both).
 #[derive(clap::Args, Clone, Debug)]
@@ -44,7 +44,7 @@ impl ScenarioArgs {
     /// The scenario the arguments name: the file's, else the preset's.
     pub fn build(&self) -> Result<Scenario> {
         Ok(match &self.scenario_file {
-            Some(f) => fault_injector::file::load(f)?,
+            Some(f) => quad_engine::scenario::file::load(f)?,
             None => self.preset.scenario()?,
         })
     }

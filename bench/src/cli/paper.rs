@@ -4,9 +4,9 @@
 use crate::paper::map::MapConfig;
 use crate::paper::{Durations, PaperConfig, reproduce};
 use anyhow::{Result, bail};
-use controller::Design;
 use quad_cosim::Binaries;
-use quad_wire::Vehicle;
+use quad_engine::Vehicle;
+use quad_engine::control::Design;
 use std::path::PathBuf;
 use std::time::Instant;
 

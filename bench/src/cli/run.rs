@@ -3,14 +3,14 @@
 
 use super::{ScenarioArgs, create, design, swap_schedule, write_csv};
 use anyhow::{Context, Result, bail};
-use controller::Algorithm;
-use controller::cli::L1Args;
-use controller::swap::Swap;
+use quad_cli::l1::L1Args;
 use quad_cosim::log_events;
-use quad_sim::metrics::{StabilityCriteria, summarise, verdict};
-use quad_sim::runner::{RunConfig, run};
-use quad_sim::threshold::{ThresholdSearch, search};
-use quad_wire::stats::Summary;
+use quad_engine::control::Algorithm;
+use quad_engine::control::swap::Swap;
+use quad_engine::sim::metrics::{StabilityCriteria, summarise, verdict};
+use quad_engine::sim::runner::{RunConfig, run};
+use quad_engine::sim::threshold::{ThresholdSearch, search};
+use quad_engine::stats::Summary;
 use serde_json::json;
 use std::path::PathBuf;
 use std::time::Instant;
@@ -130,7 +130,7 @@ pub fn cmd_run(a: RunArgs) -> Result<()> {
 }
 
 pub fn cmd_threshold(a: ThresholdArgs) -> Result<()> {
-    quad_wire::check_rotor(a.rotor)?;
+    quad_engine::check_rotor(a.rotor)?;
     if !(a.resolution > 0.0 && a.resolution < 0.5) {
         bail!("--resolution must be in (0, 0.5), got {}", a.resolution);
     }
@@ -192,7 +192,7 @@ pub fn cmd_speed(a: SpeedArgs) -> Result<()> {
     let mut sink = 0.0;
     for _ in 0..a.runs {
         let t0 = Instant::now();
-        quad_sim::runner::run_with(&d, &scenario, &cfg, |r| sink += r.x[8])?;
+        quad_engine::sim::runner::run_with(&d, &scenario, &cfg, |r| sink += r.x[8])?;
         ms.push(t0.elapsed().as_secs_f64() * 1e3);
     }
     let s = Summary::of(&ms).expect("at least one run");

@@ -13,10 +13,10 @@ use crate::timing::loop_timing::{
 };
 use crate::timing::settings::LoopSettings;
 use anyhow::{Context, Result};
-use controller::Algorithm;
-use controller::cli::L1Args;
 use hdrhistogram::Histogram;
+use quad_cli::l1::L1Args;
 use quad_cosim::Binaries;
+use quad_engine::control::Algorithm;
 use quad_wire::ipc::monotonic_ns;
 use std::path::{Path, PathBuf};
 
@@ -331,7 +331,7 @@ pub fn cmd_loop(a: LoopArgs) -> Result<()> {
     }
     let settings = a.rt.settings()?;
     super::checked(&settings, true)?;
-    let scenario = fault_injector::Scenario::hover_fault(a.rotor, a.delta, a.at, a.seconds)?;
+    let scenario = quad_engine::scenario::Scenario::hover_fault(a.rotor, a.delta, a.at, a.seconds)?;
     let cfg = LoopConfig {
         bins: Binaries::next_to_current_exe()?,
         algorithm: a.controller,

@@ -15,15 +15,15 @@
 //!   most [`SMOOTH_RIPPLE`] in every 1 s window from 1 s after the last event, in every stable
 //!   run, and not growing over a long step.
 
-use controller::{Algorithm, Design};
-use fault_injector::Scenario;
-use quad_sim::error::ExperimentError;
-use quad_sim::metrics::{
+use quad_engine::TickRecord;
+use quad_engine::control::{Algorithm, Design};
+use quad_engine::scenario::Scenario;
+use quad_engine::sim::error::ExperimentError;
+use quad_engine::sim::metrics::{
     StabilityCriteria, errors, ripple_by_second, step_response, summarise, verdict,
 };
-use quad_sim::runner::{RunConfig, run};
-use quad_wire::TickRecord;
-use quad_wire::state::ix;
+use quad_engine::sim::runner::{RunConfig, run};
+use quad_engine::state::ix;
 use serde::Serialize;
 
 // ---- What the paper prints (sections 4-5) ----
@@ -736,7 +736,7 @@ pub fn settled_ripple(records: &[TickRecord]) -> f64 {
         .filter(|w| w[0].delta != w[1].delta || w[0].reference != w[1].reference)
         .map(|w| w[1].t())
         .fold(0.0, f64::max);
-    quad_sim::metrics::settled_ripple(records, last_event + 1.0)
+    quad_engine::sim::metrics::settled_ripple(records, last_event + 1.0)
 }
 
 /// Over a long step: the largest ripple of the 10-20 s windows and of the last 10 s, V.
@@ -828,7 +828,7 @@ mod tests {
     use super::*;
 
     fn design() -> Design {
-        Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap()
+        Design::new(&quad_engine::Vehicle::DRAGANFLY_X_PRO).unwrap()
     }
 
     #[test]

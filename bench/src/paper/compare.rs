@@ -8,17 +8,17 @@ use crate::paper::claims::{
     self, Claim, Evidence, HOVER_DELTAS, HoverRun, INTERMITTENT_DELTA, IntermittentRun, PAIR,
     Threshold, deviation, settled_ripple, sign_changes,
 };
-use controller::design::adaptation_loop;
-use controller::design::{Adaptation, Discretisation, Eta2m, L1Params, Weights};
-use controller::{Algorithm, Design};
-use fault_injector::Scenario;
 use nalgebra::Vector4;
-use quad_sim::error::ExperimentError;
-use quad_sim::metrics::{StabilityCriteria, errors, step_response, summarise, verdict};
-use quad_sim::runner::{RunConfig, run};
-use quad_sim::threshold::{ThresholdSearch, search};
-use quad_wire::TickRecord;
-use quad_wire::state::ix;
+use quad_engine::TickRecord;
+use quad_engine::control::design::adaptation_loop;
+use quad_engine::control::design::{Adaptation, Discretisation, Eta2m, L1Params, Weights};
+use quad_engine::control::{Algorithm, Design};
+use quad_engine::scenario::Scenario;
+use quad_engine::sim::error::ExperimentError;
+use quad_engine::sim::metrics::{StabilityCriteria, errors, step_response, summarise, verdict};
+use quad_engine::sim::runner::{RunConfig, run};
+use quad_engine::sim::threshold::{ThresholdSearch, search};
+use quad_engine::state::ix;
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -452,7 +452,7 @@ impl Report {
     fn law_table(&self, s: &mut String) {
         let _ = writeln!(
             s,
-            "\n## The L1 adaptation laws side by side\n\nSettled ripple: peak to peak of each rotor's delivered voltage about its 51-tick moving average, worst rotor, worst 1 s window from 1 s after the last event. Loop mode: the linearised sampled adaptation loop at ||x|| = 1 (`controller::design::adaptation_loop`).\n\n| adaptation | loop mode modulus per tick | its frequency (Hz) | step ripple (V) | 5.1 rotor 1 ripple, worst depth (V) | 5.2 ripple (V) | 120 s step ripple 10-20 s / last 10 s (V) | rotor-1 threshold | one tick late |\n|---|---|---|---|---|---|---|---|---|"
+            "\n## The L1 adaptation laws side by side\n\nSettled ripple: peak to peak of each rotor's delivered voltage about its 51-tick moving average, worst rotor, worst 1 s window from 1 s after the last event. Loop mode: the linearised sampled adaptation loop at ||x|| = 1 (`quad_engine::control::design::adaptation_loop`).\n\n| adaptation | loop mode modulus per tick | its frequency (Hz) | step ripple (V) | 5.1 rotor 1 ripple, worst depth (V) | 5.2 ripple (V) | 120 s step ripple 10-20 s / last 10 s (V) | rotor-1 threshold | one tick late |\n|---|---|---|---|---|---|---|---|---|"
         );
         for r in &self.laws {
             let _ = writeln!(

@@ -10,12 +10,12 @@ use super::claims::{
 };
 use super::{Case, PaperError, RunResult, figure_deltas, find};
 use crate::paper::map::FaultToleranceMap;
-use controller::Algorithm;
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use quad_sim::metrics::delivered_voltage;
-use quad_wire::TickRecord;
-use quad_wire::state::ix;
+use quad_engine::TickRecord;
+use quad_engine::control::Algorithm;
+use quad_engine::sim::metrics::delivered_voltage;
+use quad_engine::state::ix;
 use std::path::{Path, PathBuf};
 use std::sync::Once;
 

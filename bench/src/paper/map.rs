@@ -1,15 +1,15 @@
 //! The fault-tolerance map: the stability threshold (the deepest tolerable `delta`, eq. 20) of
 //! each controller for each rotor from hover (section 5.1, eq. 63), and for a permanent fault
 //! of one rotor that strikes at a given time during the section-5.2 manoeuvre (the 1 m XY step),
-//! each found by the bisection of [`quad_sim::threshold`]. The searches are independent and run in
+//! each found by the bisection of [`quad_engine::sim::threshold`]. The searches are independent and run in
 //! parallel on every core (rayon), in-process; a progress bar counts the candidate runs. The
 //! physical limit `(v_h / v_max)^2` (eq. 49) is where no controller can hold hover any more.
 
-use controller::{Algorithm, Design};
 use indicatif::ProgressBar;
-use quad_sim::error::ExperimentError;
-use quad_sim::runner::RunConfig;
-use quad_sim::threshold::{Manoeuvre, ThresholdSearch, max_trials, search_with};
+use quad_engine::control::{Algorithm, Design};
+use quad_engine::sim::error::ExperimentError;
+use quad_engine::sim::runner::RunConfig;
+use quad_engine::sim::threshold::{Manoeuvre, ThresholdSearch, max_trials, search_with};
 use rayon::prelude::*;
 
 /// What to map.
@@ -150,11 +150,11 @@ pub fn compute(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use quad_sim::threshold::search;
+    use quad_engine::sim::threshold::search;
 
     #[test]
     fn the_map_hover_threshold_is_the_bisection_of_bench_threshold() {
-        let d = Design::new(&quad_wire::Vehicle::DRAGANFLY_X_PRO).unwrap();
+        let d = Design::new(&quad_engine::Vehicle::DRAGANFLY_X_PRO).unwrap();
         let cfg = MapConfig {
             controllers: vec![Algorithm::Lqri],
             rotors: vec![1],

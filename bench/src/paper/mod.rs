@@ -17,11 +17,11 @@ pub mod report;
 
 use crate::progress::{finish, progress};
 use crate::timing::lockstep::{loop_wall_ns, mode_settings};
-use controller::{Algorithm, Design};
-use fault_injector::Scenario;
 use quad_cosim::{Binaries, CosimConfig, CosimError, Session, first_difference, unique_domain};
-use quad_sim::runner::{RunConfig, run};
-use quad_wire::TickRecord;
+use quad_engine::TickRecord;
+use quad_engine::control::{Algorithm, Design};
+use quad_engine::scenario::Scenario;
+use quad_engine::sim::runner::{RunConfig, run};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
@@ -73,9 +73,7 @@ impl Durations {
 }
 
 /// Every experiment of section 5, for both controllers.
-pub fn experiments(
-    d: Durations,
-) -> Result<Vec<Experiment>, fault_injector::scenario::ScenarioError> {
+pub fn experiments(d: Durations) -> Result<Vec<Experiment>, quad_engine::scenario::ScenarioError> {
     let mut out = Vec::new();
     for a in PAIR {
         let mut push = |name: String, case, scenario| {
@@ -131,11 +129,11 @@ pub enum PaperError {
     #[error("{name}: {what}")]
     Run { name: String, what: String },
     #[error(transparent)]
-    Experiment(#[from] quad_sim::error::ExperimentError),
+    Experiment(#[from] quad_engine::sim::error::ExperimentError),
     #[error(transparent)]
-    InProcess(#[from] quad_sim::runner::DirectError),
+    InProcess(#[from] quad_engine::sim::runner::DirectError),
     #[error(transparent)]
-    Scenario(#[from] fault_injector::scenario::ScenarioError),
+    Scenario(#[from] quad_engine::scenario::ScenarioError),
     #[error("cannot write {}: {source}", path.display())]
     Write {
         path: PathBuf,
@@ -309,8 +307,8 @@ mod tests {
         assert_eq!(list.len(), 2 * (2 + HOVER_DELTAS.len()));
         for e in &list {
             // The scenario reaches the fault injector as its file, which reads back to it.
-            let text = fault_injector::file::write(&e.scenario).unwrap();
-            let back = fault_injector::file::parse(&text, &e.name).unwrap();
+            let text = quad_engine::scenario::file::write(&e.scenario).unwrap();
+            let back = quad_engine::scenario::file::parse(&text, &e.name).unwrap();
             assert_eq!(back, e.scenario, "{}", e.name);
         }
         let i = list.iter().find(|e| e.case == Case::Intermittent).unwrap();

@@ -13,10 +13,10 @@ use crate::paper::claims::{
     recovery_time, saturation, settled_ripple,
 };
 use crate::paper::map::FaultToleranceMap;
-use controller::{Algorithm, Design};
-use quad_sim::metrics::{StabilityCriteria, delivered_voltage, verdict};
-use quad_sim::threshold::Manoeuvre;
-use quad_wire::TickRecord;
+use quad_engine::TickRecord;
+use quad_engine::control::{Algorithm, Design};
+use quad_engine::sim::metrics::{StabilityCriteria, delivered_voltage, verdict};
+use quad_engine::sim::threshold::Manoeuvre;
 use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Duration;

@@ -35,13 +35,13 @@
 //! ```
 
 use crate::timing::latency::{histogram, record};
+use counting_alloc::allocations;
 use hdrhistogram::Histogram;
 use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use plant::realtime::{WaitStrategy, wait_until};
-use quad_wire::alloc_counter::allocations;
 use quad_wire::ipc::{
     self, CLOCK_REALTIME, CommandV1, Domain, IpcError, NONE, STATE_FINAL, StateV1, check_domain,
     failed, monotonic_ns, rt,
@@ -256,7 +256,7 @@ pub struct TimerRun {
     /// What the timer thread's placement got.
     pub placement: PlacementReport,
     /// Heap allocations the loop made (counted only where
-    /// [`quad_wire::alloc_counter::CountingAllocator`] is the global allocator, as in the bench
+    /// [`counting_alloc::CountingAllocator`] is the global allocator, as in the bench
     /// binary; 0 otherwise).
     pub loop_allocations: u64,
 }

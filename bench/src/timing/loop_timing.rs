@@ -20,7 +20,7 @@
 
 use crate::timing::latency::{Latency, histogram, record};
 use hdrhistogram::Histogram;
-use plant::core::LogRow;
+use quad_engine::plant::core::LogRow;
 use serde::Serialize;
 
 /// The stage of a tick that made it miss its deadline.
@@ -312,9 +312,9 @@ pub fn excursions(timer: &Histogram<u64>, budget_ns: u64) -> u64 {
 #[derive(Clone, Debug)]
 pub struct LoopConfig {
     pub bins: quad_cosim::Binaries,
-    pub algorithm: controller::Algorithm,
+    pub algorithm: quad_engine::control::Algorithm,
     /// The scenario the fault injector sends (its duration is the run's).
-    pub scenario: fault_injector::Scenario,
+    pub scenario: quad_engine::scenario::Scenario,
     pub settings: crate::timing::settings::LoopSettings,
     /// Extra controller arguments (L1 tunables).
     pub controller_args: Vec<String>,

@@ -1,10 +1,10 @@
 //! Per-call timing of the hot path (`bench step`), on the code the loop runs: the in-process
-//! engine ([`quad_sim::runner`]: [`plant::core::run_tick`] over the [`Direct`] transport) drives the
+//! engine ([`quad_engine::sim::runner`]: [`quad_engine::plant::core::run_tick`] over the [`Direct`] transport) drives the
 //! section-5.1 hover fault (rotor 1, delta 0.4) closed loop, restarted as needed, so every call
 //! sees the states of a real fault scenario. Each call is timed with the monotonic clock
 //! ([`Instant`], `CLOCK_MONOTONIC`) into an HdrHistogram ([`crate::timing::latency`]), and the heap
 //! allocations made inside it are counted (per thread, by
-//! [`quad_wire::alloc_counter::CountingAllocator`] where it is the global allocator).
+//! [`counting_alloc::CountingAllocator`] where it is the global allocator).
 //!
 //! The entries ([`KEYS`]):
 //! - `l1_adaptation`: the L1 adaptation step on its own, on a copy of a stand-alone L1 law fed
@@ -25,19 +25,19 @@
 //! intervals.
 
 use crate::timing::latency::{self, Latency};
-use controller::core::ControllerCore;
-use controller::design::{Adaptation, L1Params};
-use controller::l1::L1;
-use controller::swap::SwapSchedule;
-use controller::{Algorithm, ControlLaw, Design};
-use fault_injector::Scenario;
+use counting_alloc::allocations;
 use hdrhistogram::Histogram;
-use plant::core::{Notice, PlantCore, PlantPort, Reply, run_tick};
-use plant::integrator::StepConfig;
-use quad_sim::runner::{Direct, DirectError, plant_for};
-use quad_wire::alloc_counter::allocations;
+use quad_engine::control::core::ControllerCore;
+use quad_engine::control::design::{Adaptation, L1Params};
+use quad_engine::control::l1::L1;
+use quad_engine::control::swap::SwapSchedule;
+use quad_engine::control::{Algorithm, ControlLaw, Design};
+use quad_engine::plant::core::{Notice, PlantCore, PlantPort, Reply, run_tick};
+use quad_engine::plant::integrator::StepConfig;
+use quad_engine::scenario::Scenario;
+use quad_engine::sim::runner::{Direct, DirectError, plant_for};
+use quad_engine::{Input, Reference, State};
 use quad_wire::ipc::{IpcError, ReferenceV1, StateV1};
-use quad_wire::{Input, Reference, State};
 use serde::Serialize;
 use std::hint::black_box;
 use std::ops::Add;
@@ -68,7 +68,7 @@ pub enum StepError {
     #[error(transparent)]
     Run(#[from] DirectError),
     #[error(transparent)]
-    Design(#[from] controller::design::DesignError),
+    Design(#[from] quad_engine::control::design::DesignError),
 }
 
 /// One timed section: its clock interval and the allocations made in it.
@@ -279,7 +279,7 @@ struct TickSections {
     adaptation: Option<[Section; 2]>,
 }
 
-/// The direct transport of [`quad_sim::runner`], marking the plant's part of the tick and timing
+/// The direct transport of [`quad_engine::sim::runner`], marking the plant's part of the tick and timing
 /// the controller's answer (which the direct transport computes when the state is published).
 struct TimedPort<'a> {
     direct: Direct<'a>,

@@ -13,11 +13,11 @@
 pub mod live;
 pub mod view;
 
+use quad_engine::state::ix;
 use quad_wire::Algorithm;
 use quad_wire::ipc::{
     CLOCK_LOCKSTEP, CLOCK_REALTIME, CommandV1, NONE, ReferenceV1, STATE_FINAL, StateV1,
 };
-use quad_wire::state::ix;
 use std::collections::VecDeque;
 use std::time::{Duration, Instant};
 

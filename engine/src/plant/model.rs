@@ -1,0 +1,47 @@
+//! The nonlinear rigid-body model `x_dot = f(x, Gamma)` (paper section 2), written from the
+//! clean eqs. 5, 6, 8 and 10. The printed eq. 13 has misprints (its left-hand side repeats
+//! `R` and `Z`, and its moment rows divide by the wrong inertias); see `docs/paper-notes.md`.
+
+use crate::plant::actuator::Wrench;
+use crate::plant::trig::sin_cos3;
+use crate::{State, Vehicle};
+
+/// The state derivative for thrust and moments `gamma = [T L M N]`.
+///
+/// NED frame: `Z` is down, thrust `T` acts along body `-z`. Always inlined, so that it is
+/// compiled into each code path of [`crate::plant::integrator::step`].
+#[inline(always)]
+pub fn derivative(v: &Vehicle, x: &State, gamma: &Wrench) -> State {
+    let (u, vv, w) = (x[0], x[1], x[2]);
+    let (p, q, r) = (x[3], x[4], x[5]);
+    let (phi, theta, psi) = (x[9], x[10], x[11]);
+    let (t, l, m, n) = (gamma[0], gamma[1], gamma[2], gamma[3]);
+    let [(sf, cf), (st, ct), (sp, cp)] = sin_cos3([phi, theta, psi]);
+    let sec_t = 1.0 / ct;
+    let tt = st * sec_t;
+    let g = v.g;
+
+    // Eq. 5: translational dynamics in the body frame.
+    let u_dot = -g * st - (q * w - r * vv);
+    let v_dot = g * ct * sf - (r * u - p * w);
+    let w_dot = -t / v.mass + g * ct * cf - (p * vv - q * u);
+
+    // Eq. 6: rotational dynamics (Euler's equations, diagonal inertia).
+    let p_dot = l / v.ix - (v.iz - v.iy) / v.ix * q * r;
+    let q_dot = m / v.iy - (v.ix - v.iz) / v.iy * r * p;
+    let r_dot = n / v.iz - (v.iy - v.ix) / v.iz * p * q;
+
+    // Eq. 8: NED position rates, S_b^T [U V W].
+    let x_dot = cp * ct * u + (cp * st * sf - sp * cf) * vv + (cp * st * cf + sp * sf) * w;
+    let y_dot = sp * ct * u + (sp * st * sf + cp * cf) * vv + (sp * st * cf - cp * sf) * w;
+    let z_dot = -st * u + ct * sf * vv + ct * cf * w;
+
+    // Eq. 10: Euler angle rates.
+    let phi_dot = p + tt * sf * q + tt * cf * r;
+    let theta_dot = cf * q - sf * r;
+    let psi_dot = (sf * sec_t) * q + (cf * sec_t) * r;
+
+    State::from_column_slice(&[
+        u_dot, v_dot, w_dot, p_dot, q_dot, r_dot, x_dot, y_dot, z_dot, phi_dot, theta_dot, psi_dot,
+    ])
+}
