@@ -70,27 +70,52 @@ enum Command {
         after_help = "Examples:\n  bench loop --seconds 10\n  bench loop --seconds 60 --fifo 80 --plant-cpu 1 --controller-cpu 1 --json --hgrm hgrm/"
     )]
     Loop(cli::timing::LoopArgs),
-    /// Reproduce the paper's section-5 comparisons in-process: claim-by-claim tables for the
-    /// step, hover-fault and intermittent cases on every rotor, and the fault thresholds.
-    #[command(after_help = "Example:\n  bench compare --sweep --json compare.json")]
-    Compare(cli::run::CompareArgs),
-    /// Reproduce the paper end to end: every section-5 experiment through the three processes
-    /// in lockstep, the fault thresholds and the fault-tolerance map (parallel bisection), the
-    /// figures (PNG, Figs. 6-13 and the map), the per-tick CSVs and report.md, claim by claim.
-    #[command(after_help = "Example:\n  bench paper --out paper-out")]
-    Paper(cli::paper::PaperArgs),
-    /// A Monte Carlo fault campaign on every core (random rotor faults, model uncertainty,
-    /// delays, controllers, from a campaign file), its rows in a Parquet file; or, with
-    /// --report, the probability of loss of control against fault depth, with Wilson 95 %
-    /// intervals, as figures and tables.
-    #[command(
-        after_help = "Examples:\n  bench campaign campaign/examples/rotor-faults.toml --cases 20000 --seed 1 --out results.parquet\n  bench campaign --report results.parquet --out report/"
+    /// Reproduce the paper's section-5 comparisons in-process, claim by claim (run by
+    /// `bench-report compare`; `bench compare --help` for its options).
+    #[command(disable_help_flag = true)]
+    Compare(Elsewhere),
+    /// Reproduce the paper end to end through the three processes, with the figures, the
+    /// per-tick CSVs and report.md (run by `bench-report paper`; `bench paper --help`).
+    #[command(disable_help_flag = true)]
+    Paper(Elsewhere),
+    /// A Monte Carlo fault campaign on every core, or its report (run by `bench-report
+    /// campaign`; `bench campaign --help`).
+    #[command(disable_help_flag = true)]
+    Campaign(Elsewhere),
+    /// A live terminal view of a running co-simulation, read only (run by `bench-watch`;
+    /// `bench watch --help`).
+    #[command(disable_help_flag = true)]
+    Watch(Elsewhere),
+}
+
+/// The arguments of a subcommand that another binary of this workspace runs, passed on as they
+/// are (its own `--help` included).
+#[derive(clap::Args)]
+struct Elsewhere {
+    #[arg(
+        trailing_var_arg = true,
+        allow_hyphen_values = true,
+        value_name = "ARGS"
     )]
-    Campaign(cli::campaign::CampaignArgs),
-    /// A live terminal view of a running co-simulation (read only): tick, clock, controller,
-    /// faults, position error, loop latency and misses. Leave with q or Ctrl-C.
-    #[command(after_help = "Example:\n  bench watch --domain quad")]
-    Watch(cli::paper::WatchArgs),
+    args: Vec<std::ffi::OsString>,
+}
+
+impl Elsewhere {
+    /// Replaces this process with `program` (the executable beside `bench`), given
+    /// `subcommand` and the arguments: its output, exit status and signals are the user's.
+    fn exec(self, program: &str, subcommand: Option<&str>) -> Result<()> {
+        use std::os::unix::process::CommandExt;
+        let exe = std::env::current_exe()?;
+        let path = exe.with_file_name(program);
+        let mut cmd = std::process::Command::new(&path);
+        cmd.arg0(format!("bench {}", subcommand.unwrap_or("watch")));
+        cmd.args(subcommand).args(self.args);
+        let e = cmd.exec();
+        anyhow::bail!(
+            "cannot run {} ({e}): it is built beside bench by `cargo build`",
+            path.display()
+        )
+    }
 }
 
 fn main() {
@@ -108,11 +133,11 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Services { domain } => cli::run::cmd_services(domain),
         Command::Speed(a) => cli::run::cmd_speed(a),
         Command::Step(a) => cli::timing::cmd_step(a),
-        Command::Compare(a) => cli::run::cmd_compare(a),
+        Command::Compare(a) => a.exec("bench-report", Some("compare")),
         Command::Lockstep(a) => cli::timing::cmd_lockstep(a),
         Command::Loop(a) => cli::timing::cmd_loop(a),
-        Command::Paper(a) => cli::paper::cmd_paper(a),
-        Command::Campaign(a) => cli::campaign::cmd_campaign(a),
-        Command::Watch(a) => cli::paper::cmd_watch(a),
+        Command::Paper(a) => a.exec("bench-report", Some("paper")),
+        Command::Campaign(a) => a.exec("bench-report", Some("campaign")),
+        Command::Watch(a) => a.exec("bench-watch", None),
     }
 }

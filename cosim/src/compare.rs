@@ -32,12 +32,12 @@ impl std::fmt::Display for LogEvent {
             Self::Fault { tick, rotor, delta } => write!(
                 f,
                 "tick {tick} (t = {:.3} s): rotor {rotor} delta {delta}",
-                quad_wire::Tick(tick).seconds()
+                quad_engine::Tick(tick).seconds()
             ),
             Self::Reference { tick, r } => write!(
                 f,
                 "tick {tick} (t = {:.3} s): reference X {} Y {} Z {} psi {}",
-                quad_wire::Tick(tick).seconds(),
+                quad_engine::Tick(tick).seconds(),
                 r[0],
                 r[1],
                 r[2],
@@ -46,7 +46,7 @@ impl std::fmt::Display for LogEvent {
             Self::Switch { tick, from, to } => write!(
                 f,
                 "tick {tick} (t = {:.3} s): controller {from} -> {to}",
-                quad_wire::Tick(tick).seconds()
+                quad_engine::Tick(tick).seconds()
             ),
         }
     }

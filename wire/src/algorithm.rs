@@ -21,6 +21,7 @@ impl Algorithm {
     pub const ALL: [Algorithm; 3] = [Algorithm::Lqr, Algorithm::Lqri, Algorithm::L1];
 
     /// The name used on command lines and in logs.
+    #[inline]
     pub fn name(self) -> &'static str {
         match self {
             Algorithm::Lqr => "lqr",
@@ -30,11 +31,13 @@ impl Algorithm {
     }
 
     /// The wire code (`repr(u8)`), 0 is never used.
+    #[inline]
     pub fn code(self) -> u8 {
         self as u8
     }
 
     /// The algorithm for a wire code.
+    #[inline]
     pub fn from_code(code: u8) -> Option<Self> {
         Self::ALL.into_iter().find(|a| a.code() == code)
     }
@@ -49,6 +52,7 @@ impl Algorithm {
     ///     "unknown algorithm code 0"
     /// );
     /// ```
+    #[inline]
     pub fn try_from_code(code: u8) -> Result<Self, UnknownAlgorithmCode> {
         Self::from_code(code).ok_or(UnknownAlgorithmCode(code))
     }
@@ -75,12 +79,14 @@ impl std::error::Error for UnknownAlgorithmCode {}
 
 impl TryFrom<u8> for Algorithm {
     type Error = UnknownAlgorithmCode;
+    #[inline]
     fn try_from(code: u8) -> Result<Self, UnknownAlgorithmCode> {
         Self::try_from_code(code)
     }
 }
 
 impl From<Algorithm> for u8 {
+    #[inline]
     fn from(a: Algorithm) -> u8 {
         a.code()
     }

@@ -1,13 +1,10 @@
 //! The `bench` command line, one module per group of subcommands: [`run`] (`bench run`,
-//! `threshold`, `speed`, `compare`, `services`: the in-process engine), [`cosim`] (`bench cosim`:
-//! the three processes), [`timing`] (`bench step`, `lockstep`, `loop`) and [`paper`]
-//! (`bench paper`, `watch`). This module holds what they share: the scenario arguments (the
-//! fault injector's presets, `quad_engine::scenario::preset`), the design from the L1 options, output
-//! files. The `bench` binary only parses and dispatches.
+//! `threshold`, `speed`, `services`: the in-process engine), [`cosim`] (`bench cosim`: the
+//! three processes) and [`timing`] (`bench step`, `lockstep`, `loop`). This module holds what
+//! they share: the scenario arguments (the presets of `quad_engine::scenario::preset`), the
+//! design from the L1 options, output files. The `bench` binary only parses and dispatches.
 
-pub mod campaign;
 pub mod cosim;
-pub mod paper;
 pub mod run;
 pub mod timing;
 

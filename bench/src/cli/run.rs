@@ -1,5 +1,5 @@
-//! `bench run`, `threshold`, `speed`, `compare` and `services`: the in-process engine and the
-//! domain's services.
+//! `bench run`, `threshold`, `speed` and `services`: the in-process engine and the domain's
+//! services.
 
 use super::{ScenarioArgs, create, design, swap_schedule, write_csv};
 use anyhow::{Context, Result, bail};
@@ -72,18 +72,6 @@ pub struct SpeedArgs {
     /// Print the timings as JSON (`median_ms`, `rt_factor`, ...).
     #[arg(long)]
     pub json: bool,
-    #[command(flatten)]
-    pub l1: L1Args,
-}
-
-#[derive(clap::Args)]
-pub struct CompareArgs {
-    /// Also sweep the L1 threshold over k, Gamma and the eta_2m / discretisation choices.
-    #[arg(long)]
-    pub sweep: bool,
-    /// Write every number as JSON to this file.
-    #[arg(long)]
-    pub json: Option<PathBuf>,
     #[command(flatten)]
     pub l1: L1Args,
 }
@@ -218,18 +206,5 @@ pub fn cmd_speed(a: SpeedArgs) -> Result<()> {
         scenario.duration_ticks as f64 / s.median,
         sink
     );
-    Ok(())
-}
-
-pub fn cmd_compare(a: CompareArgs) -> Result<()> {
-    let (sweep, json, l1) = (a.sweep, a.json, &a.l1);
-    let out = create(&json, "JSON")?;
-    let d = design(l1)?;
-    let report = crate::paper::compare::compare(&d, sweep)?;
-    print!("{}", report.markdown());
-    if let (Some(f), Some(p)) = (out, &json) {
-        serde_json::to_writer_pretty(f, &report)
-            .with_context(|| format!("writing {}", p.display()))?;
-    }
     Ok(())
 }

@@ -124,12 +124,14 @@ impl PlantPort for Direct<'_> {
         0
     }
 
+    #[inline]
     fn publish_state(&mut self, s: &StateV1) -> Result<(), DirectError> {
         let answer = self.controller.answer(s, |_| {})?;
         self.answered = Some(answer.message(&Stamps::default()));
         Ok(())
     }
 
+    #[inline]
     fn command(&mut self, _tick: u64) -> Result<Reply, DirectError> {
         let command = self.answered.take().ok_or(DirectError::NoState)?;
         if self.delayed.is_empty() {

@@ -1,9 +1,8 @@
-//! `bench paper` and `bench watch`: their arguments, over the library's `crate::paper`,
-//! `crate::paper::map` and `crate::watch`.
+//! `bench paper`: its arguments, over the library's [`crate::paper`] and [`crate::paper::map`].
 
 use crate::paper::map::MapConfig;
 use crate::paper::{Durations, PaperConfig, reproduce};
-use anyhow::{Result, bail};
+use anyhow::Result;
 use quad_cosim::Binaries;
 use quad_engine::Vehicle;
 use quad_engine::control::Design;
@@ -23,13 +22,6 @@ pub struct PaperArgs {
     /// for the cores) or spin (busy-poll; fastest on idle cores).
     #[arg(long, default_value = "block", value_parser = ["spin", "block"])]
     wait: String,
-}
-
-#[derive(clap::Args)]
-pub struct WatchArgs {
-    /// The co-simulation's domain.
-    #[arg(long, default_value = quad_wire::ipc::DEFAULT_DOMAIN)]
-    domain: String,
 }
 
 /// The map and run lengths of `--quick`: 10 s runs, bisection to 0.01 over 10 s, three fault
@@ -85,12 +77,4 @@ pub fn cmd_paper(a: PaperArgs) -> Result<()> {
         println!("  {}", f.display());
     }
     Ok(())
-}
-
-pub fn cmd_watch(a: WatchArgs) -> Result<()> {
-    if a.domain.is_empty() {
-        bail!("--domain must not be empty");
-    }
-    quad_wire::ipc::check_domain(&a.domain)?;
-    crate::watch::live::run(&a.domain)
 }

@@ -1,5 +1,5 @@
-//! `bench watch`: a live, read-only view of a running co-simulation. This module owns what the
-//! view knows ([`WatchModel`]), fed with the messages the plant and the controller publish
+//! `quad-watch` is `bench watch` (the `bench-watch` binary): a live, read-only view of a
+//! running co-simulation. The library owns what the view knows ([`WatchModel`]), fed with the messages the plant and the controller publish
 //! (`StateV1`, `ReferenceV1`, `CommandV1`) and nothing else, so it is tested without a terminal
 //! or iceoryx2; [`live`] subscribes to the domain's services and runs the terminal loop, and
 //! [`view`] draws the model with ratatui.

@@ -268,8 +268,8 @@ fn intermittent_rows(runs: &Runs) -> Vec<IntermittentRow> {
                 let e = errors(f);
                 for i in 0..4 {
                     peak[i] = peak[i].max(dev[i].abs());
-                    iae[i] += dev[i].abs() * quad_wire::DT;
-                    iae_error[i] += e[i].abs() * quad_wire::DT;
+                    iae[i] += dev[i].abs() * quad_engine::DT;
+                    iae_error[i] += e[i].abs() * quad_engine::DT;
                 }
             }
             let after = rf.iter().zip(rc).filter(|(f, _)| f.tick >= 3000);

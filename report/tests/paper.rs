@@ -34,7 +34,7 @@ fn png_size(path: &Path) -> Option<(u32, u32)> {
 #[test]
 fn bench_paper_quick_writes_figures_a_marked_report_and_a_row_per_tick() {
     let dir = temp_dir("quick");
-    let out = Command::new(env!("CARGO_BIN_EXE_bench"))
+    let out = Command::new(env!("CARGO_BIN_EXE_bench-report"))
         .args(["paper", "--quick", "--out"])
         .arg(&dir.0)
         .output()
@@ -99,7 +99,7 @@ fn bench_paper_quick_writes_figures_a_marked_report_and_a_row_per_tick() {
 #[test]
 fn an_unwritable_out_directory_is_refused_before_any_run() {
     let t0 = std::time::Instant::now();
-    let out = Command::new(env!("CARGO_BIN_EXE_bench"))
+    let out = Command::new(env!("CARGO_BIN_EXE_bench-report"))
         .args(["paper", "--out", "/proc/no-such-dir/paper"])
         .output()
         .unwrap();

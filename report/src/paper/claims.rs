@@ -437,7 +437,7 @@ pub fn saturation(records: &[TickRecord], rotor: usize, u_max: f64) -> Option<(f
     Some((
         *sat.first()?,
         *sat.last()?,
-        sat.len() as f64 * quad_wire::DT,
+        sat.len() as f64 * quad_engine::DT,
     ))
 }
 
@@ -640,7 +640,7 @@ pub fn intermittent_measure(r: &IntermittentRun) -> IntermittentMeasure {
     for (rf, rc) in f.iter().zip(c.iter()) {
         for (peak, d) in m.peak.iter_mut().zip(deviation(rf, rc)) {
             *peak = peak.max(d.abs());
-            m.iae += d.abs() * quad_wire::DT;
+            m.iae += d.abs() * quad_engine::DT;
         }
     }
     let after = || {

@@ -73,8 +73,8 @@ fn watch_follows_a_running_loop_survives_a_plant_restart_and_quits_on_q() {
         socket: domain.clone(),
     };
     let cmd = format!(
-        "{} watch --domain {domain}; echo $? > {}",
-        env!("CARGO_BIN_EXE_bench"),
+        "{} --domain {domain}; echo $? > {}",
+        env!("CARGO_BIN_EXE_bench-watch"),
         status.display()
     );
     let out = tmux.run(&[

@@ -8,7 +8,7 @@
 //! restored on `q`, Esc, Ctrl-C, SIGINT / SIGTERM, an error or a panic (`ratatui::init`
 //! installs the panic hook).
 
-use super::{STALE_AFTER, WatchModel, view};
+use crate::{STALE_AFTER, WatchModel, view};
 use anyhow::{Context, Result};
 use iceoryx2::port::subscriber::Subscriber;
 use quad_wire::ipc::{self, CommandV1, Domain, Ipc, IpcError, ReferenceV1, StateV1, failed};

@@ -1,9 +1,7 @@
-//! The L1 issue's claims, in-process (paper section 5), judged by `bench::paper::claims` exactly as
+//! The L1 issue's claims, in-process (paper section 5), judged by `quad_report::paper::claims` exactly as
 //! `bench compare` and `bench paper` judge them: fault tolerance beyond LQR+I on every rotor,
 //! the thresholds, the intermittent fault, the fault-free step and the smooth command.
 
-use bench::paper::claims::{SMOOTH_RIPPLE, settled_ripple};
-use bench::paper::compare::compare;
 use quad_engine::Vehicle;
 use quad_engine::control::design::{Adaptation, L1Params, Weights};
 use quad_engine::control::{Algorithm, Design};
@@ -11,6 +9,8 @@ use quad_engine::scenario::Scenario;
 use quad_engine::sim::metrics::{StabilityCriteria, summarise, verdict};
 use quad_engine::sim::runner::{RunConfig, run};
 use quad_engine::sim::threshold::{ThresholdSearch, search, trial};
+use quad_report::paper::claims::{SMOOTH_RIPPLE, settled_ripple};
+use quad_report::paper::compare::compare;
 
 fn design() -> Design {
     Design::new(&Vehicle::DRAGANFLY_X_PRO).unwrap()

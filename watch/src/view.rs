@@ -2,7 +2,7 @@
 //! controller and source, misses), one gauge per rotor for `delta` (eq. 20), the position
 //! error with a trend per axis, and the loop latency.
 
-use super::WatchModel;
+use crate::WatchModel;
 use ratatui::Frame;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Color, Style, Stylize};
@@ -112,7 +112,7 @@ fn draw_error(f: &mut Frame, m: &WatchModel, area: Rect) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::watch::tests::state;
+    use crate::tests::state;
     use ratatui::Terminal;
     use ratatui::backend::TestBackend;
     use std::time::Instant;

@@ -33,7 +33,7 @@ fn dir() -> PathBuf {
 }
 
 fn bench(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_bench"))
+    Command::new(env!("CARGO_BIN_EXE_bench-report"))
         .args(args)
         .output()
         .unwrap()

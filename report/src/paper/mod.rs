@@ -16,7 +16,7 @@ pub mod map;
 pub mod report;
 
 use crate::progress::{finish, progress};
-use crate::timing::lockstep::{loop_wall_ns, mode_settings};
+use bench::timing::lockstep::{loop_wall_ns, mode_settings};
 use quad_cosim::{Binaries, CosimConfig, CosimError, Session, first_difference, unique_domain};
 use quad_engine::TickRecord;
 use quad_engine::control::{Algorithm, Design};
