@@ -10,7 +10,7 @@
 //! A run without swaps cannot switch (in-process, nothing else can ask for a switch), so its
 //! controller's bank runs the active law only ([`crate::control::bank::Standby::Idle`]): the standby
 //! laws' state would never be read. The records are the same bit for bit as with tracking
-//! standby laws (`crate::control::bank`'s tests; whole runs in `campaign/tests/monitor.rs`); the
+//! standby laws (`crate::control::bank`'s tests; whole runs in `campaign/tests/campaign/monitor.rs`); the
 //! controller process always tracks.
 //!
 //! [`run_until`] runs a plant whose vehicle differs from the design's (model uncertainty) and

@@ -1,7 +1,7 @@
 //! Properties of the one tick engine, on random scenarios: fault and reference events at random
 //! ticks, random swap lists (unsorted, and with ties), through the in-process runner
 //! (`quad_engine::sim::runner`, the plant's and controller's cores over the direct transport). The
-//! three-process path runs a few such cases in `tests/tests/cosim.rs`.
+//! three-process path runs a few such cases in `tests/tests/sessions/cosim.rs`.
 
 use proptest::prelude::*;
 use quad_engine::control::swap::{Swap, SwapError, SwapSchedule};

@@ -34,7 +34,7 @@ mod tests {
         let me = std::process::id() as u64;
         assert!(alive_node_pids().contains(&me));
         // (Whether it is gone after `drop` cannot be asked here: the other tests of this
-        // process have nodes too. tests/tests/failover.rs finds a killed controller dead.)
+        // process have nodes too. tests/tests/sessions/failover.rs finds a killed controller dead.)
         drop(d);
     }
 }

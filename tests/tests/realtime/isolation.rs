@@ -93,15 +93,12 @@ fn run_with(label: &str, client: Option<fn(&str, &AtomicBool)>) -> Figures {
     figures(&s.finish(FINISH).unwrap())
 }
 
-/// The realtime runs of this file share CPU 1: one at a time.
-static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
 /// The run without the client, then with it: within the baseline. This VM stalls now and
 /// then for tens of ms (README, "Timing"), which can spoil one pair of runs: a second pair is
 /// allowed, and both must fail for the test to fail (each defect this guards against failed
 /// every pair).
 fn assert_isolated(label: &str, client: fn(&str, &AtomicBool)) {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _turn = crate::one_at_a_time();
     let mut tries = Vec::new();
     for attempt in 1..=2 {
         let base = run_with(&format!("{label}-base-{attempt}"), None);
@@ -276,7 +273,7 @@ fn a_select_flood_leaves_the_active_controller_in_charge() {
 
 #[test]
 fn eight_controllers_run_at_once_and_a_ninth_is_refused_with_the_limit() {
-    let _turn = ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner());
+    let _turn = crate::one_at_a_time();
     // Lockstep, so that every controller answers every tick however loaded the machine is.
     let hover = Scenario::hover(2.0).unwrap();
     let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");

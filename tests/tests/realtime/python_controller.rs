@@ -26,16 +26,6 @@ const FINISH: Duration = Duration::from_secs(120);
 const WAIT: Duration = Duration::from_secs(30);
 const INSTALL: &str = "python3 -m pip install iceoryx2==0.10.0";
 
-/// One co-simulation at a time in this binary: the realtime test measures deadlines, and on a
-/// 2-CPU machine a lockstep run beside it (plant and interpreter busy) would be its load.
-static ONE_RUN: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
-fn one_run() -> std::sync::MutexGuard<'static, ()> {
-    ONE_RUN
-        .lock()
-        .unwrap_or_else(|poisoned| poisoned.into_inner())
-}
-
 /// The example's script.
 fn script() -> PathBuf {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -264,7 +254,7 @@ const UNEXPLAINED_TICKS_ALLOWED: usize = 10;
 #[test]
 fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
     require_iceoryx2();
-    let _one = one_run();
+    let _one = crate::one_at_a_time();
     let mut cfg = own::config("py-lqr", DIR, "lockstep", Algorithm::Lqr, own::fault());
     let design = own::design_file(&cfg);
     let args = [
@@ -350,7 +340,7 @@ impl Drop for CommandWatch {
 #[test]
 fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed() {
     require_iceoryx2();
-    let _one = one_run();
+    let _one = crate::one_at_a_time();
     let cfg = own::takeover_config("py-takeover", DIR);
     let design = own::design_file(&cfg);
     let domain = cfg.domain.clone();

@@ -4,12 +4,10 @@
 //! of every loaned sample in an `Rc`/`Arc`: `ChunkMutSharedState::new`). So the plant's tick
 //! makes one heap allocation (its state sample; two when the reference changes) and the
 //! controller's answer one; the project's own code makes none (`plant/tests/alloc.rs`,
-//! `controller/tests/alloc.rs`). This test pins that count so a change shows up.
+//! `engine/tests/engine/controller_alloc.rs`). This test pins that count so a change shows up.
 
 use quad_wire::ipc::{self, CommandV1, Domain, StateV1};
 
-#[global_allocator]
-static A: counting_alloc::CountingAllocator = counting_alloc::CountingAllocator;
 use counting_alloc::allocations;
 
 #[test]

@@ -162,8 +162,8 @@ fn a_perturbed_plant_changes_the_run() {
 
 #[test]
 fn a_case_s_row_does_not_depend_on_who_runs_it() {
-    let text =
-        include_str!("../examples/rotor-faults.toml").replace("duration = 20.0", "duration = 6.0");
+    let text = include_str!("../../examples/rotor-faults.toml")
+        .replace("duration = 20.0", "duration = 6.0");
     let (a, b) = (
         Campaign::parse(&text, "a").unwrap(),
         Campaign::parse(&text, "b").unwrap(),

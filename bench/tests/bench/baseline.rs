@@ -12,9 +12,6 @@ use plant::realtime::WaitStrategy;
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
-#[global_allocator]
-static A: counting_alloc::CountingAllocator = counting_alloc::CountingAllocator;
-
 /// One measurement at a time: two spinning loops would compete for this machine's two cores.
 static SERIAL: Mutex<()> = Mutex::new(());
 

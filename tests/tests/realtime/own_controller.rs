@@ -16,9 +16,6 @@ const FINISH: Duration = Duration::from_secs(120);
 const WAIT: Duration = Duration::from_secs(30);
 const DIR: &str = "quad-own-controller-tests";
 
-/// One run at a time: the lockstep run would load the machine under the realtime one.
-static ONE_RUN: std::sync::Mutex<()> = std::sync::Mutex::new(());
-
 /// The example's executable, built with the workspace (its own test needs it).
 fn example(bins: &Binaries) -> PathBuf {
     let p = bins.dir.join("rust-lqr-controller");
@@ -32,7 +29,7 @@ fn example(bins: &Binaries) -> PathBuf {
 
 #[test]
 fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
-    let _one = ONE_RUN.lock().unwrap_or_else(|e| e.into_inner());
+    let _one = crate::one_at_a_time();
     let mut cfg = own::config("own-lqr", DIR, "lockstep", Algorithm::Lqr, own::fault());
     let design = own::design_file(&cfg);
     let args = [
@@ -50,7 +47,7 @@ fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
 
 #[test]
 fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed() {
-    let _one = ONE_RUN.lock().unwrap_or_else(|e| e.into_inner());
+    let _one = crate::one_at_a_time();
     let cfg = own::takeover_config("own-takeover", DIR);
     let design = own::design_file(&cfg);
     let (program, domain) = (example(&cfg.bins), cfg.domain.clone());

@@ -105,7 +105,7 @@ fn the_columns_are_the_row_s_fields_in_order() {
     want.sort();
     assert_eq!(sorted, want);
     // The documented table lists the same columns in the same order.
-    let doc = include_str!("../../docs/campaigns.md");
+    let doc = include_str!("../../../docs/campaigns.md");
     let section = doc.split("## The results file").nth(1).unwrap();
     let section = section.split("\n## ").next().unwrap();
     let documented: Vec<&str> = section

@@ -7,9 +7,6 @@ use quad_engine::Vehicle;
 use quad_engine::control::Design;
 use std::hint::black_box;
 
-#[global_allocator]
-static A: counting_alloc::CountingAllocator = counting_alloc::CountingAllocator;
-
 fn design() -> Design {
     Design::new(&Vehicle::DRAGANFLY_X_PRO).unwrap()
 }

@@ -78,6 +78,7 @@ impl Soak {
 #[test]
 #[ignore = "soak: run by .ci/run with SOAK_SECONDS, or by hand"]
 fn a_realtime_run_survives_random_kills_and_restarts() {
+    let _turn = crate::one_at_a_time();
     let seconds: u64 = std::env::var("SOAK_SECONDS")
         .ok()
         .and_then(|s| s.parse().ok())
