@@ -6,7 +6,7 @@ use quad_engine::control::design::adaptation_loop;
 use quad_engine::control::design::{
     Adaptation, Design, DesignError, Discretisation, Eta2m, L1Params, Weights,
 };
-use quad_engine::control::l1::L1;
+use quad_engine::control::l1::{Estimates, L1};
 use quad_engine::{Reference, State, Vehicle};
 
 fn design(params: L1Params) -> Design {
@@ -49,17 +49,13 @@ fn with_no_uncertainty_the_prediction_error_stays_zero() {
     }
 }
 
-#[test]
-fn the_gradient_estimates_stay_inside_their_bounds_under_a_violent_mismatch() {
-    let d = design(L1Params {
-        adaptation: Adaptation::Gradient,
-        ..Default::default()
-    });
-    let p = d.l1.params;
-    let mut law = L1::new(&d);
+/// Runs `d`'s L1 law for 20 s on a measurement that has nothing to do with the model (large
+/// sinusoids in U, Z and psi, a far reference); checks every command is finite and inside
+/// `[0, v_max^2]` (eq. 18), and hands each tick's estimates to `check`.
+fn for_a_violent_mismatch(d: &Design, mut check: impl FnMut(&Estimates)) {
+    let mut law = L1::new(d);
     let mut x = State::zeros();
     for k in 0..20_000u32 {
-        // A measurement that has nothing to do with the model.
         let t = k as f64 * 1e-3;
         x[0] = 3.0 * (7.0 * t).sin();
         x[8] = -2.0 * (3.0 * t).cos();
@@ -69,7 +65,18 @@ fn the_gradient_estimates_stay_inside_their_bounds_under_a_violent_mismatch() {
             u.iter()
                 .all(|v| v.is_finite() && *v >= 0.0 && *v <= d.vehicle.u_max())
         );
-        let e = law.estimates();
+        check(law.estimates());
+    }
+}
+
+#[test]
+fn the_gradient_estimates_stay_inside_their_bounds_under_a_violent_mismatch() {
+    let d = design(L1Params {
+        adaptation: Adaptation::Gradient,
+        ..Default::default()
+    });
+    let p = d.l1.params;
+    for_a_violent_mismatch(&d, |e| {
         assert!(
             e.delta
                 .iter()
@@ -79,27 +86,15 @@ fn the_gradient_estimates_stay_inside_their_bounds_under_a_violent_mismatch() {
         );
         assert!(e.theta1.amax() <= p.theta1_max && e.sigma1.amax() <= p.sigma1_max);
         assert!(e.theta2.amax() <= p.theta2_max && e.sigma2.amax() <= p.sigma2_max);
-    }
+    });
 }
 
 #[test]
 fn the_piecewise_constant_law_estimates_only_the_lumped_uncertainty_and_stays_finite() {
     let d = design(L1Params::default());
     assert_eq!(d.l1.params.adaptation, Adaptation::PiecewiseConstant);
-    let mut law = L1::new(&d);
-    let mut x = State::zeros();
     let mut moved = 0.0f64;
-    for k in 0..20_000u32 {
-        let t = k as f64 * 1e-3;
-        x[0] = 3.0 * (7.0 * t).sin();
-        x[8] = -2.0 * (3.0 * t).cos();
-        x[11] = 0.5 * (11.0 * t).sin();
-        let u = law.command(&x, &Reference::new(5.0, -5.0, 2.0, 1.0));
-        assert!(
-            u.iter()
-                .all(|v| v.is_finite() && *v >= 0.0 && *v <= d.vehicle.u_max())
-        );
-        let e = law.estimates();
+    for_a_violent_mismatch(&d, |e| {
         assert_eq!(e.delta, nalgebra::Vector4::repeat(1.0));
         assert_eq!(e.theta1.amax() + e.theta2.amax(), 0.0);
         assert!(
@@ -109,7 +104,7 @@ fn the_piecewise_constant_law_estimates_only_the_lumped_uncertainty_and_stays_fi
                 .all(|v| v.is_finite())
         );
         moved = moved.max(e.sigma1.amax());
-    }
+    });
     assert!(moved > 1.0, "the lumped estimate never moved: {moved}");
 }
 
