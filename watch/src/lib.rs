@@ -248,6 +248,7 @@ pub fn clock_name(code: u8) -> &'static str {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use quad_wire::TICK_PERIOD_NS;
 
     pub(super) fn state(tick: u64, plant_id: u64) -> StateV1 {
         let mut x = [0.0; 12];
@@ -255,7 +256,7 @@ mod tests {
         x[ix::Z] = -0.5;
         StateV1 {
             tick,
-            sim_time_ns: tick * 1_000_000,
+            sim_time_ns: tick * TICK_PERIOD_NS,
             publish_ns: 1_000 + tick,
             plant_id,
             x,
@@ -344,9 +345,9 @@ mod tests {
                 tick: k,
                 u: [0.0; 4],
                 controller_id: 1,
-                state_publish_ns: 1_000_000 * k,
-                receive_ns: 1_000_000 * k + 1,
-                publish_ns: 1_000_000 * k + lat,
+                state_publish_ns: TICK_PERIOD_NS * k,
+                receive_ns: TICK_PERIOD_NS * k + 1,
+                publish_ns: TICK_PERIOD_NS * k + lat,
                 compute_ns: 5_000,
                 algorithm: 1,
                 priority: 0,

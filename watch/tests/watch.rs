@@ -62,10 +62,11 @@ fn start_run(domain: &str, seconds: u32) -> Session {
 
 #[test]
 fn watch_follows_a_running_loop_survives_a_plant_restart_and_quits_on_q() {
-    if Command::new("tmux").arg("-V").output().is_err() {
-        eprintln!("tmux is not installed: skipping the terminal test");
-        return;
-    }
+    // The terminal is the thing under test: without tmux the test fails (CI installs it).
+    Command::new("tmux")
+        .arg("-V")
+        .output()
+        .expect("tmux is required for the terminal test (apt-get install tmux)");
     let domain = unique_domain("watch-test");
     let status = std::env::temp_dir().join(format!("{domain}.status"));
     let _ = std::fs::remove_file(&status);
