@@ -15,6 +15,7 @@
 use crate::timing::baseline::Placement;
 use plant::realtime::sleep_until;
 use quad_wire::ipc::monotonic_ns;
+use quad_wire::{TICK_PERIOD_NS, Tick};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::thread::JoinHandle;
@@ -88,9 +89,9 @@ fn watch(cfg: CanaryConfig, stop: &AtomicBool) -> Stalls {
         ticks: 0,
         placement,
     };
-    let t0 = monotonic_ns() + 1_000_000;
+    let t0 = monotonic_ns() + TICK_PERIOD_NS;
     while !stop.load(Ordering::Relaxed) {
-        let deadline = t0 + s.ticks * 1_000_000;
+        let deadline = t0 + Tick(s.ticks).nanos();
         sleep_until(deadline);
         let wake = monotonic_ns();
         if wake > deadline + cfg.stall_ns && s.windows.len() < MAX_STALLS {

@@ -26,6 +26,7 @@ use quad_engine::plant::core::LogRow;
 use quad_engine::scenario::Scenario;
 use quad_engine::sim::runner::{DirectError, RunConfig, run, run_with};
 use quad_engine::stats::Summary;
+use quad_wire::Tick;
 use serde::Serialize;
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -188,7 +189,7 @@ pub fn lockstep(design: &Design, cfg: &LockstepConfig) -> Result<LockstepReport,
         ticks,
         spin_rt_factor: spin.median_rt_factor,
         blocking_rt_factor: blocking.median_rt_factor,
-        in_process_rt_factor: ticks as f64 / median_ms,
+        in_process_rt_factor: real_time_factor(ticks, median_ms / 1e3),
         spin_identical: spin.identical,
         blocking_identical: blocking.identical,
         blocking_baseline: blocking.round_trip,
@@ -311,7 +312,7 @@ impl ModeResult {
         })?;
         self.loop_ms.push(loop_ns as f64 / 1e6);
         self.rt_factors
-            .push(rows.len() as f64 * 1e6 / loop_ns as f64);
+            .push(real_time_factor(rows.len() as u64, loop_ns as f64 / 1e9));
         for w in rows.windows(2) {
             record(
                 &mut self.tick_histogram,
@@ -392,6 +393,12 @@ pub fn loop_wall_ns(rows: &[LogRow]) -> Option<u64> {
     (rows.len() >= 2 && end > first.tick_start_ns).then(|| end - first.tick_start_ns)
 }
 
+/// The real-time factor of a run of `ticks` ticks that took `wall_s` seconds of wall time: its
+/// simulated time over its wall time.
+pub fn real_time_factor(ticks: u64, wall_s: f64) -> f64 {
+    Tick(ticks).seconds() / wall_s
+}
+
 /// The median of `v` (NaN if empty).
 pub fn median_of(v: &[f64]) -> f64 {
     Summary::of(v).map_or(f64::NAN, |s| s.median)
@@ -429,7 +436,13 @@ mod tests {
         // Ticks 10 us apart: 100 ns to the state, 4 us out, 300 ns controller, 5 us back,
         // and the remaining 600 ns after the command.
         let rows: Vec<LogRow> = (0..50)
-            .map(|k| row(k, 1_000_000 + k * 10_000, [100, 4_000, 300, 5_000]))
+            .map(|k| {
+                row(
+                    k,
+                    quad_wire::TICK_PERIOD_NS + k * 10_000,
+                    [100, 4_000, 300, 5_000],
+                )
+            })
             .collect();
         let mut h = StageHistograms::new();
         h.add(&rows);

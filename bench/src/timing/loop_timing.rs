@@ -21,6 +21,7 @@
 use crate::timing::latency::{Latency, histogram, record};
 use hdrhistogram::Histogram;
 use quad_engine::plant::core::LogRow;
+use quad_wire::TICK_PERIOD_NS;
 use serde::Serialize;
 
 /// The stage of a tick that made it miss its deadline.
@@ -203,7 +204,7 @@ fn attribute(r: &LogRow, medians: &[u64; 4]) -> Stage {
         Stage::CommandDelivery,
     ];
     let Some(times) = stages(r) else {
-        let next_deadline = r.tick_deadline_ns + 1_000_000;
+        let next_deadline = r.tick_deadline_ns + TICK_PERIOD_NS;
         return if r.tick_deadline_ns > 0 && r.state_publish_ns >= next_deadline {
             Stage::TickStart
         } else {
@@ -357,7 +358,7 @@ mod tests {
     use super::*;
 
     fn row(k: u64, late: u64, state: u64, compute: u64, command: u64, miss: bool) -> LogRow {
-        let deadline = 1_000_000_000 + k * 1_000_000;
+        let deadline = 1_000_000_000 + quad_wire::Tick(k).nanos();
         let publish = deadline + late;
         let receive = publish + state;
         let mut r = LogRow {
