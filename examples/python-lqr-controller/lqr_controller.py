@@ -8,6 +8,11 @@ It does what examples/rust-lqr-controller does. Copy it, replace `command` with 
     controller design --json > design.json
     python3 lqr_controller.py --design design.json --domain quad --priority 200
 
+It opens every service with the settings of wire/protocol.json (generated from the Rust
+table, quad_wire::ipc::settings), so it may start before or after the plant; the file's
+constants and message layouts are checked against the ctypes structures below at start-up.
+A copy elsewhere takes `--protocol PATH/wire/protocol.json`.
+
 Per tick: wait for the state-ready event, take the next state, compute, publish a CommandV1
 that answers that tick, notify command-ready. It claims its priority first, and leaves after
 the plant's final state or on SIGINT / SIGTERM. `--print-layout` prints the message layouts as
@@ -17,12 +22,11 @@ JSON (no iceoryx2 needed).
 import argparse, ctypes, json, os, re, signal, sys, time
 
 NAME = "python-lqr-controller"
-STATE_FINAL = 1  # StateV1.flags: the last state of the run; do not answer it
-ALGORITHM_LQR = 1  # CommandV1.algorithm: quad_wire::Algorithm::Lqr
+PROTOCOL = os.path.join(os.path.dirname(os.path.abspath(__file__)), "../../wire/protocol.json")
 u8, u64, f64 = ctypes.c_uint8, ctypes.c_uint64, ctypes.c_double
 
 
-# The messages: the #[repr(C)] structs of wire/src/ipc/messages.rs, field for field, `_pad`
+# The messages: the #[repr(C)] structs of wire/src/messages.rs, field for field, `_pad`
 # included. At open iceoryx2 compares the payload's type name (`type_name()`, the Rust
 # `#[type_name]`), size and alignment (ctypes.sizeof / ctypes.alignment) with the Rust side's.
 class Message(ctypes.Structure):
@@ -56,12 +60,40 @@ class CommandV1(Message):
 Claim = ctypes.c_uint64
 
 
+def rust_type(t):
+    """The Rust spelling of a ctypes field type: u8, u64, f64, [f64; 12]."""
+    if hasattr(t, "_length_"):
+        return f"[{rust_type(t._type_)}; {t._length_}]"
+    return {u8: "u8", u64: "u64", f64: "f64"}[t]
+
+
 def layout():
-    """{type: {size, align, fields: [[name, offset, size], ...]}}, for the layout test."""
+    """{type: {size, align, fields: [[name, type, offset, size], ...]}}, as wire/protocol.json
+    writes the Rust layouts."""
     return {t.__name__: {"size": ctypes.sizeof(t), "align": ctypes.alignment(t),
-                         "fields": [[n, getattr(t, n).offset, getattr(t, n).size]
-                                    for n, _ in t._fields_]}
+                         "fields": [[n, rust_type(ft), getattr(t, n).offset, getattr(t, n).size]
+                                    for n, ft in t._fields_]}
             for t in (StateV1, ReferenceV1, CommandV1)}
+
+
+def read_protocol(path):
+    """wire/protocol.json, checked against the ctypes messages above: every field's name, type,
+    offset and size, and each message's size and alignment."""
+    try:
+        with open(path) as f:
+            p = json.load(f)
+        messages, services = p["messages"], p["services"]
+        p["constants"]["STATE_FINAL"], p["algorithms"]["lqr"], p["open"]["attempts"]
+    except KeyError as e:
+        raise SystemExit(f"{NAME}: the protocol file {path} has no {e}")
+    except (OSError, ValueError) as e:
+        raise SystemExit(f"{NAME}: cannot read the protocol file {path} ({e}); pass "
+                         "--protocol with the wire/protocol.json of the plant's sources")
+    for name, mine in layout().items():
+        if messages.get(name) != mine:
+            raise SystemExit(f"{NAME}: {name} in {path} is {messages.get(name)}, the ctypes "
+                             f"structure here is {mine}: update the structure")
+    return p
 
 
 def read_design(path):
@@ -110,6 +142,8 @@ def options():
         return v
     p = Parser(prog=NAME, description="An LQR controller for the quadrotor co-simulation.")
     p.add_argument("--design", help="the JSON of `controller design --json`")
+    p.add_argument("--protocol", default=PROTOCOL,
+                   help="the services' settings and the layouts (default: %(default)s)")
     p.add_argument("--domain", type=domain, default="quad")
     p.add_argument("--priority", type=priority, default=1, help="1-255, higher wins")
     p.add_argument("--print-layout", action="store_true", help="print the layouts as JSON")
@@ -121,8 +155,10 @@ def options():
 
 def run(o):
     design = read_design(o.design)
+    protocol = read_protocol(o.protocol)
     try:
         import iceoryx2 as iox2
+        from iceoryx2.type_name import get_type_name
     except ImportError:
         raise SystemExit(f"{NAME}: no iceoryx2 module: python3 -m pip install iceoryx2==0.10.0")
     stop = []  # SIGINT / SIGTERM: leave the loop at the next wake-up
@@ -132,44 +168,50 @@ def run(o):
     # The node quad/<domain>/controller with iceoryx2's built-in defaults (no config file, as
     # the Rust processes); iceoryx2's own signal handling off, ours above. Clean up dead nodes
     # first, so a killed controller's priority claim is free again.
+    retry = protocol["open"]
     node = (iox2.NodeBuilder.new().name(iox2.NodeName.new(f"quad/{o.domain}/controller"))
             .config(iox2.config.default()).signal_handling_mode(iox2.SignalHandlingMode.Disabled)
             .create(iox2.ServiceType.Ipc))
-    node.blocking_cleanup_dead_nodes(iox2.Duration.from_millis(500))
+    node.blocking_cleanup_dead_nodes(iox2.Duration.from_millis(retry["dead_node_wait_ms"]))
 
-    def service(name, build):
-        """Opens quad/<domain>/<name>, retrying races with a peer that creates it (as the Rust
-        side does: 50 tries, 20 ms apart); another type or other settings fail at once."""
+    def service(name, payload=None):
+        """Opens quad/<domain>/<name> with the pattern and every setting of the protocol file
+        (the builder methods are named as the file's settings), retrying races with a peer
+        that creates it as the Rust side does; another type or other settings fail at once."""
+        spec = protocol["services"][re.sub(r"/\d+$", "/<P>", name)]
+        if payload is not None and spec["payload"] != get_type_name(payload):
+            raise SystemExit(f"{NAME}: {name} carries {spec['payload']} in {o.protocol}, "
+                             f"this client {get_type_name(payload)}")
         full = f"quad/{o.domain}/{name}"
-        for attempt in range(50):
+        for attempt in range(retry["attempts"]):
+            b = node.service_builder(iox2.ServiceName.new(full))
+            b = getattr(b, spec["pattern"])(*([payload] if payload is not None else []))
+            for setting, value in spec["settings"].items():
+                b = getattr(b, setting)(value)
             try:
-                return build(node.service_builder(iox2.ServiceName.new(full)))
+                return b.open_or_create()
             except (iox2.PublishSubscribeOpenOrCreateError, iox2.EventOpenOrCreateError) as e:
-                if "Incompatible" in str(e) or "DoesNotSupport" in str(e) or attempt == 49:
+                if "Incompatible" in str(e) or "DoesNotSupport" in str(e):
+                    raise SystemExit(
+                        f"{NAME}: service '{full}' exists with other settings than "
+                        f"{o.protocol} gives ({e}): it was created by a process with other "
+                        f"settings; stop every process on domain {o.domain} and start again")
+                if attempt + 1 == retry["attempts"]:
                     raise SystemExit(f"{NAME}: cannot open service '{full}': {e}")
-                time.sleep(0.02)
-
-    # Each service exactly as wire/src/ipc/open.rs opens it: history, subscriber buffer, max
-    # publishers, then 8 subscribers and 16 nodes; events 8 notifiers, 8 listeners.
-    def pubsub(name, payload, history, buffer, publishers):
-        return service(name, lambda b: b.publish_subscribe(payload).history_size(history)
-                       .subscriber_max_buffer_size(buffer).max_publishers(publishers)
-                       .max_subscribers(8).max_nodes(16).open_or_create())
-    def event(name):
-        return service(name, lambda b: b.event().max_notifiers(8).max_listeners(8)
-                       .open_or_create())
+                time.sleep(retry["retry_delay_ms"] / 1000)
 
     # Holding the only publisher of controller/priority/P is the claim; nothing is sent on it.
     try:
-        _claim = pubsub(f"controller/priority/{o.priority}", Claim, 0, 1, 1) \
-            .publisher_builder().create()
+        _claim = service(f"controller/priority/{o.priority}", Claim).publisher_builder().create()
     except iox2.PublisherCreateError:
         raise SystemExit(f"{NAME}: priority {o.priority} is taken on domain {o.domain}")
-    state = pubsub("state", StateV1, 1, 64, 2).subscriber_builder().create()
-    reference = pubsub("reference", ReferenceV1, 1, 16, 2).subscriber_builder().create()
-    commands = pubsub("command", CommandV1, 0, 64, 4).publisher_builder().create()
-    state_ready = event("state/ready").listener_builder().create()
-    command_ready = event("command/ready").notifier_builder().create()
+    state = service("state", StateV1).subscriber_builder().create()
+    reference = service("reference", ReferenceV1).subscriber_builder().create()
+    commands = service("command", CommandV1).publisher_builder().create()
+    state_ready = service("state/ready").listener_builder().create()
+    command_ready = service("command/ready").notifier_builder().create()
+    state_final = protocol["constants"]["STATE_FINAL"]  # the last state: do not answer it
+    lqr = protocol["algorithms"]["lqr"]  # CommandV1.algorithm of this law
 
     def take(sample, t):
         """A copy of the sample's payload; the sample goes back to the publisher."""
@@ -201,7 +243,7 @@ def run(o):
         receive_ns = time.monotonic_ns()
         s = take(sample, StateV1)
         del sample
-        if s.flags & STATE_FINAL:
+        if s.flags & state_final:
             print(f"{NAME}: the run ended at tick {s.tick}; answered {answered} states",
                   flush=True)
             return
@@ -216,7 +258,7 @@ def run(o):
         u = command(design, list(s.x), r)
         c = CommandV1(tick=s.tick, u=(f64 * 4)(*u), controller_id=pid,
                       state_publish_ns=s.publish_ns, receive_ns=receive_ns,
-                      algorithm=ALGORITHM_LQR, priority=o.priority, flags=0)
+                      algorithm=lqr, priority=o.priority, flags=0)
         c.publish_ns = time.monotonic_ns()
         c.compute_ns = time.monotonic_ns() - receive_ns
         commands.send_copy(c)

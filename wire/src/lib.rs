@@ -1,17 +1,20 @@
 //! `quad-wire` owns what every process of the co-simulation must agree on to talk: the fixed
 //! 1 kHz tick and the one rule by which seconds become ticks ([`Tick`]), the algorithm codes
 //! ([`Algorithm`]), and the `#[repr(C)]` messages the plant, the controllers and the fault
-//! injector exchange ([`messages`], versioned type names such as `quad::StateV1`).
+//! injector exchange ([`messages`], versioned type names such as `quad::StateV1`; their
+//! layouts and constants as data in [`protocol`]).
 //!
 //! Without features the crate needs only `thiserror`: the engine (`quad-engine`) passes the
 //! messages by value without the IPC stack. Behind the `ipc` feature the messages derive
 //! iceoryx2's `ZeroCopySend` and [`ipc`] adds the shared plumbing: domains, service names and
-//! their settings, node creation, signals and the monotonic clock.
+//! their settings (one table, also committed as `wire/protocol.json` for clients in other
+//! languages), node creation, signals and the monotonic clock.
 
 pub mod algorithm;
 #[cfg(feature = "ipc")]
 pub mod ipc;
 pub mod messages;
+pub mod protocol;
 
 pub use algorithm::Algorithm;
 

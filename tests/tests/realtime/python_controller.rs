@@ -13,9 +13,11 @@
 
 use integration_tests::{Reaped, own};
 use quad_cosim::{Role, Session};
-use quad_engine::control::Algorithm;
-use quad_wire::ipc::{self, CommandV1, Domain, ReferenceV1, StateV1};
-use std::path::PathBuf;
+use quad_engine::Vehicle;
+use quad_engine::control::swap::SwapSchedule;
+use quad_engine::control::{Algorithm, Design};
+use quad_wire::ipc::{self, Domain};
+use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, mpsc};
@@ -64,32 +66,6 @@ fn require_iceoryx2() {
     );
 }
 
-fn field_size<T, F>(_: fn(&T) -> &F) -> usize {
-    std::mem::size_of::<F>()
-}
-
-/// `(type, size, align, [(field, offset, size)])` of message `$t`, its fields in declaration
-/// order. The list must name every field: the destructuring does not compile if the struct has
-/// one more.
-macro_rules! layout {
-    ($t:ident { $($f:ident),+ $(,)? }) => {{
-        fn every_field_is_listed(m: &$t) {
-            let $t { $($f: _),+ } = m;
-        }
-        let _ = every_field_is_listed;
-        (
-            stringify!($t),
-            std::mem::size_of::<$t>(),
-            std::mem::align_of::<$t>(),
-            vec![$((
-                stringify!($f),
-                std::mem::offset_of!($t, $f),
-                field_size(|m: &$t| &m.$f),
-            )),+],
-        )
-    }};
-}
-
 #[test]
 fn its_ctypes_messages_have_the_rust_layouts() {
     let (ok, out, err) = python(&[&script().display().to_string(), "--print-layout"]);
@@ -97,82 +73,28 @@ fn its_ctypes_messages_have_the_rust_layouts() {
     let got: serde_json::Value = serde_json::from_str(&out).unwrap_or_else(|e| {
         panic!("--print-layout printed no JSON ({e}): {out}");
     });
-    let want = [
-        layout!(StateV1 {
-            tick,
-            sim_time_ns,
-            publish_ns,
-            plant_id,
-            x,
-            u_applied,
-            delta,
-            applied_command_tick,
-            applied_controller_id,
-            misses,
-            events_applied,
-            last_event_source,
-            last_event_seq,
-            reference_seq,
-            duration_ticks,
-            applied_algorithm,
-            clock,
-            flags,
-            _pad,
-        }),
-        layout!(ReferenceV1 {
-            seq,
-            tick,
-            r,
-            plant_id
-        }),
-        layout!(CommandV1 {
-            tick,
-            u,
-            controller_id,
-            state_publish_ns,
-            receive_ns,
-            publish_ns,
-            compute_ns,
-            algorithm,
-            priority,
-            flags,
-            _pad,
-        }),
-    ];
-    for (name, size, align, fields) in want {
-        let t = &got[name];
-        assert!(t.is_object(), "{name}: not in the Python layout: {out}");
+    let python = got.as_object().expect("an object of messages");
+    let rust = quad_wire::protocol::layouts();
+    for (name, t) in python {
+        let l = rust.iter().find(|l| l.name == name).unwrap_or_else(|| {
+            panic!("{name}: a Python message the Rust side does not have");
+        });
+        assert_eq!(t["size"], l.size, "{name}: size in Python, in Rust");
+        assert_eq!(t["align"], l.align, "{name}: alignment in Python, in Rust");
+        let fields: Vec<serde_json::Value> = l
+            .fields
+            .iter()
+            .map(|f| serde_json::json!([f.name, f.ty, f.offset, f.size]))
+            .collect();
         assert_eq!(
-            t["size"].as_u64(),
-            Some(size as u64),
-            "{name}: size in Python {}, in Rust {size}",
-            t["size"]
+            t["fields"].as_array().expect("a field list"),
+            &fields,
+            "{name}: [field, type, offset, size] in Python, in Rust"
         );
-        assert_eq!(
-            t["align"].as_u64(),
-            Some(align as u64),
-            "{name}: alignment in Python {}, in Rust {align}",
-            t["align"]
-        );
-        let py = t["fields"].as_array().expect("a field list");
-        let py_names: Vec<&str> = py.iter().filter_map(|f| f[0].as_str()).collect();
-        let rust_names: Vec<&str> = fields.iter().map(|f| f.0).collect();
-        assert_eq!(py_names, rust_names, "{name}: fields in Python and in Rust");
-        for ((field, offset, size), p) in fields.iter().zip(py) {
-            assert_eq!(
-                p[1].as_u64(),
-                Some(*offset as u64),
-                "{name}.{field}: offset in Python {}, in Rust {offset}",
-                p[1]
-            );
-            assert_eq!(
-                p[2].as_u64(),
-                Some(*size as u64),
-                "{name}.{field}: size in Python {}, in Rust {size}",
-                p[2]
-            );
-        }
     }
+    let mut names: Vec<&str> = python.keys().map(String::as_str).collect();
+    names.sort_unstable();
+    assert_eq!(names, ["CommandV1", "ReferenceV1", "StateV1"]);
 }
 
 /// The ticks at which the plant itself, by its notices, held controller `id` for away or
@@ -349,17 +271,7 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("running")));
     let watch = CommandWatch::start(&domain);
     std::thread::sleep(Duration::from_millis(1000));
-    let out = std::fs::File::create(&out_path).unwrap();
-    let own = Reaped(
-        Command::new("python3")
-            .arg(script())
-            .args(["--design", &design.display().to_string()])
-            .args(["--domain", &domain, "--priority", "200"])
-            .stdout(out.try_clone().unwrap())
-            .stderr(out)
-            .spawn()
-            .unwrap(),
-    );
+    let own = start_example(&design, &domain, &out_path);
     let own_id = u64::from(own.0.id());
     let applied = format!("applied command from controller {own_id}");
     assert!(
@@ -569,4 +481,113 @@ fn a_new_or_returning_example_earns_the_turn_and_a_hiccup_does_not_count() {
     // Late ticks within the first streak delay it as they delay a returning one's.
     let slow = returning_ticks(0..=1000, |k| k % 2 == 1 && k < 60);
     assert!(slow.contains(&(takeover + 20)) && !slow.contains(&(takeover + 40)));
+}
+
+/// Starts the example with priority 200 on `domain`, its output into `out`.
+fn start_example(design: &Path, domain: &str, out: &Path) -> Reaped {
+    let mut args = vec![script().display().to_string()];
+    let design = design.display().to_string();
+    args.extend(["--design", &design, "--domain", domain, "--priority", "200"].map(String::from));
+    Reaped::spawn(Path::new("python3"), &args, out)
+}
+
+#[test]
+fn started_before_the_plant_it_flies_as_if_the_plant_had_come_first() {
+    require_iceoryx2();
+    let _one = crate::one_at_a_time();
+    // The example (priority 200) creates every service it uses; then the plant (lockstep),
+    // `controller run --algorithm l1` (priority 100) and the fault injector.
+    let cfg = own::config("py-first", DIR, "lockstep", Algorithm::L1, own::fault());
+    let (design, out_path) = (own::design_file(&cfg), cfg.output_path("python-first"));
+    let mut example = start_example(&design, &cfg.domain, &out_path);
+    let said = || std::fs::read_to_string(&out_path).unwrap_or_default();
+    let t0 = Instant::now();
+    while !said().contains("waiting for the plant") {
+        let running = example.0.try_wait().unwrap().is_none();
+        assert!(
+            running && t0.elapsed() < WAIT,
+            "the example is not ready: {}",
+            said()
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+    let t0 = Instant::now();
+    while example.0.try_wait().unwrap().is_none() && t0.elapsed() < WAIT {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let (status, said) = (example.0.try_wait().unwrap(), said());
+    let _ = (
+        std::fs::remove_file(design),
+        std::fs::remove_file(&out_path),
+    );
+    if let Some(f) = o.failure() {
+        panic!("{f}\nthe example: {said}");
+    }
+    let ticks = own::fault().duration_ticks;
+    let ended = format!("the run ended at tick {ticks}; answered {ticks} states");
+    assert!(
+        status.is_some_and(|s| s.success()) && said.contains(&ended),
+        "{status:?}: {said}"
+    );
+    assert_flew_as_if_the_plant_had_come_first(&o, u64::from(example.0.id()));
+}
+
+/// The lockstep run of [`own::fault`] with the example (priority 200) and L1 (100) on the
+/// domain, as it flies with the plant started first: every tick logged once and in order, no
+/// failsafe; the example applied from tick 0, or, where L1's answer to tick 0 came first, L1
+/// until the example has answered `--takeover-ticks` ticks in a row (plant arbiter.rs) and
+/// the example from then to the end; and the trajectory of the in-process run of the same
+/// laws: LQR throughout, or L1 swapped to LQR at the tick the example took over, every tick
+/// within 1e-9 in state and command.
+fn assert_flew_as_if_the_plant_had_come_first(o: &quad_cosim::session::Outcome, own_id: u64) {
+    let scenario = own::fault();
+    let mut runs: Vec<(Option<u64>, usize)> = Vec::new();
+    for r in &o.rows {
+        match runs.last_mut() {
+            Some((id, n)) if *id == r.controller_id => *n += 1,
+            _ => runs.push((r.controller_id, 1)),
+        }
+    }
+    assert_eq!(o.rows.len() as u64, scenario.duration_ticks, "{runs:?}");
+    assert!(o.rows.iter().enumerate().all(|(i, r)| r.tick == i as u64));
+    assert!(o.rows.iter().all(|r| !r.failsafe && !r.miss), "{runs:?}");
+    let takeover = o
+        .rows
+        .iter()
+        .position(|r| r.controller_id == Some(own_id))
+        .expect("the example's commands were never applied");
+    let streak = quad_engine::plant::arbiter::DEFAULT_TAKEOVER_TICKS;
+    assert!(
+        o.rows[takeover..]
+            .iter()
+            .all(|r| r.controller_id == Some(own_id))
+            && o.rows[..takeover]
+                .iter()
+                .all(|r| r.algorithm == Some(Algorithm::L1)
+                    && r.controller_id == o.rows[0].controller_id)
+            && takeover as u64 <= streak + 2,
+        "the example took over at tick {takeover}, not from the start or after its {streak}-tick \
+         streak: {runs:?}\n{}",
+        o.output("plant")
+    );
+    let (initial, swaps) = match takeover {
+        0 => (Algorithm::Lqr, SwapSchedule::none()),
+        k => (
+            Algorithm::L1,
+            SwapSchedule::from_ticks(&[(k as u64, Algorithm::Lqr)]).unwrap(),
+        ),
+    };
+    let d = Design::new(&Vehicle::DRAGANFLY_X_PRO).unwrap();
+    let want = quad_cosim::in_process(&d, &scenario, initial, &swaps).unwrap();
+    for (g, w) in o.records().iter().zip(&want) {
+        let (dx, du) = ((g.x - w.x).amax(), (g.u - w.u).amax());
+        assert!(
+            dx <= 1e-9 && du <= 1e-9 && g.controller == w.controller,
+            "tick {}: |dx| {dx:e}, |du| {du:e}, {:?} against {:?} in-process (took over at {takeover})",
+            g.tick,
+            g.controller,
+            w.controller
+        );
+    }
 }

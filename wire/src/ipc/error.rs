@@ -1,12 +1,13 @@
 //! [`IpcError`]: what can go wrong in the shared plumbing, one variant per cause, each with the
 //! one-line message the binaries print.
 
+use super::PROTOCOL_FILE;
+use super::settings::Difference;
 use crate::messages::UnknownCode;
 use iceoryx2::node::NodeCreationFailure;
 use iceoryx2::port::listener::ListenerCreateError;
 use iceoryx2::port::notifier::NotifierCreateError;
 use iceoryx2::prelude::SemanticStringError;
-use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError;
 use iceoryx2::service::service_name::ServiceNameError;
 use std::io;
 
@@ -39,34 +40,31 @@ pub enum IpcError {
         source: NodeCreationFailure,
     },
 
-    /// The service exists with another payload type name (another message version): the
-    /// binaries were built from different sources.
+    /// The service exists with other message types (another name, size or alignment) than
+    /// this binary's: a process built from other sources, or a client with other layouts.
     #[error(
-        "service '{service}' carries a different message type or version than this binary's {type_name}: rebuild all three binaries from the same source"
+        "service '{service}' exists with other message types than this binary's: {}; every process on domain {domain} must speak the same message versions: stop the one built from other sources (an old build, or a client with other layouts) and rebuild it from this source, or update the client's messages to docs/protocol.md ({PROTOCOL_FILE})",
+        list(.differences)
     )]
     IncompatibleType {
         service: String,
-        type_name: &'static str,
+        domain: String,
+        differences: Vec<Difference>,
     },
 
-    /// The request-response service exists with other request or response types.
+    /// The service exists with settings (publishers, subscribers, history, buffer, nodes,
+    /// notifiers, ...) this binary cannot use: it was created by a process that opens it with
+    /// other numbers. `differences` names each setting with both values (empty where iceoryx2
+    /// refused a setting this crate does not state; `reason` is iceoryx2's error).
     #[error(
-        "service '{service}' carries a different message version than this binary's {request}/{response}: rebuild all binaries from the same source"
-    )]
-    IncompatibleRequestResponse {
-        service: String,
-        request: &'static str,
-        response: &'static str,
-    },
-
-    /// The publish-subscribe service exists with settings (publishers, subscribers, history,
-    /// buffer, pattern) this binary cannot use.
-    #[error(
-        "service '{service}' was created with other settings ({mismatch:?}): rebuild all three binaries from the same source"
+        "service '{service}' exists with other settings than this binary opens it with: {}; it was created by a process with other settings (an old build or client, or a client of your own with other numbers): stop every process on domain {domain} and start again, or give that client the settings of {PROTOCOL_FILE}",
+        list_or(.differences, .reason)
     )]
     IncompatibleSettings {
         service: String,
-        mismatch: PublishSubscribeOpenError,
+        domain: String,
+        differences: Vec<Difference>,
+        reason: String,
     },
 
     /// Opening the service kept failing (it raced with peers creating or removing it, or
@@ -136,6 +134,21 @@ pub enum IpcError {
     Port { what: &'static str, message: String },
 }
 
+/// Differences, one after the other.
+fn list(differences: &[Difference]) -> String {
+    let each: Vec<String> = differences.iter().map(Difference::to_string).collect();
+    each.join(", ")
+}
+
+/// The differences, or iceoryx2's reason where none was found.
+fn list_or(differences: &[Difference], reason: &str) -> String {
+    if differences.is_empty() {
+        reason.to_string()
+    } else {
+        list(differences)
+    }
+}
+
 /// The error mapper for one port operation: `.map_err(failed("publishing the state"))?`.
 pub fn failed<E: std::fmt::Display>(what: &'static str) -> impl Fn(E) -> IpcError {
     move |e| IpcError::Port {
@@ -150,13 +163,20 @@ mod tests {
 
     #[test]
     fn messages_keep_their_texts() {
-        let e = IpcError::IncompatibleType {
+        let e = IpcError::IncompatibleSettings {
             service: "quad/d/state".into(),
-            type_name: "quad::StateV1",
+            domain: "d".into(),
+            differences: vec![Difference {
+                setting: "max_subscribers",
+                existing: "8".into(),
+                required: "12".into(),
+                at_least: true,
+            }],
+            reason: "DoesNotSupportRequestedAmountOfSubscribers".into(),
         };
         assert_eq!(
             e.to_string(),
-            "service 'quad/d/state' carries a different message type or version than this binary's quad::StateV1: rebuild all three binaries from the same source"
+            "service 'quad/d/state' exists with other settings than this binary opens it with: max_subscribers 8 (this binary needs at least 12); it was created by a process with other settings (an old build or client, or a client of your own with other numbers): stop every process on domain d and start again, or give that client the settings of wire/protocol.json"
         );
         let e = IpcError::Open {
             service: "quad/d/x".into(),

@@ -1,7 +1,8 @@
 //! The domain and its service names: every service of a domain `D` is named
-//! `quad/D/<service>`.
+//! `quad/D/<service>`, `<service>` from its entry of [`super::settings`].
 
 use super::error::IpcError;
+use super::settings;
 
 /// The domain used when `--domain` is not given.
 pub const DEFAULT_DOMAIN: &str = "quad";
@@ -44,43 +45,43 @@ impl ServiceNames {
     }
     /// Plant -> controller: [`StateV1`](super::StateV1), every tick.
     pub fn state(&self) -> String {
-        self.name("state")
+        self.name(settings::STATE.name)
     }
     /// Plant -> controller: [`ReferenceV1`](super::ReferenceV1), when it changes.
     pub fn reference(&self) -> String {
-        self.name("reference")
+        self.name(settings::REFERENCE.name)
     }
     /// Controller -> plant: [`CommandV1`](super::CommandV1), every tick.
     pub fn command(&self) -> String {
-        self.name("command")
+        self.name(settings::COMMAND.name)
     }
     /// Fault injector -> plant: [`EventV1`](super::EventV1) (faults, reference changes,
     /// schedules).
     pub fn events(&self) -> String {
-        self.name("events")
+        self.name(settings::EVENTS.name)
     }
     /// `controller select` -> controller: request-response.
     pub fn select(&self) -> String {
-        self.name("controller/select")
+        self.name(settings::SELECT.name)
     }
     /// Held by the controller of priority `p` (one publisher at most): two controllers with one
     /// priority cannot run on a domain.
     pub fn controller_priority(&self, p: u8) -> String {
-        self.name(&format!("controller/priority/{p}"))
+        self.name(&settings::PRIORITY.name.replace("<P>", &p.to_string()))
     }
     /// Event: a new state was published.
     pub fn state_ready(&self) -> String {
-        self.name("state/ready")
+        self.name(settings::STATE_READY.name)
     }
     /// Event: a new command was published.
     pub fn command_ready(&self) -> String {
-        self.name("command/ready")
+        self.name(settings::COMMAND_READY.name)
     }
     /// Event service whose single notifier the running schedule sender (`fault-injector
     /// <preset|scenario>`) holds: a second sender on the domain is refused. Not in [`Self::all`]
     /// (it exists only while a schedule sender runs).
     pub fn schedule_sender(&self) -> String {
-        self.name("fault-injector/schedule")
+        self.name(settings::SCHEDULE_SENDER.name)
     }
     /// Every name, for documentation and tests.
     pub fn all(&self) -> [String; 7] {

@@ -1,14 +1,16 @@
 //! Joining a domain (node creation with the explicit built-in iceoryx2 configuration) and
-//! opening each service with the same QoS on every side, through one open-with-retry loop.
+//! opening each service with its entry of [`super::settings`], the same on every side, through
+//! one open-with-retry loop; a service that exists with other types or settings is reported
+//! with what differs.
 
 use super::error::IpcError;
 use super::error::failed;
 use super::names::{ServiceNames, check_domain};
+use super::settings::{self, EventSpec, PubSubSpec, ServiceSettings};
 use super::signals::try_install_signal_handlers;
 use super::{EventService, Ipc, PubSub, SelectService};
 use crate::messages::{
-    CommandV1, EventV1, MAX_CONTROLLERS, MAX_SCHEDULE_EVENTS, ReferenceV1, SelectRequestV1,
-    SelectResponseV1, StateV1,
+    CommandV1, EventV1, ReferenceV1, SelectRequestV1, SelectResponseV1, StateV1,
 };
 use iceoryx2::config::Config;
 use iceoryx2::port::listener::Listener;
@@ -16,18 +18,8 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use iceoryx2::service::builder::publish_subscribe::{
-    PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
-};
-use iceoryx2::service::builder::request_response::{
-    RequestResponseOpenError, RequestResponseOpenOrCreateError,
-};
-use std::fmt::Debug;
+use std::fmt::{Debug, Display};
 use std::time::Duration;
-
-/// Readers of the state and reference, and waiters on the wake-up events, beyond the
-/// controllers: `bench watch`, fault injectors asking for the status, the plant itself.
-const OTHER_PORTS: usize = 4;
 
 /// iceoryx2's configuration: the built-in defaults, passed explicitly to every node so that
 /// iceoryx2 neither searches for a config file nor warns that it found none.
@@ -62,12 +54,12 @@ fn service_name(s: &str) -> Result<ServiceName, IpcError> {
 }
 
 /// How long [`Domain::join`] waits for another process's cleanup of each dead node.
-const DEAD_NODE_WAIT: Duration = Duration::from_millis(500);
+pub const DEAD_NODE_WAIT: Duration = Duration::from_millis(500);
 
 /// How many times to try an open that races with a peer creating or removing the service.
-const OPEN_ATTEMPTS: usize = 50;
+pub const OPEN_ATTEMPTS: usize = 50;
 /// The pause between two tries.
-const OPEN_RETRY_DELAY: Duration = Duration::from_millis(20);
+pub const OPEN_RETRY_DELAY: Duration = Duration::from_millis(20);
 
 /// Why one try to open a service failed.
 enum OpenFailure {
@@ -101,13 +93,13 @@ fn open_with_retry<S>(
     })
 }
 
-/// The payload type name iceoryx2 compares at open (`quad::StateV1`).
-fn type_name<T: ZeroCopySend>() -> &'static str {
-    // SAFETY: the contract of `type_name` is that every type sharing the name has the same
-    // layout. This crate's messages keep it (`#[repr(C)]`, and the version in the name is bumped
-    // with every layout change, see `messages`); and here the name is only put into an error
-    // message, never used to reinterpret memory.
-    unsafe { <T as ZeroCopySend>::type_name() }
+/// Whether iceoryx2's open error says the existing service offers less or other than asked
+/// for: its three patterns name every such error `DoesNotSupport...` or `Incompatible...`,
+/// and `VersionMismatch` for a service of another iceoryx2 version.
+fn is_mismatch(debug: &str) -> bool {
+    ["DoesNotSupport", "Incompatible", "VersionMismatch"]
+        .iter()
+        .any(|m| debug.contains(m))
 }
 
 impl Domain {
@@ -148,116 +140,123 @@ impl Domain {
         })
     }
 
+    /// Why one try to open `service` as `wanted` failed with iceoryx2's error `e`: where the
+    /// service exists with other types or settings, fatally, naming each difference (read
+    /// from the existing service's static configuration); anything else is a race, and
+    /// transient.
+    fn open_failure(
+        &self,
+        name: &ServiceName,
+        wanted: &ServiceSettings,
+        e: impl Debug + Display,
+    ) -> OpenFailure {
+        let reason = format!("{e:?}");
+        if !is_mismatch(&reason) {
+            return OpenFailure::Transient(e.to_string());
+        }
+        let existing = match Ipc::details(name, &config(), wanted.pattern.iceoryx2()) {
+            Ok(Some(d)) => ServiceSettings::of_existing(d.static_details.messaging_pattern()),
+            // It went away meanwhile: the next try creates it.
+            _ => return OpenFailure::Transient(e.to_string()),
+        };
+        let (service, domain) = (name.as_str().to_string(), self.names.domain.clone());
+        let differences = existing.map_or_else(Vec::new, |x| wanted.differences(&x));
+        OpenFailure::Fatal(if differences.iter().any(|d| !d.at_least) {
+            IpcError::IncompatibleType {
+                service,
+                domain,
+                differences,
+            }
+        } else {
+            IpcError::IncompatibleSettings {
+                service,
+                domain,
+                differences,
+                reason,
+            }
+        })
+    }
+
     fn pubsub<T: Debug + ZeroCopySend + 'static>(
         &self,
         name: &str,
-        history: usize,
-        buffer: usize,
-        max_publishers: usize,
-        max_subscribers: usize,
+        spec: &PubSubSpec<T>,
     ) -> Result<PubSub<T>, IpcError> {
-        let sn = service_name(name)?;
+        let (sn, s, wanted) = (service_name(name)?, spec.settings, spec.describe());
         open_with_retry(name, || {
             self.node
                 .service_builder(&sn)
                 .publish_subscribe::<T>()
-                .history_size(history)
-                .subscriber_max_buffer_size(buffer)
-                .max_publishers(max_publishers)
-                .max_subscribers(max_subscribers)
-                .max_nodes(16)
+                .history_size(s.history_size)
+                .subscriber_max_buffer_size(s.subscriber_max_buffer_size)
+                .max_publishers(s.max_publishers)
+                .max_subscribers(s.max_subscribers)
+                .max_nodes(s.max_nodes)
                 .open_or_create()
-                .map_err(|e| pubsub_failure::<T>(name, e))
+                .map_err(|e| self.open_failure(&sn, &wanted, e))
         })
     }
 
-    /// [`ServiceNames::state`]: history 1, so a late controller gets the state it must answer.
+    /// [`ServiceNames::state`], [`settings::STATE`].
     pub fn state_service(&self) -> Result<PubSub<StateV1>, IpcError> {
-        self.pubsub(&self.names.state(), 1, 64, 2, MAX_CONTROLLERS + OTHER_PORTS)
+        self.pubsub(&self.names.state(), &settings::STATE)
     }
-    /// [`ServiceNames::reference`]: history 1, the reference in force.
+    /// [`ServiceNames::reference`], [`settings::REFERENCE`].
     pub fn reference_service(&self) -> Result<PubSub<ReferenceV1>, IpcError> {
-        self.pubsub(
-            &self.names.reference(),
-            1,
-            16,
-            2,
-            MAX_CONTROLLERS + OTHER_PORTS,
-        )
+        self.pubsub(&self.names.reference(), &settings::REFERENCE)
     }
-    /// [`ServiceNames::command`]: one publisher per controller, [`MAX_CONTROLLERS`] at most.
+    /// [`ServiceNames::command`], [`settings::COMMAND`].
     pub fn command_service(&self) -> Result<PubSub<CommandV1>, IpcError> {
-        self.pubsub(&self.names.command(), 0, 64, MAX_CONTROLLERS, 8)
+        self.pubsub(&self.names.command(), &settings::COMMAND)
     }
-    /// [`ServiceNames::events`]: history of a whole schedule, for a plant that starts later.
+    /// [`ServiceNames::events`], [`settings::EVENTS`].
     pub fn events_service(&self) -> Result<PubSub<EventV1>, IpcError> {
+        self.pubsub(&self.names.events(), &settings::EVENTS)
+    }
+
+    /// [`ServiceNames::controller_priority`], [`settings::PRIORITY`].
+    pub fn priority_service(&self, priority: u8) -> Result<PubSub<u64>, IpcError> {
         self.pubsub(
-            &self.names.events(),
-            MAX_SCHEDULE_EVENTS + 1,
-            MAX_SCHEDULE_EVENTS + 64,
-            8,
-            8,
+            &self.names.controller_priority(priority),
+            &settings::PRIORITY,
         )
     }
 
-    /// [`ServiceNames::controller_priority`]: one publisher, never sent on; holding it is the
-    /// claim.
-    pub fn priority_service(&self, priority: u8) -> Result<PubSub<u64>, IpcError> {
-        self.pubsub(&self.names.controller_priority(priority), 0, 1, 1, 8)
-    }
-
-    /// [`ServiceNames::select`].
+    /// [`ServiceNames::select`], [`settings::SELECT`].
     pub fn select_service(&self) -> Result<SelectService, IpcError> {
         let name = self.names.select();
-        let sn = service_name(&name)?;
+        let spec = &settings::SELECT;
+        let (sn, s, wanted) = (service_name(&name)?, spec.settings, spec.describe());
         open_with_retry(&name, || {
             self.node
                 .service_builder(&sn)
                 .request_response::<SelectRequestV1, SelectResponseV1>()
-                .max_clients(8)
-                .max_servers(8)
+                .max_clients(s.max_clients)
+                .max_servers(s.max_servers)
+                .max_nodes(s.max_nodes)
                 .open_or_create()
-                .map_err(|e| match e {
-                    RequestResponseOpenOrCreateError::RequestResponseOpenError(
-                        RequestResponseOpenError::IncompatibleRequestOrResponseType,
-                    ) => OpenFailure::Fatal(IpcError::IncompatibleRequestResponse {
-                        service: name.clone(),
-                        request: type_name::<SelectRequestV1>(),
-                        response: type_name::<SelectResponseV1>(),
-                    }),
-                    e => OpenFailure::Transient(e.to_string()),
-                })
+                .map_err(|e| self.open_failure(&sn, &wanted, e))
         })
     }
 
-    fn event(&self, name: &str) -> Result<EventService, IpcError> {
-        let sn = service_name(name)?;
+    fn event(&self, name: &str, spec: &EventSpec) -> Result<EventService, IpcError> {
+        let (sn, s, wanted) = (service_name(name)?, spec.settings, spec.describe());
         open_with_retry(name, || {
             self.node
                 .service_builder(&sn)
                 .event()
-                .max_notifiers(MAX_CONTROLLERS + OTHER_PORTS)
-                .max_listeners(MAX_CONTROLLERS + OTHER_PORTS)
+                .max_notifiers(s.max_notifiers)
+                .max_listeners(s.max_listeners)
+                .max_nodes(s.max_nodes)
                 .open_or_create()
-                .map_err(|e| OpenFailure::Transient(e.to_string()))
+                .map_err(|e| self.open_failure(&sn, &wanted, e))
         })
     }
 
-    /// [`ServiceNames::schedule_sender`]: one notifier (the running schedule sender), no
-    /// listener is ever needed; a second notifier is refused by iceoryx2
-    /// (`ExceedsMaxSupportedNotifiers`).
+    /// [`ServiceNames::schedule_sender`], [`settings::SCHEDULE_SENDER`]: no listener is ever
+    /// needed; a second notifier is refused by iceoryx2 (`ExceedsMaxSupportedNotifiers`).
     pub fn schedule_sender_service(&self) -> Result<EventService, IpcError> {
-        let name = self.names.schedule_sender();
-        let sn = service_name(&name)?;
-        open_with_retry(&name, || {
-            self.node
-                .service_builder(&sn)
-                .event()
-                .max_notifiers(1)
-                .max_listeners(1)
-                .open_or_create()
-                .map_err(|e| OpenFailure::Transient(e.to_string()))
-        })
+        self.event(&self.names.schedule_sender(), &settings::SCHEDULE_SENDER)
     }
 
     /// Whether the domain's plant has gone: nobody publishes on `states` (this domain's
@@ -269,41 +268,13 @@ impl Domain {
         states.dynamic_config().number_of_publishers() == 0
     }
 
-    /// [`ServiceNames::state_ready`].
+    /// [`ServiceNames::state_ready`], [`settings::STATE_READY`].
     pub fn state_ready_service(&self) -> Result<EventService, IpcError> {
-        self.event(&self.names.state_ready())
+        self.event(&self.names.state_ready(), &settings::STATE_READY)
     }
-    /// [`ServiceNames::command_ready`].
+    /// [`ServiceNames::command_ready`], [`settings::COMMAND_READY`].
     pub fn command_ready_service(&self) -> Result<EventService, IpcError> {
-        self.event(&self.names.command_ready())
-    }
-}
-
-/// A publish-subscribe open error: another payload type or other settings are fatal, the rest
-/// (races with a peer) transient.
-fn pubsub_failure<T: ZeroCopySend>(
-    service: &str,
-    e: PublishSubscribeOpenOrCreateError,
-) -> OpenFailure {
-    use PublishSubscribeOpenError as E;
-    match e {
-        PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(E::IncompatibleTypes) => {
-            OpenFailure::Fatal(IpcError::IncompatibleType {
-                service: service.to_string(),
-                type_name: type_name::<T>(),
-            })
-        }
-        PublishSubscribeOpenOrCreateError::PublishSubscribeOpenError(
-            mismatch @ (E::DoesNotSupportRequestedAmountOfPublishers
-            | E::DoesNotSupportRequestedAmountOfSubscribers
-            | E::DoesNotSupportRequestedMinHistorySize
-            | E::DoesNotSupportRequestedMinBufferSize
-            | E::IncompatibleMessagingPattern),
-        ) => OpenFailure::Fatal(IpcError::IncompatibleSettings {
-            service: service.to_string(),
-            mismatch,
-        }),
-        e => OpenFailure::Transient(e.to_string()),
+        self.event(&self.names.command_ready(), &settings::COMMAND_READY)
     }
 }
 
@@ -464,35 +435,30 @@ mod tests {
         let domain = format!("wire-test-{}", std::process::id());
         let d = Domain::join(&domain, "test").unwrap();
         let _state = d.state_service().unwrap();
-        let err = match d.pubsub::<OldState>(&d.names.state(), 1, 64, 2, 12) {
+        let old = PubSubSpec::<OldState>::new("state", settings::STATE.settings);
+        let err = match d.pubsub(&d.names.state(), &old) {
             Ok(_) => panic!("opened a StateV1 service as StateV0"),
             Err(e) => e,
         };
         assert!(
-            matches!(&err, IpcError::IncompatibleType { type_name, .. } if *type_name == "quad::StateV0"),
+            matches!(&err, IpcError::IncompatibleType { differences, .. }
+                if differences[0].existing == "quad::StateV1 (264 bytes, alignment 8)"
+                    && differences[0].required == "quad::StateV0 (104 bytes, alignment 8)"),
             "{err:?}"
         );
-        let err = err.to_string();
-        assert!(
-            err.contains("quad::StateV0") && err.contains("rebuild"),
-            "{err}"
-        );
+        assert!(err.to_string().contains("rebuild"), "{err}");
         // Other settings on the same service are refused just as clearly.
-        let err = match d.pubsub::<StateV1>(&d.names.state(), 1, 64, 100, 12) {
+        let mut more = settings::STATE.settings;
+        more.max_publishers = 100;
+        let err = match d.pubsub(&d.names.state(), &PubSubSpec::<StateV1>::new("state", more)) {
             Ok(_) => panic!("opened a 2-publisher service asking for 100"),
             Err(e) => e,
         };
         assert!(
-            matches!(
-                err,
-                IpcError::IncompatibleSettings {
-                    mismatch: PublishSubscribeOpenError::DoesNotSupportRequestedAmountOfPublishers,
-                    ..
-                }
-            ),
-            "{err:?}"
+            err.to_string()
+                .contains(": max_publishers 2 (this binary needs at least 100); "),
+            "{err}"
         );
-        assert!(err.to_string().contains("rebuild"), "{err}");
         assert_eq!(list_services(&domain), vec![d.names.state()]);
         assert_eq!(
             list_services_detailed(Some(&domain)),
