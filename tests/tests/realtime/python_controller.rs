@@ -12,10 +12,11 @@
 //! without them they fail, saying so.
 
 use integration_tests::{Reaped, own};
-use quad_cosim::{Role, Session};
+use quad_cosim::{Injector, Role, Session};
 use quad_engine::Vehicle;
 use quad_engine::control::swap::SwapSchedule;
 use quad_engine::control::{Algorithm, Design};
+use quad_engine::scenario::preset::{Params, Preset};
 use quad_wire::ipc::{self, Domain};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -318,7 +319,7 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
         "it answered {} of the ticks {from}..={to}",
         answers.len()
     );
-    let deadline = |tick: u64| o.rows[tick as usize].tick_deadline_ns + 1_000_000;
+    let deadline = |tick: u64| o.rows[tick as usize].tick_deadline_ns + quad_wire::TICK_PERIOD_NS;
     // Late, or published so close to the deadline that the plant, deciding at the deadline,
     // may not have seen it yet (the last 50 us: a race no controller should count on).
     let late = |tick: u64| {
@@ -491,13 +492,26 @@ fn start_example(design: &Path, domain: &str, out: &Path) -> Reaped {
     Reaped::spawn(Path::new("python3"), &args, out)
 }
 
+/// What a new user starts after the example: `fault-injector hover --duration 4`.
+const HOVER: [&str; 3] = ["hover", "--duration", "4"];
+
+/// The scenario `fault-injector` sends for [`HOVER`] (`quad_cli::preset` parses it so).
+fn hover() -> quad_engine::scenario::Scenario {
+    let params = Params {
+        duration: HOVER[2].parse().unwrap(),
+        ..Params::DEFAULT
+    };
+    Preset::Hover.scenario(&params).unwrap()
+}
+
 #[test]
 fn started_before_the_plant_it_flies_as_if_the_plant_had_come_first() {
     require_iceoryx2();
     let _one = crate::one_at_a_time();
-    // The example (priority 200) creates every service it uses; then the plant (lockstep),
-    // `controller run --algorithm l1` (priority 100) and the fault injector.
-    let cfg = own::config("py-first", DIR, "lockstep", Algorithm::L1, own::fault());
+    // The example (priority 200) creates every service it uses; then `plant --clock
+    // lockstep`, `controller run --algorithm l1` (priority 100) and `fault-injector hover`.
+    let hover = Injector::Command(HOVER.map(String::from).to_vec());
+    let cfg = own::config("py-first", DIR, "lockstep", Algorithm::L1, hover);
     let (design, out_path) = (own::design_file(&cfg), cfg.output_path("python-first"));
     let mut example = start_example(&design, &cfg.domain, &out_path);
     let said = || std::fs::read_to_string(&out_path).unwrap_or_default();
@@ -524,7 +538,7 @@ fn started_before_the_plant_it_flies_as_if_the_plant_had_come_first() {
     if let Some(f) = o.failure() {
         panic!("{f}\nthe example: {said}");
     }
-    let ticks = own::fault().duration_ticks;
+    let ticks = hover().duration_ticks;
     let ended = format!("the run ended at tick {ticks}; answered {ticks} states");
     assert!(
         status.is_some_and(|s| s.success()) && said.contains(&ended),
@@ -533,7 +547,7 @@ fn started_before_the_plant_it_flies_as_if_the_plant_had_come_first() {
     assert_flew_as_if_the_plant_had_come_first(&o, u64::from(example.0.id()));
 }
 
-/// The lockstep run of [`own::fault`] with the example (priority 200) and L1 (100) on the
+/// The lockstep run of [`hover`] with the example (priority 200) and L1 (100) on the
 /// domain, as it flies with the plant started first: every tick logged once and in order, no
 /// failsafe; the example applied from tick 0, or, where L1's answer to tick 0 came first, L1
 /// until the example has answered `--takeover-ticks` ticks in a row (plant arbiter.rs) and
@@ -541,7 +555,7 @@ fn started_before_the_plant_it_flies_as_if_the_plant_had_come_first() {
 /// laws: LQR throughout, or L1 swapped to LQR at the tick the example took over, every tick
 /// within 1e-9 in state and command.
 fn assert_flew_as_if_the_plant_had_come_first(o: &quad_cosim::session::Outcome, own_id: u64) {
-    let scenario = own::fault();
+    let scenario = hover();
     let mut runs: Vec<(Option<u64>, usize)> = Vec::new();
     for r in &o.rows {
         match runs.last_mut() {
