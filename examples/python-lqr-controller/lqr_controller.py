@@ -153,12 +153,58 @@ def options():
     return o
 
 
+def open_service(iox2, node, protocol, o, name, payload=None):
+    """Opens quad/<domain>/<name> with the pattern and every setting of the protocol file (the
+    builder methods are named as the file's settings), retrying races with a peer that creates
+    it as the Rust side does; a service that exists with another type or fewer ports, nodes,
+    history or buffer fails at once, naming each setting with both values."""
+    from iceoryx2.type_name import get_type_name
+    spec = protocol["services"][re.sub(r"/\d+$", "/<P>", name)]
+    if payload is not None and spec["payload"] != get_type_name(payload):
+        raise SystemExit(f"{NAME}: {name} carries {spec['payload']} in {o.protocol}, "
+                         f"this client {get_type_name(payload)}: update the client")
+    full, retry = f"quad/{o.domain}/{name}", protocol["open"]
+    def builder():
+        b = node.service_builder(iox2.ServiceName.new(full))
+        return getattr(b, spec["pattern"])(*([payload] if payload is not None else []))
+    for attempt in range(retry["attempts"]):
+        b = builder()
+        for setting, value in spec["settings"].items():
+            b = getattr(b, setting)(value)
+        try:
+            return b.open_or_create()
+        except (iox2.PublishSubscribeOpenOrCreateError, iox2.EventOpenOrCreateError) as e:
+            if "Incompatible" in str(e) or "DoesNotSupport" in str(e):
+                raise SystemExit(mismatch(builder, spec, full, o, e))
+            if attempt + 1 == retry["attempts"]:
+                raise SystemExit(f"{NAME}: cannot open service '{full}': {e}")
+            time.sleep(retry["retry_delay_ms"] / 1000)
+
+
+def mismatch(builder, spec, full, o, e):
+    """The error for a service that exists with other settings or types: each setting the
+    existing one (opened without stating any, its static configuration read back) offers less
+    of, with both values, and what to do; iceoryx2's error where none is found."""
+    try:
+        have = builder().open().static_config
+        short = [f"{k} {getattr(have, k)} (this client needs at least {v})"
+                 for k, v in spec["settings"].items() if getattr(have, k) < v]
+    except Exception:  # another type, or gone meanwhile: iceoryx2's error says which
+        short = []
+    if not short:
+        return (f"{NAME}: service '{full}' exists with other types or settings than "
+                f"{o.protocol} gives ({e}): stop every process on domain {o.domain} and start "
+                "again, all built from the sources of that file")
+    return (f"{NAME}: service '{full}' exists with other settings than {o.protocol} gives: "
+            f"{', '.join(short)}; it was created by a process with other settings (an old build "
+            f"or client): stop every process on domain {o.domain} and start again")
+
+
 def run(o):
     design = read_design(o.design)
     protocol = read_protocol(o.protocol)
     try:
         import iceoryx2 as iox2
-        from iceoryx2.type_name import get_type_name
     except ImportError:
         raise SystemExit(f"{NAME}: no iceoryx2 module: python3 -m pip install iceoryx2==0.10.0")
     stop = []  # SIGINT / SIGTERM: leave the loop at the next wake-up
@@ -175,30 +221,7 @@ def run(o):
     node.blocking_cleanup_dead_nodes(iox2.Duration.from_millis(retry["dead_node_wait_ms"]))
 
     def service(name, payload=None):
-        """Opens quad/<domain>/<name> with the pattern and every setting of the protocol file
-        (the builder methods are named as the file's settings), retrying races with a peer
-        that creates it as the Rust side does; another type or other settings fail at once."""
-        spec = protocol["services"][re.sub(r"/\d+$", "/<P>", name)]
-        if payload is not None and spec["payload"] != get_type_name(payload):
-            raise SystemExit(f"{NAME}: {name} carries {spec['payload']} in {o.protocol}, "
-                             f"this client {get_type_name(payload)}")
-        full = f"quad/{o.domain}/{name}"
-        for attempt in range(retry["attempts"]):
-            b = node.service_builder(iox2.ServiceName.new(full))
-            b = getattr(b, spec["pattern"])(*([payload] if payload is not None else []))
-            for setting, value in spec["settings"].items():
-                b = getattr(b, setting)(value)
-            try:
-                return b.open_or_create()
-            except (iox2.PublishSubscribeOpenOrCreateError, iox2.EventOpenOrCreateError) as e:
-                if "Incompatible" in str(e) or "DoesNotSupport" in str(e):
-                    raise SystemExit(
-                        f"{NAME}: service '{full}' exists with other settings than "
-                        f"{o.protocol} gives ({e}): it was created by a process with other "
-                        f"settings; stop every process on domain {o.domain} and start again")
-                if attempt + 1 == retry["attempts"]:
-                    raise SystemExit(f"{NAME}: cannot open service '{full}': {e}")
-                time.sleep(retry["retry_delay_ms"] / 1000)
+        return open_service(iox2, node, protocol, o, name, payload)
 
     # Holding the only publisher of controller/priority/P is the claim; nothing is sent on it.
     try:

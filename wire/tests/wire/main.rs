@@ -12,24 +12,14 @@
 //!   errors and notices, the crates table);
 //! - [`open_errors`]: a service created by hand with other settings, and the error naming it.
 //!
-//! The services, the protocol file and the prose need the `ipc` feature: `cargo test -p quad-wire --features ipc --test wire`
-//! (a workspace-wide `cargo test` has it, through the plant and the controller).
+//! `cargo test -p quad-wire --test wire`: the crate's dev-dependency on itself gives these
+//! tests the `ipc` feature.
 
 mod constants;
 mod markdown;
 mod messages;
-#[cfg(feature = "ipc")]
 mod numbers;
-#[cfg(feature = "ipc")]
 mod open_errors;
-#[cfg(feature = "ipc")]
 mod prose;
-#[cfg(feature = "ipc")]
 mod protocol_file;
-#[cfg(feature = "ipc")]
 mod services;
-
-#[cfg(not(feature = "ipc"))]
-#[test]
-#[ignore = "the services and the prose need the ipc feature: cargo test -p quad-wire --features ipc --test wire"]
-fn services_and_prose_need_the_ipc_feature() {}

@@ -13,21 +13,24 @@
 use crate::markdown::{assert_agrees_in, code_spans, flat, read, root};
 use std::path::{Path, PathBuf};
 
-/// Documents of `docs/` whose paths are not checked yet: they name modules and files the
-/// restructuring moved, and their owner has yet to follow (the report of this change lists
-/// each one). Every other Markdown file of `docs/` is checked.
-const NOT_CHECKED_YET: [&str; 2] = ["docs/campaigns.md", "docs/paper-notes.md"];
+/// Documents of `docs/` whose repository paths are not checked yet: they name files the
+/// restructuring moved, and their owner has yet to follow. Every other Markdown file of
+/// `docs/` is checked, and a listed one that names no missing path any more fails
+/// [`the_documents_not_checked_yet_are_still_stale`] until it is taken off the list.
+const PATHS_NOT_CHECKED_YET: [&str; 1] = ["docs/paper-notes.md"];
+/// The same for the Rust paths (`controller::l1`, modules that moved to `quad_engine`).
+const RUST_PATHS_NOT_CHECKED_YET: [&str; 2] = ["docs/campaigns.md", "docs/paper-notes.md"];
 
-/// The documents checked: the README, the Markdown files of `docs/` (but
-/// [`NOT_CHECKED_YET`]), and the Python example (its comments name paths too).
-pub fn documents() -> Vec<String> {
+/// The documents checked: the README, the Markdown files of `docs/` but `not_yet`, and the
+/// Python example (its comments name paths too).
+pub fn documents(not_yet: &[&str]) -> Vec<String> {
     let mut docs = vec!["README.md".to_string()];
     let mut more: Vec<String> = std::fs::read_dir(root().join("docs"))
         .expect("docs/")
         .filter_map(|e| e.ok()?.file_name().into_string().ok())
         .filter(|n| n.ends_with(".md"))
         .map(|n| format!("docs/{n}"))
-        .filter(|d| !NOT_CHECKED_YET.contains(&d.as_str()))
+        .filter(|d| !not_yet.contains(&d.as_str()))
         .collect();
     more.sort();
     docs.extend(more);
@@ -84,28 +87,49 @@ fn link_targets(text: &str) -> Vec<String> {
         .collect()
 }
 
+/// Each repository path `doc` names in backticks or in a link that does not exist.
+fn missing_paths(doc: &str) -> Vec<String> {
+    let (top, text) = (top_level(), read(doc));
+    let base = Path::new(doc).parent().unwrap_or(Path::new(""));
+    let mut missing = Vec::new();
+    for span in code_spans(&text)
+        .iter()
+        .filter(|s| repository_path(s, &top))
+    {
+        if !root().join(span).exists() {
+            missing.push(format!("`{span}` does not exist"));
+        }
+    }
+    for link in link_targets(&text) {
+        if !root().join(base).join(&link).exists() {
+            missing.push(format!("the link ({link}) leads nowhere"));
+        }
+    }
+    missing.dedup();
+    missing
+}
+
 #[test]
 fn every_path_the_prose_names_exists() {
-    let top = top_level();
-    for doc in documents() {
-        let text = read(&doc);
-        let base = Path::new(&doc).parent().unwrap_or(Path::new(""));
-        let mut missing = Vec::new();
-        for span in code_spans(&text)
-            .iter()
-            .filter(|s| repository_path(s, &top))
-        {
-            if !root().join(span).exists() {
-                missing.push(format!("`{span}` does not exist"));
-            }
-        }
-        for link in link_targets(&text) {
-            if !root().join(base).join(&link).exists() {
-                missing.push(format!("the link ({link}) leads nowhere"));
-            }
-        }
-        missing.dedup();
-        assert_agrees_in(&doc, "repository paths", &missing);
+    for doc in documents(&PATHS_NOT_CHECKED_YET) {
+        assert_agrees_in(&doc, "repository paths", &missing_paths(&doc));
+    }
+}
+
+#[test]
+fn the_documents_not_checked_yet_are_still_stale() {
+    for doc in PATHS_NOT_CHECKED_YET {
+        assert!(
+            !missing_paths(doc).is_empty(),
+            "{doc} names no missing path: take it off PATHS_NOT_CHECKED_YET (wire/tests/wire/prose.rs)"
+        );
+    }
+    for doc in RUST_PATHS_NOT_CHECKED_YET {
+        assert!(
+            !rust_path_errors(doc).is_empty(),
+            "{doc} names no unresolved Rust path: take it off RUST_PATHS_NOT_CHECKED_YET \
+             (wire/tests/wire/prose.rs)"
+        );
     }
 }
 
@@ -203,32 +227,37 @@ fn unresolved(crate_dir: &Path, segments: &[&str]) -> Option<String> {
     None
 }
 
+/// Each Rust path in backticks of `doc` that does not resolve, with why.
+fn rust_path_errors(doc: &str) -> Vec<String> {
+    let crates = crates();
+    let mut errors = Vec::new();
+    for span in code_spans(&read(doc)) {
+        let path = span.trim_end_matches("()");
+        let ok = |s: &str| s.chars().all(|c| c.is_alphanumeric() || c == '_') && !s.is_empty();
+        let segments: Vec<&str> = path.split("::").collect();
+        if segments.len() < 2 || !segments.iter().all(|s| ok(s)) {
+            continue;
+        }
+        // `ipc::X` is `quad_wire::ipc::X`, as the processes import it.
+        let (name, rest) = match segments[0] {
+            "ipc" => ("quad_wire", &segments[..]),
+            c => (c, &segments[1..]),
+        };
+        let Some((_, dir)) = crates.iter().find(|(n, _)| n == name) else {
+            continue;
+        };
+        if let Some(why) = unresolved(dir, rest) {
+            errors.push(format!("`{span}`: {why}"));
+        }
+    }
+    errors.dedup();
+    errors
+}
+
 #[test]
 fn every_rust_path_the_prose_names_resolves() {
-    let crates = crates();
-    for doc in documents() {
-        let mut errors = Vec::new();
-        for span in code_spans(&read(&doc)) {
-            let path = span.trim_end_matches("()");
-            let ok = |s: &str| s.chars().all(|c| c.is_alphanumeric() || c == '_') && !s.is_empty();
-            let segments: Vec<&str> = path.split("::").collect();
-            if segments.len() < 2 || !segments.iter().all(|s| ok(s)) {
-                continue;
-            }
-            // `ipc::X` is `quad_wire::ipc::X`, as the processes import it.
-            let (name, rest) = match segments[0] {
-                "ipc" => ("quad_wire", &segments[..]),
-                c => (c, &segments[1..]),
-            };
-            let Some((_, dir)) = crates.iter().find(|(n, _)| n == name) else {
-                continue;
-            };
-            if let Some(why) = unresolved(dir, rest) {
-                errors.push(format!("`{span}`: {why}"));
-            }
-        }
-        errors.dedup();
-        assert_agrees_in(&doc, "Rust paths", &errors);
+    for doc in documents(&RUST_PATHS_NOT_CHECKED_YET) {
+        assert_agrees_in(&doc, "Rust paths", &rust_path_errors(&doc));
     }
 }
 
@@ -300,6 +329,15 @@ fn forms(name: &str, value: &str) -> Vec<String> {
     out
 }
 
+/// Whether `text` is written as a value: a number (`8`, `65,536`, `0.5`), with a unit or not
+/// (`100 us`); not a remark in parentheses (`K1` (4x12, ...)).
+fn a_value(text: &str) -> bool {
+    let (number, unit) = text.split_once(' ').unwrap_or((text, ""));
+    number.starts_with(|c: char| c.is_ascii_digit())
+        && number.chars().all(|c| c.is_ascii_digit() || ",._".contains(c))
+        && unit.chars().all(|c| c.is_ascii_alphabetic())
+}
+
 /// "`NAME` (N)" and "`NAME` in `file`" of one document: each disagreement.
 pub fn constant_errors(text: &str) -> Vec<String> {
     let pieces: Vec<String> = crate::markdown::prose_pieces(text);
@@ -311,7 +349,8 @@ pub fn constant_errors(text: &str) -> Vec<String> {
             && name
                 .chars()
                 .all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_');
-        if upper && let Some(stated) = after.strip_prefix(" (").and_then(|a| a.split(')').next()) {
+        let stated = after.strip_prefix(" (").and_then(|a| a.split(')').next());
+        if upper && let Some(stated) = stated.filter(|v| a_value(v)) {
             let decls = source_consts(name);
             let mut values: Vec<Vec<String>> = decls.iter().map(|(_, v)| forms(name, v)).collect();
             values.dedup();
@@ -352,7 +391,7 @@ pub fn constant_errors(text: &str) -> Vec<String> {
 
 #[test]
 fn every_constant_the_prose_names_has_its_value_and_its_place() {
-    for doc in documents() {
+    for doc in documents(&[]) {
         assert_agrees_in(&doc, "constants", &constant_errors(&read(&doc)));
     }
 }
@@ -361,7 +400,7 @@ fn every_constant_the_prose_names_has_its_value_and_its_place() {
 fn a_wrong_value_or_place_of_a_constant_is_caught() {
     let errors = constant_errors(
         "at most `MAX_CONTROLLERS` (9), `MAX_CONTROLLERS` in `wire/src/ipc/open.rs`, \
-         (`plant/src/log.rs`, `no_such_function`), `FLOODED_STEP` (100 us), `NOT_A_CONSTANT_X` (3)",
+         (`plant/src/log.rs`, `no_such_function`), `FLOODED_STEP` (100 us), `NOT_A_CONSTANT_X` (3), `K1` (4x12), `ALL` ()",
     );
     assert_eq!(
         errors,

@@ -27,11 +27,14 @@ struct Opened {
     event: BTreeMap<String, Vec<String>>,
     request_response: BTreeMap<String, Vec<String>>,
     header_errors: Vec<String>,
+    /// The services themselves: a service exists while one of its port factories does.
+    _held: Vec<Box<dyn std::any::Any>>,
 }
 
-fn pubsub_row<T: Debug + ZeroCopySend>(
-    s: &PubSub<T>,
+fn pubsub_row<T: Debug + ZeroCopySend + 'static>(
+    s: PubSub<T>,
     errors: &mut Vec<String>,
+    held: &mut Vec<Box<dyn std::any::Any>>,
 ) -> (String, Vec<String>) {
     let c = s.static_config();
     let types = c.message_type_details();
@@ -50,32 +53,35 @@ fn pubsub_row<T: Debug + ZeroCopySend>(
         c.max_subscribers().to_string(),
         c.max_nodes().to_string(),
     ];
+    held.push(Box::new(s));
     (name, values)
 }
 
-fn event_row(s: &EventService) -> (String, Vec<String>) {
+fn event_row(s: EventService, held: &mut Vec<Box<dyn std::any::Any>>) -> (String, Vec<String>) {
     let c = s.static_config();
     let values = [c.max_notifiers(), c.max_listeners(), c.max_nodes()];
     let values = values.iter().map(ToString::to_string).collect();
-    (s.name().as_str().to_string(), values)
+    let name = s.name().as_str().to_string();
+    held.push(Box::new(s));
+    (name, values)
 }
 
 fn open_all(label: &str) -> Opened {
     let domain = format!("{label}-{}", std::process::id());
     let d = Domain::join_quietly(&domain, label).expect("join a test domain");
-    let mut header_errors = Vec::new();
-    let e = &mut header_errors;
+    let (mut header_errors, mut held) = (Vec::new(), Vec::new());
+    let (e, h) = (&mut header_errors, &mut held);
     let pubsub = [
-        pubsub_row(&d.state_service().expect("state"), e),
-        pubsub_row(&d.reference_service().expect("reference"), e),
-        pubsub_row(&d.command_service().expect("command"), e),
-        pubsub_row(&d.events_service().expect("events"), e),
-        pubsub_row(&d.priority_service(SOME_PRIORITY).expect("priority"), e),
+        pubsub_row(d.state_service().expect("state"), e, h),
+        pubsub_row(d.reference_service().expect("reference"), e, h),
+        pubsub_row(d.command_service().expect("command"), e, h),
+        pubsub_row(d.events_service().expect("events"), e, h),
+        pubsub_row(d.priority_service(SOME_PRIORITY).expect("priority"), e, h),
     ];
     let event = [
-        event_row(&d.state_ready_service().expect("state/ready")),
-        event_row(&d.command_ready_service().expect("command/ready")),
-        event_row(&d.schedule_sender_service().expect("schedule")),
+        event_row(d.state_ready_service().expect("state/ready"), h),
+        event_row(d.command_ready_service().expect("command/ready"), h),
+        event_row(d.schedule_sender_service().expect("schedule"), h),
     ];
     let select = d.select_service().expect("controller/select");
     let c = select.static_config();
@@ -99,6 +105,10 @@ fn open_all(label: &str) -> Opened {
         event: event.into_iter().collect(),
         request_response: BTreeMap::from([(select.name().as_str().to_string(), values)]),
         header_errors,
+        _held: {
+            held.push(Box::new(select));
+            held
+        },
     }
 }
 
