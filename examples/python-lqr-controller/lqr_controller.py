@@ -22,7 +22,8 @@ JSON (no iceoryx2 needed).
 import argparse, ctypes, json, os, re, signal, sys, time
 
 NAME = "python-lqr-controller"
-PROTOCOL = os.path.join(os.path.dirname(os.path.abspath(__file__)), "../../wire/protocol.json")
+PROTOCOL = os.path.normpath(os.path.join(os.path.dirname(os.path.abspath(__file__)),
+                                        "../../wire/protocol.json"))
 u8, u64, f64 = ctypes.c_uint8, ctypes.c_uint64, ctypes.c_double
 
 

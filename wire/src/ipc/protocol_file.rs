@@ -15,7 +15,7 @@ pub const PROTOCOL_FILE: &str = "wire/protocol.json";
 
 /// How to rewrite [`PROTOCOL_FILE`] after a change of the table, the messages or the constants.
 pub const REGENERATE: &str =
-    "QUAD_WRITE_PROTOCOL_FILE=1 cargo test -p quad-wire --features ipc --test wire protocol_file";
+    "QUAD_WRITE_PROTOCOL_FILE=1 cargo test -p quad-wire --test wire protocol_file";
 
 /// A JSON string (the names here hold no control characters).
 fn string(s: &str) -> String {
