@@ -6,7 +6,9 @@
 //! - beside a running `controller run --algorithm l1`, started later with a higher priority, it
 //!   takes over at runtime in realtime (1 kHz) and hands back when it is killed, every tick
 //!   logged once; a watcher on the command service sees every answer it sends, so the test
-//!   bounds how often it is late itself, not only what the plant applied.
+//!   bounds how often it is late itself, not only what the plant applied;
+//! - started first, before `plant --clock lockstep`, L1 and `fault-injector hover`, it creates
+//!   the services with the plant's settings (`wire/protocol.json`): the run is the usual one.
 //!
 //! These tests need `python3` with `iceoryx2` 0.10 (`python3 -m pip install iceoryx2==0.10.0`):
 //! without them they fail, saying so.
@@ -75,23 +77,10 @@ fn its_ctypes_messages_have_the_rust_layouts() {
         panic!("--print-layout printed no JSON ({e}): {out}");
     });
     let python = got.as_object().expect("an object of messages");
-    let rust = quad_wire::protocol::layouts();
+    // wire/protocol.json writes the Rust layouts so, [field, type, offset, size] each.
+    let rust: serde_json::Value = serde_json::from_str(&ipc::protocol_json()).unwrap();
     for (name, t) in python {
-        let l = rust.iter().find(|l| l.name == name).unwrap_or_else(|| {
-            panic!("{name}: a Python message the Rust side does not have");
-        });
-        assert_eq!(t["size"], l.size, "{name}: size in Python, in Rust");
-        assert_eq!(t["align"], l.align, "{name}: alignment in Python, in Rust");
-        let fields: Vec<serde_json::Value> = l
-            .fields
-            .iter()
-            .map(|f| serde_json::json!([f.name, f.ty, f.offset, f.size]))
-            .collect();
-        assert_eq!(
-            t["fields"].as_array().expect("a field list"),
-            &fields,
-            "{name}: [field, type, offset, size] in Python, in Rust"
-        );
+        assert_eq!(t, &rust["messages"][name], "{name} in Python, in Rust");
     }
     let mut names: Vec<&str> = python.keys().map(String::as_str).collect();
     names.sort_unstable();
@@ -563,6 +552,8 @@ fn assert_flew_as_if_the_plant_had_come_first(o: &quad_cosim::session::Outcome, 
             _ => runs.push((r.controller_id, 1)),
         }
     }
+    let joined = format!("plant: controller {own_id} (priority 200) answering from tick 0 ");
+    assert!(o.output("plant").contains(&joined), "{}", o.output("plant"));
     assert_eq!(o.rows.len() as u64, scenario.duration_ticks, "{runs:?}");
     assert!(o.rows.iter().enumerate().all(|(i, r)| r.tick == i as u64));
     assert!(o.rows.iter().all(|r| !r.failsafe && !r.miss), "{runs:?}");

@@ -97,7 +97,7 @@ fn the_readme_states_the_numbers_of_the_code() {
 
 /// Literals of other crates the prose states, and the code that has them there: (document,
 /// phrase, file, code). A change of the code fails here until the prose follows.
-const LITERALS: [(&str, &str, &str, &str); 3] = [
+const LITERALS: [(&str, &str, &str, &str); 4] = [
     (
         "docs/protocol.md",
         "finds the command after its 5 ms wait times out",
@@ -109,6 +109,12 @@ const LITERALS: [(&str, &str, &str, &str); 3] = [
         "blocks on the listener's file descriptor with a 20 ms timeout",
         "controller/src/process.rs",
         ".wait(&self.ports.state_ready, Duration::from_millis(20))",
+    ),
+    (
+        "README.md",
+        "`controller run --priority P` (0-255, higher wins, default 100)",
+        "controller/src/main.rs",
+        "(0-255, higher wins). #[arg(long, default_value_t = 100)] priority: u8,",
     ),
     (
         "docs/protocol.md",
@@ -235,4 +241,93 @@ fn the_readme_lists_every_crate_with_its_description() {
         t.rows, want,
         "README.md's layout table: (directory, crate, description) of each member, in order"
     );
+}
+
+/// The field `field` of the paper's vehicle, `Vehicle::DRAGANFLY_X_PRO` in
+/// `engine/src/vehicle.rs`, read from its source.
+fn vehicle(field: &str) -> f64 {
+    let source = read("engine/src/vehicle.rs");
+    let body = source
+        .split("DRAGANFLY_X_PRO: Vehicle = Vehicle {")
+        .nth(1)
+        .and_then(|b| b.split('}').next())
+        .expect("engine/src/vehicle.rs defines DRAGANFLY_X_PRO");
+    body.lines()
+        .find_map(|l| l.trim().strip_prefix(&format!("{field}: ")))
+        .and_then(|v| v.trim_end_matches(',').parse().ok())
+        .unwrap_or_else(|| panic!("DRAGANFLY_X_PRO has no number `{field}`"))
+}
+
+#[test]
+fn the_voltage_limits_and_the_timeout_are_the_vehicles_and_the_plants() {
+    let v_max = vehicle("v_max");
+    let u_max = format!("{:.2}", v_max * v_max);
+    // v_h^2 = m g / (4 k_f) (eqs. 48-49).
+    let hover = format!("{:.2}", vehicle("mass") * vehicle("g") / (4.0 * vehicle("kf")));
+    let protocol = [
+        format!("saturated to `[0, {v_max}^2]` = `[0, {u_max}]`"),
+        format!("`[0, v_max^2] = [0, {v_max}^2] = [0, {u_max}]` V^2"),
+        format!("`v_h^2 = m g / (4 k_f)` is {hover} V^2"),
+        format!("finite `u` outside `[0, {u_max}]` V^2"),
+        format!("every rotor at `v_h^2` = {hover} V^2"),
+    ];
+    let readme = [format!(
+        "`--command-timeout {}`",
+        constant("DEFAULT_COMMAND_TIMEOUT_TICKS")
+    )];
+    for (doc, phrases) in [("docs/protocol.md", &protocol[..]), ("README.md", &readme[..])] {
+        assert_agrees_in(doc, "the vehicle's numbers", &missing(doc, phrases));
+    }
+}
+
+/// The value of the one `const name` of the sources, as a number.
+fn constant(name: &str) -> u64 {
+    let c = crate::prose::source_consts(name);
+    match c.as_slice() {
+        [(_, v)] => v.replace('_', "").parse().unwrap_or_else(|_| panic!("{name} = {v}")),
+        _ => panic!("`{name}`: declared as {c:?}, not once"),
+    }
+}
+
+/// The number `field: N,` of the preset parameters' defaults (`Params::DEFAULT` in
+/// `engine/src/scenario/preset.rs`).
+fn preset_default(field: &str) -> String {
+    let source = read("engine/src/scenario/preset.rs");
+    let body = source
+        .split("pub const DEFAULT: Params = Params {")
+        .nth(1)
+        .and_then(|b| b.split('}').next())
+        .expect("engine/src/scenario/preset.rs defines Params::DEFAULT");
+    let value = body
+        .lines()
+        .find_map(|l| l.trim().strip_prefix(&format!("{field}: ")))
+        .unwrap_or_else(|| panic!("Params::DEFAULT has no `{field}`"));
+    let v: f64 = value.trim_end_matches(',').parse().expect("a number");
+    v.to_string()
+}
+
+#[test]
+fn the_readme_states_the_defaults_of_the_code() {
+    let takeover = constant("DEFAULT_TAKEOVER_TICKS");
+    let d = preset_default;
+    let phrases = [
+        format!(
+            "| {takeover} ticks ({} s) |",
+            quad_wire::Tick(takeover).seconds()
+        ),
+        format!(
+            "if it answers again within {} ticks",
+            constant("REJOIN_GRACE_TICKS")
+        ),
+        format!(
+            "with the same defaults: rotor {}, delta {}, at {} s, from {} s to {} s, {} s)",
+            d("rotor"),
+            d("delta"),
+            d("at"),
+            d("from"),
+            d("to"),
+            d("duration")
+        ),
+    ];
+    assert_agrees_in("README.md", "defaults", &missing("README.md", &phrases));
 }
