@@ -1,9 +1,11 @@
-//! One logged tick and its CSV form, `bench run --csv`'s. The plant process's log
-//! (`plant::log::LogLine`, its one serde row type) begins with the same columns under the same
-//! names, so the two files can be compared column by column (a test in `plant::log` holds it
-//! to that, value for value, bit for bit).
+//! One logged tick and its CSV form, `bench run --csv`'s. Its columns are defined once, in
+//! [`columns`]: the plant process's log ([`crate::plant::core::LogRow`]) begins with the same
+//! columns, written by the same code, so the two files can be compared column by column.
 
-use crate::{Algorithm, INPUT_NAMES, Input, OUTPUT_NAMES, Reference, STATE_NAMES, State};
+pub mod columns;
+
+use crate::{Algorithm, Input, Reference, State, Tick};
+use columns::{Cell, RECORD_COLUMNS, RecordField};
 use std::io::{self, Write};
 
 /// What happened at one tick: the state at the start of the tick, the command applied over it,
@@ -27,57 +29,87 @@ pub struct TickRecord {
 impl TickRecord {
     /// Simulated time of the tick, s.
     pub fn t(&self) -> f64 {
-        crate::Tick(self.tick).seconds()
+        Tick(self.tick).seconds()
     }
 
-    /// The CSV header: `t`, the 12 states, `U1..U4`, `delta1..delta4`, `controller`, and the
-    /// reference `X_ref Y_ref Z_ref psi_ref`.
+    /// The CSV header: the names of [`RECORD_COLUMNS`], comma-separated (no newline).
     pub fn csv_header() -> String {
-        let mut h = vec!["t".to_string()];
-        h.extend(STATE_NAMES.iter().map(|s| s.to_string()));
-        h.extend(INPUT_NAMES.iter().map(|s| s.to_string()));
-        h.extend((1..=4).map(|i| format!("delta{i}")));
-        h.push("controller".into());
-        h.extend(OUTPUT_NAMES.iter().map(|s| format!("{s}_ref")));
-        h.join(",")
+        columns::header(&RECORD_COLUMNS)
     }
 
-    /// Writes the record as one CSV line (without newline). Floats are written in Rust's
-    /// shortest round-trip form, so a CSV read back gives the same bits.
+    /// The value of one of [`RECORD_COLUMNS`].
+    pub fn cell(&self, field: RecordField) -> Cell {
+        self.cells().cell(field)
+    }
+
+    /// Writes the record as one CSV line (without newline), every float in its shortest
+    /// round-trip form, so a CSV read back gives the same bits.
     pub fn write_csv(&self, w: &mut impl Write) -> io::Result<()> {
-        write_csv_columns(
-            w,
-            self.tick,
-            &self.x,
-            &self.u,
-            &self.delta,
-            Some(self.controller),
-            &self.reference,
-        )
+        columns::write_row(w, &RECORD_COLUMNS, |f| self.cell(f))
+    }
+
+    fn cells(&self) -> RecordCells<'_> {
+        RecordCells {
+            tick: self.tick,
+            x: &self.x,
+            u: &self.u,
+            delta: &self.delta,
+            controller: Some(self.controller),
+            reference: &self.reference,
+        }
     }
 }
 
-/// Writes the columns of [`TickRecord::csv_header`] for one tick (without newline); a tick
-/// with no controller yet writes `none`, as the plant's log does before its first command.
-pub fn write_csv_columns(
-    w: &mut impl Write,
-    tick: u64,
-    x: &State,
-    u: &Input,
-    delta: &[f64; 4],
-    controller: Option<Algorithm>,
-    reference: &Reference,
-) -> io::Result<()> {
-    write!(w, "{}", crate::Tick(tick).seconds())?;
-    for v in x.iter().chain(u.iter()).chain(delta.iter()) {
-        write!(w, ",{v}")?;
+/// The values of [`RECORD_COLUMNS`] at one tick, borrowed from a [`TickRecord`] or from a row
+/// of the plant's log (whose `controller` is `none` before the first command).
+#[derive(Clone, Copy, Debug)]
+pub struct RecordCells<'a> {
+    pub tick: u64,
+    pub x: &'a State,
+    pub u: &'a Input,
+    pub delta: &'a [f64; 4],
+    pub controller: Option<Algorithm>,
+    pub reference: &'a Reference,
+}
+
+impl RecordCells<'_> {
+    /// The value of one of [`RECORD_COLUMNS`] (an index in `field` is one of that column's,
+    /// below the vector's length).
+    pub fn cell(&self, field: RecordField) -> Cell {
+        match field {
+            RecordField::Time => Cell::Time(Tick(self.tick)),
+            RecordField::State(i) => Cell::Float(self.x[i]),
+            RecordField::Input(i) => Cell::Float(self.u[i]),
+            RecordField::Delta(i) => Cell::Float(self.delta[i]),
+            RecordField::Controller => Cell::Algorithm(self.controller),
+            RecordField::Reference(i) => Cell::Float(self.reference[i]),
+        }
     }
-    match controller {
-        Some(a) => write!(w, ",{a}")?,
-        None => write!(w, ",none")?,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_record_is_written_in_the_columns_order() {
+        let r = TickRecord {
+            tick: 1500,
+            x: State::from_fn(|i, _| i as f64),
+            u: Input::new(1.0, 2.5, 3.0, 52.5),
+            delta: [1.0, 0.4, 1.0, 1.0],
+            reference: Reference::new(1.0, -1.0, 0.0, 0.25),
+            controller: Algorithm::Lqri,
+        };
+        let mut line = Vec::new();
+        r.write_csv(&mut line).unwrap();
+        assert_eq!(
+            String::from_utf8(line).unwrap(),
+            "1.5,0,1,2,3,4,5,6,7,8,9,10,11,1,2.5,3,52.5,1,0.4,1,1,lqri,1,-1,0,0.25"
+        );
+        assert!(TickRecord::csv_header().starts_with("t,U,V,W,P,Q,R,X,Y,Z,phi,theta,psi,U1,"));
+        for c in &RECORD_COLUMNS {
+            assert_eq!(r.cell(c.field).kind(), c.kind, "{}", c.name);
+        }
     }
-    for v in reference.iter() {
-        write!(w, ",{v}")?;
-    }
-    Ok(())
 }

@@ -1,309 +1,37 @@
 //! The plant's per-tick rules, written once and free of I/O: the world between two ticks, the
 //! events it applies by tick number, and the step from `x_k` to `x_{k+1}` under the command that
-//! answers tick k. The in-process runner (`crate::sim::runner`) and the plant process
-//! ([`crate::process`]) both drive it through [`run_tick`] and a [`PlantPort`]; they differ only
-//! in how messages travel (a direct call, or iceoryx2).
+//! answers tick k. The in-process runner (`crate::sim::runner`) and the plant process (the
+//! `plant` crate) both drive it through [`run_tick`] and a [`PlantPort`]; they differ only in
+//! how messages travel (a direct call, or iceoryx2).
 //!
 //! The order of a tick is described once, in the README's "One tick" section; in code it is
 //! [`run_tick`]. [`PlantCore::begin_tick`] and [`PlantCore::finish_tick`] allocate nothing, which
-//! `tests/alloc.rs` checks.
+//! the plant's `tests/alloc.rs` checks.
 //!
 //! The core speaks the wire's plain-data messages ([`EventV1`], [`StateV1`], [`ReferenceV1`],
 //! [`CommandV1`]) so that both transports hand it exactly the same values; every code in them is
 //! turned into a typed value at entry ([`Event::from_message`], [`PlantCore::finish_tick`]), and
 //! an unknown code is refused with a [`Notice`], never guessed.
+//!
+//! Beside the tick: `event` reads the events service's messages ([`Event`], [`Refusal`]),
+//! `notice` holds what the plant reports besides the row ([`Notice`]), and `row` the row it
+//! logs each tick ([`LogRow`], the columns of `crate::record::columns::LOG_COLUMNS`).
+
+mod event;
+mod notice;
+mod row;
+
+pub use event::{Change, Due, Event, Message, Pending, Refusal, ScheduleEnd};
+pub use notice::{CommandRefusal, Notice};
+pub use row::LogRow;
 
 use crate::messages::{
-    ASAP, ClockMode, CommandV1, EventKind, EventV1, NONE, ReferenceV1, STATE_FAILSAFE,
-    STATE_PREVIOUS_MISSED, StateV1,
+    ClockMode, CommandV1, EventV1, NONE, ReferenceV1, STATE_FAILSAFE, STATE_PREVIOUS_MISSED,
+    StateV1,
 };
 use crate::plant::actuator::saturate;
 use crate::plant::integrator::{StepConfig, step};
-use crate::{Algorithm, Input, Reference, State, Vehicle};
-
-/// When an event takes effect.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Due {
-    /// At the boundary of this tick (or the next one the plant reaches, if it has passed).
-    At(u64),
-    /// At the next tick boundary the plant reaches.
-    NextTick,
-}
-
-/// What an event changes.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Change {
-    /// Rotor `rotor` (0-based) keeps the fraction `delta` of its thrust and torque (eq. 20).
-    Fault { rotor: usize, delta: f64 },
-    /// The reference for `y = [X Y Z psi]`.
-    Reference(Reference),
-}
-
-/// A fault or reference event, validated.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Event {
-    pub due: Due,
-    pub change: Change,
-    /// The fault-injector instance that sent it, and its sequence number there.
-    pub source: u64,
-    pub seq: u64,
-}
-
-/// The end-of-schedule marker: every timed event of a schedule came before it.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct ScheduleEnd {
-    pub source: u64,
-    /// Events of the schedule.
-    pub len: u64,
-    /// Run length the schedule asks for, ticks.
-    pub duration_ticks: u64,
-}
-
-/// An event message, read.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Message {
-    Event(Event),
-    EndOfSchedule(ScheduleEnd),
-}
-
-/// Why a message was refused.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Refusal {
-    UnknownKind(u32),
-    Rotor(u32),
-    Delta,
-    Reference,
-    TooManyPending,
-    /// The event's tick is at or after the end of the run: it could never take effect.
-    AfterEnd {
-        tick: u64,
-        duration_ticks: u64,
-    },
-}
-
-impl std::fmt::Display for Refusal {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::UnknownKind(k) => write!(f, "unknown event kind code {k}"),
-            Self::Rotor(r) => write!(f, "rotor index {r} is not 0-3"),
-            Self::Delta => f.write_str("rotor fault delta outside (0, 1] (eq. 20)"),
-            Self::Reference => f.write_str("reference with a non-finite entry"),
-            Self::TooManyPending => write!(f, "more than {MAX_PENDING} events waiting"),
-            Self::AfterEnd {
-                tick,
-                duration_ticks,
-            } => write!(
-                f,
-                "due at tick {tick}, at or after the end of the run ({duration_ticks} ticks)"
-            ),
-        }
-    }
-}
-
-impl Event {
-    /// Reads an event message; refuses unknown kinds, rotors outside 0-3, `delta` outside
-    /// `(0, 1]` and non-finite references.
-    pub fn from_message(e: &EventV1) -> Result<Message, Refusal> {
-        let due = if e.tick == ASAP {
-            Due::NextTick
-        } else {
-            Due::At(e.tick)
-        };
-        let kind = EventKind::try_from(e.kind).map_err(|_| Refusal::UnknownKind(e.kind))?;
-        let change = match kind {
-            EventKind::Fault => {
-                if e.rotor as usize >= crate::ROTORS {
-                    return Err(Refusal::Rotor(e.rotor));
-                }
-                if crate::check_delta(e.delta).is_err() {
-                    return Err(Refusal::Delta);
-                }
-                Change::Fault {
-                    rotor: e.rotor as usize,
-                    delta: e.delta,
-                }
-            }
-            EventKind::Reference => {
-                if !e.r.iter().all(|v| v.is_finite()) {
-                    return Err(Refusal::Reference);
-                }
-                Change::Reference(Reference::from(e.r))
-            }
-            EventKind::EndOfSchedule => {
-                return Ok(Message::EndOfSchedule(ScheduleEnd {
-                    source: e.source,
-                    len: e.schedule_len,
-                    duration_ticks: e.duration_ticks,
-                }));
-            }
-        };
-        Ok(Message::Event(Event {
-            due,
-            change,
-            source: e.source,
-            seq: e.seq,
-        }))
-    }
-}
-
-/// One event waiting for its tick.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Pending {
-    /// Tick at which it takes effect.
-    pub tick: u64,
-    pub event: Event,
-}
-
-/// What the plant did at one tick: one CSV row of its log.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct LogRow {
-    pub tick: u64,
-    /// `x_k`.
-    pub x: State,
-    /// Squared voltages applied over the tick (after saturation), V^2.
-    pub u: Input,
-    pub delta: [f64; 4],
-    pub reference: Reference,
-    /// Algorithm of the command applied (`None`: no command yet, hover voltage held).
-    pub algorithm: Option<Algorithm>,
-    /// Controller instance of the command applied (`None` before any command, and under the
-    /// failsafe).
-    pub controller_id: Option<u64>,
-    /// Tick the applied command answered (`tick` unless held; `None` before any command).
-    pub command_tick: Option<u64>,
-    /// The command for this tick did not arrive in time: the last one was held.
-    pub miss: bool,
-    /// The watchdog's failsafe input was applied over this tick (the applied command was older
-    /// than the command timeout).
-    pub failsafe: bool,
-    /// Monotonic ns (CLOCK_MONOTONIC, one clock for all processes): tick start and state
-    /// publish (plant).
-    pub tick_start_ns: u64,
-    pub state_publish_ns: u64,
-    /// The tick's absolute deadline `t0 + k * period` (realtime and paced lockstep; 0 when
-    /// the clock has no period): `tick_start_ns - tick_deadline_ns` is the tick's lateness.
-    pub tick_deadline_ns: u64,
-    /// The answer to this tick's state, monotonic ns: taken by the controller, published by it,
-    /// taken by the plant; and the controller's compute time. After a miss these describe the
-    /// late answer if it arrived during the next tick (it was not applied), else 0.
-    pub state_receive_ns: u64,
-    pub command_publish_ns: u64,
-    pub command_receive_ns: u64,
-    pub compute_ns: u64,
-}
-
-impl LogRow {
-    /// Records the stamps of `c`, the answer to this row's state, taken by the plant at
-    /// `receive_ns`: the applied command's, or after a miss the late one's.
-    #[inline]
-    pub fn answer_stamps(&mut self, c: &CommandV1, receive_ns: u64) {
-        self.state_receive_ns = c.receive_ns;
-        self.command_publish_ns = c.publish_ns;
-        self.command_receive_ns = receive_ns;
-        self.compute_ns = c.compute_ns;
-    }
-
-    /// The `bench run` columns of the row; `initial` names the algorithm of ticks at which no
-    /// command had arrived yet.
-    #[inline]
-    pub fn record(&self, initial: Algorithm) -> crate::TickRecord {
-        crate::TickRecord {
-            tick: self.tick,
-            x: self.x,
-            u: self.u,
-            delta: self.delta,
-            reference: self.reference,
-            controller: self.algorithm.unwrap_or(initial),
-        }
-    }
-}
-
-/// Something the log should say besides the row.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Notice {
-    /// A fault took effect.
-    Fault {
-        tick: u64,
-        rotor: usize,
-        delta: f64,
-        source: u64,
-        seq: u64,
-    },
-    /// A reference change took effect.
-    Reference {
-        tick: u64,
-        r: [f64; 4],
-        source: u64,
-        seq: u64,
-    },
-    /// An event was refused.
-    Refused { source: u64, seq: u64, why: Refusal },
-    /// A command was refused (not applied; the last valid one is held).
-    RejectedCommand {
-        tick: u64,
-        controller: u64,
-        why: CommandRefusal,
-    },
-    /// The watchdog fired: the applied command answered `command_tick` (or none had come), older
-    /// than the timeout; `action` is applied from `tick` on.
-    Failsafe {
-        tick: u64,
-        command_tick: Option<u64>,
-        action: FailsafeAction,
-    },
-    /// A controller's answers count from this tick: its first, or its first after it had
-    /// stopped answering.
-    ControllerJoined {
-        tick: u64,
-        controller: u64,
-        priority: u8,
-    },
-    /// A controller stopped answering at this tick: found dead (`dead`), or no answer before
-    /// the deadline (realtime) or long after the others' (lockstep).
-    ControllerLeft {
-        tick: u64,
-        controller: u64,
-        dead: bool,
-    },
-    /// A controller's answers are ignored: another answering controller has its priority.
-    PriorityTaken {
-        tick: u64,
-        controller: u64,
-        priority: u8,
-        holder: u64,
-    },
-    /// The applied command comes from controller `to` from this tick on (`from` before, `None`
-    /// if no controller's was).
-    SourceChanged {
-        tick: u64,
-        from: Option<u64>,
-        to: u64,
-    },
-    /// A valid command was applied again after the failsafe since `since`.
-    Resumed {
-        tick: u64,
-        since: u64,
-        controller: u64,
-    },
-}
-
-/// Why a command was refused.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum CommandRefusal {
-    /// A squared voltage is NaN or infinite.
-    NonFinite,
-    /// The algorithm code is not one this plant knows.
-    UnknownAlgorithm(u8),
-}
-
-impl std::fmt::Display for CommandRefusal {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            Self::NonFinite => f.write_str("a squared voltage is NaN or infinite"),
-            Self::UnknownAlgorithm(c) => write!(f, "unknown algorithm code {c}"),
-        }
-    }
-}
+use crate::{Algorithm, Input, Reference, State, Tick, Vehicle};
 
 /// Checks a command before it may reach a rotor: every squared voltage finite and a known
 /// algorithm. (Finite values outside `[0, v_max^2]` are saturated, eq. 18, not refused.)
@@ -562,7 +290,7 @@ impl PlantCore {
         }
         StateV1 {
             tick: self.tick,
-            sim_time_ns: self.tick * 1_000_000,
+            sim_time_ns: Tick(self.tick).nanos(),
             publish_ns,
             plant_id: self.plant_id,
             x: self.x.into(),
