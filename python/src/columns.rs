@@ -6,31 +6,59 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use quad_engine::TickRecord;
+use quad_engine::record::columns::{Cell, Kind, RECORD_COLUMNS};
 use quad_engine::control::Algorithm;
 use quad_engine::control::swap::SwapSchedule;
 use quad_engine::scenario::Scenario;
 use quad_engine::scenario::preset::Params;
 use quad_engine::sim::runner::{RunConfig, run_with};
+use std::collections::TryReserveError;
 use std::path::PathBuf;
 
-/// The plant log's columns ([`TickRecord::csv_header`]), in order.
+/// The plant log's columns that `bench run --csv` writes ([`RECORD_COLUMNS`]), in order.
 pub fn column_names() -> Vec<String> {
-    TickRecord::csv_header()
-        .split(',')
-        .map(str::to_string)
-        .collect()
+    RECORD_COLUMNS.iter().map(|c| c.name.to_string()).collect()
 }
 
-/// Number of float columns before `controller` in the log: `t`, 12 states, 4 inputs, 4 deltas.
-const BEFORE_CONTROLLER: usize = 21;
-/// Number of float columns in the log (the reference's 4 after `controller`).
-const FLOATS: usize = BEFORE_CONTROLLER + 4;
+/// One column of a run's log: numbers, or (`controller`) algorithm names.
+#[derive(Debug, PartialEq)]
+enum Values {
+    Numbers(Vec<f64>),
+    Names(Vec<&'static str>),
+}
 
-/// The log of a run, column by column.
+impl Values {
+    /// Room for `n` values of a column of `kind`, allocated now.
+    fn with_capacity(kind: Kind, n: usize) -> Result<Self, TryReserveError> {
+        Ok(match kind {
+            Kind::Algorithm => {
+                let mut v = Vec::new();
+                v.try_reserve_exact(n)?;
+                Self::Names(v)
+            }
+            _ => {
+                let mut v = Vec::new();
+                v.try_reserve_exact(n)?;
+                Self::Numbers(v)
+            }
+        })
+    }
+
+    /// Appends one cell as the CSV holds it: the tick's time in s, a float, an algorithm's
+    /// name (every cell of [`RECORD_COLUMNS`] is one of these).
+    fn push(&mut self, cell: Cell) {
+        match (self, cell) {
+            (Self::Numbers(v), Cell::Time(t)) => v.push(t.seconds()),
+            (Self::Numbers(v), Cell::Float(x)) => v.push(x),
+            (Self::Names(v), Cell::Algorithm(a)) => v.push(a.map_or("none", Algorithm::name)),
+            (_, cell) => unreachable!("a bench run column holds {:?}", cell.kind()),
+        }
+    }
+}
+
+/// The log of a run, column by column, in the order of [`RECORD_COLUMNS`].
 pub struct Columns {
-    /// The float columns in header order, `controller` left out.
-    floats: Vec<Vec<f64>>,
-    controller: Vec<Algorithm>,
+    values: Vec<Values>,
 }
 
 impl Columns {
@@ -38,42 +66,39 @@ impl Columns {
     fn with_capacity(ticks: u64) -> Result<Self, String> {
         let n = usize::try_from(ticks).map_err(|e| e.to_string())?;
         let too_long = |e| format!("a run of {ticks} ticks does not fit in memory ({e})");
-        let mut floats = Vec::with_capacity(FLOATS);
-        for _ in 0..FLOATS {
-            let mut c = Vec::new();
-            c.try_reserve_exact(n).map_err(too_long)?;
-            floats.push(c);
-        }
-        let mut controller = Vec::new();
-        controller.try_reserve_exact(n).map_err(too_long)?;
-        Ok(Self { floats, controller })
+        let values = RECORD_COLUMNS
+            .iter()
+            .map(|c| Values::with_capacity(c.kind, n))
+            .collect::<Result<_, _>>()
+            .map_err(too_long)?;
+        Ok(Self { values })
     }
 
     /// Appends one tick, exactly as its CSV line holds it.
     fn push(&mut self, r: &TickRecord) {
-        let values = std::iter::once(r.t())
-            .chain(r.x.iter().copied())
-            .chain(r.u.iter().copied())
-            .chain(r.delta.iter().copied())
-            .chain(r.reference.iter().copied());
-        for (c, v) in self.floats.iter_mut().zip(values) {
-            c.push(v);
+        for (c, values) in RECORD_COLUMNS.iter().zip(&mut self.values) {
+            values.push(r.cell(c.field));
         }
-        self.controller.push(r.controller);
+    }
+
+    /// The values of the column named `name`.
+    #[cfg(test)]
+    fn named(&self, name: &str) -> Option<&Values> {
+        let i = RECORD_COLUMNS.iter().position(|c| c.name == name)?;
+        self.values.get(i)
     }
 
     /// The columns as a dict of numpy arrays (`controller` as a numpy array of str).
     fn into_dict(self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-        let names = column_names();
         let dict = PyDict::new(py);
-        let mut floats = self.floats.into_iter();
-        for (i, name) in names.iter().enumerate() {
-            if i == BEFORE_CONTROLLER {
-                let list = PyList::new(py, self.controller.iter().map(|a| a.name()))?;
-                let array = py.import("numpy")?.getattr("array")?.call1((list, "U"))?;
-                dict.set_item(name, array)?;
-            } else if let Some(c) = floats.next() {
-                dict.set_item(name, PyArray1::from_vec(py, c))?;
+        for (c, values) in RECORD_COLUMNS.iter().zip(self.values) {
+            match values {
+                Values::Numbers(v) => dict.set_item(c.name, PyArray1::from_vec(py, v))?,
+                Values::Names(v) => {
+                    let list = PyList::new(py, v)?;
+                    let array = py.import("numpy")?.getattr("array")?.call1((list, "U"))?;
+                    dict.set_item(c.name, array)?;
+                }
             }
         }
         Ok(dict)
@@ -128,4 +153,36 @@ pub fn run_to_python(py: Python<'_>, job: RunJob, as_arrow: bool) -> PyResult<Bo
         return py.import("pyarrow")?.call_method1("table", (dict,));
     }
     Ok(dict.into_any())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use quad_engine::{Input, Reference, State};
+
+    #[test]
+    fn a_run_s_columns_are_read_back_by_name() {
+        let r = TickRecord {
+            tick: 1500,
+            x: State::from_fn(|i, _| i as f64),
+            u: Input::new(1.0, 2.5, 3.0, 52.5),
+            delta: [1.0, 0.4, 1.0, 1.0],
+            reference: Reference::new(1.0, -1.0, 0.0, 0.25),
+            controller: Algorithm::Lqri,
+        };
+        let mut cols = Columns::with_capacity(2).unwrap();
+        cols.push(&r);
+        cols.push(&TickRecord { tick: 1501, ..r });
+        let numbers = |name| match cols.named(name) {
+            Some(Values::Numbers(v)) => v.clone(),
+            other => panic!("{name}: {other:?}"),
+        };
+        assert_eq!(numbers("t"), [1.5, 1.501]);
+        assert_eq!(numbers("theta"), [10.0, 10.0]);
+        assert_eq!(numbers("U4"), [52.5, 52.5]);
+        assert_eq!(numbers("delta2"), [0.4, 0.4]);
+        assert_eq!(numbers("Y_ref"), [-1.0, -1.0]);
+        assert_eq!(cols.named("controller"), Some(&Values::Names(vec!["lqri"; 2])));
+        assert_eq!(column_names().join(","), TickRecord::csv_header());
+    }
 }

@@ -378,6 +378,18 @@ pub fn write_row<F: Copy>(
     Ok(())
 }
 
+/// The Markdown table of `columns` (a header row, then one row per column): each one's
+/// position in its file, counted from `first` (1-based), header name, unit, values and meaning.
+pub fn markdown_table<F>(columns: &[Column<F>], first: usize) -> String {
+    let mut table = String::from("| # | column | unit | values | meaning |\n|---|---|---|---|---|\n");
+    for (i, c) in columns.iter().enumerate() {
+        let cells = [c.unit.to_string(), c.kind.values(), c.meaning.to_string()];
+        let [unit, values, meaning] = cells.map(|s| s.replace('|', "\\|"));
+        table += &format!("| {} | `{}` | {unit} | {values} | {meaning} |\n", first + i, c.name);
+    }
+    table
+}
+
 /// The field of each of a file's header names, in the header's order: an error names a column
 /// of `columns` the header lacks, or a name in it that is not one of `columns` or comes twice.
 pub fn locate<'h, F: Copy>(

@@ -1,0 +1,72 @@
+//! `docs/plant-log.md`, rendered from the one column list ([`LOG_COLUMNS`] =
+//! [`RECORD_COLUMNS`] then [`PLANT_COLUMNS`]); a test holds the committed file to it.
+
+use quad_engine::record::columns::{LOG_COLUMNS, PLANT_COLUMNS, RECORD_COLUMNS, markdown_table};
+
+/// How to regenerate the page after a change to the columns.
+pub const REGENERATE: &str = "UPDATE_DOCS=1 cargo test -p plant --lib log::docs";
+
+/// The text of `docs/plant-log.md`.
+pub fn doc_page() -> String {
+    let (bench, all) = (RECORD_COLUMNS.len(), LOG_COLUMNS.len());
+    format!(
+        "# The plant's log\n\
+         \n\
+         <!-- Generated from the column list `quad_engine::record::columns::LOG_COLUMNS` \
+         (engine/src/record/columns.rs); do not edit. Regenerate: `{REGENERATE}`. -->\n\
+         \n\
+         `plant --log FILE` (and `bench cosim --csv`) writes a CSV file: a header line naming \
+         the {all} columns below, in this order, then one row per tick. Row k holds the state \
+         `x_k` at the start of tick k (t = k ms) and what was applied over that tick. Each row \
+         is written whole, so a file cut short holds whole rows only. Every float is written in \
+         Rust's shortest round-trip form (`NaN`, `inf` and `-inf` included), so the file reads \
+         back to the same bits; no cell needs quoting. `plant::log::read_log` reads a log back \
+         by header name: the columns may come in any order, each exactly once.\n\
+         \n\
+         ## The `bench run --csv` columns (1 to {bench})\n\
+         \n\
+         `bench run --csv` writes these columns alone, in this order, with the same values \
+         (its `controller` is never `none`).\n\
+         \n\
+         {}\n\
+         ## The plant's own columns ({} to {all})\n\
+         \n\
+         The stamps are CLOCK_MONOTONIC ns, one clock for every process.\n\
+         \n\
+         {}",
+        markdown_table(&RECORD_COLUMNS, 1),
+        bench + 1,
+        markdown_table(&PLANT_COLUMNS, bench + 1),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    #[test]
+    fn docs_plant_log_md_is_the_page_of_the_column_list() {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../docs/plant-log.md");
+        let page = doc_page();
+        if std::env::var_os("UPDATE_DOCS").is_some() {
+            std::fs::write(&path, &page).unwrap();
+        }
+        let committed = std::fs::read_to_string(&path).unwrap_or_default();
+        assert!(
+            committed == page,
+            "{} is not the page of the column list (engine/src/record/columns.rs); regenerate \
+             it with `{REGENERATE}`",
+            path.display()
+        );
+    }
+
+    #[test]
+    fn the_page_lists_every_column_once_with_its_unit() {
+        let page = doc_page();
+        for (i, c) in LOG_COLUMNS.iter().enumerate() {
+            let row = format!("| {} | `{}` | {} |", i + 1, c.name, c.unit);
+            assert_eq!(page.matches(&row).count(), 1, "{row}");
+        }
+    }
+}

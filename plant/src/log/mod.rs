@@ -1,0 +1,59 @@
+//! The plant's per-tick log, kept off the 1 kHz path: the tick loop pushes fixed-size items into
+//! a preallocated single-producer single-consumer ring ([`channel`], in `ring`), and a writer
+//! thread ([`spawn_writer`], in `writer`) formats them as CSV and prints the notices (`notices`:
+//! their lines and their rate limit, [`CONTROLLER_NOTICES_PER_SECOND`]); [`read_log`] (in
+//! `reader`) reads a log back by header name.
+//!
+//! The log's columns are defined once, in `quad_engine::record::columns::LOG_COLUMNS`: the
+//! header, the order, each cell's writing and reading come from it, and so does the page that
+//! lists them with their units and meanings, `docs/plant-log.md` ([`doc_page`]).
+
+mod docs;
+mod notices;
+mod reader;
+mod ring;
+mod writer;
+
+pub use docs::doc_page;
+pub use notices::{CONTROLLER_NOTICES_PER_SECOND, NoticeBudget, notice_line};
+pub use reader::{LogError, read_log};
+pub use ring::{LogItem, LogReceiver, LogSender, channel};
+pub use writer::{FLUSH_INTERVAL, WriterStats, csv_header, spawn_writer, write_row};
+
+/// One row of the plant's log, as [`write_row`] writes it and [`read_log`] reads it back: the
+/// engine's row, a field per column of `LOG_COLUMNS`.
+pub type LogLine = quad_engine::plant::core::LogRow;
+
+#[cfg(test)]
+pub(crate) mod tests {
+    use super::LogLine;
+
+    /// A row with a value of its own in every column.
+    pub fn sample_row() -> LogLine {
+        use quad_engine::{Input, Reference, State};
+        LogLine {
+            tick: 1234,
+            x: State::from_fn(|i, _| i as f64 * 0.1 + 1e-17),
+            u: Input::new(1.0, 2.5, 3.0, 52.5),
+            delta: [1.0, 0.4, 1.0, 1.0],
+            reference: Reference::new(1.0, 1.0, 0.0, 0.0),
+            algorithm: Some(quad_wire::Algorithm::Lqri),
+            controller_id: Some(77),
+            command_tick: Some(1234),
+            miss: false,
+            failsafe: false,
+            tick_start_ns: 1,
+            state_publish_ns: 2,
+            tick_deadline_ns: 7,
+            state_receive_ns: 6,
+            command_publish_ns: 3,
+            command_receive_ns: 4,
+            compute_ns: 5,
+        }
+    }
+
+    /// A temporary file named after the test and this process.
+    pub fn temp(name: &str) -> std::path::PathBuf {
+        std::env::temp_dir().join(format!("plant-log-{name}-{}.csv", std::process::id()))
+    }
+}
