@@ -5,6 +5,12 @@
 //! Everything here runs once, with faer; [`L1Design`] carries fixed-size nalgebra matrices to
 //! the 1 kHz law in [`crate::control::l1`].
 
+mod options;
+mod params;
+
+pub use options::{L1Option, L1OptionError, L1OptionKind, L1Value, Range};
+pub use params::{Adaptation, Discretisation, Eta2m, L1Params};
+
 use super::error::DesignError;
 use super::expm::zoh;
 use super::lyapunov;
@@ -14,212 +20,6 @@ use faer::Mat;
 use faer::linalg::solvers::DenseSolveCore;
 use nalgebra::{SMatrix, Vector4};
 use serde_json::{Value, json};
-use std::fmt;
-use std::str::FromStr;
-
-/// How `eta_2m = H_m(s)^-1 H_um(s) eta_2(s)` (eq. 40) is realised. `H_m^-1 H_um` is improper
-/// for this plant (relative degree -3 in the X and Y rows, -1 in Z and psi), so it cannot be
-/// built as written.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Eta2m {
-    /// Its DC gain `H_m(0)^-1 H_um(0) = Kg C A_m^-1 B_um` (a static 4 x 8 matrix). Default.
-    DcGain,
-    /// The DC gain behind a first-order low-pass `w / (s + w)` (rad/s): proper, smoother.
-    LowPass(f64),
-    /// Dropped: the unmatched estimate only acts through the predictor.
-    Off,
-}
-
-impl fmt::Display for Eta2m {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            Eta2m::DcGain => write!(f, "dc-gain"),
-            Eta2m::LowPass(w) => write!(f, "low-pass:{w}"),
-            Eta2m::Off => write!(f, "off"),
-        }
-    }
-}
-
-impl FromStr for Eta2m {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "dc-gain" => Ok(Eta2m::DcGain),
-            "off" => Ok(Eta2m::Off),
-            _ => match s.strip_prefix("low-pass:").map(str::parse::<f64>) {
-                Some(Ok(w)) if w.is_finite() && w > 0.0 => Ok(Eta2m::LowPass(w)),
-                _ => Err(format!(
-                    "unknown eta_2m realisation '{s}' (expected dc-gain, off, or low-pass:W with W > 0 rad/s)"
-                )),
-            },
-        }
-    }
-}
-
-/// How the predictor (eq. 29) is advanced over one 1 ms tick.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Discretisation {
-    /// Exact zero-order hold of the linear part: `x_hat[k+1] = Phi x_hat[k] + Gamma_m (...) + Gamma_um eta_2`.
-    Zoh,
-    /// Forward Euler: `x_hat[k+1] = x_hat[k] + dt (A_m x_hat[k] + ...)`.
-    Euler,
-}
-
-impl fmt::Display for Discretisation {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Discretisation::Zoh => "zoh",
-            Discretisation::Euler => "euler",
-        })
-    }
-}
-
-impl FromStr for Discretisation {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "zoh" => Ok(Discretisation::Zoh),
-            "euler" => Ok(Discretisation::Euler),
-            _ => Err(format!(
-                "unknown discretisation '{s}' (expected zoh or euler)"
-            )),
-        }
-    }
-}
-
-/// How the adaptive estimates are computed from the prediction error each 1 ms tick.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Adaptation {
-    /// The piecewise-constant law of L1 theory for sampled systems (Hovakimyan and Cao,
-    /// section 3.3; what L1 flight code runs): once per tick the lumped uncertainty
-    /// `sigma_hat = [sigma_m; sigma_um]` (matched in V^2, unmatched in state units per second)
-    /// is chosen so that, held over the tick, it would bring the prediction error to zero:
-    /// `sigma_hat_k = -Gamma_bar^-1 Phi x_tilde_k`, `Gamma_bar = [Gamma_m Gamma_um]` the ZOH
-    /// input matrices of the predictor. It replaces `Delta_hat u2 + eta1_hat` (eqs. 31-33) by
-    /// `u2 + sigma_m` and `eta2_hat` (eqs. 34-35) by `sigma_um`. Default: the gradient law's
-    /// forward-Euler form is unstable at the paper's Gamma once `||x||_L_inf` is near 1
-    /// (`docs/paper-notes.md`).
-    PiecewiseConstant,
-    /// The projection-based gradient laws of eqs. 31-35 as printed, advanced by forward Euler
-    /// (`Gamma dt` per tick).
-    Gradient,
-}
-
-impl fmt::Display for Adaptation {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Adaptation::PiecewiseConstant => "piecewise-constant",
-            Adaptation::Gradient => "gradient",
-        })
-    }
-}
-
-impl FromStr for Adaptation {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "piecewise-constant" => Ok(Adaptation::PiecewiseConstant),
-            "gradient" => Ok(Adaptation::Gradient),
-            _ => Err(format!(
-                "unknown adaptation law '{s}' (expected piecewise-constant or gradient)"
-            )),
-        }
-    }
-}
-
-/// Every tunable of the L1 controller, with the paper's values where it gives them.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct L1Params {
-    /// Filter gain `K = k I4` of `H_D(s) = 1/s` (section 4.2). Not published; see
-    /// `docs/paper-notes.md` for the measured effect. Default 20 rad/s.
-    pub k: f64,
-    /// Adaptation gain `Gamma` (section 4.2: 1000).
-    pub gamma: f64,
-    /// Projection tolerance `epsilon_p` (eq. 66). Not published; default 0.1.
-    pub epsilon: f64,
-    /// Bound of each element of `theta_1` (eq. 53: 40).
-    pub theta1_max: f64,
-    /// Bound of each element of `sigma_1` (eq. 53: 10).
-    pub sigma1_max: f64,
-    /// Bound of each element of `theta_2` (eq. 54: 2).
-    pub theta2_max: f64,
-    /// Bound of each element of `sigma_2` (eq. 54 prints 10; the text says `B_20 = 1`).
-    pub sigma2_max: f64,
-    /// Lower bound of each `delta_hat_i` (eq. 55: `(0, 1]`, so some positive floor). Default 0.1.
-    pub delta_min: f64,
-    /// Weight of the Lyapunov equation for `P`, `Q = q I12` (section 4.2: 1).
-    pub lyapunov_q: f64,
-    /// Realisation of `eta_2m` (eq. 40).
-    pub eta2m: Eta2m,
-    /// Predictor discretisation.
-    pub discretisation: Discretisation,
-    /// Adaptation law: piecewise constant (default) or the gradient laws of eqs. 31-35.
-    pub adaptation: Adaptation,
-}
-
-impl Default for L1Params {
-    fn default() -> Self {
-        Self {
-            k: 20.0,
-            gamma: 1000.0,
-            epsilon: 0.1,
-            theta1_max: 40.0,
-            sigma1_max: 10.0,
-            theta2_max: 2.0,
-            sigma2_max: 10.0,
-            delta_min: 0.1,
-            lyapunov_q: 1.0,
-            eta2m: Eta2m::DcGain,
-            discretisation: Discretisation::Zoh,
-            adaptation: Adaptation::PiecewiseConstant,
-        }
-    }
-}
-
-impl L1Params {
-    /// Checks every parameter and names the first bad one
-    /// ([`DesignError::L1Parameter`] or [`DesignError::L1GainTooHigh`]).
-    pub fn validate(&self) -> Result<(), DesignError> {
-        let positive = [
-            ("k", self.k),
-            ("gamma", self.gamma),
-            ("epsilon", self.epsilon),
-            ("theta1_max", self.theta1_max),
-            ("sigma1_max", self.sigma1_max),
-            ("theta2_max", self.theta2_max),
-            ("sigma2_max", self.sigma2_max),
-            ("lyapunov_q", self.lyapunov_q),
-        ];
-        for (name, v) in positive {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(DesignError::L1Parameter {
-                    name,
-                    value: v,
-                    requirement: "a positive number",
-                });
-            }
-        }
-        if !(self.delta_min > 0.0 && self.delta_min < 1.0) {
-            return Err(DesignError::L1Parameter {
-                name: "delta_min",
-                value: self.delta_min,
-                requirement: "in (0, 1)",
-            });
-        }
-        // Forward Euler over one tick: k dt <= 0.5 keeps the filter update well inside its
-        // stability limit; gamma dt <= 1e3 bounds one adaptation step.
-        for (name, value, per_tick) in [("k", self.k, 0.5), ("gamma", self.gamma, 1e3)] {
-            if value * DT > per_tick {
-                return Err(DesignError::L1GainTooHigh {
-                    name,
-                    value,
-                    max: per_tick / DT,
-                });
-            }
-        }
-        Ok(())
-    }
-}
 
 /// The L1 design: matrices for the 1 kHz law.
 #[derive(Clone, Debug)]
@@ -343,15 +143,7 @@ impl L1Design {
     pub fn to_json(&self) -> Value {
         let p = &self.params;
         json!({
-            "params": {
-                "k": p.k, "gamma": p.gamma, "epsilon": p.epsilon,
-                "theta1_max": p.theta1_max, "sigma1_max": p.sigma1_max,
-                "theta2_max": p.theta2_max, "sigma2_max": p.sigma2_max,
-                "delta_hat_range": [p.delta_min, 1.0], "lyapunov_q": p.lyapunov_q,
-                "eta2m": p.eta2m.to_string(),
-                "discretisation": format!("{:?}", p.discretisation).to_lowercase(),
-                "adaptation": p.adaptation.to_string(),
-            },
+            "params": p.to_json(),
             "filter": format!(
                 "H_D(s) = 1/s, K = {} I4: u2_dot = -k (Delta_hat u2 + eta1_hat + eta2m_hat - Kg r), \
                  H_C(s) = Delta K (s I + Delta K)^-1 (eq. 41)", p.k

@@ -13,5 +13,8 @@ pub mod matrix;
 pub mod riccati;
 
 pub use error::DesignError;
-pub use l1::{Adaptation, Discretisation, Eta2m, L1Design, L1Params};
+pub use l1::{
+    Adaptation, Discretisation, Eta2m, L1Design, L1Option, L1OptionError, L1OptionKind, L1Params,
+    L1Value,
+};
 pub use lqr::{Design, Weights};
