@@ -1,14 +1,16 @@
-//! Campaign files (TOML): the run, the random variables and the controllers. The format is in
-//! `docs/campaigns.md`; `campaign/examples/rotor-faults.toml` is an example. Every error names
-//! the file, the line and the field.
+//! Campaign files (TOML): the run, the random variables and the controllers (`[[controller]]`,
+//! in [`controller`]). The format is in `docs/campaigns.md`;
+//! `campaign/examples/rotor-faults.toml` is an example. Every error names the file, the line
+//! and the field.
 
-use crate::campaign::{Campaign, ControllerSpec, Dist, FaultSpec, IntDist, Uncertainty};
+mod controller;
+
+use crate::campaign::{Campaign, Dist, FaultSpec, IntDist, Uncertainty};
 use crate::error::CampaignError;
-use quad_engine::control::Design;
-use quad_engine::control::design::{L1Params, Weights};
+use controller::{RawController, controllers};
 use quad_engine::sim::metrics::StabilityCriteria;
 use quad_engine::sim::threshold::Manoeuvre;
-use quad_engine::{Algorithm, DT, Vehicle};
+use quad_engine::{DT, Vehicle};
 use serde::Deserialize;
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use std::fmt;
@@ -104,21 +106,6 @@ struct RawUncertainty {
     inertia: Option<Spanned<f64>>,
     kf: Option<Spanned<f64>>,
     km: Option<Spanned<f64>>,
-}
-
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawController {
-    algorithm: Spanned<String>,
-    name: Option<Spanned<String>>,
-    k: Option<Spanned<f64>>,
-    gamma: Option<Spanned<f64>>,
-    epsilon: Option<Spanned<f64>>,
-    delta_min: Option<Spanned<f64>>,
-    sigma2_max: Option<Spanned<f64>>,
-    adaptation: Option<Spanned<String>>,
-    eta2m: Option<Spanned<String>>,
-    discretisation: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -350,117 +337,4 @@ fn criteria(src: &Source, c: Option<&RawCriteria>) -> Result<StabilityCriteria, 
         }
     }
     Ok(out)
-}
-
-fn controllers(
-    src: &Source,
-    list: &[Spanned<RawController>],
-    vehicle: &Vehicle,
-) -> Result<Vec<ControllerSpec>, CampaignError> {
-    if list.is_empty() {
-        return Err(CampaignError::Syntax {
-            origin: src.origin.to_string(),
-            line: None,
-            message:
-                "no [[controller]]: name at least one (algorithm = \"lqr\", \"lqri\" or \"l1\")"
-                    .into(),
-        });
-    }
-    let mut out: Vec<ControllerSpec> = Vec::with_capacity(list.len());
-    for entry in list {
-        let spec = controller(src, entry, vehicle)?;
-        if out.iter().any(|c| c.name == spec.name) {
-            let span = entry
-                .get_ref()
-                .name
-                .as_ref()
-                .map_or(entry.span(), |n| n.span());
-            let why = format!("controller name '{}' is used twice", spec.name);
-            return Err(src.field(&span, "name", why));
-        }
-        out.push(spec);
-    }
-    Ok(out)
-}
-
-fn controller(
-    src: &Source,
-    entry: &Spanned<RawController>,
-    vehicle: &Vehicle,
-) -> Result<ControllerSpec, CampaignError> {
-    let c = entry.get_ref();
-    let algorithm: Algorithm = c
-        .algorithm
-        .get_ref()
-        .parse()
-        .map_err(|e: String| src.field(&c.algorithm.span(), "algorithm", e))?;
-    let l1 = l1_params(src, c, algorithm)?;
-    let design = Design::with_params(vehicle, Weights::default(), l1)
-        .map_err(|e| src.field(&c.algorithm.span(), "algorithm", e))?;
-    let name = match &c.name {
-        None => algorithm.name().to_string(),
-        Some(n) if n.get_ref().trim().is_empty() => {
-            return Err(src.field(&n.span(), "name", "must not be empty"));
-        }
-        Some(n) => n.get_ref().clone(),
-    };
-    Ok(ControllerSpec {
-        name,
-        algorithm,
-        l1,
-        design: Arc::new(design),
-    })
-}
-
-/// The L1 options of a `[[controller]]` entry (only an `l1` entry may give any), each checked
-/// with [`L1Params::validate`], which names the bad one.
-fn l1_params(src: &Source, c: &RawController, a: Algorithm) -> Result<L1Params, CampaignError> {
-    let mut p = L1Params::default();
-    let numbers = [
-        ("k", &c.k, &mut p.k),
-        ("gamma", &c.gamma, &mut p.gamma),
-        ("epsilon", &c.epsilon, &mut p.epsilon),
-        ("delta_min", &c.delta_min, &mut p.delta_min),
-        ("sigma2_max", &c.sigma2_max, &mut p.sigma2_max),
-    ];
-    let mut spans: Vec<(&str, Range<usize>)> = Vec::new();
-    for (name, v, slot) in numbers {
-        if let Some(v) = v {
-            *slot = *v.get_ref();
-            spans.push((name, v.span()));
-        }
-    }
-    let words = [
-        ("adaptation", &c.adaptation),
-        ("eta2m", &c.eta2m),
-        ("discretisation", &c.discretisation),
-    ];
-    for (name, v) in words {
-        let Some(v) = v else { continue };
-        let word = v.get_ref().as_str();
-        let parsed = match name {
-            "adaptation" => word.parse().map(|x| p.adaptation = x),
-            "eta2m" => word.parse().map(|x| p.eta2m = x),
-            _ => word.parse().map(|x| p.discretisation = x),
-        };
-        parsed.map_err(|e| src.field(&v.span(), name, e))?;
-        spans.push((name, v.span()));
-    }
-    if let (Some((name, span)), false) = (spans.first(), a == Algorithm::L1) {
-        let why = format!("an L1 option, but this controller's algorithm is {a}");
-        return Err(src.field(span, name, why));
-    }
-    p.validate().map_err(|e| {
-        let bad = match &e {
-            quad_engine::control::design::DesignError::L1Parameter { name, .. }
-            | quad_engine::control::design::DesignError::L1GainTooHigh { name, .. } => *name,
-            _ => "algorithm",
-        };
-        let span = spans
-            .iter()
-            .find(|(n, _)| *n == bad)
-            .map_or(c.algorithm.span(), |(_, s)| s.clone());
-        src.field(&span, bad, e)
-    })?;
-    Ok(p)
 }

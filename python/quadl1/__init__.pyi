@@ -4,11 +4,13 @@ from typing import Any, Sequence
 from os import PathLike
 
 import pyarrow
+from typing_extensions import Unpack
 
 from ._quadl1 import (
     COLUMNS as COLUMNS,
     CONTROLLERS as CONTROLLERS,
     L1_DEFAULTS as L1_DEFAULTS,
+    _L1Options,
     PRESETS as PRESETS,
     __version__ as __version__,
     design as design,
@@ -44,12 +46,6 @@ def run_table(
     swaps: Sequence[_Swap] | None = None,
     delay_ticks: int = 0,
     scenario_file: str | PathLike[str] | None = None,
-    l1_k: float = ...,
-    l1_gamma: float = ...,
-    l1_eta2m: str = ...,
-    l1_adaptation: str = ...,
-    l1_discretisation: str = ...,
-    l1_delta_min: float = ...,
-    l1_sigma2_max: float = ...,
+    **l1: Unpack[_L1Options],
 ) -> pyarrow.Table:
     """:func:`run` with ``as_arrow=True``: the plant log as a ``pyarrow.Table``."""

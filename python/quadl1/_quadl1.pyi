@@ -7,11 +7,12 @@ argument of the wrong type or an unknown keyword.
 """
 
 from os import PathLike
-from typing import Any, Literal, Sequence, overload
+from typing import Any, Literal, Sequence, TypedDict, overload
 
 import numpy as np
 import numpy.typing as npt
 import pyarrow
+from typing_extensions import Unpack
 
 __all__ = [
     "design",
@@ -21,6 +22,7 @@ __all__ = [
     "campaign_run",
     "campaign_write",
     "campaign_chunk_len",
+    "campaign_provenance",
     "COLUMNS",
     "PRESETS",
     "CONTROLLERS",
@@ -36,7 +38,10 @@ PRESETS: list[str]
 CONTROLLERS: list[str]
 """The controllers: lqr, lqri, l1."""
 L1_DEFAULTS: dict[str, float | str]
-"""The L1 options' defaults (those of the command line's ``--l1-*`` flags)."""
+"""The L1 options' defaults by keyword (those of the command line's ``--l1-*`` flags)."""
+
+# <l1-options>
+# </l1-options>
 
 _Controller = Literal["lqr", "lqri", "l1"]
 _Preset = Literal["hover", "hover-fault", "step", "intermittent"]
@@ -44,13 +49,7 @@ _Swap = str | tuple[float, str]
 
 def design(
     *,
-    l1_k: float = ...,
-    l1_gamma: float = ...,
-    l1_eta2m: str = ...,
-    l1_adaptation: str = ...,
-    l1_discretisation: str = ...,
-    l1_delta_min: float = ...,
-    l1_sigma2_max: float = ...,
+    **l1: Unpack[_L1Options],
 ) -> dict[str, Any]:
     """The controller design, as ``controller design --json`` gives it.
 
@@ -59,13 +58,13 @@ def design(
     ``predictor_Gamma_um``) is a 2-D float64 numpy array; ``vehicle``, ``weights`` and
     ``L1.params`` are dicts; the rest are floats and strings.
 
-    The keyword arguments are the ``--l1-*`` options (``l1_k`` is ``--l1-k``, ...); their
-    defaults are :data:`L1_DEFAULTS`. ``l1_eta2m`` is ``dc-gain``, ``off`` or ``low-pass:W``;
-    ``l1_adaptation`` is ``piecewise-constant`` or ``gradient``; ``l1_discretisation`` is
-    ``zoh`` or ``euler``.
+    The keyword arguments are the L1 options (``_L1Options``; ``l1_k`` is ``--l1-k``, ...);
+    their defaults are :data:`L1_DEFAULTS`.
 
     Raises:
-        ValueError: the design is refused (e.g. ``l1_k`` too high), with the Rust message.
+        ValueError: an L1 option out of its range (the message names it) or a design the
+            engine refuses, with the Rust message.
+        TypeError: a keyword that is not an L1 option, or a value of the wrong type.
     """
 
 @overload
@@ -83,13 +82,7 @@ def run(
     delay_ticks: int = 0,
     scenario_file: str | PathLike[str] | None = None,
     as_arrow: Literal[False] = False,
-    l1_k: float = ...,
-    l1_gamma: float = ...,
-    l1_eta2m: str = ...,
-    l1_adaptation: str = ...,
-    l1_discretisation: str = ...,
-    l1_delta_min: float = ...,
-    l1_sigma2_max: float = ...,
+    **l1: Unpack[_L1Options],
 ) -> dict[str, npt.NDArray[Any]]:
     """One in-process run, as ``bench run`` runs it.
 
@@ -103,7 +96,7 @@ def run(
         delay_ticks: every command acts that many ticks late (the hover voltage before).
         scenario_file: a TOML scenario file instead of a preset (not both).
         as_arrow: return a ``pyarrow.Table`` instead of a dict.
-        l1_*: the L1 options, as for :func:`design`.
+        l1: the L1 options, as for :func:`design`.
 
     Returns:
         The plant log, one row per tick: a dict from each of :data:`COLUMNS` to a numpy
@@ -130,13 +123,7 @@ def run(
     delay_ticks: int = 0,
     scenario_file: str | PathLike[str] | None = None,
     as_arrow: Literal[True],
-    l1_k: float = ...,
-    l1_gamma: float = ...,
-    l1_eta2m: str = ...,
-    l1_adaptation: str = ...,
-    l1_discretisation: str = ...,
-    l1_delta_min: float = ...,
-    l1_sigma2_max: float = ...,
+    **l1: Unpack[_L1Options],
 ) -> pyarrow.Table: ...
 
 def threshold(
@@ -146,13 +133,7 @@ def threshold(
     resolution: float = 0.001,
     duration: float = 20.0,
     delay_ticks: int = 0,
-    l1_k: float = ...,
-    l1_gamma: float = ...,
-    l1_eta2m: str = ...,
-    l1_adaptation: str = ...,
-    l1_discretisation: str = ...,
-    l1_delta_min: float = ...,
-    l1_sigma2_max: float = ...,
+    **l1: Unpack[_L1Options],
 ) -> dict[str, Any]:
     """The deepest rotor fault tolerated from hover (section 5.1), as ``bench threshold --json``.
 
@@ -210,3 +191,12 @@ def campaign_write(
 
 def campaign_chunk_len(chunk: bytes) -> int:
     """The number of rows in a chunk from :func:`campaign_run`."""
+
+def campaign_provenance(path: str | PathLike[str]) -> dict[str, Any] | None:
+    """What produced the results file at ``path`` (the Rust ``quad_campaign::read_provenance``):
+    a dict with ``name``, ``seed``, ``cases`` and ``file`` (the campaign file's text), or None
+    for a file written without them.
+
+    Raises:
+        ValueError: the file cannot be read as Parquet, or its metadata is incomplete.
+    """

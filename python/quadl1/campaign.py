@@ -115,21 +115,13 @@ def write_chunks(
 
 def provenance(path: str | os.PathLike[str]) -> dict[str, Any] | None:
     """What produced the results file at ``path``: ``name``, ``seed``, ``cases`` and ``file``
-    (the campaign file's text), from its metadata; None for a file written without them."""
-    import pyarrow.parquet as pq
+    (the campaign file's text), from its metadata, read by the Rust reader
+    (``quad_campaign::read_provenance``); None for a file written without them.
 
-    kv = pq.read_metadata(os.fspath(path)).metadata or {}
-
-    def get(key: str) -> str | None:
-        v = kv.get(f"quad_campaign.{key}".encode())
-        return None if v is None else v.decode()
-
-    name, seed, cases, file = get("name"), get("seed"), get("cases"), get("file")
-    if name is None:
-        return None
-    if seed is None or cases is None or file is None:
-        raise ValueError(f"{os.fspath(path)}: its quad_campaign metadata is incomplete")
-    return {"name": name, "seed": int(seed), "cases": int(cases), "file": file}
+    Raises:
+        ValueError: the file cannot be read as Parquet, or its metadata is incomplete.
+    """
+    return _quadl1.campaign_provenance(os.fspath(path))
 
 
 def _table(

@@ -1,28 +1,18 @@
-//! `quadl1.threshold`: the deepest tolerable rotor fault by bisection (`bench threshold`).
+//! `quadl1.threshold`: the deepest tolerable rotor fault by bisection, the engine's
+//! [`report`] as `bench threshold --json` prints it.
 
 use crate::Failure;
 use quad_engine::TickRecord;
 use quad_engine::control::{Algorithm, Design};
 use quad_engine::sim::runner::RunConfig;
-use quad_engine::sim::threshold::{ThresholdSearch, search};
-use serde_json::{Value, json};
+use quad_engine::sim::threshold::{ThresholdSearch, report};
+use serde_json::Value;
 
-/// A threshold search, checked as `bench threshold` checks it.
+/// A threshold search, checked ([`ThresholdSearch::check`]) as `bench threshold` checks it.
 pub struct ThresholdJob {
     pub design: Design,
     pub cfg: RunConfig,
     pub search: ThresholdSearch,
-}
-
-/// What `bench threshold` refuses before it searches: a bad rotor or resolution.
-pub fn check(rotor: usize, resolution: f64) -> Result<(), String> {
-    quad_engine::check_rotor(rotor).map_err(|e| e.to_string())?;
-    if !(resolution > 0.0 && resolution < 0.5) {
-        return Err(format!(
-            "--resolution must be in (0, 0.5), got {resolution}"
-        ));
-    }
-    Ok(())
 }
 
 /// The search of `bench threshold --rotor R --resolution E --duration D`.
@@ -60,14 +50,8 @@ impl ThresholdJob {
                     ))
                 })?;
         }
-        let t = search(&self.design, &self.cfg, &self.search)
+        let r = report(&self.design, &self.cfg, &self.search)
             .map_err(|e| Failure::Value(e.to_string()))?;
-        let s = &self.search;
-        Ok(json!({
-            "controller": self.cfg.algorithm.name(), "rotor": s.rotor,
-            "resolution": s.resolution, "stable": t.stable, "unstable": t.unstable,
-            "physical_limit": self.design.vehicle.physical_delta_limit(),
-            "criteria": s.criteria, "trials": t.trials,
-        }))
+        serde_json::to_value(r).map_err(|e| Failure::Value(e.to_string()))
     }
 }

@@ -1,12 +1,13 @@
 //! The campaign's cases (`quad_campaign`) for `quadl1.campaign`: a range of cases run on a
 //! pool of a given size, their rows as an opaque chunk of bytes (what a Ray task returns; the
 //! encoding keeps every float's bits), and the chunks written in order with the Rust writer,
-//! so a file written from Python has exactly the schema of `bench campaign --out`.
+//! so a file written from Python has exactly the schema of `bench campaign --out`; and what
+//! produced a results file, read by the Rust reader (`quad_campaign::read_provenance`).
 
 use crate::{Failure, value_error};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
-use quad_campaign::{Campaign, Provenance, Row, run_range, write_parquet};
+use quad_campaign::{Campaign, Provenance, Row, read_provenance, run_range, write_parquet};
 use std::path::PathBuf;
 
 /// Parses a campaign file's text (`origin` names it in errors), designing each controller.
@@ -161,4 +162,28 @@ pub fn campaign_write(
 #[pyfunction]
 pub fn campaign_chunk_len(chunk: &Bound<'_, PyBytes>) -> PyResult<usize> {
     Ok(decode(chunk.as_bytes(), 0)?.len())
+}
+
+/// What produced the results file at `path` (`quad_campaign::read_provenance`): a dict with
+/// name, seed, cases and file (the campaign file's text), or None for a file written without
+/// them.
+///
+/// Raises ValueError if the file cannot be read as Parquet or its metadata is incomplete.
+#[pyfunction]
+pub fn campaign_provenance<'py>(
+    py: Python<'py>,
+    path: PathBuf,
+) -> PyResult<Option<Bound<'py, PyDict>>> {
+    let found = py
+        .detach(|| read_provenance(&path))
+        .map_err(|e| value_error(e.to_string()))?;
+    let Some(p) = found else {
+        return Ok(None);
+    };
+    let d = PyDict::new(py);
+    d.set_item("name", p.name)?;
+    d.set_item("seed", p.seed)?;
+    d.set_item("cases", p.cases)?;
+    d.set_item("file", p.file)?;
+    Ok(Some(d))
 }

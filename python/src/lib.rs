@@ -45,13 +45,13 @@ impl From<Failure> for PyErr {
 /// matrix (`A`, `B`, `K1`, `Kg`, `Kp`, `Ki`, `L1.P`, `L1.predictor_Phi`, ...) a 2-D float64
 /// numpy array, the scalars floats, the descriptions strings.
 ///
-/// L1 options (keyword only, default as the command line's): l1_k, l1_gamma, l1_eta2m,
-/// l1_adaptation, l1_discretisation, l1_delta_min, l1_sigma2_max.
-/// Raises ValueError if the design is refused (the Rust message).
+/// L1 options: keyword only, the keys of L1_DEFAULTS (l1_k for --l1-k, ...), their defaults
+/// its values. Raises ValueError if the design is refused (the Rust message), TypeError for a
+/// keyword that is not an L1 option.
 #[pyfunction]
 #[pyo3(signature = (**l1))]
 fn design<'py>(py: Python<'py>, l1: Option<&Bound<'py, PyDict>>) -> PyResult<Bound<'py, PyAny>> {
-    let args = options::l1_args(l1)?;
+    let args = options::l1_params(l1)?;
     let d = py.detach(|| options::design(&args))?;
     convert::to_py(py, &d.to_json(), true)
 }
@@ -102,7 +102,7 @@ fn run<'py>(
     let scenario = columns::scenario(scenario, &preset, scenario_file.as_ref())?;
     let swaps = options::swaps(swaps)?;
     let delay = options::count("delay_ticks", delay_ticks)?;
-    let l1 = options::l1_args(l1)?;
+    let l1 = options::l1_params(l1)?;
     let design = py.detach(|| options::design(&l1))?;
     let cfg = columns::config(algorithm, swaps, delay);
     let job = columns::RunJob {
@@ -134,33 +134,19 @@ fn threshold<'py>(
     l1: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let algorithm = options::algorithm(controller)?;
-    let rotor = options::count("rotor", rotor)?;
-    bisect::check(rotor, resolution).map_err(value_error)?;
+    let search = bisect::search_for(options::count("rotor", rotor)?, resolution, duration);
+    search.check().map_err(value_error)?;
     let delay = options::count("delay_ticks", delay_ticks)?;
-    let l1 = options::l1_args(l1)?;
+    let l1 = options::l1_params(l1)?;
     let job = py.detach(|| -> Result<_, PyErr> {
         Ok(bisect::ThresholdJob {
             design: options::design(&l1)?,
             cfg: bisect::config(algorithm, delay),
-            search: bisect::search_for(rotor, resolution, duration),
+            search,
         })
     })?;
     let json = py.detach(|| job.json())?;
     convert::to_py(py, &json, false)
-}
-
-/// The L1 options' defaults (those of the command line's `--l1-*` flags).
-fn l1_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-    let a = options::default_l1();
-    let d = PyDict::new(py);
-    d.set_item("l1_k", a.k)?;
-    d.set_item("l1_gamma", a.gamma)?;
-    d.set_item("l1_eta2m", a.eta2m.to_string())?;
-    d.set_item("l1_adaptation", a.adaptation.to_string())?;
-    d.set_item("l1_discretisation", a.discretisation.to_string())?;
-    d.set_item("l1_delta_min", a.delta_min)?;
-    d.set_item("l1_sigma2_max", a.sigma2_max)?;
-    Ok(d)
 }
 
 #[pymodule]
@@ -172,6 +158,7 @@ fn _quadl1(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(campaign::campaign_run, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::campaign_write, m)?)?;
     m.add_function(wrap_pyfunction!(campaign::campaign_chunk_len, m)?)?;
+    m.add_function(wrap_pyfunction!(campaign::campaign_provenance, m)?)?;
     m.add("COLUMNS", columns::column_names())?;
     m.add("PRESETS", quad_engine::scenario::preset::PRESETS.to_vec())?;
     m.add(
@@ -180,7 +167,7 @@ fn _quadl1(m: &Bound<'_, PyModule>) -> PyResult<()> {
             .map(|a| a.name())
             .to_vec(),
     )?;
-    m.add("L1_DEFAULTS", l1_defaults(m.py())?)?;
+    m.add("L1_DEFAULTS", options::l1_defaults(m.py())?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -1,81 +1,100 @@
 //! The arguments the bindings share with the command line, parsed as `bench` parses them: the
-//! L1 options (`l1_k=` ... for `--l1-k` ...), the controller, the swaps, the scenario presets.
+//! L1 options (`l1_<name>=` for `--l1-<name>`, both from the engine's table [`L1Option`]), the
+//! controller, the swaps, the scenario presets.
 
 use crate::value_error;
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyString, PyTuple};
-use quad_cli::l1::L1Args;
 use quad_engine::Vehicle;
-use quad_engine::control::design::{L1Params, Weights};
+use quad_engine::control::design::{L1Option, L1OptionKind, L1Params, L1Value, Weights};
 use quad_engine::control::swap::{Swap, SwapSchedule};
 use quad_engine::control::{Algorithm, Design};
 use quad_engine::scenario::Scenario;
 use quad_engine::scenario::preset::{PRESETS, Params, Preset};
-use std::str::FromStr;
 
-/// The keyword arguments of the L1 options, in the order of `controller design --help`.
-pub const L1_KEYWORDS: [&str; 7] = [
-    "l1_k",
-    "l1_gamma",
-    "l1_eta2m",
-    "l1_adaptation",
-    "l1_discretisation",
-    "l1_delta_min",
-    "l1_sigma2_max",
-];
-
-/// The L1 options' defaults (those of `--l1-*`), as `L1Args`.
-pub fn default_l1() -> L1Args {
-    let p = L1Params::default();
-    L1Args {
-        k: p.k,
-        gamma: p.gamma,
-        eta2m: p.eta2m,
-        adaptation: p.adaptation,
-        discretisation: p.discretisation,
-        delta_min: p.delta_min,
-        sigma2_max: p.sigma2_max,
-    }
+/// The keyword argument of option `o`: `l1_` and its name (`l1_k`, `l1_theta1_max`), as
+/// `--l1-k` is its flag.
+pub fn keyword(o: L1Option) -> String {
+    format!("l1_{}", o.name())
 }
 
-/// Parses a string option as its `FromStr` does, naming the keyword in the error.
-fn parsed<T: FromStr<Err: std::fmt::Display>>(key: &str, v: &Bound<'_, PyAny>) -> PyResult<T> {
-    let s: String = v.extract()?;
-    s.parse().map_err(|e| value_error(format!("{key}: {e}")))
+/// Every L1 keyword argument, in the table's order.
+pub fn keywords() -> Vec<String> {
+    L1Option::ALL.map(keyword).to_vec()
 }
 
-/// The L1 options from `**l1` keyword arguments; an unknown keyword is a `TypeError`, as Python
-/// reports one.
-pub fn l1_args(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<L1Args> {
-    let mut a = default_l1();
+/// The option of keyword `key`, if it is one.
+fn option_of(key: &str) -> Option<L1Option> {
+    key.strip_prefix("l1_").and_then(L1Option::from_name)
+}
+
+/// Sets option `o` in `p` from the Python value `v`: a number (`float` or `int`) for a numeric
+/// option, a `str` for the others; the error names the keyword and the requirement.
+fn set(p: &mut L1Params, o: L1Option, v: &Bound<'_, PyAny>) -> PyResult<()> {
+    let key = keyword(o);
+    let done = match o.kind() {
+        L1OptionKind::Number(_) => {
+            let x: f64 = v.extract().map_err(|_| {
+                PyTypeError::new_err(format!("{key} must be a number, got {}", type_name(v)))
+            })?;
+            o.set_number(p, x)
+        }
+        L1OptionKind::Text(_) => {
+            let s: String = v.extract().map_err(|_| {
+                PyTypeError::new_err(format!("{key} must be a str, got {}", type_name(v)))
+            })?;
+            o.set(p, &s)
+        }
+    };
+    done.map_err(|e| value_error(format!("{key}: {}", e.problem)))
+}
+
+/// The Python type name of `v`, for an error.
+fn type_name(v: &Bound<'_, PyAny>) -> String {
+    v.get_type()
+        .name()
+        .map_or_else(|_| "another type".into(), |n| n.to_string())
+}
+
+/// The L1 options from `**l1` keyword arguments, each parsed and checked by the engine's table
+/// ([`L1Option`]); an unknown keyword is a `TypeError` naming it and listing the L1 options,
+/// as Python reports one.
+pub fn l1_params(kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<L1Params> {
+    let mut p = L1Params::default();
     let Some(kwargs) = kwargs else {
-        return Ok(a);
+        return Ok(p);
     };
     for (key, v) in kwargs.iter() {
         let key: String = key.extract()?;
-        match key.as_str() {
-            "l1_k" => a.k = v.extract()?,
-            "l1_gamma" => a.gamma = v.extract()?,
-            "l1_eta2m" => a.eta2m = parsed(&key, &v)?,
-            "l1_adaptation" => a.adaptation = parsed(&key, &v)?,
-            "l1_discretisation" => a.discretisation = parsed(&key, &v)?,
-            "l1_delta_min" => a.delta_min = v.extract()?,
-            "l1_sigma2_max" => a.sigma2_max = v.extract()?,
-            _ => {
-                return Err(PyTypeError::new_err(format!(
-                    "unexpected keyword argument '{key}' (the L1 options are: {})",
-                    L1_KEYWORDS.join(", ")
-                )));
-            }
+        let Some(o) = option_of(&key) else {
+            return Err(PyTypeError::new_err(format!(
+                "unexpected keyword argument '{key}' (the L1 options are: {})",
+                keywords().join(", ")
+            )));
+        };
+        set(&mut p, o, &v)?;
+    }
+    Ok(p)
+}
+
+/// The L1 options' defaults by keyword ([`L1Params::default`], the command line's), numbers as
+/// `float`, words as `str`: `quadl1.L1_DEFAULTS`.
+pub fn l1_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let p = L1Params::default();
+    let d = PyDict::new(py);
+    for o in L1Option::ALL {
+        match o.value(&p) {
+            L1Value::Number(x) => d.set_item(keyword(o), x)?,
+            L1Value::Text(s) => d.set_item(keyword(o), s)?,
         }
     }
-    Ok(a)
+    Ok(d)
 }
 
 /// The design `bench` builds from these L1 options (the Draganfly X-pro, the default weights).
-pub fn design(l1: &L1Args) -> PyResult<Design> {
-    Design::with_params(&Vehicle::DRAGANFLY_X_PRO, Weights::default(), l1.params())
+pub fn design(l1: &L1Params) -> PyResult<Design> {
+    Design::with_params(&Vehicle::DRAGANFLY_X_PRO, Weights::default(), *l1)
         .map_err(value_error)
 }
 

@@ -9,7 +9,7 @@ use quad_engine::control::Algorithm;
 use quad_engine::control::swap::Swap;
 use quad_engine::sim::metrics::{StabilityCriteria, summarise, verdict};
 use quad_engine::sim::runner::{RunConfig, run};
-use quad_engine::sim::threshold::{ThresholdSearch, search};
+use quad_engine::sim::threshold::{ThresholdSearch, report};
 use quad_engine::stats::Summary;
 use serde_json::json;
 use std::path::PathBuf;
@@ -118,39 +118,30 @@ pub fn cmd_run(a: RunArgs) -> Result<()> {
 }
 
 pub fn cmd_threshold(a: ThresholdArgs) -> Result<()> {
-    quad_engine::check_rotor(a.rotor)?;
-    if !(a.resolution > 0.0 && a.resolution < 0.5) {
-        bail!("--resolution must be in (0, 0.5), got {}", a.resolution);
-    }
     let s = ThresholdSearch {
         rotor: a.rotor,
         resolution: a.resolution,
         duration: a.duration,
         ..Default::default()
     };
+    s.check()?;
     let d = design(&a.l1)?;
     let cfg = RunConfig {
         delay_ticks: a.delay_ticks,
         ..RunConfig::new(a.controller)
     };
-    let t = search(&d, &cfg, &s)?;
-    let (c, rotor) = (a.controller, a.rotor);
+    let r = report(&d, &cfg, &s)?;
     if a.json {
-        let j = json!({
-            "controller": c.name(), "rotor": rotor, "resolution": a.resolution,
-            "stable": t.stable, "unstable": t.unstable,
-            "physical_limit": d.vehicle.physical_delta_limit(),
-            "criteria": s.criteria, "trials": t.trials,
-        });
-        println!("{}", serde_json::to_string_pretty(&j)?);
+        println!("{}", serde_json::to_string_pretty(&r)?);
         return Ok(());
     }
-    match t.unstable {
+    let (c, rotor) = (a.controller, a.rotor);
+    match r.unstable {
         Some(u) => println!(
             "{c}, rotor {rotor}: stable at delta = {:.4}, unstable at {u:.4}",
-            t.stable
+            r.stable
         ),
-        None => println!("{c}, rotor {rotor}: stable down to delta = {:.4}", t.stable),
+        None => println!("{c}, rotor {rotor}: stable down to delta = {:.4}", r.stable),
     }
     Ok(())
 }

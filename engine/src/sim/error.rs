@@ -12,6 +12,8 @@ pub enum ExperimentError {
     Design(#[from] crate::control::design::DesignError),
     #[error(transparent)]
     Run(#[from] crate::sim::runner::DirectError),
+    #[error("resolution must be in (0, {max}), got {resolution}")]
+    Resolution { resolution: f64, max: f64 },
     #[error("need resolution > 0 and delta_lo < delta_hi, got {resolution} and [{lo}, {hi}]")]
     Bracket { resolution: f64, lo: f64, hi: f64 },
     #[error("the run is not stable even at delta = {delta} ({verdict})")]

@@ -3,7 +3,7 @@
 //! section-5.2 manoeuvre (the 1 m XY step), each candidate judged by [`metrics::verdict`].
 
 use crate::control::Design;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, ScenarioError};
 use crate::sim::error::ExperimentError;
 use crate::sim::metrics::{StabilityCriteria, Verdict, verdict};
 use crate::sim::runner::{RunConfig, run};
@@ -74,7 +74,32 @@ pub struct Threshold {
     pub trials: Vec<Trial>,
 }
 
+/// The widest bracket a search may stop at: beyond half the range of `delta` the bisection
+/// says nothing.
+pub const MAX_RESOLUTION: f64 = 0.5;
+
 impl ThresholdSearch {
+    /// Whether the search can be run, as every front end (`bench threshold`,
+    /// `quadl1.threshold`) and [`search_with`] check it before the first trial: a rotor of 1-4,
+    /// a resolution in `(0, MAX_RESOLUTION)`, a bracket `delta_lo < delta_hi`.
+    pub fn check(&self) -> Result<(), ExperimentError> {
+        crate::check_rotor(self.rotor).map_err(ScenarioError::from)?;
+        if !(self.resolution > 0.0 && self.resolution < MAX_RESOLUTION) {
+            return Err(ExperimentError::Resolution {
+                resolution: self.resolution,
+                max: MAX_RESOLUTION,
+            });
+        }
+        if !(self.delta_lo < self.delta_hi) {
+            return Err(ExperimentError::Bracket {
+                resolution: self.resolution,
+                lo: self.delta_lo,
+                hi: self.delta_hi,
+            });
+        }
+        Ok(())
+    }
+
     /// The scenario of one candidate: rotor `rotor` drops to `delta` at `at` and stays there.
     pub fn scenario(&self, delta: f64) -> Result<Scenario, ExperimentError> {
         Ok(match self.manoeuvre {
@@ -131,13 +156,7 @@ pub fn search_with(
     s: &ThresholdSearch,
     mut on_trial: impl FnMut(&Trial),
 ) -> Result<Threshold, ExperimentError> {
-    if !(s.resolution > 0.0 && s.delta_lo < s.delta_hi) {
-        return Err(ExperimentError::Bracket {
-            resolution: s.resolution,
-            lo: s.delta_lo,
-            hi: s.delta_hi,
-        });
-    }
+    s.check()?;
     let mut trials = Vec::new();
     let hi = trial(design, cfg, s, s.delta_hi)?;
     on_trial(&hi);
@@ -176,5 +195,47 @@ pub fn search_with(
         stable: hi,
         unstable: Some(lo),
         trials,
+    })
+}
+
+/// The threshold of one controller on one rotor with what it was searched under: what `bench
+/// threshold --json` prints and `quadl1.threshold` returns (one schema, serialised by serde).
+#[derive(Clone, Debug, Serialize)]
+pub struct ThresholdReport {
+    /// The controller's name (`lqr`, `lqri`, `l1`).
+    pub controller: &'static str,
+    /// Rotor (1-based).
+    pub rotor: usize,
+    /// The bracket width the search stopped at.
+    pub resolution: f64,
+    /// Smallest delta found stable.
+    pub stable: f64,
+    /// Largest delta found unstable (None if even `delta_lo` was stable).
+    pub unstable: Option<f64>,
+    /// The smallest `delta` at which the vehicle can hover at all
+    /// ([`crate::Vehicle::physical_delta_limit`]).
+    pub physical_limit: f64,
+    /// The stability verdict's limits.
+    pub criteria: StabilityCriteria,
+    /// Every candidate in the order tried.
+    pub trials: Vec<Trial>,
+}
+
+/// Checks `s` ([`ThresholdSearch::check`]), searches ([`search`]) and reports the result.
+pub fn report(
+    design: &Design,
+    cfg: &RunConfig,
+    s: &ThresholdSearch,
+) -> Result<ThresholdReport, ExperimentError> {
+    let t = search(design, cfg, s)?;
+    Ok(ThresholdReport {
+        controller: cfg.algorithm.name(),
+        rotor: s.rotor,
+        resolution: s.resolution,
+        stable: t.stable,
+        unstable: t.unstable,
+        physical_limit: design.vehicle.physical_delta_limit(),
+        criteria: s.criteria,
+        trials: t.trials,
     })
 }

@@ -43,14 +43,14 @@ pub enum L1Option {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum L1OptionKind {
     /// A real number in a range.
-    Number(Range),
+    Number(L1Range),
     /// One of these words (`low-pass:W` stands for `low-pass:` and a number `W`).
     Text(&'static [&'static str]),
 }
 
 /// The range of a numeric option.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Range {
+pub enum L1Range {
     /// A finite number > 0.
     Positive,
     /// A finite number > 0 whose product with the 1 ms tick is at most this: the bound of one
@@ -61,31 +61,31 @@ pub enum Range {
     OpenUnit,
 }
 
-impl Range {
+impl L1Range {
     /// Why `v` is out of the range, or `Ok`.
     fn check(self, v: f64) -> Result<(), OutOfRange> {
         let positive = v.is_finite() && v > 0.0;
         match self {
-            Range::Positive | Range::PositivePerTick(_) if !positive => {
+            L1Range::Positive | L1Range::PositivePerTick(_) if !positive => {
                 Err(OutOfRange::Requirement("a positive number"))
             }
-            Range::PositivePerTick(per_tick) if v * DT > per_tick => Err(OutOfRange::TooHigh {
+            L1Range::PositivePerTick(per_tick) if v * DT > per_tick => Err(OutOfRange::TooHigh {
                 max: per_tick / DT,
             }),
-            Range::OpenUnit if !(v > 0.0 && v < 1.0) => Err(OutOfRange::Requirement("in (0, 1)")),
+            L1Range::OpenUnit if !(v > 0.0 && v < 1.0) => Err(OutOfRange::Requirement("in (0, 1)")),
             _ => Ok(()),
         }
     }
 }
 
-impl fmt::Display for Range {
+impl fmt::Display for L1Range {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Range::Positive => f.write_str("a positive number"),
-            Range::PositivePerTick(per_tick) => {
+            L1Range::Positive => f.write_str("a positive number"),
+            L1Range::PositivePerTick(per_tick) => {
                 write!(f, "a positive number, at most {} for a 1 ms step", per_tick / DT)
             }
-            Range::OpenUnit => f.write_str("a number in (0, 1)"),
+            L1Range::OpenUnit => f.write_str("a number in (0, 1)"),
         }
     }
 }
@@ -142,7 +142,7 @@ impl From<L1Value> for Value {
 
 /// Where an option lives in [`L1Params`].
 enum Field {
-    Number(fn(&mut L1Params) -> &mut f64, Range),
+    Number(fn(&mut L1Params) -> &mut f64, L1Range),
     Eta2m,
     Discretisation,
     Adaptation,
@@ -229,7 +229,7 @@ impl L1Option {
     }
 
     fn field(self) -> Field {
-        use Range::*;
+        use L1Range::*;
         match self {
             L1Option::K => Field::Number(|p| &mut p.k, PositivePerTick(0.5)),
             L1Option::Gamma => Field::Number(|p| &mut p.gamma, PositivePerTick(1e3)),
@@ -370,7 +370,7 @@ mod tests {
     /// A value of each option other than its default, in its range.
     fn other(o: L1Option) -> &'static str {
         match o.kind() {
-            L1OptionKind::Number(Range::OpenUnit) => "0.25",
+            L1OptionKind::Number(L1Range::OpenUnit) => "0.25",
             L1OptionKind::Number(_) => "1.5e2",
             L1OptionKind::Text(_) => match o {
                 L1Option::Eta2m => "low-pass:12.5",

@@ -22,11 +22,11 @@ pub enum Eta2m {
 }
 
 impl Eta2m {
-    const DC_GAIN: &str = "dc-gain";
-    const OFF: &str = "off";
-    const LOW_PASS: &str = "low-pass:";
+    const DC_GAIN: &'static str = "dc-gain";
+    const OFF: &'static str = "off";
+    const LOW_PASS: &'static str = "low-pass:";
     /// The accepted spellings; `low-pass:W` stands for `low-pass:` and a cut-off `W > 0` rad/s.
-    pub const FORMS: [&str; 3] = [Self::DC_GAIN, Self::OFF, "low-pass:W"];
+    pub const FORMS: [&'static str; 3] = [Self::DC_GAIN, Self::OFF, "low-pass:W"];
 }
 
 impl fmt::Display for Eta2m {
@@ -90,7 +90,7 @@ macro_rules! named_choice {
             /// Every value, in the order of [`Self::NAMES`].
             pub const ALL: [Self; [$($name),+].len()] = [$(Self::$variant),+];
             /// Their spellings.
-            pub const NAMES: [&str; [$($name),+].len()] = [$($name),+];
+            pub const NAMES: [&'static str; [$($name),+].len()] = [$($name),+];
             /// Its spelling.
             pub const fn name(self) -> &'static str {
                 match self {
