@@ -154,3 +154,83 @@ pub fn preset(name: &str, p: &Params) -> PyResult<Scenario> {
 pub fn count(name: &str, v: i64) -> PyResult<usize> {
     usize::try_from(v).map_err(|_| value_error(format!("{name} must be >= 0, got {v}")))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The stubs of the native module, whose `_L1Options` must be the engine's table.
+    const STUB: &str = include_str!("../quadl1/_quadl1.pyi");
+    /// The stubs of the package, which take the L1 options as `_L1Options` too.
+    const PACKAGE_STUB: &str = include_str!("../quadl1/__init__.pyi");
+    const BEGIN: &str = "# <l1-options>\n";
+    const END: &str = "# </l1-options>";
+
+    /// `text` in lines of at most 96 characters, each after `indent`.
+    fn wrap(text: &str, indent: &str) -> String {
+        let mut lines: Vec<String> = vec![indent.to_string()];
+        for word in text.split(' ') {
+            let line = lines.last_mut().expect("one line at least");
+            if line.len() > indent.len() && line.len() + 1 + word.len() > 96 {
+                lines.push(format!("{indent}{word}"));
+            } else {
+                if line.len() > indent.len() {
+                    line.push(' ');
+                }
+                line.push_str(word);
+            }
+        }
+        lines.join("\n")
+    }
+
+    /// The Python type of option `o`'s value: `float`, a `Literal` of its words, or `str` for
+    /// a word with a number in it (`low-pass:W`).
+    fn python_type(o: L1Option) -> String {
+        match o.kind() {
+            L1OptionKind::Number(_) => "float".into(),
+            L1OptionKind::Text(words) if words.iter().any(|w| w.contains(':')) => "str".into(),
+            L1OptionKind::Text(words) => {
+                let quoted: Vec<String> = words.iter().map(|w| format!("\"{w}\"")).collect();
+                format!("Literal[{}]", quoted.join(", "))
+            }
+        }
+    }
+
+    /// The `_L1Options` block of the stubs, from the engine's table.
+    fn stub_block() -> String {
+        let p = L1Params::default();
+        let mut s = String::from(
+            "# The L1 options as keyword arguments, from the engine's table\n\
+             # (quad_engine::control::design::L1Option); checked by `cargo test -p quadl1`.\n\
+             class _L1Options(TypedDict, total=False):\n",
+        );
+        for o in L1Option::ALL {
+            let doc = format!("{}. Default: ``{}``.", o.describe(), o.get(&p));
+            s.push_str(&format!("    {}: {}\n", keyword(o), python_type(o)));
+            s.push_str(&format!("{}\n", wrap(&format!("\"\"\"{doc}\"\"\""), "    ")));
+        }
+        s
+    }
+
+    #[test]
+    fn the_stubs_list_the_l1_options_of_the_engine_s_table() {
+        let start = STUB.find(BEGIN).expect("_quadl1.pyi marks its L1 options") + BEGIN.len();
+        let len = STUB[start..].find(END).expect("the L1 options' end marker");
+        let want = stub_block();
+        assert_eq!(
+            &STUB[start..start + len],
+            want,
+            "python/quadl1/_quadl1.pyi: put this between the markers:\n{want}"
+        );
+        // Every function takes them as `**l1: Unpack[_L1Options]`, none names one itself.
+        let outside = format!("{}{}", &STUB[..start], &STUB[start + len..]);
+        for (file, text) in [("_quadl1.pyi", outside.as_str()), ("__init__.pyi", PACKAGE_STUB)] {
+            let named = text.lines().find(|l| l.trim_start().starts_with("l1_"));
+            assert_eq!(named, None, "{file} names an L1 option outside _L1Options");
+            assert!(text.contains("**l1: Unpack[_L1Options]"), "{file}");
+        }
+        assert_eq!(keywords().len(), L1Option::ALL.len());
+        assert_eq!(option_of("l1_theta1_max"), Some(L1Option::Theta1Max));
+        assert_eq!((option_of("k"), option_of("l1_kk")), (None, None));
+    }
+}

@@ -91,12 +91,13 @@ def test_threshold_brackets_the_boundary() -> None:
         (lambda: quadl1.run("lqr", delay_ticks=-3), "delay_ticks must be >= 0"),
         (lambda: quadl1.run("lqr", scenario_file="/nonexistent.toml"), "cannot read scenario file"),
         (lambda: quadl1.run("lqr", "hover", scenario_file="x.toml"), "not both"),
-        (lambda: quadl1.run("l1", l1_k=1e6), "controller design failed"),
+        (lambda: quadl1.run("l1", l1_k=1e6), "l1_k: is too high for a 1 ms step"),
+        (lambda: quadl1.design(l1_epsilon=0.0), "l1_epsilon: must be a positive number"),
         (lambda: quadl1.run("l1", l1_eta2m="bogus"), "l1_eta2m: unknown eta_2m realisation"),
         (lambda: quadl1.design(l1_delta_min=1.5), "delta_min"),
         (lambda: quadl1.design(l1_gamma=float("nan")), "gamma"),
         (lambda: quadl1.threshold("lqr", rotor=0), "rotor"),
-        (lambda: quadl1.threshold("lqr", resolution=0.7), "--resolution must be in (0, 0.5)"),
+        (lambda: quadl1.threshold("lqr", resolution=0.7), "resolution must be in (0, 0.5)"),
         (lambda: quadl1.threshold("lqr", duration=-1.0), "time must be a finite number"),
     ],
 )
@@ -115,8 +116,11 @@ def test_scenario_file_errors_name_line_and_field(tmp_path) -> None:
 
 
 def test_wrong_types_and_keywords_are_type_errors() -> None:
-    with pytest.raises(TypeError, match="unexpected keyword argument 'l1_kk'"):
+    with pytest.raises(TypeError, match="unexpected keyword argument 'l1_kk'") as e:
         quadl1.design(l1_kk=3.0)
+    assert all(key in str(e.value) for key in quadl1.L1_DEFAULTS)
+    with pytest.raises(TypeError, match="l1_k must be a number"):
+        quadl1.design(l1_k="fast")
     with pytest.raises(TypeError):
         quadl1.run("lqr", duration="long")
     with pytest.raises(TypeError, match="not one string"):
@@ -162,8 +166,12 @@ def test_module_constants() -> None:
     assert quadl1.PRESETS == ["hover", "hover-fault", "step", "intermittent"]
     assert quadl1.CONTROLLERS == ["lqr", "lqri", "l1"]
     assert quadl1.COLUMNS[0] == "t" and quadl1.COLUMNS[21] == "controller"
-    assert set(quadl1.L1_DEFAULTS) == {
-        "l1_k", "l1_gamma", "l1_eta2m", "l1_adaptation", "l1_discretisation", "l1_delta_min",
-        "l1_sigma2_max",
-    }
+    assert list(quadl1.L1_DEFAULTS) == [
+        "l1_k", "l1_gamma", "l1_epsilon", "l1_theta1_max", "l1_sigma1_max", "l1_theta2_max",
+        "l1_sigma2_max", "l1_delta_min", "l1_lyapunov_q", "l1_eta2m", "l1_discretisation",
+        "l1_adaptation",
+    ]
+    # Every default is what the design reports for it.
+    params = quadl1.design()["L1"]["params"]
+    assert {f"l1_{k}": v for k, v in params.items()} == quadl1.L1_DEFAULTS
     assert quadl1.run.__doc__ and "bench run" in quadl1.run.__doc__
