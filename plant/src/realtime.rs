@@ -3,10 +3,9 @@
 //! which reports in one line whether it was applied.
 
 use quad_wire::ipc::monotonic_ns;
-use std::str::FromStr;
 
-/// How the plant waits for an absolute deadline.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// How the plant waits for an absolute deadline (`plant --wait`, and every launcher's).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum WaitStrategy {
     /// `clock_nanosleep(TIMER_ABSTIME)` to the deadline: no CPU, but wakes late by the
     /// scheduler's latency (100-250 us median on a busy VM).
@@ -17,27 +16,10 @@ pub enum WaitStrategy {
     Spin,
 }
 
-impl FromStr for WaitStrategy {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        match s {
-            "sleep" => Ok(Self::Sleep),
-            "hybrid" => Ok(Self::Hybrid),
-            "spin" => Ok(Self::Spin),
-            _ => Err(format!(
-                "unknown wait strategy '{s}' (expected sleep, hybrid or spin)"
-            )),
-        }
-    }
-}
-
 impl std::fmt::Display for WaitStrategy {
+    /// The name `--wait` takes.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Self::Sleep => "sleep",
-            Self::Hybrid => "hybrid",
-            Self::Spin => "spin",
-        })
+        crate::args::write_value(self, f)
     }
 }
 

@@ -13,7 +13,8 @@
 //! assert!(SwapSchedule::new(vec!["5:lqr".parse().unwrap(), "5:l1".parse().unwrap()]).is_err());
 //! ```
 
-use crate::{Algorithm, TICKS_PER_SECOND};
+use crate::{Algorithm, Tick};
+use quad_wire::MAX_SECONDS;
 use std::str::FromStr;
 
 /// From `tick` on, `algorithm` computes the command.
@@ -28,13 +29,13 @@ pub struct Swap {
 pub enum SwapError {
     #[error("swap must be SECONDS:ALGORITHM (e.g. 5:lqr), got '{0}'")]
     Syntax(String),
-    #[error("swap time must be a finite number of seconds >= 0, got '{0}'")]
+    #[error("swap time must be a finite number of seconds in [0, {MAX_SECONDS:e}], got '{0}'")]
     Time(String),
     #[error("swap algorithm: {0}")]
     Algorithm(String),
     #[error(
         "two swaps at tick {tick} (t = {seconds} s): {first} and {second}; give at most one swap per tick",
-        seconds = crate::Tick(*tick).seconds()
+        seconds = Tick(*tick).seconds()
     )]
     SameTick {
         tick: u64,
@@ -50,15 +51,10 @@ impl FromStr for Swap {
         let (t, a) = s
             .split_once(':')
             .ok_or_else(|| SwapError::Syntax(s.to_string()))?;
-        let seconds: f64 = t
-            .trim()
-            .parse()
-            .map_err(|_| SwapError::Time(t.to_string()))?;
-        if !(seconds.is_finite() && (0.0..1e9).contains(&seconds)) {
-            return Err(SwapError::Time(t.to_string()));
-        }
+        let time = || SwapError::Time(t.to_string());
+        let seconds: f64 = t.trim().parse().map_err(|_| time())?;
         Ok(Self {
-            tick: (seconds * TICKS_PER_SECOND as f64).round() as u64,
+            tick: Tick::from_seconds(seconds).map_err(|_| time())?.0,
             algorithm: a.trim().parse().map_err(SwapError::Algorithm)?,
         })
     }
@@ -66,7 +62,7 @@ impl FromStr for Swap {
 
 impl std::fmt::Display for Swap {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}:{}", crate::Tick(self.tick).seconds(), self.algorithm)
+        write!(f, "{}:{}", Tick(self.tick).seconds(), self.algorithm)
     }
 }
 

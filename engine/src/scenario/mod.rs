@@ -19,7 +19,7 @@ pub mod file;
 pub mod preset;
 pub mod schedule;
 
-use crate::{InputError, Reference, TICKS_PER_SECOND, check_delta, check_rotor};
+use crate::{InputError, Reference, Tick, check_delta, check_rotor};
 
 /// Why a scenario could not be built. The `Display` text is a complete one-line message.
 #[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
@@ -41,8 +41,8 @@ pub enum ScenarioError {
     /// which would never take effect.
     #[error(
         "{what} at tick {tick} (t = {} s) is at or after the end of the run (duration {} s, last tick {})",
-        crate::Tick(*.tick).seconds(),
-        crate::Tick(*.duration_ticks).seconds(),
+        Tick(*.tick).seconds(),
+        Tick(*.duration_ticks).seconds(),
         .duration_ticks.saturating_sub(1)
     )]
     AfterEnd {
@@ -52,13 +52,12 @@ pub enum ScenarioError {
     },
 }
 
-/// Converts a time in seconds to the tick at which it takes effect (nearest tick).
+/// Converts a time in seconds to the tick at which it takes effect: [`Tick::from_seconds`],
+/// the one rule (the nearest tick), its refusal as a [`ScenarioError::Time`].
 pub fn tick_of(seconds: f64) -> Result<u64, ScenarioError> {
-    if (0.0..1e9).contains(&seconds) {
-        Ok((seconds * TICKS_PER_SECOND as f64).round() as u64)
-    } else {
-        Err(ScenarioError::Time(seconds))
-    }
+    Tick::from_seconds(seconds)
+        .map(|t| t.0)
+        .map_err(|_| ScenarioError::Time(seconds))
 }
 
 /// From `tick` on, rotor `rotor` (0-based) keeps the fraction `delta` of its thrust and torque.

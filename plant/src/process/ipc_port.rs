@@ -1,0 +1,336 @@
+//! The plant's side of the iceoryx2 transport ([`IpcPort`]), as [`run_tick`] sees it: the
+//! state and reference out, every controller's answer in (the arbiter picks one), the waits
+//! for them, and the log.
+
+use super::ports::Ports;
+use super::{Clock, PlantConfig, PlantError};
+use crate::log::{LogItem, LogSender};
+use crate::realtime::WaitStrategy;
+use quad_engine::plant::arbiter::{Arbiter, Offer};
+use quad_engine::plant::core::{
+    LogRow, Notice, PlantCore, PlantPort, Reply, check_command, run_tick,
+};
+use quad_wire::ipc::{
+    self, CommandV1, NONE, ReferenceV1, StateV1, UpdateConnections, failed, monotonic_ns,
+    shutdown_requested,
+};
+use std::time::Duration;
+
+/// The plant's side of the iceoryx2 transport, as [`run_tick`] sees it.
+pub(super) struct IpcPort {
+    pub(super) ports: Ports,
+    pub(super) log: LogSender,
+    clock: Clock,
+    wait: WaitStrategy,
+    spin_margin_ns: u64,
+    /// The command for the current tick must be published before this (monotonic ns).
+    pub(super) deadline_ns: u64,
+    pub(super) published: u64,
+    controller_gone_said: bool,
+    /// When the state of the current tick was published (monotonic ns).
+    published_ns: u64,
+    /// The row of a missed tick, held back one tick so that it can carry the stamps of the
+    /// late answer (which says which stage was late) if that arrives during the next tick.
+    late: Option<LogRow>,
+    /// The controllers on the domain and the answers to the current tick (warm standby).
+    arbiter: Arbiter,
+    /// The command-ready wait, with its budget against a client that floods the event.
+    wake_ups: ipc::WakeUps,
+    /// Commands refused before the arbiter saw them (NaN, infinite, unknown algorithm).
+    pub(super) rejected: u64,
+    /// Controller whose priority clash was reported last (reported once).
+    clash_said: u64,
+}
+
+/// Spinning lockstep: how long the plant busy-polls for a command before it blocks.
+const SPIN_BUDGET_NS: u64 = 2_000_000;
+
+/// How often a lockstep plant that waits for a command checks for a controller.
+const PRESENCE_CHECK_NS: u64 = 200_000_000;
+
+/// How often a lockstep plant waiting for a controller's answer asks iceoryx2 whether that
+/// controller is still alive (dead-node detection), and how long it waits for a live one that
+/// does not answer while the others have.
+const LIVENESS_CHECK_NS: u64 = 5_000_000;
+const STANDBY_PATIENCE_NS: u64 = 1_000_000_000;
+
+impl IpcPort {
+    pub(super) fn new(cfg: &PlantConfig, ports: Ports, log: LogSender) -> Self {
+        Self {
+            ports,
+            log,
+            clock: cfg.clock,
+            wait: cfg.wait,
+            spin_margin_ns: cfg.spin_margin_ns,
+            deadline_ns: u64::MAX,
+            published: 0,
+            controller_gone_said: false,
+            published_ns: 0,
+            late: None,
+            arbiter: Arbiter::new(cfg.takeover_ticks).with_catch_up(cfg.clock != Clock::Realtime),
+            wake_ups: ipc::WakeUps::default(),
+            rejected: 0,
+            clash_said: NONE,
+        }
+    }
+
+    /// Logs the row of a tick; the row of a miss waits one tick for its late answer. Rows
+    /// stay in tick order.
+    pub(super) fn log_row(&mut self, row: LogRow) {
+        self.flush_late();
+        if row.miss {
+            self.late = Some(row);
+        } else {
+            self.log.push(LogItem::Row(row));
+        }
+    }
+
+    /// Logs the held row of a miss, if any.
+    pub(super) fn flush_late(&mut self) {
+        if let Some(held) = self.late.take() {
+            self.log.push(LogItem::Row(held));
+        }
+    }
+
+    /// Offers every command received to the arbiter. In time means published
+    /// (CLOCK_MONOTONIC, system-wide) before tick k+1 starts, even if this loop was descheduled
+    /// and sees it later. Invalid commands are refused here (so a standby's valid answer can be
+    /// applied instead); a late answer to a held missed row gives that row its stamps.
+    fn take_answers(&mut self, tick: u64) -> Result<(), PlantError> {
+        while let Some(s) = self
+            .ports
+            .command
+            .receive()
+            .map_err(failed("receiving commands"))?
+        {
+            let now = monotonic_ns();
+            if s.tick == tick
+                && let Err(why) = check_command(&s)
+            {
+                self.rejected += 1;
+                self.log.push(LogItem::Notice(Notice::RejectedCommand {
+                    tick,
+                    controller: s.controller_id,
+                    why,
+                }));
+                continue;
+            }
+            let offer = self.arbiter.offer(&s, s.publish_ns < self.deadline_ns, now);
+            if matches!(offer, Offer::Kept | Offer::Joined { .. }) {
+                self.wake_ups.progress();
+            }
+            self.report_offer(tick, offer);
+            if s.tick != tick
+                && let Some(row) = self.late.as_mut()
+                && s.tick == row.tick
+                && row.command_receive_ns == 0
+            {
+                row.answer_stamps(&s, now);
+            }
+        }
+        Ok(())
+    }
+
+    /// Logs a controller joining, or a priority clash (once per controller).
+    fn report_offer(&mut self, tick: u64, offer: Offer) {
+        let n = match offer {
+            Offer::Joined { id, priority } => Notice::ControllerJoined {
+                tick,
+                controller: id,
+                priority,
+            },
+            Offer::PriorityTaken {
+                id,
+                priority,
+                holder,
+            } if id != self.clash_said => {
+                self.clash_said = id;
+                Notice::PriorityTaken {
+                    tick,
+                    controller: id,
+                    priority,
+                    holder,
+                }
+            }
+            _ => return,
+        };
+        self.log.push(LogItem::Notice(n));
+    }
+
+    /// In lockstep, says once when no controller is there, and lets a controller that joins
+    /// get the reference and state history.
+    fn check_presence(&mut self, tick: u64) {
+        let _ = self.ports.reference.update_connections();
+        let _ = self.ports.state.update_connections();
+        if !self.ports.controller_present() && !self.controller_gone_said {
+            println!(
+                "plant: no controller on domain {} at tick {tick}; waiting for a controller",
+                self.ports.name()
+            );
+            self.controller_gone_said = true;
+        }
+    }
+
+    /// Lockstep: drops the controllers the plant waits for that iceoryx2 finds dead, and live
+    /// ones that let the others wait longer than [`STANDBY_PATIENCE_NS`].
+    fn check_liveness(&mut self, tick: u64, waited_ns: u64) {
+        let alive = ipc::alive_node_pids();
+        let _ = self.ports.domain.node.try_cleanup_dead_nodes();
+        let others_answered = self.arbiter.choice().is_some();
+        let mut left = [None; quad_engine::plant::arbiter::MAX_CONTROLLERS];
+        for (slot, p) in left.iter_mut().zip(self.arbiter.missing()) {
+            let dead = alive.binary_search(&p.id).is_err();
+            if dead || (others_answered && waited_ns > STANDBY_PATIENCE_NS) {
+                *slot = Some((p.id, dead));
+            }
+        }
+        for (id, dead) in left.into_iter().flatten() {
+            self.arbiter.gone(id);
+            self.log.push(LogItem::Notice(Notice::ControllerLeft {
+                tick,
+                controller: id,
+                dead,
+            }));
+        }
+    }
+
+    /// Ends the arbiter's tick with its choice, logging a change of source and the
+    /// controllers that stopped answering.
+    fn decide(&mut self, tick: u64) -> Option<(CommandV1, u64)> {
+        let choice = self.arbiter.choice();
+        let before = self.arbiter.applied();
+        let applied = choice.map(|(c, _)| c.controller_id);
+        let log = &mut self.log;
+        self.arbiter.end(applied, |id| {
+            log.push(LogItem::Notice(Notice::ControllerLeft {
+                tick,
+                controller: id,
+                dead: false,
+            }))
+        });
+        if let Some(to) = applied
+            && applied != before
+        {
+            self.log.push(LogItem::Notice(Notice::SourceChanged {
+                tick,
+                from: before,
+                to,
+            }));
+        }
+        choice
+    }
+
+    /// Waits a little for the next command, as the clock and wait strategy say.
+    fn wait_for_command(&self, now: u64) {
+        let left = self.deadline_ns.saturating_sub(now);
+        let l = &self.ports.command_ready;
+        match (self.clock, self.wait) {
+            // Spinning lockstep: both ends busy-poll, so a tick costs the IPC, not a wake-up;
+            // past the spin budget the controller is not running (descheduled, gone), and the
+            // plant blocks instead, leaving the CPU to it.
+            (Clock::Lockstep { .. }, WaitStrategy::Spin)
+                if now.saturating_sub(self.published_ns) < SPIN_BUDGET_NS =>
+            {
+                std::hint::spin_loop()
+            }
+            (Clock::Lockstep { .. }, WaitStrategy::Spin) => {
+                self.wake_ups.wait(l, Duration::from_millis(1))
+            }
+            (Clock::Lockstep { .. }, _) => self.wake_ups.wait(l, Duration::from_millis(5)),
+            (Clock::Realtime, WaitStrategy::Spin) => std::hint::spin_loop(),
+            (Clock::Realtime, WaitStrategy::Sleep) => {
+                self.wake_ups.wait(l, Duration::from_nanos(left))
+            }
+            (Clock::Realtime, WaitStrategy::Hybrid) if left > self.spin_margin_ns => self
+                .wake_ups
+                .wait(l, Duration::from_nanos(left - self.spin_margin_ns)),
+            (Clock::Realtime, WaitStrategy::Hybrid) => std::hint::spin_loop(),
+        }
+    }
+
+    /// Lockstep bookkeeping while waiting: presence messages, and dead controllers.
+    fn lockstep_checks(&mut self, tick: u64, waited: u64, checks: &mut (u64, u64)) {
+        if waited > checks.0 + PRESENCE_CHECK_NS {
+            checks.0 = waited;
+            self.check_presence(tick);
+        }
+        if self.arbiter.waiting() && waited > checks.1 + LIVENESS_CHECK_NS {
+            checks.1 = waited;
+            self.check_liveness(tick, waited);
+        }
+    }
+}
+
+impl PlantPort for IpcPort {
+    type Error = PlantError;
+
+    fn receive_events(&mut self, core: &mut PlantCore) -> Result<(), PlantError> {
+        let log = &mut self.log;
+        self.ports
+            .receive_events(core, |n| log.push(LogItem::Notice(n)))
+    }
+
+    fn publish_reference(&mut self, r: &ReferenceV1) -> Result<(), PlantError> {
+        self.ports
+            .reference
+            .send_copy(*r)
+            .map_err(failed("publishing the reference"))?;
+        Ok(())
+    }
+
+    fn now_ns(&self) -> u64 {
+        monotonic_ns()
+    }
+
+    fn publish_state(&mut self, s: &StateV1) -> Result<(), PlantError> {
+        // A controller that joined since the last change gets the reference in force (the
+        // history) before the state that names it. Cheap when nobody joined.
+        let _ = self.ports.reference.update_connections();
+        self.ports
+            .state
+            .send_copy(*s)
+            .map_err(failed("publishing the state"))?;
+        self.published += 1;
+        self.published_ns = s.publish_ns;
+        let _ = self.ports.state_ready.notify();
+        Ok(())
+    }
+
+    /// Waits until every present controller has answered `tick` (realtime: or the deadline
+    /// has come), then applies the arbiter's choice. With no controller present, the first
+    /// answer is taken (lockstep waits for one however long it takes).
+    fn command(&mut self, tick: u64) -> Result<Reply, PlantError> {
+        self.arbiter.begin(tick);
+        let started = monotonic_ns();
+        let mut checks = (0, 0);
+        loop {
+            self.take_answers(tick)?;
+            let answered = self.arbiter.choice().is_some();
+            if !self.arbiter.waiting() && answered {
+                break;
+            }
+            let now = monotonic_ns();
+            if now >= self.deadline_ns {
+                break;
+            }
+            if shutdown_requested() {
+                return Ok(Reply::Stopped);
+            }
+            if self.clock != Clock::Realtime {
+                self.lockstep_checks(tick, now - started, &mut checks);
+            }
+            self.wait_for_command(now);
+        }
+        Ok(match self.decide(tick) {
+            Some((c, at)) => {
+                self.controller_gone_said = false;
+                Reply::Command(c, at)
+            }
+            None => Reply::Missed,
+        })
+    }
+
+    fn notice(&mut self, n: Notice) {
+        self.log.push(LogItem::Notice(n));
+    }
+}
