@@ -1,13 +1,79 @@
-//! How to run a co-simulation: [`CosimConfig`], what the fault injector is given
-//! ([`Injector`]), and the domains runs are named by ([`unique_domain`]).
+//! How to run a co-simulation: [`CosimConfig`], each process's command line as its own type
+//! ([`Launch`]: `plant::args::PlantArgs`, `controller::args::ControllerArgs`,
+//! `fault_injector::args::InjectorArgs`, written out by their `to_args`), what the fault
+//! injector is given ([`Injector`]), and the domains runs are named by ([`unique_domain`]).
 
 use crate::binaries::{Binaries, Role};
+use controller::args::{ControllerArgs, ControllerCommand, RunArgs, SelectArgs};
+use fault_injector::args::{InjectorArgs, InjectorCommand};
+use plant::args::{ClockKind, PlantArgs};
 use quad_engine::control::Algorithm;
-use quad_engine::control::swap::SwapSchedule;
 use quad_engine::scenario::Scenario;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
+
+/// One process's command line: which executable, and the arguments its parser reads back.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Launch {
+    Plant(PlantArgs),
+    Controller(ControllerArgs),
+    Injector(InjectorArgs),
+}
+
+impl Launch {
+    /// Whose executable it runs.
+    pub fn role(&self) -> Role {
+        match self {
+            Launch::Plant(_) => Role::Plant,
+            Launch::Controller(_) => Role::Controller,
+            Launch::Injector(_) => Role::Injector,
+        }
+    }
+
+    /// The arguments after the program name.
+    pub fn to_args(&self) -> Vec<String> {
+        match self {
+            Launch::Plant(a) => a.to_args(),
+            Launch::Controller(a) => a.to_args(),
+            Launch::Injector(a) => a.to_args(),
+        }
+    }
+}
+
+impl From<PlantArgs> for Launch {
+    fn from(a: PlantArgs) -> Self {
+        Launch::Plant(a)
+    }
+}
+
+impl From<ControllerArgs> for Launch {
+    fn from(a: ControllerArgs) -> Self {
+        Launch::Controller(a)
+    }
+}
+
+impl From<RunArgs> for Launch {
+    fn from(a: RunArgs) -> Self {
+        Launch::Controller(ControllerArgs {
+            command: ControllerCommand::Run(a),
+        })
+    }
+}
+
+impl From<SelectArgs> for Launch {
+    fn from(a: SelectArgs) -> Self {
+        Launch::Controller(ControllerArgs {
+            command: ControllerCommand::Select(a),
+        })
+    }
+}
+
+impl From<InjectorArgs> for Launch {
+    fn from(a: InjectorArgs) -> Self {
+        Launch::Injector(a)
+    }
+}
 
 /// What the session's fault injector is given.
 #[derive(Clone, Debug, PartialEq)]
@@ -17,10 +83,10 @@ pub enum Injector {
     /// bit) and starts `fault-injector --domain D scenario FILE`. Compare the run with the
     /// in-process runner ([`crate::in_process`]) on this same value.
     Scenario(Scenario),
-    /// Any other `fault-injector` command, given after `--domain D`: `status --timeout 30`
+    /// Any other `fault-injector` command, on the session's domain: `status --timeout 30`
     /// beside a plant that runs without a schedule (`plant --no-injector`), a live `set` or
     /// `reference`. A scenario goes as [`Injector::Scenario`].
-    Command(Vec<String>),
+    Command(InjectorCommand),
 }
 
 impl From<Scenario> for Injector {
@@ -29,9 +95,9 @@ impl From<Scenario> for Injector {
     }
 }
 
-impl From<Vec<String>> for Injector {
-    fn from(args: Vec<String>) -> Self {
-        Self::Command(args)
+impl From<InjectorCommand> for Injector {
+    fn from(c: InjectorCommand) -> Self {
+        Self::Command(c)
     }
 }
 
@@ -39,16 +105,14 @@ impl From<Vec<String>> for Injector {
 #[derive(Clone, Debug)]
 pub struct CosimConfig {
     pub bins: Binaries,
+    /// The domain of every process the session starts (their arguments' own domain is
+    /// replaced by it).
     pub domain: String,
-    /// `lockstep` or `realtime`.
-    pub clock: String,
-    /// Further plant arguments (`--wait spin`, `--rate 1`, ...).
-    pub plant_args: Vec<String>,
-    pub algorithm: Algorithm,
-    /// Scheduled swaps, passed to `controller run --swap`.
-    pub swaps: SwapSchedule,
-    /// Further `controller run` arguments (`--spin`, `--fifo 80`, ...).
-    pub controller_args: Vec<String>,
+    /// The plant's command line (its clock, wait, ...); its domain and `--log` are the
+    /// session's ([`CosimConfig::log_path`]).
+    pub plant: PlantArgs,
+    /// `controller run`'s command line (algorithm, swaps, priority, ...).
+    pub controller: RunArgs,
     /// What the fault injector is given: the scenario of the run, or another command.
     pub injector: Injector,
     /// Start order.
@@ -61,15 +125,15 @@ pub struct CosimConfig {
     /// Keep a copy of the plant's CSV log here.
     pub keep_log: Option<PathBuf>,
     /// A controller of your own in place of `controller run` (`docs/protocol.md`): its
-    /// executable and every argument it needs (the domain included); `algorithm`, `swaps` and
-    /// `controller_args` then do not apply.
+    /// executable and every argument it needs (the domain included); `controller` then does
+    /// not apply.
     pub own_controller: Option<(PathBuf, Vec<String>)>,
 }
 
 impl CosimConfig {
     /// A lockstep run of `algorithm` on `domain`, the fault injector given `injector` (a
     /// [`Scenario`], or an [`Injector`]), started plant, controller, fault injector, 50 ms
-    /// apart; no extra arguments.
+    /// apart; every other option at its default.
     pub fn new(
         bins: Binaries,
         domain: &str,
@@ -79,11 +143,8 @@ impl CosimConfig {
         Self {
             bins,
             domain: domain.into(),
-            clock: "lockstep".into(),
-            plant_args: Vec::new(),
-            algorithm,
-            swaps: SwapSchedule::none(),
-            controller_args: Vec::new(),
+            plant: PlantArgs::new(domain, ClockKind::Lockstep),
+            controller: RunArgs::new(domain, algorithm),
             injector: injector.into(),
             order: [Role::Plant, Role::Controller, Role::Injector],
             stagger: Duration::from_millis(50),
@@ -91,6 +152,11 @@ impl CosimConfig {
             keep_log: None,
             own_controller: None,
         }
+    }
+
+    /// The algorithm active at tick 0.
+    pub fn algorithm(&self) -> Algorithm {
+        self.controller.algorithm
     }
 
     pub fn log_path(&self) -> PathBuf {
@@ -105,49 +171,54 @@ impl CosimConfig {
         self.dir.join(format!("{}-{name}.toml", self.domain))
     }
 
-    /// The executable of `role` and its arguments.
+    /// `launch` on the session's domain.
+    pub fn on_domain(&self, launch: impl Into<Launch>) -> Launch {
+        let d = self.domain.clone();
+        match launch.into() {
+            Launch::Plant(a) => Launch::Plant(PlantArgs { domain: d, ..a }),
+            Launch::Injector(a) => Launch::Injector(InjectorArgs { domain: d, ..a }),
+            Launch::Controller(ControllerArgs { command }) => {
+                let command = match command {
+                    ControllerCommand::Run(a) => ControllerCommand::Run(RunArgs { domain: d, ..a }),
+                    ControllerCommand::Select(a) => {
+                        ControllerCommand::Select(SelectArgs { domain: d, ..a })
+                    }
+                    design => design,
+                };
+                Launch::Controller(ControllerArgs { command })
+            }
+        }
+    }
+
+    /// The executable of `launch` and its arguments, on the session's domain.
+    pub fn command(&self, launch: impl Into<Launch>) -> (PathBuf, Vec<String>) {
+        let l = self.on_domain(launch);
+        (self.bins.path(l.role()), l.to_args())
+    }
+
+    /// The session's own process of `role`: its executable and arguments.
     pub(crate) fn program(&self, role: Role) -> (PathBuf, Vec<String>) {
         match (&self.own_controller, role) {
             (Some((path, args)), Role::Controller) => (path.clone(), args.clone()),
-            _ => (self.bins.path(role), self.args(role)),
-        }
-    }
-
-    /// `fault-injector` arguments: `--domain D scenario FILE` for a scenario in `file`.
-    pub(crate) fn scenario_args(&self, file: &std::path::Path) -> Vec<String> {
-        let words = ["--domain", &self.domain, "scenario"];
-        let mut a: Vec<String> = words.map(String::from).to_vec();
-        a.push(file.display().to_string());
-        a
-    }
-
-    fn args(&self, role: Role) -> Vec<String> {
-        let d = self.domain.as_str();
-        let words = |w: &[&str]| w.iter().map(|s| s.to_string()).collect::<Vec<String>>();
-        match role {
-            Role::Plant => {
-                let log = self.log_path().display().to_string();
-                let mut a = words(&["--domain", d, "--clock", &self.clock, "--log", &log]);
-                a.extend(self.plant_args.iter().cloned());
-                a
-            }
-            Role::Controller => {
-                let mut a = words(&["run", "--domain", d, "--algorithm", self.algorithm.name()]);
-                for swap in self.swaps.swaps() {
-                    a.extend(["--swap".to_string(), swap.to_string()]);
-                }
-                a.extend(self.controller_args.iter().cloned());
-                a
-            }
-            Role::Injector => match &self.injector {
-                Injector::Scenario(_) => self.scenario_args(&self.scenario_path(role.name())),
-                Injector::Command(args) => {
-                    let mut a = words(&["--domain", d]);
-                    a.extend(args.iter().cloned());
-                    a
-                }
+            (_, Role::Plant) => self.command(PlantArgs {
+                log: Some(self.log_path()),
+                ..self.plant.clone()
+            }),
+            (_, Role::Controller) => self.command(self.controller.clone()),
+            (_, Role::Injector) => match &self.injector {
+                Injector::Scenario(_) => self.command(self.scenario_injector(
+                    &self.scenario_path(role.name()),
+                )),
+                Injector::Command(c) => self.command(InjectorArgs::new(&self.domain, c.clone())),
             },
         }
+    }
+
+    /// `fault-injector --domain D scenario FILE`: the fault injector sending the scenario in
+    /// `file`.
+    pub(crate) fn scenario_injector(&self, file: &Path) -> InjectorArgs {
+        let file = file.to_path_buf();
+        InjectorArgs::new(&self.domain, InjectorCommand::Scenario { file })
     }
 }
 
@@ -168,6 +239,9 @@ pub fn unique_domain(label: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use clap::Parser;
+    use plant::realtime::WaitStrategy;
+    use quad_engine::control::swap::Swap;
 
     fn config(injector: impl Into<Injector>) -> CosimConfig {
         let bins = Binaries {
@@ -178,37 +252,48 @@ mod tests {
         c
     }
 
+    fn argv(program: &str, args: Vec<String>) -> Vec<String> {
+        [vec![program.to_string()], args].concat()
+    }
+
     #[test]
     fn a_scenario_reaches_the_injector_as_a_scenario_file() {
         let c = config(Scenario::hover(1.0).unwrap());
         let (program, args) = c.program(Role::Injector);
         assert_eq!(program, PathBuf::from("/opt/quad/bin/fault-injector"));
-        assert_eq!(
-            args.join(" "),
-            "--domain d-1 scenario /tmp/runs/d-1-fault-injector.toml"
-        );
-        let c = config(vec!["status".to_string(), "--timeout".into(), "30".into()]);
-        assert_eq!(
-            c.program(Role::Injector).1.join(" "),
-            "--domain d-1 status --timeout 30"
-        );
+        let parsed = InjectorArgs::try_parse_from(argv("fault-injector", args)).unwrap();
+        let file = PathBuf::from("/tmp/runs/d-1-fault-injector.toml");
+        assert_eq!(parsed, InjectorArgs::new("d-1", InjectorCommand::Scenario { file }));
+        let c = config(InjectorCommand::status(30.0));
+        let args = c.program(Role::Injector).1;
+        let parsed = InjectorArgs::try_parse_from(argv("fault-injector", args)).unwrap();
+        assert_eq!(parsed, InjectorArgs::new("d-1", InjectorCommand::status(30.0)));
     }
 
     #[test]
-    fn the_plant_and_controller_get_their_arguments() {
+    fn the_plant_and_controller_get_their_arguments_on_the_sessions_domain() {
         let mut c = config(Scenario::hover(1.0).unwrap());
-        c.plant_args = vec!["--rate".into(), "1".into()];
-        c.controller_args = vec!["--spin".into()];
-        c.swaps = SwapSchedule::from_ticks(&[(2000, Algorithm::Lqri)]).unwrap();
-        assert_eq!(
-            c.program(Role::Plant).1.join(" "),
-            "--domain d-1 --clock lockstep --log /tmp/runs/d-1-plant.csv --rate 1"
-        );
-        let swap = c.swaps.swaps()[0].to_string();
-        assert_eq!(
-            c.program(Role::Controller).1.join(" "),
-            format!("run --domain d-1 --algorithm l1 --swap {swap} --spin")
-        );
+        c.plant.rate = 1.0;
+        c.plant.wait = WaitStrategy::Spin;
+        c.controller.spin = true;
+        c.controller.swap = vec![Swap {
+            tick: 2000,
+            algorithm: Algorithm::Lqri,
+        }];
+        c.domain = "d-2".into();
+        let (program, args) = c.program(Role::Plant);
+        assert_eq!(program, PathBuf::from("/opt/quad/bin/plant"));
+        let plant = PlantArgs::try_parse_from(argv("plant", args)).unwrap();
+        assert_eq!(plant.domain, "d-2");
+        assert_eq!(plant.log, Some(PathBuf::from("/tmp/runs/d-2-plant.csv")));
+        assert_eq!((plant.rate, plant.wait, plant.clock), (1.0, WaitStrategy::Spin, ClockKind::Lockstep));
+        let args = c.program(Role::Controller).1;
+        let parsed = ControllerArgs::try_parse_from(argv("controller", args)).unwrap();
+        let want = RunArgs {
+            domain: "d-2".into(),
+            ..c.controller.clone()
+        };
+        assert_eq!(parsed.command, ControllerCommand::Run(want));
         c.own_controller = Some((PathBuf::from("/x/mine"), vec!["--domain".into()]));
         assert_eq!(
             c.program(Role::Controller),

@@ -8,10 +8,13 @@ pub enum CosimError {
     #[error("cannot find this executable: {0}")]
     CurrentExe(std::io::Error),
     #[error(
-        "cannot find the plant, controller and fault-injector executables next to {}: build them first (cargo build --release --workspace)",
-        .0.display()
+        "cannot find the {names} executables in {}: build them first (cargo build --release --workspace)",
+        searched.iter().map(|d| d.display().to_string()).collect::<Vec<_>>().join(", ")
     )]
-    NoBinaries(PathBuf),
+    NoBinaries {
+        names: String,
+        searched: Vec<PathBuf>,
+    },
     #[error("cannot write {}: {source}", path.display())]
     Write {
         path: PathBuf,

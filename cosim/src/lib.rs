@@ -1,8 +1,9 @@
 //! `quad-cosim` owns the three-process co-simulation session, started exactly as a user would
 //! start it: `plant`, `controller run` and `fault-injector` as separate OS processes on one
-//! domain, in a chosen order ([`binaries`]: where the executables are and how a child is
-//! started so that it never outlives its session); how a run is set up ([`config`]: the
-//! processes' arguments, and the fault injector's input as a type, a [`Scenario`] written to a
+//! domain, in a chosen order ([`binaries`]: where the executables are, and [`Children`], the
+//! one supervisor of child processes, so that none outlives its session); how a run is set up
+//! ([`config`]: each process's command line as its crate's type, [`Launch`], written out by
+//! its `to_args`, and the fault injector's input as a type, a [`Scenario`] written to a
 //! scenario file rather than hand-built arguments); the running session itself ([`session`]:
 //! more processes and tools beside it, stopping it on request, and what it left, read from the
 //! plant's CSV log through `plant::log::read_log`); what the log shows and how it compares with
@@ -28,9 +29,9 @@ pub mod error;
 pub mod runs;
 pub mod session;
 
-pub use binaries::{Binaries, Children, Role, STOP_GRACE};
+pub use binaries::{Binaries, Children, Output, Role, STOP_GRACE, find_dir, search_dirs};
 pub use compare::{LogEvent, first_difference, in_process, log_events, periods, round_trips};
-pub use config::{CosimConfig, Injector, unique_domain};
+pub use config::{CosimConfig, Injector, Launch, unique_domain};
 pub use error::CosimError;
 pub use runs::{process_alive, remove_stale_run_dirs, run_dir};
 pub use session::{Outcome, Session};

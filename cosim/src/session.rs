@@ -2,8 +2,8 @@
 //! tools beside them, stopping them, and what a finished one left ([`Outcome`]): every
 //! process's exit and output, and the plant's log read back with `plant::log::read_log`.
 
-use crate::binaries::{Children, Role, STOP_GRACE, signal, spawn};
-use crate::config::{CosimConfig, Injector};
+use crate::binaries::{Children, Output, Role, STOP_GRACE};
+use crate::config::{CosimConfig, Injector, Launch};
 use crate::error::CosimError;
 use quad_engine::TickRecord;
 use quad_engine::control::Algorithm;
@@ -93,23 +93,22 @@ impl Session {
                 std::thread::sleep(s.cfg.stagger);
             }
             let (program, args) = s.cfg.program(role);
-            let child = spawn(&program, &args, &s.cfg.output_path(role.name()))?;
-            s.children.list.push((role.name().to_string(), child));
+            let out = Output::File(s.cfg.output_path(role.name()));
+            s.children.start(role.name(), &program, &args, out)?;
             s.roles.push(role);
         }
         Ok(s)
     }
 
-    /// Runs one more tool to completion (e.g. `controller select ...`) and returns its output.
-    pub fn tool(&self, role: Role, args: &[&str]) -> Result<(ExitStatus, String), CosimError> {
-        let out = Command::new(self.cfg.bins.path(role))
+    /// Runs one more tool on the session's domain to completion (e.g. `controller select`, a
+    /// [`controller::args::SelectArgs`]) and returns its exit status and output.
+    pub fn tool(&self, launch: impl Into<Launch>) -> Result<(ExitStatus, String), CosimError> {
+        let (program, args) = self.cfg.command(launch);
+        let out = Command::new(&program)
             .args(args)
             .stdin(Stdio::null())
             .output()
-            .map_err(|source| CosimError::Start {
-                program: self.cfg.bins.path(role),
-                source,
-            })?;
+            .map_err(|source| CosimError::Start { program, source })?;
         let mut text = String::from_utf8_lossy(&out.stdout).to_string();
         text.push_str(&String::from_utf8_lossy(&out.stderr));
         Ok((out.status, text))
@@ -125,11 +124,12 @@ impl Session {
         self.wait_output_of(role.name(), timeout, pred)
     }
 
-    /// Starts one more process of `role` under `name` (its output goes to the run's
-    /// directory, as the others'), reaped with the others.
-    pub fn add(&mut self, name: &str, role: Role, args: &[String]) -> Result<(), CosimError> {
-        let child = spawn(&self.cfg.bins.path(role), args, &self.cfg.output_path(name))?;
-        self.children.list.push((name.to_string(), child));
+    /// Starts one more process under `name` on the session's domain (its output goes to the
+    /// run's directory, as the others'), reaped with the others.
+    pub fn add(&mut self, name: &str, launch: impl Into<Launch>) -> Result<(), CosimError> {
+        let (program, args) = self.cfg.command(launch);
+        let out = Output::File(self.cfg.output_path(name));
+        self.children.start(name, &program, &args, out)?;
         Ok(())
     }
 
@@ -139,7 +139,8 @@ impl Session {
         let path = self.cfg.scenario_path(name);
         write_scenario(&path, scenario)?;
         self.files.push(path.clone());
-        self.add(name, Role::Injector, &self.cfg.scenario_args(&path))
+        let launch = self.cfg.scenario_injector(&path);
+        self.add(name, launch)
     }
 
     /// Output so far of the process started under `name`.
@@ -168,29 +169,17 @@ impl Session {
     /// Kills the process started under `name` with SIGKILL (it cannot clean up or say
     /// goodbye) and reaps it. Returns whether it was running.
     pub fn kill(&mut self, name: &str) -> bool {
-        let Some((_, c)) = self.children.list.iter_mut().find(|(n, _)| n == name) else {
-            return false;
-        };
-        let running = c.try_wait().ok().flatten().is_none();
-        let _ = c.kill();
-        let _ = c.wait();
-        running
+        self.children.kill(name)
     }
 
     /// The process id of the process started under `name`.
     pub fn pid(&self, name: &str) -> Option<u32> {
-        self.children
-            .list
-            .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, c)| c.id())
+        self.children.pid(name)
     }
 
     /// Sends SIGTERM to one process.
-    pub fn terminate(&self, role: Role) {
-        if let Some((_, c)) = self.children.list.iter().find(|(n, _)| n == role.name()) {
-            signal(c, libc::SIGTERM);
-        }
+    pub fn terminate(&mut self, role: Role) {
+        self.children.signal(role.name(), libc::SIGTERM);
     }
 
     /// Removes the plant's log, the scenario files and every process's output file.
@@ -202,7 +191,7 @@ impl Session {
         for r in &self.roles {
             let _ = std::fs::remove_file(self.cfg.output_path(r.name()));
         }
-        for (name, _) in &self.children.list {
+        for name in self.children.names() {
             let _ = std::fs::remove_file(self.cfg.output_path(name));
         }
     }
@@ -215,12 +204,12 @@ impl Session {
         interrupted: &dyn Fn() -> Option<&'static str>,
     ) -> Result<Vec<Option<ExitStatus>>, &'static str> {
         let t0 = Instant::now();
-        let mut statuses: Vec<Option<ExitStatus>> = vec![None; self.children.list.len()];
+        let mut statuses: Vec<Option<ExitStatus>> = vec![None; self.children.names().count()];
         loop {
             if let Some(sig) = interrupted() {
                 return Err(sig);
             }
-            for (i, (_, c)) in self.children.list.iter_mut().enumerate() {
+            for (i, (_, c)) in self.children.iter_mut().enumerate() {
                 if statuses[i].is_none() {
                     statuses[i] = c.try_wait().ok().flatten();
                 }
@@ -271,15 +260,11 @@ impl Session {
     ) -> Result<Outcome, CosimError> {
         let processes: Vec<(String, Option<ExitStatus>, String)> = self
             .children
-            .list
-            .iter()
+            .names()
             .zip(&statuses)
-            .map(|((n, _), s)| {
-                (
-                    n.clone(),
-                    *s,
-                    std::fs::read_to_string(self.cfg.output_path(n)).unwrap_or_default(),
-                )
+            .map(|(n, s)| {
+                let out = std::fs::read_to_string(self.cfg.output_path(n)).unwrap_or_default();
+                (n.to_string(), *s, out)
             })
             .collect();
         drop(std::mem::take(&mut self.children));
@@ -307,7 +292,7 @@ impl Session {
         }
         Ok(Outcome {
             rows,
-            initial: self.cfg.algorithm,
+            initial: self.cfg.algorithm(),
             processes,
         })
     }
