@@ -3,6 +3,7 @@
 //! which reports in one line whether it was applied.
 
 use quad_wire::ipc::monotonic_ns;
+use std::str::FromStr;
 
 /// How the plant waits for an absolute deadline (`plant --wait`, and every launcher's).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -14,6 +15,15 @@ pub enum WaitStrategy {
     Hybrid,
     /// Spin on the clock: most precise, one core busy.
     Spin,
+}
+
+impl FromStr for WaitStrategy {
+    type Err = String;
+    /// The names `--wait` takes (clap's, [`clap::ValueEnum`]).
+    fn from_str(s: &str) -> Result<Self, String> {
+        <Self as clap::ValueEnum>::from_str(s, false)
+            .map_err(|_| format!("unknown wait strategy '{s}' (expected sleep, hybrid or spin)"))
+    }
 }
 
 impl std::fmt::Display for WaitStrategy {

@@ -2,6 +2,7 @@
 
 use super::{RtArgs, ScenarioArgs, checked, create, design, swap_schedule};
 use anyhow::{Result, bail};
+use plant::args::ClockKind;
 use quad_cli::l1::L1Args;
 use quad_cosim::{
     Binaries, CosimConfig, Injector, Role, Session, first_difference, in_process, log_events,
@@ -23,8 +24,8 @@ pub struct CosimArgs {
     #[command(flatten)]
     pub scenario: ScenarioArgs,
     /// The plant's clock.
-    #[arg(long, default_value = "lockstep", value_parser = ["lockstep", "realtime"])]
-    pub clock: String,
+    #[arg(long, value_enum, default_value_t = ClockKind::Lockstep)]
+    pub clock: ClockKind,
     #[command(flatten)]
     pub rt: RtArgs,
     /// Lockstep: pace at this real-time factor (0 = as fast as possible).
@@ -88,30 +89,25 @@ pub fn cosim_config(a: &CosimArgs, scenario: &Scenario) -> Result<CosimConfig> {
     }
     // An unwritable --csv fails now, not after the run.
     drop(create(&a.csv, "CSV")?);
-    let realtime = a.clock == "realtime";
+    let realtime = a.clock == ClockKind::Realtime;
     let settings = a.rt.settings()?;
     checked(&settings, realtime)?;
-    let mut plant_args = settings.plant_args(realtime);
-    let mut controller_args = a.l1.to_args();
-    controller_args.extend(settings.controller_args());
-    if !realtime && a.rate > 0.0 {
-        plant_args.extend(["--rate".to_string(), a.rate.to_string()]);
+    swap_schedule(&a.swap)?;
+    let domain = a.domain.clone().unwrap_or_else(|| unique_domain("cosim"));
+    let injector = Injector::Scenario(scenario.clone());
+    let bins = Binaries::next_to_current_exe()?;
+    let mut cfg = CosimConfig::new(bins, &domain, a.controller, injector);
+    cfg.plant.clock = a.clock;
+    if !realtime {
+        cfg.plant.rate = a.rate;
     }
-    Ok(CosimConfig {
-        bins: Binaries::next_to_current_exe()?,
-        domain: a.domain.clone().unwrap_or_else(|| unique_domain("cosim")),
-        clock: a.clock.clone(),
-        plant_args,
-        algorithm: a.controller,
-        swaps: swap_schedule(&a.swap)?,
-        controller_args,
-        injector: Injector::Scenario(scenario.clone()),
-        order: a.order,
-        stagger: Duration::from_millis(50),
-        dir: quad_cosim::run_dir(&cosim_base_dir()),
-        keep_log: a.csv.clone(),
-        own_controller: None,
-    })
+    cfg.controller.swap = a.swap.clone();
+    cfg.controller.l1 = a.l1.clone();
+    settings.apply_to(&mut cfg);
+    cfg.order = a.order;
+    cfg.dir = quad_cosim::run_dir(&cosim_base_dir());
+    cfg.keep_log = a.csv.clone();
+    Ok(cfg)
 }
 
 /// What `bench cosim` learned from the plant's log (facts, not the processes' prose).
@@ -167,7 +163,7 @@ pub fn cmd_cosim(a: CosimArgs) -> Result<()> {
 
 pub fn run_cosim(a: &CosimArgs, scenario: &Scenario, cfg: CosimConfig) -> Result<()> {
     let d = design(&a.l1)?;
-    let swaps = cfg.swaps.clone();
+    let swaps = cfg.controller.swaps()?;
     if !a.json {
         println!(
             "bench cosim: {} on {} ({} ticks), {} clock, domain {}; starting {}",
@@ -206,7 +202,7 @@ pub fn run_cosim(a: &CosimArgs, scenario: &Scenario, cfg: CosimConfig) -> Result
     let report = CosimReport {
         controller: a.controller.name().to_string(),
         scenario: scenario.name.clone(),
-        clock: a.clock.clone(),
+        clock: a.clock.to_string(),
         domain,
         ticks: outcome.rows.len(),
         misses: outcome.misses(),

@@ -1,18 +1,28 @@
 //! The real-time settings of one co-simulation loop, in one place: how the plant and the
 //! controller wait (block, hybrid, busy-poll), at which SCHED_FIFO priority and on which CPU
-//! each runs. `bench cosim`, `bench loop` and `bench lockstep` turn them into the processes'
-//! arguments, check them before anything starts (refusing combinations that cannot work on
+//! each runs. `bench cosim`, `bench loop` and `bench lockstep` set them on the processes'
+//! command lines ([`LoopSettings::apply`], on `plant::args::PlantArgs` and
+//! `controller::args::RunArgs`), check them before anything starts (refusing combinations that cannot work on
 //! this machine, with the reason), and name them beside every figure they print.
 //!
 //! ```
 //! use bench::timing::settings::LoopSettings;
+//! use controller::args::RunArgs;
+//! use plant::args::{ClockKind, PlantArgs};
+//! use quad_engine::control::Algorithm;
 //! let mut s = LoopSettings::default();
 //! s.plant_cpu = Some(0);
-//! assert!(s.plant_args(true).join(" ").contains("--cpu 0"));
+//! let (mut plant, mut controller) =
+//!     (PlantArgs::new("d", ClockKind::Realtime), RunArgs::new("d", Algorithm::L1));
+//! s.apply(&mut plant, &mut controller);
+//! assert_eq!(plant.cpu, Some(0));
 //! assert!(s.describe(true).contains("plant hybrid wait"));
 //! ```
 
+use controller::args::RunArgs;
+use plant::args::{ClockKind, DEFAULT_SPIN_MARGIN_US, DEFAULT_WAIT, PlantArgs};
 use plant::realtime::WaitStrategy;
+use quad_cosim::CosimConfig;
 use quad_wire::ipc::IpcError;
 use quad_wire::ipc::rt::{allowed_cpus, check_settings};
 use serde::Serialize;
@@ -44,8 +54,8 @@ fn display<T: std::fmt::Display, S: serde::Serializer>(v: &T, s: S) -> Result<S:
 impl Default for LoopSettings {
     fn default() -> Self {
         Self {
-            plant_wait: WaitStrategy::Hybrid,
-            spin_margin_us: 300,
+            plant_wait: DEFAULT_WAIT,
+            spin_margin_us: DEFAULT_SPIN_MARGIN_US,
             controller_spin: false,
             plant_fifo: None,
             controller_fifo: None,
@@ -73,30 +83,25 @@ impl LoopSettings {
         self.plant_wait == WaitStrategy::Spin
     }
 
-    /// The plant's arguments for these settings (`realtime`: the clock is realtime; the
-    /// priority and mlockall only apply there).
-    pub fn plant_args(&self, realtime: bool) -> Vec<String> {
-        let mut a = vec!["--wait".to_string(), self.plant_wait.to_string()];
-        push_opt(&mut a, "--cpu", self.plant_cpu);
-        if realtime {
-            a.extend(["--spin-margin-us".into(), self.spin_margin_us.to_string()]);
-            push_opt(&mut a, "--fifo", self.plant_fifo);
-            if self.mlockall {
-                a.push("--mlockall".into());
-            }
+    /// Sets these settings on the plant's and the controller's command lines. The plant's
+    /// spin margin, priority and memory lock apply on the realtime clock only (the lockstep
+    /// plant applies none), so they are set there only.
+    pub fn apply(&self, plant: &mut PlantArgs, controller: &mut RunArgs) {
+        plant.wait = self.plant_wait;
+        plant.cpu = self.plant_cpu;
+        if plant.clock == ClockKind::Realtime {
+            plant.spin_margin_us = self.spin_margin_us;
+            plant.fifo = self.plant_fifo;
+            plant.mlockall = self.mlockall;
         }
-        a
+        controller.spin = self.controller_spin;
+        controller.fifo = self.controller_fifo;
+        controller.cpu = self.controller_cpu;
     }
 
-    /// The controller's `run` arguments for these settings.
-    pub fn controller_args(&self) -> Vec<String> {
-        let mut a = Vec::new();
-        if self.controller_spin {
-            a.push("--spin".to_string());
-        }
-        push_opt(&mut a, "--fifo", self.controller_fifo);
-        push_opt(&mut a, "--cpu", self.controller_cpu);
-        a
+    /// [`LoopSettings::apply`] to a session's plant and controller.
+    pub fn apply_to(&self, cfg: &mut CosimConfig) {
+        self.apply(&mut cfg.plant, &mut cfg.controller);
     }
 
     /// Checks the settings before anything starts. Refuses what cannot work (a priority
@@ -163,19 +168,13 @@ impl LoopSettings {
     }
 }
 
-fn push_opt<T: ToString>(a: &mut Vec<String>, flag: &str, v: Option<T>) {
-    if let Some(v) = v {
-        a.push(flag.to_string());
-        a.push(v.to_string());
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
     fn settings_become_the_processes_arguments() {
+        use quad_engine::control::Algorithm;
         let s = LoopSettings {
             plant_wait: WaitStrategy::Sleep,
             controller_spin: true,
@@ -183,14 +182,24 @@ mod tests {
             controller_fifo: None,
             plant_cpu: Some(1),
             controller_cpu: Some(0),
-            ..Default::default()
+            mlockall: true,
+            spin_margin_us: 50,
         };
-        assert_eq!(
-            s.plant_args(true).join(" "),
-            "--wait sleep --cpu 1 --spin-margin-us 300 --fifo 80"
-        );
-        assert_eq!(s.plant_args(false).join(" "), "--wait sleep --cpu 1");
-        assert_eq!(s.controller_args().join(" "), "--spin --cpu 0");
+        for clock in [ClockKind::Realtime, ClockKind::Lockstep] {
+            let mut plant = PlantArgs::new("d", clock);
+            let mut controller = RunArgs::new("d", Algorithm::L1);
+            s.apply(&mut plant, &mut controller);
+            let realtime = clock == ClockKind::Realtime;
+            let mut want = PlantArgs::new("d", clock);
+            want.wait = WaitStrategy::Sleep;
+            want.cpu = Some(1);
+            if realtime {
+                (want.fifo, want.mlockall, want.spin_margin_us) = (Some(80), true, 50);
+            }
+            assert_eq!(plant, want, "{clock}");
+            let (spin, fifo, cpu) = (controller.spin, controller.fifo, controller.cpu);
+            assert_eq!((spin, fifo, cpu), (true, None, Some(0)));
+        }
     }
 
     #[test]
