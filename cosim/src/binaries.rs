@@ -149,17 +149,10 @@ impl Children {
     }
 
     /// Kills the child started under `name` with SIGKILL (it cannot clean up or say goodbye)
-    /// and reaps it; a killed process cannot release its iceoryx2 resources, so they are
-    /// removed. Returns whether it was running.
+    /// and reaps it; what it left in iceoryx2 is for its peers to notice (a caller that wants
+    /// it gone calls `quad_wire::ipc::cleanup_dead_nodes`). Returns whether it was running.
     pub fn kill(&mut self, name: &str) -> bool {
-        let Some(c) = self.get_mut(name) else {
-            return false;
-        };
-        let running = kill_and_reap(c);
-        if running {
-            quad_wire::ipc::cleanup_dead_nodes();
-        }
-        running
+        self.get_mut(name).is_some_and(kill_and_reap)
     }
 
     /// Stops every child still running: SIGTERM (each stops as on Ctrl-C), then SIGKILL to any

@@ -2,7 +2,9 @@
 //! controller's linearisation, and (with the co-simulation) the real binaries started as
 //! separate processes. The library holds [`Rng`], the tests' random-case generator, and
 //! [`own`], what the tests of controllers that are not this project's share: the process
-//! harness lives in `quad_cosim`, the counting allocator in `quad_wire::alloc_counter`.
+//! harness (the one supervisor of child processes, `quad_cosim::Children`, and the processes'
+//! command lines as their crates' types) lives in `quad_cosim`, the counting allocator in
+//! `quad_wire::alloc_counter`.
 //!
 //! `tests/cosim.rs` runs the `plant`, `controller` and `fault-injector` executables found next to
 //! the test executable. `cargo test --workspace` builds them first; `cargo test -p
@@ -29,34 +31,12 @@ impl Rng {
     }
 }
 
-/// A process started beside a session, killed and reaped when dropped (also when a test fails).
-pub struct Reaped(pub std::process::Child);
-
-impl Reaped {
-    /// Starts `program` with `args`, its stdout and stderr into the file `out`.
-    pub fn spawn(program: &std::path::Path, args: &[String], out: &std::path::Path) -> Self {
-        let f = std::fs::File::create(out).unwrap();
-        let child = std::process::Command::new(program)
-            .args(args)
-            .stdout(f.try_clone().unwrap())
-            .stderr(f)
-            .spawn()
-            .unwrap();
-        Self(child)
-    }
-}
-
-impl Drop for Reaped {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
 /// The harness of the tests of controllers that are not this project's
 /// (`examples/rust-lqr-controller`, `examples/python-lqr-controller`).
 pub mod own {
-    use quad_cosim::{Binaries, CosimConfig, Injector, Outcome, Role, unique_domain};
+    use controller::args::{ControllerArgs, ControllerCommand, DesignArgs, default_l1};
+    use plant::args::{ClockKind, PlantArgs};
+    use quad_cosim::{Binaries, CosimConfig, Injector, Outcome, unique_domain};
     use quad_engine::Vehicle;
     use quad_engine::control::{Algorithm, Design};
     use quad_engine::scenario::Scenario;
@@ -71,20 +51,23 @@ pub mod own {
         Scenario::hover_fault(1, 0.6, 0.5, 4.0).expect("a valid preset")
     }
 
-    /// The plant's recommended realtime settings (README, "Timing"): FIFO 80 on CPU 1.
-    pub const REALTIME_PLANT: [&str; 5] = ["--fifo", "80", "--cpu", "1", "--mlockall"];
+    /// The plant's recommended realtime settings (README, "Timing"): FIFO 80 on CPU 1, memory
+    /// locked.
+    pub fn realtime_plant(p: &mut PlantArgs) {
+        (p.fifo, p.cpu, p.mlockall) = (Some(80), Some(1), true);
+    }
 
     /// A session of `algorithm` on its own domain under `dir` of the temporary directory.
     pub fn config(
         label: &str,
         dir: &str,
-        clock: &str,
+        clock: ClockKind,
         algorithm: Algorithm,
         injector: impl Into<Injector>,
     ) -> CosimConfig {
         let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");
         let mut cfg = CosimConfig::new(bins, &unique_domain(label), algorithm, injector);
-        cfg.clock = clock.into();
+        cfg.plant.clock = clock;
         cfg.stagger = Duration::from_millis(100);
         cfg.dir = std::env::temp_dir().join(dir);
         cfg
@@ -94,8 +77,15 @@ pub mod own {
     /// domain, as a user would.
     pub fn design_file(cfg: &CosimConfig) -> PathBuf {
         std::fs::create_dir_all(&cfg.dir).unwrap();
-        let out = std::process::Command::new(cfg.bins.path(Role::Controller))
-            .args(["design", "--json"])
+        let design = DesignArgs {
+            json: true,
+            l1: default_l1(),
+        };
+        let (program, args) = cfg.command(ControllerArgs {
+            command: ControllerCommand::Design(design),
+        });
+        let out = std::process::Command::new(program)
+            .args(args)
             .output()
             .unwrap();
         assert!(
@@ -140,16 +130,14 @@ pub mod own {
         let mut cfg = config(
             label,
             dir,
-            "realtime",
+            ClockKind::Realtime,
             Algorithm::L1,
             Scenario::hover(6.0).expect("a valid preset"),
         );
-        cfg.plant_args = REALTIME_PLANT.map(String::from).to_vec();
-        cfg.plant_args
-            .extend(["--command-timeout".into(), "100".into()]);
-        cfg.controller_args = ["--priority", "100", "--fifo", "79", "--cpu", "1"]
-            .map(String::from)
-            .to_vec();
+        realtime_plant(&mut cfg.plant);
+        cfg.plant.command_timeout = 100;
+        let c = &mut cfg.controller;
+        (c.priority, c.fifo, c.cpu) = (100, Some(79), Some(1));
         cfg
     }
 

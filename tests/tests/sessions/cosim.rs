@@ -6,10 +6,13 @@
 //! holds only "with no misses", it is asserted only when the run had none, and reported
 //! otherwise.
 
+use controller::args::{RunArgs, SelectArgs};
+use fault_injector::args::{InjectorArgs, InjectorCommand};
 use integration_tests::Rng;
+use plant::args::ClockKind;
 use quad_cosim::{
-    Binaries, CosimConfig, Injector, Outcome, Role, Session, first_difference, in_process,
-    unique_domain,
+    Binaries, Children, CosimConfig, Injector, Outcome, Output, Role, Session, first_difference,
+    in_process, unique_domain,
 };
 use quad_engine::control::Algorithm;
 use quad_engine::control::swap::SwapSchedule;
@@ -24,7 +27,8 @@ fn design() -> quad_engine::control::Design {
 const FINISH: Duration = Duration::from_secs(120);
 
 fn config(label: &str, algorithm: Algorithm, injector: impl Into<Injector>) -> CosimConfig {
-    integration_tests::own::config(label, "quad-cosim-tests", "lockstep", algorithm, injector)
+    let dir = "quad-cosim-tests";
+    integration_tests::own::config(label, dir, ClockKind::Lockstep, algorithm, injector)
 }
 
 fn assert_all_succeeded(o: &Outcome) {
@@ -106,7 +110,7 @@ fn scheduled_swaps_match_the_runner_swaps() {
     // Given unsorted, as a user may type them (`--swap 4:lqri --swap 2:lqr`).
     let swaps = SwapSchedule::from_ticks(&[(4000, Algorithm::Lqri), (2000, p)]).unwrap();
     let mut cfg = config("sched-swap", Algorithm::Lqri, scenario.clone());
-    cfg.swaps = swaps.clone();
+    cfg.controller.swap = swaps.swaps().to_vec();
     let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
     assert_all_succeeded(&o);
     let reference = in_process(&design(), &scenario, Algorithm::Lqri, &swaps).unwrap();
@@ -145,7 +149,7 @@ fn max_displacement(o: &Outcome, from_tick: u64) -> f64 {
 /// Live `controller select` lqri -> partner -> lqri on a paced lockstep run.
 fn live_swap(label: &str, scenario: Scenario) -> (Outcome, Vec<String>) {
     let mut cfg = config(label, Algorithm::Lqri, scenario);
-    cfg.plant_args = vec!["--rate".into(), "1".into()];
+    cfg.plant.rate = 1.0;
     let domain = cfg.domain.clone();
     let s = Session::start(cfg).unwrap();
     assert!(
@@ -156,7 +160,7 @@ fn live_swap(label: &str, scenario: Scenario) -> (Outcome, Vec<String>) {
     let mut answers = Vec::new();
     for a in [partner(), Algorithm::Lqri] {
         let (status, out) = s
-            .tool(Role::Controller, &["select", "--domain", &domain, a.name()])
+            .tool(SelectArgs::new(&domain, a))
             .unwrap();
         assert!(status.success(), "{out}");
         assert!(
@@ -227,7 +231,7 @@ fn live_swap_during_the_manoeuvre_stays_bounded() {
 #[test]
 fn live_fault_and_reference_take_effect_at_a_tick_and_late_joiners_learn_them() {
     let mut cfg = config("live-fault", Algorithm::Lqri, hover(4.0));
-    cfg.plant_args = vec!["--rate".into(), "1".into()];
+    cfg.plant.rate = 1.0;
     let domain = cfg.domain.clone();
     let s = Session::start(cfg).unwrap();
     assert!(
@@ -235,10 +239,7 @@ fn live_fault_and_reference_take_effect_at_a_tick_and_late_joiners_learn_them() 
             .contains("answering plant"))
     );
     let (status, out) = s
-        .tool(
-            Role::Injector,
-            &["--domain", &domain, "set", "--rotor", "2", "--delta", "0.5"],
-        )
+        .tool(InjectorArgs::new(&domain, InjectorCommand::set(2, 0.5)))
         .unwrap();
     assert!(status.success(), "{out}");
     let tick: u64 = out
@@ -249,14 +250,14 @@ fn live_fault_and_reference_take_effect_at_a_tick_and_late_joiners_learn_them() 
         .unwrap_or_else(|| panic!("no tick in: {out}"));
     // A process that joins later learns the fault state.
     let (status, st) = s
-        .tool(Role::Injector, &["--domain", &domain, "status"])
+        .tool(InjectorArgs::new(&domain, InjectorCommand::status(2.0)))
         .unwrap();
     assert!(status.success() && st.contains("rotor 2 delta 0.5"), "{st}");
     let (status, rf) = s
-        .tool(
-            Role::Injector,
-            &["--domain", &domain, "reference", "--z", "-0.5"],
-        )
+        .tool(InjectorArgs::new(
+            &domain,
+            InjectorCommand::reference([0.0, 0.0, -0.5, 0.0]),
+        ))
         .unwrap();
     assert!(status.success(), "{rf}");
     let o = s.finish(FINISH).unwrap();
@@ -277,7 +278,7 @@ fn live_fault_and_reference_take_effect_at_a_tick_and_late_joiners_learn_them() 
 #[test]
 fn sigterm_and_sigint_shut_down_cleanly_and_release_the_services() {
     let mut cfg = config("shutdown", Algorithm::Lqri, hover(600.0));
-    cfg.plant_args = vec!["--rate".into(), "1".into()];
+    cfg.plant.rate = 1.0;
     let domain = cfg.domain.clone();
     let s = Session::start(cfg).unwrap();
     assert!(
@@ -311,24 +312,18 @@ fn sigterm_and_sigint_shut_down_cleanly_and_release_the_services() {
 fn sigint_stops_a_waiting_controller() {
     let bins = Binaries::next_to_current_exe().unwrap();
     let domain = unique_domain("sigint");
-    let child = std::process::Command::new(bins.path(Role::Controller))
-        .args(["run", "--domain", &domain])
-        .stdout(std::process::Stdio::piped())
-        .spawn()
+    let mut guard = Children::default();
+    let args = RunArgs::new(&domain, Algorithm::Lqri).to_args();
+    let child = guard
+        .start("controller", &bins.path(Role::Controller), &args, Output::Piped)
         .unwrap();
-    let mut guard = quad_cosim::Children {
-        list: vec![("controller".into(), child)],
-    };
+    let mut stdout = child.stdout.take().unwrap();
     std::thread::sleep(Duration::from_millis(500));
-    // SAFETY: kill(2) takes plain integers and touches no memory; the pid is our child's, not
-    // yet reaped, so it cannot name another process.
-    unsafe {
-        libc::kill(guard.list[0].1.id() as i32, libc::SIGINT);
-    }
-    let (_, child) = guard.list.pop().unwrap();
-    let out = child.wait_with_output().unwrap();
-    let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success(), "{text}");
+    guard.signal("controller", libc::SIGINT);
+    let mut text = String::new();
+    std::io::Read::read_to_string(&mut stdout, &mut text).unwrap();
+    let status = guard.get_mut("controller").unwrap().wait().unwrap();
+    assert!(status.success(), "{text}");
     assert!(text.contains("waiting for a plant on domain"), "{text}");
     assert!(text.contains("SIGINT"), "{text}");
     assert!(quad_wire::ipc::list_services(&domain).is_empty());
@@ -433,7 +428,7 @@ fn a_normal_start_prints_no_warnings() {
 #[test]
 fn a_killed_plant_is_noticed_by_its_peers() {
     let mut cfg = config("killed", Algorithm::Lqri, hover(600.0));
-    cfg.plant_args = vec!["--rate".into(), "1".into()];
+    cfg.plant.rate = 1.0;
     let mut s = Session::start(cfg).unwrap();
     assert!(
         s.wait_output(Role::Controller, Duration::from_secs(30), |o| o
@@ -443,13 +438,7 @@ fn a_killed_plant_is_noticed_by_its_peers() {
         o.contains("running on domain")
     }));
     // SIGKILL: the plant cannot release anything or say goodbye.
-    let plant = s
-        .children
-        .list
-        .iter_mut()
-        .find(|(n, _)| n == "plant")
-        .unwrap();
-    plant.1.kill().unwrap();
+    assert!(s.kill("plant"));
     let o = s.finish(Duration::from_secs(60)).unwrap();
     for name in ["controller", "fault-injector"] {
         let p = o.processes.iter().find(|p| p.0 == name).unwrap();
@@ -495,7 +484,7 @@ fn a_scenario_file_runs_as_the_in_process_runner_runs_it() {
 #[test]
 fn a_lockstep_plant_waits_for_a_replacement_controller() {
     let mut cfg = config("replace", Algorithm::Lqri, Scenario::step(2.0).unwrap());
-    cfg.plant_args = vec!["--rate".into(), "2".into()];
+    cfg.plant.rate = 2.0;
     let domain = cfg.domain.clone();
     let mut s = Session::start(cfg).unwrap();
     assert!(
@@ -507,15 +496,8 @@ fn a_lockstep_plant_waits_for_a_replacement_controller() {
     assert!(s.wait_output(Role::Plant, Duration::from_secs(30), |o| {
         o.contains("waiting for a controller")
     }));
-    let out = s.cfg.output_path("controller2");
-    let f = std::fs::File::create(&out).unwrap();
-    let second = std::process::Command::new(s.cfg.bins.path(Role::Controller))
-        .args(["run", "--domain", &domain])
-        .stdout(f.try_clone().unwrap())
-        .stderr(f)
-        .spawn()
+    s.add("controller2", RunArgs::new(&domain, Algorithm::Lqri))
         .unwrap();
-    s.children.list.push(("controller2".into(), second));
     let o = s.finish(FINISH).unwrap();
     assert_eq!(o.rows.len(), 2000, "every tick ran");
     let second = o.output("controller2");
@@ -573,8 +555,8 @@ fn random_cases_are_bit_identical_through_the_three_processes() {
             quad_engine::scenario::file::parse(&toml, &format!("random-{seed}")).unwrap();
         let initial = Algorithm::ALL[seed as usize % 3];
         let mut cfg = config(&format!("random-{seed}"), initial, scenario.clone());
-        cfg.swaps = SwapSchedule::new(swaps).unwrap();
-        let schedule = cfg.swaps.clone();
+        cfg.controller.swap = swaps;
+        let schedule = cfg.controller.swaps().unwrap();
         let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
         assert_all_succeeded(&o);
         let reference = in_process(&design(), &scenario, initial, &schedule).unwrap();

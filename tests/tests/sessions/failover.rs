@@ -8,10 +8,14 @@
 //! Timing is asserted only with wide margins (this runs on shared, noisy machines): the
 //! watchdog's tick is exact by construction; the period checks compare against the same run.
 
-use integration_tests::Reaped;
+use controller::args::{RunArgs, SelectArgs};
+use fault_injector::args::{InjectorArgs, InjectorCommand};
 use integration_tests::own::fault;
+use plant::args::{ClockKind, Failsafe, PlantArgs};
 use plant::log::read_log;
-use quad_cosim::{Binaries, CosimConfig, Injector, Outcome, Role, Session, unique_domain};
+use quad_cosim::{
+    Binaries, Children, CosimConfig, Injector, Outcome, Output, Role, Session, unique_domain,
+};
 use quad_engine::control::Algorithm;
 use quad_engine::control::swap::SwapSchedule;
 use quad_engine::plant::core::LogRow;
@@ -25,20 +29,16 @@ const WAIT: Duration = Duration::from_secs(30);
 
 fn config(
     label: &str,
-    clock: &str,
+    clock: ClockKind,
     algorithm: Algorithm,
     injector: impl Into<Injector>,
 ) -> CosimConfig {
     let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");
     let mut cfg = CosimConfig::new(bins, &unique_domain(label), algorithm, injector);
-    cfg.clock = clock.into();
+    cfg.plant.clock = clock;
     cfg.stagger = Duration::from_millis(100);
     cfg.dir = std::env::temp_dir().join("quad-failover-tests");
     cfg
-}
-
-fn strings(a: &[&str]) -> Vec<String> {
-    a.iter().map(|s| s.to_string()).collect()
 }
 
 /// `seconds` at hover, no fault.
@@ -46,16 +46,12 @@ fn hover(seconds: f64) -> Scenario {
     Scenario::hover(seconds).unwrap()
 }
 
-fn controller_args(domain: &str, algorithm: &str, priority: &str) -> Vec<String> {
-    strings(&[
-        "run",
-        "--domain",
-        domain,
-        "--algorithm",
-        algorithm,
-        "--priority",
+/// `controller run --algorithm A --priority P` (on the session's domain when started there).
+fn controller(domain: &str, algorithm: Algorithm, priority: u8) -> RunArgs {
+    RunArgs {
         priority,
-    ])
+        ..RunArgs::new(domain, algorithm)
+    }
 }
 
 /// A second run on the session's domain, after the first plant has gone: a new plant (lockstep,
@@ -64,9 +60,11 @@ fn controller_args(domain: &str, algorithm: &str, priority: &str) -> Vec<String>
 fn second_run(s: &mut Session) -> std::path::PathBuf {
     let domain = s.cfg.domain.clone();
     let log = s.cfg.dir.join(format!("{domain}-2.csv"));
-    let mut args = strings(&["--domain", &domain, "--clock", "lockstep", "--log"]);
-    args.push(log.display().to_string());
-    s.add("plant2", Role::Plant, &args).unwrap();
+    let plant = PlantArgs {
+        log: Some(log.clone()),
+        ..PlantArgs::new(&domain, ClockKind::Lockstep)
+    };
+    s.add("plant2", plant).unwrap();
     s.add_injector("injector2", &hover(1.0)).unwrap();
     assert!(s.wait_output_of("plant2", WAIT, |o| o.contains("done after")));
     log
@@ -98,17 +96,18 @@ fn period_p99(rows: &[LogRow]) -> f64 {
 }
 
 /// Kills the active controller (priority 200, L1) of a run of `scenario` with a standby
-/// (priority 100, running `standby`) and returns the outcome and the two process ids.
+/// (priority 100, running `standby`) and returns the outcome and the two process ids; `plant`
+/// sets the plant's options.
 fn failover(
     label: &str,
-    clock: &str,
-    plant_args: &[&str],
+    clock: ClockKind,
+    plant: &dyn Fn(&mut PlantArgs),
     scenario: Scenario,
-    standby: &str,
+    standby: Algorithm,
 ) -> (Outcome, u64, u64) {
     let mut cfg = config(label, clock, Algorithm::L1, scenario);
-    cfg.plant_args = strings(plant_args);
-    cfg.controller_args = strings(&["--priority", "200"]);
+    plant(&mut cfg.plant);
+    cfg.controller.priority = 200;
     // Both controllers answer from tick 0: the standby is up first, the active one before the
     // plant starts the run.
     cfg.order = [Role::Controller, Role::Injector, Role::Plant];
@@ -116,11 +115,11 @@ fn failover(
     let domain = cfg.domain.clone();
     std::fs::create_dir_all(&cfg.dir).unwrap();
     let out = cfg.output_path("standby");
-    let standby_process = Reaped::spawn(
-        &cfg.bins.path(Role::Controller),
-        &controller_args(&domain, standby, "100"),
-        &out,
-    );
+    let mut standby_process = Children::default();
+    let (program, args) = cfg.command(controller(&domain, standby, 100));
+    standby_process
+        .start("standby", &program, &args, Output::File(out.clone()))
+        .unwrap();
     let ready = || {
         std::fs::read_to_string(&out)
             .unwrap_or_default()
@@ -130,7 +129,7 @@ fn failover(
     while !ready() && t0.elapsed() < WAIT {
         std::thread::sleep(Duration::from_millis(10));
     }
-    let standby = standby_process.0.id() as u64;
+    let standby = standby_process.pid("standby").unwrap() as u64;
     let mut s = Session::start(cfg).unwrap();
     assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("running")));
     std::thread::sleep(Duration::from_millis(1700));
@@ -176,8 +175,9 @@ fn killing_the_active_controller_hands_over_to_the_standby_in_realtime() {
     // At hover, the standby another law (LQR+I tracking the applied L1 commands).
     // A long command timeout: the failover is under test, not the watchdog (a standby stalled
     // for 10 ms by a loaded machine would otherwise bring in the failsafe).
-    let plant = ["--command-timeout", "1000"];
-    let (o, active, standby) = failover("failover-rt", "realtime", &plant, hover(4.0), "lqri");
+    let plant = |p: &mut PlantArgs| p.command_timeout = 1000;
+    let (o, active, standby) =
+        failover("failover-rt", ClockKind::Realtime, &plant, hover(4.0), Algorithm::Lqri);
     let last = assert_handed_over(&o, active, standby);
     let d = max_distance(&o.rows);
     assert!(d < 0.05, "the vehicle went {d} m from the reference");
@@ -195,8 +195,9 @@ fn killing_the_active_controller_hands_over_to_the_standby_in_lockstep() {
     // command, so the run is the in-process run without any failover (to the last bits: the
     // in-process simulation of the same failover, tests/standby.rs, is bit for bit; through
     // the processes the standby's first applied command has differed in the last bit).
-    let rate = ["--rate", "1"];
-    let (o, active, standby) = failover("failover-lockstep", "lockstep", &rate, fault(), "l1");
+    let rate = |p: &mut PlantArgs| p.rate = 1.0;
+    let (o, active, standby) =
+        failover("failover-lockstep", ClockKind::Lockstep, &rate, fault(), Algorithm::L1);
     let last = assert_handed_over(&o, active, standby);
     assert_eq!(o.misses(), 0, "lockstep never misses");
     let design = quad_engine::control::Design::new(&quad_engine::Vehicle::DRAGANFLY_X_PRO).unwrap();
@@ -232,21 +233,18 @@ fn killing_the_active_controller_hands_over_to_the_standby_in_lockstep() {
 
 #[test]
 fn killing_the_only_controller_fires_the_watchdog_and_a_restarted_controller_recovers() {
-    let mut cfg = config("watchdog", "realtime", Algorithm::Lqri, hover(4.0));
+    let mut cfg = config("watchdog", ClockKind::Realtime, Algorithm::Lqri, hover(4.0));
     let domain = cfg.domain.clone();
-    cfg.plant_args = strings(&["--command-timeout", "10", "--failsafe", "hover"]);
+    cfg.plant.command_timeout = 10;
+    cfg.plant.failsafe = Failsafe::Hover;
     let mut s = Session::start(cfg).unwrap();
     assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("answering from tick")));
     std::thread::sleep(Duration::from_millis(1000));
     let first = s.pid("controller").unwrap() as u64;
     assert!(s.kill("controller"));
     std::thread::sleep(Duration::from_millis(1000));
-    s.add(
-        "restarted",
-        Role::Controller,
-        &controller_args(&domain, "lqri", "100"),
-    )
-    .unwrap();
+    s.add("restarted", controller(&domain, Algorithm::Lqri, 100))
+        .unwrap();
     let second = s.pid("restarted").unwrap() as u64;
     let o = s.finish(FINISH).unwrap();
     assert_contiguous(&o.rows, 4000);
@@ -311,9 +309,9 @@ fn killing_the_only_controller_fires_the_watchdog_and_a_restarted_controller_rec
 
 #[test]
 fn a_killed_plant_leaves_a_readable_log_and_a_restarted_plant_runs() {
-    let mut cfg = config("plant-kill", "lockstep", Algorithm::Lqri, hover(600.0));
-    cfg.plant_args = strings(&["--rate", "1"]);
-    cfg.controller_args = strings(&["--persist"]);
+    let mut cfg = config("plant-kill", ClockKind::Lockstep, Algorithm::Lqri, hover(600.0));
+    cfg.plant.rate = 1.0;
+    cfg.controller.persist = true;
     let log = cfg.log_path();
     let mut s = Session::start(cfg).unwrap();
     assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("answering from tick")));
@@ -345,24 +343,19 @@ fn a_killed_plant_leaves_a_readable_log_and_a_restarted_plant_runs() {
 
 #[test]
 fn a_killed_injector_is_replaced_by_live_events() {
-    let mut cfg = config("injector-kill", "lockstep", Algorithm::Lqri, hover(600.0));
-    cfg.plant_args = strings(&["--rate", "1"]);
+    let mut cfg = config("injector-kill", ClockKind::Lockstep, Algorithm::Lqri, hover(600.0));
+    cfg.plant.rate = 1.0;
     let domain = cfg.domain.clone();
     let mut s = Session::start(cfg).unwrap();
     assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("answering from tick")));
     assert!(s.kill("fault-injector"));
-    let set = [
-        "--domain",
-        &domain,
-        "set",
-        "--rotor",
-        "2",
-        "--delta",
-        "0.7",
-        "--timeout",
-        "20",
-    ];
-    let (status, out) = s.tool(Role::Injector, &set).unwrap();
+    let set = InjectorCommand::Set {
+        rotor: 2,
+        delta: 0.7,
+        at_tick: None,
+        timeout: 20.0,
+    };
+    let (status, out) = s.tool(InjectorArgs::new(&domain, set)).unwrap();
     assert!(status.success(), "{out}");
     s.terminate(Role::Plant);
     let o = s.finish(FINISH).unwrap();
@@ -374,13 +367,16 @@ fn a_killed_injector_is_replaced_by_live_events() {
 
 #[test]
 fn a_select_that_gave_up_is_never_carried_out_later() {
-    let mut cfg = config("select-gave-up", "lockstep", Algorithm::Lqri, hover(1.0));
-    cfg.controller_args = strings(&["--persist"]);
+    let mut cfg = config("select-gave-up", ClockKind::Lockstep, Algorithm::Lqri, hover(1.0));
+    cfg.controller.persist = true;
     let domain = cfg.domain.clone();
     let mut s = Session::start(cfg).unwrap();
     assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("done after")));
-    let select = ["select", "--domain", &domain, "lqr", "--timeout", "1"];
-    let (status, out) = s.tool(Role::Controller, &select).unwrap();
+    let select = SelectArgs {
+        timeout: 1.0,
+        ..SelectArgs::new(&domain, Algorithm::Lqr)
+    };
+    let (status, out) = s.tool(select).unwrap();
     assert!(!status.success(), "{out}");
     let log2 = second_run(&mut s);
     s.terminate(Role::Controller);
@@ -398,12 +394,13 @@ fn a_select_that_gave_up_is_never_carried_out_later() {
 fn a_plant_without_an_injector_flies_with_a_controller_alone() {
     let mut cfg = config(
         "no-injector",
-        "lockstep",
+        ClockKind::Lockstep,
         Algorithm::Lqri,
         // No schedule: the injector only waits for the plant and prints its status.
-        strings(&["status", "--timeout", "20"]),
+        InjectorCommand::status(20.0),
     );
-    cfg.plant_args = strings(&["--no-injector", "--duration", "1.5"]);
+    cfg.plant.no_injector = true;
+    cfg.plant.duration = Some(1.5);
     let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
     assert_contiguous(&o.rows, 1500);
     assert!(o.output("plant").contains("no fault injector"));
@@ -414,14 +411,14 @@ fn a_plant_without_an_injector_flies_with_a_controller_alone() {
 fn a_lockstep_failover_is_the_in_process_run_bit_for_bit_every_time() {
     // The standby saw every state and tracked every applied command: whichever tick the
     // active controller dies at, the run is the one without a failover, to the last bit.
-    let rate = ["--rate", "2"];
+    let rate = |p: &mut PlantArgs| p.rate = 2.0;
     let design = quad_engine::control::Design::new(&quad_engine::Vehicle::DRAGANFLY_X_PRO).unwrap();
     let reference =
         quad_cosim::in_process(&design, &fault(), Algorithm::L1, &SwapSchedule::none()).unwrap();
     let mut differed = Vec::new();
     for i in 0..20 {
         let (o, active, standby) =
-            failover(&format!("repeat-{i}"), "lockstep", &rate, fault(), "l1");
+            failover(&format!("repeat-{i}"), ClockKind::Lockstep, &rate, fault(), Algorithm::L1);
         let last = assert_handed_over(&o, active, standby);
         if let Some(k) = quad_cosim::first_difference(&o.records(), &reference) {
             differed.push(format!(

@@ -9,7 +9,10 @@
 //!
 //! Run `cargo build` first: the binaries are found next to the test executable.
 
+use fault_injector::args::{InjectorArgs, InjectorCommand};
+use quad_cli::preset::PresetCommand;
 use quad_cosim::{Binaries, CosimConfig, Outcome, Role, Session, unique_domain};
+use quad_engine::scenario::preset::{Params, Preset};
 use quad_engine::control::Algorithm;
 use quad_engine::scenario::Scenario;
 use std::time::Duration;
@@ -20,7 +23,7 @@ fn paced(domain: &str, seconds: f64) -> CosimConfig {
     let bins = Binaries::next_to_current_exe().expect("binaries built by cargo build");
     let hover = Scenario::hover(seconds).unwrap();
     let mut cfg = CosimConfig::new(bins, domain, Algorithm::Lqri, hover);
-    cfg.plant_args = vec!["--rate".into(), "1".into()];
+    cfg.plant.rate = 1.0;
     cfg.dir = std::env::temp_dir().join("quad-injector-tests");
     cfg
 }
@@ -37,14 +40,18 @@ fn started(s: &Session) {
 #[test]
 fn a_second_schedule_sender_is_refused_while_set_still_works() {
     let d = unique_domain("senders");
-    let s = Session::start(paced(&d, 60.0)).unwrap();
+    let mut s = Session::start(paced(&d, 60.0)).unwrap();
     started(&s);
-    // A user's second schedule, typed as a preset on the command line.
+    // A user's second schedule, a preset on the command line.
+    let step = PresetCommand {
+        preset: Preset::Step,
+        params: Params {
+            duration: 60.0,
+            ..Params::DEFAULT
+        },
+    };
     let (status, out) = s
-        .tool(
-            Role::Injector,
-            &["--domain", &d, "step", "--duration", "60"],
-        )
+        .tool(InjectorArgs::new(&d, InjectorCommand::Preset(step)))
         .unwrap();
     assert!(!status.success(), "a second schedule was accepted: {out}");
     assert!(
@@ -52,17 +59,15 @@ fn a_second_schedule_sender_is_refused_while_set_still_works() {
         "{out}"
     );
     let (status, out) = s
-        .tool(
-            Role::Injector,
-            &["--domain", &d, "set", "--rotor", "2", "--delta", "0.5"],
-        )
+        .tool(InjectorArgs::new(&d, InjectorCommand::set(2, 0.5)))
         .unwrap();
     assert!(status.success(), "{out}");
     assert!(
         out.contains("rotor 2 delta 0.5 in force from tick"),
         "{out}"
     );
-    let (status, out) = s.tool(Role::Injector, &["--domain", &d, "status"]).unwrap();
+    let status_of = InjectorArgs::new(&d, InjectorCommand::status(2.0));
+    let (status, out) = s.tool(status_of).unwrap();
     assert!(
         status.success() && out.contains("rotor 2 delta 0.5"),
         "{out}"
@@ -105,9 +110,8 @@ fn after_kill_9_of_all_three_the_next_run_cleans_up_without_warnings() {
     started(&s);
     // SIGKILL, reaped here: the session's guard then has nothing to clean up, so what the
     // three left stays for the next run.
-    for (_, c) in s.children.list.iter_mut() {
-        c.kill().unwrap();
-        c.wait().unwrap();
+    for role in Role::ALL {
+        assert!(s.kill(role.name()), "{} was not running", role.name());
     }
     drop(s);
     assert!(

@@ -209,8 +209,8 @@ impl EchoChild {
         }
     }
 
-    /// The exit status, waiting up to `timeout` (then killing it, which also removes its
-    /// iceoryx2 resources: [`Children::kill`]).
+    /// The exit status, waiting up to `timeout` (then killing it and removing its iceoryx2
+    /// resources).
     fn wait_exit(&mut self, timeout: Duration) -> Result<ExitStatus, BaselineError> {
         let give_up = Instant::now() + timeout;
         loop {
@@ -218,6 +218,8 @@ impl EchoChild {
                 Some(status) => return Ok(status),
                 None if Instant::now() >= give_up => {
                     self.children.kill(ECHO_EXE);
+                    // A killed process cannot release its iceoryx2 resources; remove them now.
+                    quad_wire::ipc::cleanup_dead_nodes();
                     // Reaped by the kill: this returns the status it left.
                     return self.child().wait().map_err(BaselineError::EchoWait);
                 }
