@@ -1,4 +1,4 @@
-//! The plant's side of the iceoryx2 transport ([`IpcPort`]), as [`run_tick`] sees it: the
+//! The plant's side of the iceoryx2 transport ([`IpcPort`]), as [`run_tick`](quad_engine::plant::core::run_tick) sees it: the
 //! state and reference out, every controller's answer in (the arbiter picks one), the waits
 //! for them, and the log.
 
@@ -8,7 +8,7 @@ use crate::log::{LogItem, LogSender};
 use crate::realtime::WaitStrategy;
 use quad_engine::plant::arbiter::{Arbiter, Offer};
 use quad_engine::plant::core::{
-    LogRow, Notice, PlantCore, PlantPort, Reply, check_command, run_tick,
+    LogRow, Notice, PlantCore, PlantPort, Reply, check_command,
 };
 use quad_wire::ipc::{
     self, CommandV1, NONE, ReferenceV1, StateV1, UpdateConnections, failed, monotonic_ns,
@@ -16,7 +16,8 @@ use quad_wire::ipc::{
 };
 use std::time::Duration;
 
-/// The plant's side of the iceoryx2 transport, as [`run_tick`] sees it.
+/// The plant's side of the iceoryx2 transport, as
+/// [`run_tick`](quad_engine::plant::core::run_tick) sees it.
 pub(super) struct IpcPort {
     pub(super) ports: Ports,
     pub(super) log: LogSender,
