@@ -15,7 +15,6 @@ use serde::Deserialize;
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use std::fmt;
 use std::ops::Range;
-use std::sync::Arc;
 use toml::Spanned;
 
 /// Longest run a case may ask for, s.

@@ -35,8 +35,7 @@ impl Flag {
 }
 
 /// Every option's flag, in the table's order ([`L1Option::ALL`]).
-static FLAGS: LazyLock<[Flag; L1Option::ALL.len()]> =
-    LazyLock::new(|| L1Option::ALL.map(Flag::of));
+static FLAGS: LazyLock<[Flag; L1Option::ALL.len()]> = LazyLock::new(|| L1Option::ALL.map(Flag::of));
 
 /// The flag of option `o`, in the order of [`L1Option::ALL`].
 fn flag(o: L1Option) -> &'static Flag {

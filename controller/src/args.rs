@@ -265,15 +265,16 @@ mod tests {
     }
 
     fn l1_away_from_defaults() -> L1Args {
-        let mut l1 = default_l1();
+        let mut l1 = default_l1().params();
         l1.k = 250.5;
-        l1.gamma = -3.0;
+        l1.gamma = 3.0;
+        l1.epsilon = 0.2;
         l1.delta_min = 0.25;
         l1.sigma2_max = 1.0;
         l1.eta2m = "off".parse().unwrap();
         l1.adaptation = "gradient".parse().unwrap();
         l1.discretisation = "euler".parse().unwrap();
-        l1
+        L1Args::from(l1)
     }
 
     #[test]
@@ -353,7 +354,10 @@ mod tests {
         a.swap = vec!["1:lqr".parse().unwrap()];
         a.fifo = Some(80);
         let c = a.config().unwrap();
-        assert_eq!((c.algorithm, c.fifo_priority, c.priority), (Algorithm::L1, Some(80), 100));
+        assert_eq!(
+            (c.algorithm, c.fifo_priority, c.priority),
+            (Algorithm::L1, Some(80), 100)
+        );
         assert_eq!(c.swaps.swaps().len(), 1);
         a.swap.push("1:lqri".parse().unwrap());
         assert!(matches!(a.config(), Err(SwapError::SameTick { .. })));

@@ -131,12 +131,18 @@ impl Children {
 
     /// The first child started under `name`.
     pub fn get_mut(&mut self, name: &str) -> Option<&mut Child> {
-        self.list.iter_mut().find(|(n, _)| n == name).map(|(_, c)| c)
+        self.list
+            .iter_mut()
+            .find(|(n, _)| n == name)
+            .map(|(_, c)| c)
     }
 
     /// The process id of the child started under `name`.
     pub fn pid(&self, name: &str) -> Option<u32> {
-        self.list.iter().find(|(n, _)| n == name).map(|(_, c)| c.id())
+        self.list
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, c)| c.id())
     }
 
     /// Sends `sig` to the child started under `name` if it has not been reaped.
@@ -288,7 +294,10 @@ mod tests {
         let e = find_dir(&["no-such-executable"]).unwrap_err().to_string();
         let here = std::env::current_exe().unwrap();
         assert!(e.contains("no-such-executable"), "{e}");
-        assert!(e.contains(&here.parent().unwrap().display().to_string()), "{e}");
+        assert!(
+            e.contains(&here.parent().unwrap().display().to_string()),
+            "{e}"
+        );
         let dirs = search_dirs().unwrap();
         assert!(dirs.iter().all(|d| !d.ends_with("target")), "{dirs:?}");
     }

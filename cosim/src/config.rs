@@ -206,9 +206,9 @@ impl CosimConfig {
             }),
             (_, Role::Controller) => self.command(self.controller.clone()),
             (_, Role::Injector) => match &self.injector {
-                Injector::Scenario(_) => self.command(self.scenario_injector(
-                    &self.scenario_path(role.name()),
-                )),
+                Injector::Scenario(_) => {
+                    self.command(self.scenario_injector(&self.scenario_path(role.name())))
+                }
                 Injector::Command(c) => self.command(InjectorArgs::new(&self.domain, c.clone())),
             },
         }
@@ -263,11 +263,17 @@ mod tests {
         assert_eq!(program, PathBuf::from("/opt/quad/bin/fault-injector"));
         let parsed = InjectorArgs::try_parse_from(argv("fault-injector", args)).unwrap();
         let file = PathBuf::from("/tmp/runs/d-1-fault-injector.toml");
-        assert_eq!(parsed, InjectorArgs::new("d-1", InjectorCommand::Scenario { file }));
+        assert_eq!(
+            parsed,
+            InjectorArgs::new("d-1", InjectorCommand::Scenario { file })
+        );
         let c = config(InjectorCommand::status(30.0));
         let args = c.program(Role::Injector).1;
         let parsed = InjectorArgs::try_parse_from(argv("fault-injector", args)).unwrap();
-        assert_eq!(parsed, InjectorArgs::new("d-1", InjectorCommand::status(30.0)));
+        assert_eq!(
+            parsed,
+            InjectorArgs::new("d-1", InjectorCommand::status(30.0))
+        );
     }
 
     #[test]
@@ -286,7 +292,10 @@ mod tests {
         let plant = PlantArgs::try_parse_from(argv("plant", args)).unwrap();
         assert_eq!(plant.domain, "d-2");
         assert_eq!(plant.log, Some(PathBuf::from("/tmp/runs/d-2-plant.csv")));
-        assert_eq!((plant.rate, plant.wait, plant.clock), (1.0, WaitStrategy::Spin, ClockKind::Lockstep));
+        assert_eq!(
+            (plant.rate, plant.wait, plant.clock),
+            (1.0, WaitStrategy::Spin, ClockKind::Lockstep)
+        );
         let args = c.program(Role::Controller).1;
         let parsed = ControllerArgs::try_parse_from(argv("controller", args)).unwrap();
         let want = RunArgs {

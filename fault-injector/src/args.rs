@@ -131,7 +131,11 @@ impl InjectorCommand {
                 a
             }
             Self::Scenario { file } => {
-                vec!["scenario".to_string(), "--".into(), file.display().to_string()]
+                vec![
+                    "scenario".to_string(),
+                    "--".into(),
+                    file.display().to_string(),
+                ]
             }
             Self::Set {
                 rotor,

@@ -324,12 +324,16 @@ mod tests {
         for arg in PlantArgs::command().get_arguments() {
             let Some(long) = arg.get_long() else { continue };
             assert!(
-                argv.iter().any(|a| a == &format!("--{long}") || a.starts_with(&format!("--{long}="))),
+                argv.iter()
+                    .any(|a| a == &format!("--{long}") || a.starts_with(&format!("--{long}="))),
                 "--{long} missing from {argv:?}"
             );
         }
         let words = ["--domain", "quad", "--clock", "lockstep"].map(String::from);
-        assert_eq!(parse(&words).unwrap(), PlantArgs::new("quad", ClockKind::Lockstep));
+        assert_eq!(
+            parse(&words).unwrap(),
+            PlantArgs::new("quad", ClockKind::Lockstep)
+        );
         assert_eq!(
             PlantArgs::new("quad", ClockKind::Lockstep).to_args(),
             ["--domain=quad", "--clock=lockstep"]
@@ -338,7 +342,11 @@ mod tests {
 
     #[test]
     fn the_failsafe_names_are_the_engines() {
-        for a in [FailsafeAction::HoldLast, FailsafeAction::Hover, FailsafeAction::MotorsOff] {
+        for a in [
+            FailsafeAction::HoldLast,
+            FailsafeAction::Hover,
+            FailsafeAction::MotorsOff,
+        ] {
             let f = Failsafe::from(a);
             assert_eq!(f.to_string(), a.name());
             assert_eq!(FailsafeAction::from(f), a);
@@ -351,14 +359,26 @@ mod tests {
     fn values_that_cannot_be_used_are_named() {
         let mut a = PlantArgs::new("quad", ClockKind::Lockstep);
         a.rate = -1.0;
-        assert_eq!(a.config().unwrap_err().to_string(), "--rate must be >= 0, got -1");
+        assert_eq!(
+            a.config().unwrap_err().to_string(),
+            "--rate must be >= 0, got -1"
+        );
         // Realtime has no pace: --rate is not looked at.
         a.clock = ClockKind::Realtime;
         assert!(a.config().is_ok());
         for (seconds, message) in [
-            (-2.0, "--duration: a time must be a finite number of seconds in [0, 1e9], got -2"),
-            (f64::NAN, "--duration: a time must be a finite number of seconds in [0, 1e9], got NaN"),
-            (0.0004, "--duration must be at least one tick (1 ms), got 0.0004 s"),
+            (
+                -2.0,
+                "--duration: a time must be a finite number of seconds in [0, 1e9], got -2",
+            ),
+            (
+                f64::NAN,
+                "--duration: a time must be a finite number of seconds in [0, 1e9], got NaN",
+            ),
+            (
+                0.0004,
+                "--duration must be at least one tick (1 ms), got 0.0004 s",
+            ),
         ] {
             a.duration = Some(seconds);
             assert_eq!(a.config().unwrap_err().to_string(), message);
@@ -376,15 +396,27 @@ mod tests {
     fn the_configuration_is_what_the_arguments_say() {
         let c = everything().config().unwrap();
         assert_eq!(c.clock, Clock::Realtime);
-        assert_eq!((c.wait, c.spin_margin_ns, c.duration_ticks), (WaitStrategy::Spin, 50_000, Some(1500)));
-        assert_eq!((c.fifo_priority, c.cpu, c.mlockall, c.step.substeps), (Some(80), Some(1), true, 4));
+        assert_eq!(
+            (c.wait, c.spin_margin_ns, c.duration_ticks),
+            (WaitStrategy::Spin, 50_000, Some(1500))
+        );
+        assert_eq!(
+            (c.fifo_priority, c.cpu, c.mlockall, c.step.substeps),
+            (Some(80), Some(1), true, 4)
+        );
         assert_eq!(c.watchdog.action, FailsafeAction::MotorsOff);
-        assert_eq!((c.watchdog.timeout_ticks, c.takeover_ticks, c.no_injector), (100, 7, true));
+        assert_eq!(
+            (c.watchdog.timeout_ticks, c.takeover_ticks, c.no_injector),
+            (100, 7, true)
+        );
         let mut wide = PlantArgs::new("quad", ClockKind::Lockstep);
         wide.spin_margin_us = 5000;
         wide.rate = 2.0;
         let c = wide.config().unwrap();
-        assert_eq!((c.clock, c.spin_margin_ns), (Clock::Lockstep { rate: 2.0 }, TICK_PERIOD_NS));
+        assert_eq!(
+            (c.clock, c.spin_margin_ns),
+            (Clock::Lockstep { rate: 2.0 }, TICK_PERIOD_NS)
+        );
     }
 
     fn any_plant() -> impl Strategy<Value = PlantArgs> {
@@ -409,7 +441,11 @@ mod tests {
             any::<u64>(),
             any::<u32>(),
         );
-        let flags = (any::<bool>(), any::<bool>(), proptest::option::of("[a-z/._ -]{1,12}"));
+        let flags = (
+            any::<bool>(),
+            any::<bool>(),
+            proptest::option::of("[a-z/._ -]{1,12}"),
+        );
         ("[a-z0-9-]{1,12}", clock, wait, failsafe, numbers, flags).prop_map(
             |(domain, clock, wait, failsafe, n, (mlockall, no_injector, log))| PlantArgs {
                 domain,

@@ -6,9 +6,9 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use quad_engine::TickRecord;
-use quad_engine::record::columns::{Cell, Kind, RECORD_COLUMNS};
 use quad_engine::control::Algorithm;
 use quad_engine::control::swap::SwapSchedule;
+use quad_engine::record::columns::{Cell, Kind, RECORD_COLUMNS};
 use quad_engine::scenario::Scenario;
 use quad_engine::scenario::preset::Params;
 use quad_engine::sim::runner::{RunConfig, run_with};
@@ -182,7 +182,10 @@ mod tests {
         assert_eq!(numbers("U4"), [52.5, 52.5]);
         assert_eq!(numbers("delta2"), [0.4, 0.4]);
         assert_eq!(numbers("Y_ref"), [-1.0, -1.0]);
-        assert_eq!(cols.named("controller"), Some(&Values::Names(vec!["lqri"; 2])));
+        assert_eq!(
+            cols.named("controller"),
+            Some(&Values::Names(vec!["lqri"; 2]))
+        );
         assert_eq!(column_names().join(","), TickRecord::csv_header());
     }
 }

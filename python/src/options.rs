@@ -94,8 +94,7 @@ pub fn l1_defaults(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 
 /// The design `bench` builds from these L1 options (the Draganfly X-pro, the default weights).
 pub fn design(l1: &L1Params) -> PyResult<Design> {
-    Design::with_params(&Vehicle::DRAGANFLY_X_PRO, Weights::default(), *l1)
-        .map_err(value_error)
+    Design::with_params(&Vehicle::DRAGANFLY_X_PRO, Weights::default(), *l1).map_err(value_error)
 }
 
 /// A controller by its command-line name (`lqr`, `lqri`, `l1`).
@@ -207,7 +206,10 @@ mod tests {
         for o in L1Option::ALL {
             let doc = format!("{}. Default: ``{}``.", o.describe(), o.get(&p));
             s.push_str(&format!("    {}: {}\n", keyword(o), python_type(o)));
-            s.push_str(&format!("{}\n", wrap(&format!("\"\"\"{doc}\"\"\""), "    ")));
+            s.push_str(&format!(
+                "{}\n",
+                wrap(&format!("\"\"\"{doc}\"\"\""), "    ")
+            ));
         }
         s
     }
@@ -224,7 +226,10 @@ mod tests {
         );
         // Every function takes them as `**l1: Unpack[_L1Options]`, none names one itself.
         let outside = format!("{}{}", &STUB[..start], &STUB[start + len..]);
-        for (file, text) in [("_quadl1.pyi", outside.as_str()), ("__init__.pyi", PACKAGE_STUB)] {
+        for (file, text) in [
+            ("_quadl1.pyi", outside.as_str()),
+            ("__init__.pyi", PACKAGE_STUB),
+        ] {
             let named = text.lines().find(|l| l.trim_start().starts_with("l1_"));
             assert_eq!(named, None, "{file} names an L1 option outside _L1Options");
             assert!(text.contains("**l1: Unpack[_L1Options]"), "{file}");

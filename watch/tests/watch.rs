@@ -6,6 +6,7 @@
 
 use quad_cosim::{Binaries, CosimConfig, Role, Session, unique_domain};
 use quad_engine::control::Algorithm;
+use quad_engine::scenario::Scenario;
 use std::path::PathBuf;
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -54,9 +55,9 @@ fn shown_tick(screen: &str) -> Option<u64> {
 /// A paced (real-time) lockstep hover of `seconds` on `domain`.
 fn start_run(domain: &str, seconds: u32) -> Session {
     let bins = Binaries::next_to_current_exe().expect("build the workspace first");
-    let args = ["hover", "--duration", &seconds.to_string()].map(String::from);
-    let mut c = CosimConfig::new(bins, domain, Algorithm::Lqri, args.to_vec());
-    c.plant_args = vec!["--rate".into(), "1".into()];
+    let hover = Scenario::hover(f64::from(seconds)).expect("a valid hover");
+    let mut c = CosimConfig::new(bins, domain, Algorithm::Lqri, hover);
+    c.plant.rate = 1.0;
     Session::start(c).expect("the co-simulation starts")
 }
 
@@ -99,7 +100,7 @@ fn watch_follows_a_running_loop_survives_a_plant_restart_and_quits_on_q() {
     });
     assert!(ok, "watch did not start waiting:\n{s}");
 
-    let first = start_run(&domain, 120);
+    let mut first = start_run(&domain, 120);
     let (ok, s) = tmux.wait_for(Duration::from_secs(30), |s| {
         shown_tick(s).is_some_and(|t| t > 0)
     });

@@ -114,7 +114,7 @@ pub fn cmd_lockstep(a: LockstepArgs) -> Result<()> {
         plant_cpu: a.plant_cpu,
         controller_cpu: a.controller_cpu,
         blocking_cpu: a.blocking_cpu,
-        controller_args: a.l1.to_args(),
+        l1: a.l1,
     };
     let report = lockstep(&d, &cfg)?;
     if let Some(dir) = &a.hgrm {

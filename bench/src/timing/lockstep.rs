@@ -47,8 +47,8 @@ pub struct LockstepConfig {
     /// `controller_cpu`): blocking, they take turns, so one CPU serves both and no message
     /// needs a wake-up of another CPU (on this VM ~25 us each, see the README).
     pub blocking_cpu: Option<usize>,
-    /// Extra controller arguments (L1 tunables).
-    pub controller_args: Vec<String>,
+    /// The controller's L1 tunables.
+    pub l1: quad_cli::l1::L1Args,
 }
 
 /// One three-process mode, over its runs.
@@ -373,9 +373,8 @@ fn one_run(
         cfg.algorithm,
         cfg.scenario.clone(),
     );
-    c.plant_args = settings.plant_args(false);
-    c.controller_args = cfg.controller_args.clone();
-    c.controller_args.extend(settings.controller_args());
+    c.controller.l1 = cfg.l1;
+    settings.apply_to(&mut c);
     let outcome = Session::start(c)?.finish(Duration::from_secs(300))?;
     match outcome.failure() {
         Some(what) => Err(LockstepError::Run {
@@ -484,7 +483,7 @@ mod tests {
             plant_cpu: Some(0),
             controller_cpu: Some(1),
             blocking_cpu: None,
-            controller_args: Vec::new(),
+            l1: quad_cli::l1::L1Args::default(),
         };
         assert_eq!(mode_cpus(&cfg, false), (Some(0), Some(1)));
         cfg.blocking_cpu = Some(1);
@@ -521,11 +520,16 @@ mod tests {
 
     #[test]
     fn the_two_modes_block_or_spin_at_both_ends() {
+        use plant::args::{ClockKind, PlantArgs};
+        let applied = |s: &LoopSettings| {
+            let mut plant = PlantArgs::new("d", ClockKind::Lockstep);
+            let mut controller = controller::args::RunArgs::new("d", Algorithm::L1);
+            s.apply(&mut plant, &mut controller);
+            (plant.wait, plant.cpu, controller.spin, controller.cpu)
+        };
         let b = mode_settings(false, None, Some(1));
-        assert_eq!(b.plant_args(false).join(" "), "--wait sleep");
-        assert!(b.controller_args().join(" ").contains("--cpu 1"));
+        assert_eq!(applied(&b), (WaitStrategy::Sleep, None, false, Some(1)));
         let s = mode_settings(true, Some(0), Some(1));
-        assert_eq!(s.plant_args(false).join(" "), "--wait spin --cpu 0");
-        assert_eq!(s.controller_args().join(" "), "--spin --cpu 1");
+        assert_eq!(applied(&s), (WaitStrategy::Spin, Some(0), true, Some(1)));
     }
 }

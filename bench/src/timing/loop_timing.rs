@@ -317,8 +317,8 @@ pub struct LoopConfig {
     /// The scenario the fault injector sends (its duration is the run's).
     pub scenario: quad_engine::scenario::Scenario,
     pub settings: crate::timing::settings::LoopSettings,
-    /// Extra controller arguments (L1 tunables).
-    pub controller_args: Vec<String>,
+    /// The controller's L1 tunables.
+    pub l1: quad_cli::l1::L1Args,
     /// Give up after this long.
     pub timeout: std::time::Duration,
 }
@@ -332,10 +332,9 @@ pub fn run_loop(cfg: &LoopConfig) -> Result<(LoopFigures, quad_cosim::Outcome), 
         cfg.algorithm,
         cfg.scenario.clone(),
     );
-    c.clock = "realtime".into();
-    c.plant_args = cfg.settings.plant_args(true);
-    c.controller_args = cfg.controller_args.clone();
-    c.controller_args.extend(cfg.settings.controller_args());
+    c.plant.clock = plant::args::ClockKind::Realtime;
+    c.controller.l1 = cfg.l1;
+    cfg.settings.apply_to(&mut c);
     let outcome = Session::start(c)?.finish(cfg.timeout)?;
     if let Some(what) = outcome.failure() {
         return Err(LoopError::Process(what));

@@ -3,6 +3,8 @@
 //! The real binaries, each test on its own domain, every process reaped by its session.
 
 use integration_tests::own;
+use plant::args::ClockKind;
+use plant::realtime::WaitStrategy;
 use quad_cosim::{Outcome, Session, first_difference, in_process};
 use quad_engine::control::Algorithm;
 use quad_engine::control::swap::SwapSchedule;
@@ -20,7 +22,7 @@ fn config(label: &str, algorithm: Algorithm, scenario: &Scenario) -> quad_cosim:
     own::config(
         label,
         "quad-bench-session-tests",
-        "lockstep",
+        ClockKind::Lockstep,
         algorithm,
         scenario.clone(),
     )
@@ -43,8 +45,7 @@ fn spinning_lockstep_is_bit_identical_to_the_in_process_runner() {
     let reference = in_process(&design(), &scenario, Algorithm::L1, &SwapSchedule::none()).unwrap();
     let mut cfg = config("spin-lockstep", Algorithm::L1, &scenario);
     let settings = bench::timing::lockstep::mode_settings(true, None, None);
-    cfg.plant_args = settings.plant_args(false);
-    cfg.controller_args = settings.controller_args();
+    settings.apply_to(&mut cfg);
     let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
     assert_all_succeeded(&o);
     assert!(
@@ -65,8 +66,8 @@ fn spinning_lockstep_is_bit_identical_to_the_in_process_runner() {
 fn realtime_run_without_misses_matches_lockstep() {
     let scenario = Scenario::hover_fault(1, 0.4, 1.0, 2.0).unwrap();
     let mut cfg = config("realtime", Algorithm::Lqri, &scenario);
-    cfg.clock = "realtime".into();
-    cfg.plant_args = vec!["--wait".into(), "hybrid".into()];
+    cfg.plant.clock = ClockKind::Realtime;
+    cfg.plant.wait = WaitStrategy::Hybrid;
     let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
     assert_all_succeeded(&o);
     assert_eq!(o.rows.len(), 2000, "one row per tick");

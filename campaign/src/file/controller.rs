@@ -197,7 +197,10 @@ mod tests {
 
     #[test]
     fn the_docs_list_the_l1_options_of_the_engine_s_table() {
-        let start = DOCS.find(BEGIN).expect("docs/campaigns.md marks its L1 table") + BEGIN.len();
+        let start = DOCS
+            .find(BEGIN)
+            .expect("docs/campaigns.md marks its L1 table")
+            + BEGIN.len();
         let len = DOCS[start..].find(END).expect("the L1 table's end marker");
         let want = l1_table();
         assert_eq!(
@@ -239,6 +242,9 @@ mod tests {
             origin: "t.toml",
         };
         let msg = entry(&src, &raw).err().unwrap().to_string();
-        assert!(msg.contains("field `kk`") && msg.contains("epsilon"), "{msg}");
+        assert!(
+            msg.contains("field `kk`") && msg.contains("epsilon"),
+            "{msg}"
+        );
     }
 }

@@ -56,7 +56,9 @@ impl Kind {
         match self {
             Self::Time => "seconds, a multiple of 0.001".into(),
             Self::Float => "float, shortest round-trip form".into(),
-            Self::Algorithm => format!("{}, or `none`", Algorithm::ALL.map(|a| a.name()).join(", ")),
+            Self::Algorithm => {
+                format!("{}, or `none`", Algorithm::ALL.map(|a| a.name()).join(", "))
+            }
             Self::Instance => "integer, or `none`".into(),
             Self::Tick => "integer, or `-1`".into(),
             Self::Flag => "`0` or `1`".into(),
@@ -148,9 +150,10 @@ pub mod parse {
     pub fn instance(text: &str) -> Result<Option<u64>, String> {
         match text {
             "none" => Ok(None),
-            id => id.parse().map(Some).map_err(|_| {
-                format!("'{id}' is neither a controller instance id nor none")
-            }),
+            id => id
+                .parse()
+                .map(Some)
+                .map_err(|_| format!("'{id}' is neither a controller instance id nor none")),
         }
     }
 
@@ -318,20 +321,49 @@ pub const PLANT_COLUMNS: [Column<LogField>; 11] = [
     ),
     column("tick_start_ns", "ns", Kind::Nanos, LogField::TickStartNs)
         .means("start of the tick (plant)"),
-    column("state_publish_ns", "ns", Kind::Nanos, LogField::StatePublishNs)
-        .means("the tick's state published (plant)"),
-    column("tick_deadline_ns", "ns", Kind::Nanos, LogField::TickDeadlineNs).means(
+    column(
+        "state_publish_ns",
+        "ns",
+        Kind::Nanos,
+        LogField::StatePublishNs,
+    )
+    .means("the tick's state published (plant)"),
+    column(
+        "tick_deadline_ns",
+        "ns",
+        Kind::Nanos,
+        LogField::TickDeadlineNs,
+    )
+    .means(
         "the tick's absolute deadline t0 + k ms (realtime and paced lockstep; 0 when the clock \
          has no period): tick_start_ns - tick_deadline_ns is the tick's lateness",
     ),
-    column("state_receive_ns", "ns", Kind::Nanos, LogField::StateReceiveNs)
-        .means(answer_stamp!("this tick's state taken by the controller that answered it")),
-    column("command_publish_ns", "ns", Kind::Nanos, LogField::CommandPublishNs)
-        .means(answer_stamp!("the answer published (controller)")),
-    column("command_receive_ns", "ns", Kind::Nanos, LogField::CommandReceiveNs)
-        .means(answer_stamp!("the answer taken (plant)")),
-    column("compute_ns", "ns", Kind::Nanos, LogField::ComputeNs)
-        .means(answer_stamp!("the controller's compute time for the answer")),
+    column(
+        "state_receive_ns",
+        "ns",
+        Kind::Nanos,
+        LogField::StateReceiveNs,
+    )
+    .means(answer_stamp!(
+        "this tick's state taken by the controller that answered it"
+    )),
+    column(
+        "command_publish_ns",
+        "ns",
+        Kind::Nanos,
+        LogField::CommandPublishNs,
+    )
+    .means(answer_stamp!("the answer published (controller)")),
+    column(
+        "command_receive_ns",
+        "ns",
+        Kind::Nanos,
+        LogField::CommandReceiveNs,
+    )
+    .means(answer_stamp!("the answer taken (plant)")),
+    column("compute_ns", "ns", Kind::Nanos, LogField::ComputeNs).means(answer_stamp!(
+        "the controller's compute time for the answer"
+    )),
     column("failsafe", "-", Kind::Flag, LogField::Failsafe).means(
         "1: the watchdog's failsafe input was applied over this tick (the applied command was \
          older than the command timeout)",
@@ -381,11 +413,16 @@ pub fn write_row<F: Copy>(
 /// The Markdown table of `columns` (a header row, then one row per column): each one's
 /// position in its file, counted from `first` (1-based), header name, unit, values and meaning.
 pub fn markdown_table<F>(columns: &[Column<F>], first: usize) -> String {
-    let mut table = String::from("| # | column | unit | values | meaning |\n|---|---|---|---|---|\n");
+    let mut table =
+        String::from("| # | column | unit | values | meaning |\n|---|---|---|---|---|\n");
     for (i, c) in columns.iter().enumerate() {
         let cells = [c.unit.to_string(), c.kind.values(), c.meaning.to_string()];
         let [unit, values, meaning] = cells.map(|s| s.replace('|', "\\|"));
-        table += &format!("| {} | `{}` | {unit} | {values} | {meaning} |\n", first + i, c.name);
+        table += &format!(
+            "| {} | `{}` | {unit} | {values} | {meaning} |\n",
+            first + i,
+            c.name
+        );
     }
     table
 }
@@ -453,7 +490,10 @@ mod tests {
         );
         for (l, r) in LOG_COLUMNS.iter().zip(&RECORD_COLUMNS) {
             assert_eq!(l.field, LogField::Record(r.field));
-            assert_eq!((l.name, l.unit, l.kind, l.meaning), (r.name, r.unit, r.kind, r.meaning));
+            assert_eq!(
+                (l.name, l.unit, l.kind, l.meaning),
+                (r.name, r.unit, r.kind, r.meaning)
+            );
         }
         assert!(LOG_COLUMNS.iter().all(|c| !c.meaning.is_empty()));
     }
@@ -488,9 +528,17 @@ mod tests {
         let floats = [-0.0, 1.0 / 3.0, 5e-324, f64::MAX, -1e-17, f64::INFINITY];
         for v in floats {
             let text = Cell::Float(v).to_string();
-            assert_eq!(parse::float(&text).unwrap().to_bits(), v.to_bits(), "{text}");
+            assert_eq!(
+                parse::float(&text).unwrap().to_bits(),
+                v.to_bits(),
+                "{text}"
+            );
         }
-        assert!(parse::float(&Cell::Float(f64::NAN).to_string()).unwrap().is_nan());
+        assert!(
+            parse::float(&Cell::Float(f64::NAN).to_string())
+                .unwrap()
+                .is_nan()
+        );
         for k in [0, 1, 999, 1500, 987_654_321] {
             assert_eq!(parse::time(&Cell::Time(Tick(k)).to_string()), Ok(Tick(k)));
         }
@@ -504,7 +552,10 @@ mod tests {
         for on in [false, true] {
             assert_eq!(parse::flag(&Cell::Flag(on).to_string()), Ok(on));
         }
-        assert_eq!(parse::nanos(&Cell::Nanos(u64::MAX).to_string()), Ok(u64::MAX));
+        assert_eq!(
+            parse::nanos(&Cell::Nanos(u64::MAX).to_string()),
+            Ok(u64::MAX)
+        );
     }
 
     #[test]
@@ -524,7 +575,10 @@ mod tests {
             parse::instance("x7").unwrap_err(),
             "'x7' is neither a controller instance id nor none"
         );
-        assert_eq!(parse::tick("-5").unwrap_err(), "'-5' is neither a tick nor -1");
+        assert_eq!(
+            parse::tick("-5").unwrap_err(),
+            "'-5' is neither a tick nor -1"
+        );
         assert_eq!(parse::flag("2").unwrap_err(), "'2' is neither 0 nor 1");
         assert!(parse::nanos("-3").is_err());
     }

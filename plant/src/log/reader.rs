@@ -166,14 +166,32 @@ mod tests {
         let lines: Vec<&str> = text.lines().collect();
         for (from, to, column, why) in [
             (",lqri,", ",pid,", "controller", "unknown controller 'pid'"),
-            (",77,", ",x7,", "source", "'x7' is neither a controller instance id nor none"),
-            ("1.234,", "1.2345,", "t", "1.2345 s is not the time of a tick"),
-            (",1234,1,2,7", ",-5,1,2,7", "command_tick", "'-5' is neither a tick nor -1"),
+            (
+                ",77,",
+                ",x7,",
+                "source",
+                "'x7' is neither a controller instance id nor none",
+            ),
+            (
+                "1.234,",
+                "1.2345,",
+                "t",
+                "1.2345 s is not the time of a tick",
+            ),
+            (
+                ",1234,1,2,7",
+                ",-5,1,2,7",
+                "command_tick",
+                "'-5' is neither a tick nor -1",
+            ),
         ] {
             let bad = lines[2].replacen(from, to, 1);
             std::fs::write(&path, format!("{}\n{}\n{bad}\n", lines[0], lines[1])).unwrap();
             let e = read_log(&path).unwrap_err().to_string();
-            let at = format!("the plant log {}, line 3, column {column}: {why}", path.display());
+            let at = format!(
+                "the plant log {}, line 3, column {column}: {why}",
+                path.display()
+            );
             assert!(e.starts_with(&at), "{e}\nwanted {at}");
         }
         std::fs::remove_file(&path).unwrap();
@@ -184,7 +202,10 @@ mod tests {
         let path = temp("header");
         std::fs::write(&path, "t,U\n0,1\n").unwrap();
         let e = read_log(&path).unwrap_err().to_string();
-        assert!(e.ends_with("its header is not the plant log's: no column 'V'"), "{e}");
+        assert!(
+            e.ends_with("its header is not the plant log's: no column 'V'"),
+            "{e}"
+        );
         std::fs::write(&path, format!("{},wind\n", csv_header())).unwrap();
         let e = read_log(&path).unwrap_err().to_string();
         assert!(e.ends_with("unknown column 'wind'"), "{e}");

@@ -206,7 +206,10 @@ mod tests {
             .unwrap();
         let mut log = Vec::new();
         write_row(&mut log, &row).unwrap();
-        let (bench, log) = (String::from_utf8(bench).unwrap(), String::from_utf8(log).unwrap());
+        let (bench, log) = (
+            String::from_utf8(bench).unwrap(),
+            String::from_utf8(log).unwrap(),
+        );
         let header = quad_engine::TickRecord::csv_header();
         assert!(csv_header().starts_with(&format!("{header},source,")));
         assert!(log.starts_with(&format!("{bench},")), "{bench}\n{log}");

@@ -7,9 +7,7 @@ use super::{Clock, PlantConfig, PlantError};
 use crate::log::{LogItem, LogSender};
 use crate::realtime::WaitStrategy;
 use quad_engine::plant::arbiter::{Arbiter, Offer};
-use quad_engine::plant::core::{
-    LogRow, Notice, PlantCore, PlantPort, Reply, check_command,
-};
+use quad_engine::plant::core::{LogRow, Notice, PlantCore, PlantPort, Reply, check_command};
 use quad_wire::ipc::{
     self, CommandV1, NONE, ReferenceV1, StateV1, UpdateConnections, failed, monotonic_ns,
     shutdown_requested,

@@ -159,8 +159,7 @@ pub fn run_cosim(
         e.algorithm,
         e.scenario.clone(),
     );
-    c.plant_args = settings.plant_args(false);
-    c.controller_args = settings.controller_args();
+    settings.apply_to(&mut c);
     c.stagger = Duration::from_millis(10);
     let csv = csv_dir.join(format!("{}.csv", e.name));
     c.keep_log = Some(csv.clone());

@@ -4,9 +4,11 @@
 //! within 0.2 m of the reference). Each test has its own domain; every process is reaped when
 //! its session is dropped; the client runs as a thread of the test, stopped before the end.
 
+use controller::args::RunArgs;
 use iceoryx2::prelude::ZeroCopySend;
-use integration_tests::Reaped;
-use quad_cosim::{Binaries, CosimConfig, Outcome, Role, Session, unique_domain};
+use integration_tests::own;
+use plant::args::ClockKind;
+use quad_cosim::{Binaries, Children, CosimConfig, Outcome, Output, Role, Session, unique_domain};
 use quad_engine::control::Algorithm;
 use quad_engine::scenario::Scenario;
 use quad_engine::state::ix;
@@ -30,13 +32,10 @@ fn config(label: &str) -> CosimConfig {
     let mut cfg = CosimConfig::new(bins, &unique_domain(label), Algorithm::L1, fault());
     // The recommended realtime settings (README, "Timing"): plant FIFO 80, controller FIFO 79,
     // both on CPU 1; the client runs there too, at normal priority.
-    cfg.clock = "realtime".into();
-    cfg.plant_args = ["--fifo", "80", "--cpu", "1", "--mlockall"]
-        .map(String::from)
-        .to_vec();
-    cfg.controller_args = ["--priority", "100", "--fifo", "79", "--cpu", "1"]
-        .map(String::from)
-        .to_vec();
+    cfg.plant.clock = ClockKind::Realtime;
+    own::realtime_plant(&mut cfg.plant);
+    let c = &mut cfg.controller;
+    (c.priority, c.fifo, c.cpu) = (100, Some(79), Some(1));
     cfg.stagger = Duration::from_millis(100);
     cfg.dir = std::env::temp_dir().join("quad-isolation-tests");
     cfg
@@ -278,41 +277,32 @@ fn eight_controllers_run_at_once_and_a_ninth_is_refused_with_the_limit() {
     let hover = Scenario::hover(2.0).unwrap();
     let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");
     let mut cfg = CosimConfig::new(bins, &unique_domain("eight"), Algorithm::Lqri, hover);
-    cfg.controller_args = vec!["--priority".into(), "10".into()];
+    cfg.controller.priority = 10;
     cfg.order = [Role::Controller, Role::Injector, Role::Plant];
     cfg.stagger = Duration::from_millis(2000);
     cfg.dir = std::env::temp_dir().join("quad-isolation-tests");
     let domain = cfg.domain.clone();
-    let run = |p: u8| {
-        [
-            "run",
-            "--domain",
-            &domain,
-            "--algorithm",
-            "lqr",
-            "--priority",
-            &p.to_string(),
-        ]
-        .map(String::from)
-        .to_vec()
+    let run = |priority: u8| {
+        let args = RunArgs {
+            priority,
+            ..RunArgs::new(&domain, Algorithm::Lqr)
+        };
+        cfg.command(args)
     };
     std::fs::create_dir_all(&cfg.dir).unwrap();
     // Seven more before the session's own (priority 10) starts the plant.
-    let mut others = Vec::new();
+    let mut others = Children::default();
     for p in 1..=7u8 {
-        let out = std::fs::File::create(cfg.output_path(&format!("c{p}"))).unwrap();
-        let child = std::process::Command::new(cfg.bins.path(Role::Controller))
-            .args(run(p))
-            .stdout(out.try_clone().unwrap())
-            .stderr(out)
-            .spawn()
-            .unwrap();
-        others.push(Reaped(child));
+        let name = format!("c{p}");
+        let (program, args) = run(p);
+        let out = Output::File(cfg.output_path(&name));
+        others.start(&name, &program, &args, out).unwrap();
     }
+    let (program, ninth_args) = run(20);
     let s = Session::start(cfg).unwrap();
     assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("running")));
-    let ninth = std::process::Command::new(s.cfg.bins.path(Role::Controller))
-        .args(run(20))
+    let ninth = std::process::Command::new(program)
+        .args(ninth_args)
         .output()
         .unwrap();
     let err = String::from_utf8_lossy(&ninth.stderr);

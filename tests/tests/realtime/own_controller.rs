@@ -5,11 +5,11 @@
 //! - beside a running `controller run --algorithm l1`, started later with a higher priority, it
 //!   takes over at runtime and hands back when it is killed, every tick logged once.
 
-use integration_tests::{Reaped, own};
-use quad_cosim::{Binaries, Role, Session};
+use integration_tests::own;
+use plant::args::ClockKind;
+use quad_cosim::{Binaries, Children, Output, Role, Session};
 use quad_engine::control::Algorithm;
 use std::path::PathBuf;
-use std::process::Command;
 use std::time::{Duration, Instant};
 
 const FINISH: Duration = Duration::from_secs(120);
@@ -30,7 +30,13 @@ fn example(bins: &Binaries) -> PathBuf {
 #[test]
 fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
     let _one = crate::one_at_a_time();
-    let mut cfg = own::config("own-lqr", DIR, "lockstep", Algorithm::Lqr, own::fault());
+    let mut cfg = own::config(
+        "own-lqr",
+        DIR,
+        ClockKind::Lockstep,
+        Algorithm::Lqr,
+        own::fault(),
+    );
     let design = own::design_file(&cfg);
     let args = [
         "--design",
@@ -55,17 +61,18 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     let s = Session::start(cfg).unwrap();
     assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("running")));
     std::thread::sleep(Duration::from_millis(1000));
-    let out = std::fs::File::create(&out_path).unwrap();
-    let own = Reaped(
-        Command::new(program)
-            .args(["--design", &design.display().to_string()])
-            .args(["--domain", &domain, "--priority", "200"])
-            .stdout(out.try_clone().unwrap())
-            .stderr(out)
-            .spawn()
-            .unwrap(),
-    );
-    let own_id = u64::from(own.0.id());
+    let args = [
+        "--design",
+        &design.display().to_string(),
+        "--domain",
+        &domain,
+        "--priority",
+        "200",
+    ]
+    .map(String::from);
+    let mut own = Children::default();
+    let out = Output::File(out_path.clone());
+    let own_id = u64::from(own.start("own", &program, &args, out).unwrap().id());
     let applied = format!("applied command from controller {own_id}");
     assert!(
         s.wait_output(Role::Plant, WAIT, |o| o.contains(&applied)),

@@ -13,8 +13,11 @@
 //! These tests need `python3` with `iceoryx2` 0.10 (`python3 -m pip install iceoryx2==0.10.0`):
 //! without them they fail, saying so.
 
-use integration_tests::{Reaped, own};
-use quad_cosim::{Injector, Role, Session};
+use fault_injector::args::InjectorCommand;
+use integration_tests::own;
+use plant::args::ClockKind;
+use quad_cli::preset::PresetCommand;
+use quad_cosim::{Children, Output, Role, Session};
 use quad_engine::Vehicle;
 use quad_engine::control::swap::SwapSchedule;
 use quad_engine::control::{Algorithm, Design};
@@ -167,7 +170,13 @@ const UNEXPLAINED_TICKS_ALLOWED: usize = 10;
 fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
     require_iceoryx2();
     let _one = crate::one_at_a_time();
-    let mut cfg = own::config("py-lqr", DIR, "lockstep", Algorithm::Lqr, own::fault());
+    let mut cfg = own::config(
+        "py-lqr",
+        DIR,
+        ClockKind::Lockstep,
+        Algorithm::Lqr,
+        own::fault(),
+    );
     let design = own::design_file(&cfg);
     let args = [
         script().display().to_string(),
@@ -262,7 +271,7 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     let watch = CommandWatch::start(&domain);
     std::thread::sleep(Duration::from_millis(1000));
     let own = start_example(&design, &domain, &out_path);
-    let own_id = u64::from(own.0.id());
+    let own_id = u64::from(own.pid(EXAMPLE).unwrap());
     let applied = format!("applied command from controller {own_id}");
     assert!(
         s.wait_output(Role::Plant, WAIT, |o| o.contains(&applied)),
@@ -473,24 +482,45 @@ fn a_new_or_returning_example_earns_the_turn_and_a_hiccup_does_not_count() {
     assert!(slow.contains(&(takeover + 20)) && !slow.contains(&(takeover + 40)));
 }
 
-/// Starts the example with priority 200 on `domain`, its output into `out`.
-fn start_example(design: &Path, domain: &str, out: &Path) -> Reaped {
+/// The example's name among its supervisor's children.
+const EXAMPLE: &str = "python-example";
+
+/// Starts the example with priority 200 on `domain`, its output into `out`, under
+/// [`EXAMPLE`].
+fn start_example(design: &Path, domain: &str, out: &Path) -> Children {
     let mut args = vec![script().display().to_string()];
     let design = design.display().to_string();
     args.extend(["--design", &design, "--domain", domain, "--priority", "200"].map(String::from));
-    Reaped::spawn(Path::new("python3"), &args, out)
+    let mut example = Children::default();
+    let output = Output::File(out.to_path_buf());
+    example
+        .start(EXAMPLE, Path::new("python3"), &args, output)
+        .expect("python3 starts");
+    example
+}
+
+/// Whether the example has exited, and how.
+fn exit_of(example: &mut Children) -> Option<std::process::ExitStatus> {
+    let child = example.get_mut(EXAMPLE).expect("the example was started");
+    child.try_wait().expect("waiting on the example")
 }
 
 /// What a new user starts after the example: `fault-injector hover --duration 4`.
-const HOVER: [&str; 3] = ["hover", "--duration", "4"];
-
-/// The scenario `fault-injector` sends for [`HOVER`] (`quad_cli::preset` parses it so).
-fn hover() -> quad_engine::scenario::Scenario {
+fn hover_command() -> PresetCommand {
     let params = Params {
-        duration: HOVER[2].parse().unwrap(),
+        duration: 4.0,
         ..Params::DEFAULT
     };
-    Preset::Hover.scenario(&params).unwrap()
+    PresetCommand {
+        preset: Preset::Hover,
+        params,
+    }
+}
+
+/// The scenario `fault-injector` sends for [`hover_command`].
+fn hover() -> quad_engine::scenario::Scenario {
+    let c = hover_command();
+    c.preset.scenario(&c.params).unwrap()
 }
 
 #[test]
@@ -499,14 +529,20 @@ fn started_before_the_plant_it_flies_as_if_the_plant_had_come_first() {
     let _one = crate::one_at_a_time();
     // The example (priority 200) creates every service it uses; then `plant --clock
     // lockstep`, `controller run --algorithm l1` (priority 100) and `fault-injector hover`.
-    let hover = Injector::Command(HOVER.map(String::from).to_vec());
-    let cfg = own::config("py-first", DIR, "lockstep", Algorithm::L1, hover);
+    let injector = InjectorCommand::Preset(hover_command());
+    let cfg = own::config(
+        "py-first",
+        DIR,
+        ClockKind::Lockstep,
+        Algorithm::L1,
+        injector,
+    );
     let (design, out_path) = (own::design_file(&cfg), cfg.output_path("python-first"));
     let mut example = start_example(&design, &cfg.domain, &out_path);
     let said = || std::fs::read_to_string(&out_path).unwrap_or_default();
     let t0 = Instant::now();
     while !said().contains("waiting for the plant") {
-        let running = example.0.try_wait().unwrap().is_none();
+        let running = exit_of(&mut example).is_none();
         assert!(
             running && t0.elapsed() < WAIT,
             "the example is not ready: {}",
@@ -516,10 +552,10 @@ fn started_before_the_plant_it_flies_as_if_the_plant_had_come_first() {
     }
     let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
     let t0 = Instant::now();
-    while example.0.try_wait().unwrap().is_none() && t0.elapsed() < WAIT {
+    while exit_of(&mut example).is_none() && t0.elapsed() < WAIT {
         std::thread::sleep(Duration::from_millis(10));
     }
-    let (status, said) = (example.0.try_wait().unwrap(), said());
+    let (status, said) = (exit_of(&mut example), said());
     let _ = (
         std::fs::remove_file(design),
         std::fs::remove_file(&out_path),
@@ -533,7 +569,7 @@ fn started_before_the_plant_it_flies_as_if_the_plant_had_come_first() {
         status.is_some_and(|s| s.success()) && said.contains(&ended),
         "{status:?}: {said}"
     );
-    assert_flew_as_if_the_plant_had_come_first(&o, u64::from(example.0.id()));
+    assert_flew_as_if_the_plant_had_come_first(&o, u64::from(example.pid(EXAMPLE).unwrap()));
 }
 
 /// The lockstep run of [`hover`] with the example (priority 200) and L1 (100) on the

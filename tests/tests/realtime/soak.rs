@@ -5,16 +5,14 @@
 //! tick is logged once, the period's p99 has held, and the vehicle stayed within 0.3 m of the
 //! reference.
 
+use controller::args::RunArgs;
+use fault_injector::args::{InjectorArgs, InjectorCommand};
 use integration_tests::Rng;
-use quad_cosim::{Binaries, CosimConfig, Injector, Role, Session, unique_domain};
+use plant::args::ClockKind;
+use quad_cosim::{Binaries, CosimConfig, Role, Session, unique_domain};
 use quad_engine::control::Algorithm;
-use quad_engine::control::swap::SwapSchedule;
 use quad_engine::state::ix;
 use std::time::{Duration, Instant};
-
-fn strings(a: &[&str]) -> Vec<String> {
-    a.iter().map(|s| s.to_string()).collect()
-}
 
 struct Soak {
     s: Session,
@@ -24,23 +22,20 @@ struct Soak {
     started: usize,
 }
 
+/// `controller run --algorithm l1 --priority P` on `domain`.
+fn l1_at(domain: &str, priority: u8) -> RunArgs {
+    RunArgs {
+        priority,
+        ..RunArgs::new(domain, Algorithm::L1)
+    }
+}
+
 impl Soak {
     fn controller(&mut self, which: usize) {
         self.started += 1;
         let name = format!("controller-{which}-{}", self.started);
-        let priority = ["200", "100"][which];
-        let args = [
-            "run",
-            "--domain",
-            &self.domain,
-            "--algorithm",
-            "l1",
-            "--priority",
-            priority,
-        ];
-        self.s
-            .add(&name, Role::Controller, &strings(&args))
-            .unwrap();
+        let priority = [200, 100][which];
+        self.s.add(&name, l1_at(&self.domain, priority)).unwrap();
         self.names[which] = name;
     }
 
@@ -56,20 +51,17 @@ impl Soak {
     fn injector(&mut self, rng: &mut Rng) {
         self.started += 1;
         let name = format!("injector-{}", self.started);
-        let rotor = (1 + rng.below(4)).to_string();
-        let delta = ["0.8", "0.9", "1"][rng.below(3) as usize];
-        let args = [
-            "--domain",
-            &self.domain,
-            "set",
-            "--rotor",
-            &rotor,
-            "--delta",
+        let rotor = 1 + rng.below(4) as usize;
+        let delta = [0.8, 0.9, 1.0][rng.below(3) as usize];
+        let set = InjectorCommand::Set {
+            rotor,
             delta,
-            "--timeout",
-            "5",
-        ];
-        self.s.add(&name, Role::Injector, &strings(&args)).unwrap();
+            at_tick: None,
+            timeout: 5.0,
+        };
+        self.s
+            .add(&name, InjectorArgs::new(&self.domain, set))
+            .unwrap();
         std::thread::sleep(Duration::from_millis(rng.below(300)));
         self.s.kill(&name);
     }
@@ -84,23 +76,17 @@ fn a_realtime_run_survives_random_kills_and_restarts() {
         .and_then(|s| s.parse().ok())
         .unwrap_or(60);
     let domain = unique_domain("soak");
-    let cfg = CosimConfig {
-        bins: Binaries::next_to_current_exe().expect("binaries built by cargo test"),
-        domain: domain.clone(),
-        clock: "realtime".into(),
-        plant_args: strings(&["--no-injector", "--duration", &(seconds + 2).to_string()]),
-        algorithm: Algorithm::L1,
-        swaps: SwapSchedule::none(),
-        controller_args: strings(&["--priority", "200"]),
-        // No schedule (`--no-injector`): the injector only waits for the plant and prints its
-        // status; the live faults come from `set` injectors started below.
-        injector: Injector::Command(strings(&["status", "--timeout", "30"])),
-        order: [Role::Controller, Role::Plant, Role::Injector],
-        stagger: Duration::from_millis(300),
-        dir: std::env::temp_dir().join("quad-soak-tests"),
-        keep_log: None,
-        own_controller: None,
-    };
+    let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");
+    // No schedule (`--no-injector`): the injector only waits for the plant and prints its
+    // status; the live faults come from `set` injectors started below.
+    let mut cfg = CosimConfig::new(bins, &domain, Algorithm::L1, InjectorCommand::status(30.0));
+    cfg.plant.clock = ClockKind::Realtime;
+    cfg.plant.no_injector = true;
+    cfg.plant.duration = Some((seconds + 2) as f64);
+    cfg.controller = l1_at(&domain, 200);
+    cfg.order = [Role::Controller, Role::Plant, Role::Injector];
+    cfg.stagger = Duration::from_millis(300);
+    cfg.dir = std::env::temp_dir().join("quad-soak-tests");
     let s = Session::start(cfg).unwrap();
     let mut soak = Soak {
         s,

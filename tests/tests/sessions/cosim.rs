@@ -159,9 +159,7 @@ fn live_swap(label: &str, scenario: Scenario) -> (Outcome, Vec<String>) {
     std::thread::sleep(Duration::from_millis(700));
     let mut answers = Vec::new();
     for a in [partner(), Algorithm::Lqri] {
-        let (status, out) = s
-            .tool(SelectArgs::new(&domain, a))
-            .unwrap();
+        let (status, out) = s.tool(SelectArgs::new(&domain, a)).unwrap();
         assert!(status.success(), "{out}");
         assert!(
             out.contains("switched") && out.contains(&format!("-> {a}")),
@@ -280,7 +278,7 @@ fn sigterm_and_sigint_shut_down_cleanly_and_release_the_services() {
     let mut cfg = config("shutdown", Algorithm::Lqri, hover(600.0));
     cfg.plant.rate = 1.0;
     let domain = cfg.domain.clone();
-    let s = Session::start(cfg).unwrap();
+    let mut s = Session::start(cfg).unwrap();
     assert!(
         s.wait_output(Role::Controller, Duration::from_secs(30), |o| o
             .contains("answering plant"))
@@ -315,7 +313,12 @@ fn sigint_stops_a_waiting_controller() {
     let mut guard = Children::default();
     let args = RunArgs::new(&domain, Algorithm::Lqri).to_args();
     let child = guard
-        .start("controller", &bins.path(Role::Controller), &args, Output::Piped)
+        .start(
+            "controller",
+            &bins.path(Role::Controller),
+            &args,
+            Output::Piped,
+        )
         .unwrap();
     let mut stdout = child.stdout.take().unwrap();
     std::thread::sleep(Duration::from_millis(500));

@@ -176,8 +176,13 @@ fn killing_the_active_controller_hands_over_to_the_standby_in_realtime() {
     // A long command timeout: the failover is under test, not the watchdog (a standby stalled
     // for 10 ms by a loaded machine would otherwise bring in the failsafe).
     let plant = |p: &mut PlantArgs| p.command_timeout = 1000;
-    let (o, active, standby) =
-        failover("failover-rt", ClockKind::Realtime, &plant, hover(4.0), Algorithm::Lqri);
+    let (o, active, standby) = failover(
+        "failover-rt",
+        ClockKind::Realtime,
+        &plant,
+        hover(4.0),
+        Algorithm::Lqri,
+    );
     let last = assert_handed_over(&o, active, standby);
     let d = max_distance(&o.rows);
     assert!(d < 0.05, "the vehicle went {d} m from the reference");
@@ -196,8 +201,13 @@ fn killing_the_active_controller_hands_over_to_the_standby_in_lockstep() {
     // in-process simulation of the same failover, tests/standby.rs, is bit for bit; through
     // the processes the standby's first applied command has differed in the last bit).
     let rate = |p: &mut PlantArgs| p.rate = 1.0;
-    let (o, active, standby) =
-        failover("failover-lockstep", ClockKind::Lockstep, &rate, fault(), Algorithm::L1);
+    let (o, active, standby) = failover(
+        "failover-lockstep",
+        ClockKind::Lockstep,
+        &rate,
+        fault(),
+        Algorithm::L1,
+    );
     let last = assert_handed_over(&o, active, standby);
     assert_eq!(o.misses(), 0, "lockstep never misses");
     let design = quad_engine::control::Design::new(&quad_engine::Vehicle::DRAGANFLY_X_PRO).unwrap();
@@ -309,7 +319,12 @@ fn killing_the_only_controller_fires_the_watchdog_and_a_restarted_controller_rec
 
 #[test]
 fn a_killed_plant_leaves_a_readable_log_and_a_restarted_plant_runs() {
-    let mut cfg = config("plant-kill", ClockKind::Lockstep, Algorithm::Lqri, hover(600.0));
+    let mut cfg = config(
+        "plant-kill",
+        ClockKind::Lockstep,
+        Algorithm::Lqri,
+        hover(600.0),
+    );
     cfg.plant.rate = 1.0;
     cfg.controller.persist = true;
     let log = cfg.log_path();
@@ -343,7 +358,12 @@ fn a_killed_plant_leaves_a_readable_log_and_a_restarted_plant_runs() {
 
 #[test]
 fn a_killed_injector_is_replaced_by_live_events() {
-    let mut cfg = config("injector-kill", ClockKind::Lockstep, Algorithm::Lqri, hover(600.0));
+    let mut cfg = config(
+        "injector-kill",
+        ClockKind::Lockstep,
+        Algorithm::Lqri,
+        hover(600.0),
+    );
     cfg.plant.rate = 1.0;
     let domain = cfg.domain.clone();
     let mut s = Session::start(cfg).unwrap();
@@ -367,7 +387,12 @@ fn a_killed_injector_is_replaced_by_live_events() {
 
 #[test]
 fn a_select_that_gave_up_is_never_carried_out_later() {
-    let mut cfg = config("select-gave-up", ClockKind::Lockstep, Algorithm::Lqri, hover(1.0));
+    let mut cfg = config(
+        "select-gave-up",
+        ClockKind::Lockstep,
+        Algorithm::Lqri,
+        hover(1.0),
+    );
     cfg.controller.persist = true;
     let domain = cfg.domain.clone();
     let mut s = Session::start(cfg).unwrap();
@@ -417,8 +442,13 @@ fn a_lockstep_failover_is_the_in_process_run_bit_for_bit_every_time() {
         quad_cosim::in_process(&design, &fault(), Algorithm::L1, &SwapSchedule::none()).unwrap();
     let mut differed = Vec::new();
     for i in 0..20 {
-        let (o, active, standby) =
-            failover(&format!("repeat-{i}"), ClockKind::Lockstep, &rate, fault(), Algorithm::L1);
+        let (o, active, standby) = failover(
+            &format!("repeat-{i}"),
+            ClockKind::Lockstep,
+            &rate,
+            fault(),
+            Algorithm::L1,
+        );
         let last = assert_handed_over(&o, active, standby);
         if let Some(k) = quad_cosim::first_difference(&o.records(), &reference) {
             differed.push(format!(

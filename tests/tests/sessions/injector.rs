@@ -12,9 +12,9 @@
 use fault_injector::args::{InjectorArgs, InjectorCommand};
 use quad_cli::preset::PresetCommand;
 use quad_cosim::{Binaries, CosimConfig, Outcome, Role, Session, unique_domain};
-use quad_engine::scenario::preset::{Params, Preset};
 use quad_engine::control::Algorithm;
 use quad_engine::scenario::Scenario;
+use quad_engine::scenario::preset::{Params, Preset};
 use std::time::Duration;
 
 /// A lockstep run at hover for `seconds`, paced at real time (`--rate 1`), so that it lasts

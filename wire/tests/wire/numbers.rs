@@ -263,7 +263,10 @@ fn the_voltage_limits_and_the_timeout_are_the_vehicles_and_the_plants() {
     let v_max = vehicle("v_max");
     let u_max = format!("{:.2}", v_max * v_max);
     // v_h^2 = m g / (4 k_f) (eqs. 48-49).
-    let hover = format!("{:.2}", vehicle("mass") * vehicle("g") / (4.0 * vehicle("kf")));
+    let hover = format!(
+        "{:.2}",
+        vehicle("mass") * vehicle("g") / (4.0 * vehicle("kf"))
+    );
     let protocol = [
         format!("saturated to `[0, {v_max}^2]` = `[0, {u_max}]`"),
         format!("`[0, v_max^2] = [0, {v_max}^2] = [0, {u_max}]` V^2"),
@@ -275,7 +278,10 @@ fn the_voltage_limits_and_the_timeout_are_the_vehicles_and_the_plants() {
         "`--command-timeout {}`",
         constant("DEFAULT_COMMAND_TIMEOUT_TICKS")
     )];
-    for (doc, phrases) in [("docs/protocol.md", &protocol[..]), ("README.md", &readme[..])] {
+    for (doc, phrases) in [
+        ("docs/protocol.md", &protocol[..]),
+        ("README.md", &readme[..]),
+    ] {
         assert_agrees_in(doc, "the vehicle's numbers", &missing(doc, phrases));
     }
 }
@@ -284,7 +290,10 @@ fn the_voltage_limits_and_the_timeout_are_the_vehicles_and_the_plants() {
 fn constant(name: &str) -> u64 {
     let c = crate::prose::source_consts(name);
     match c.as_slice() {
-        [(_, v)] => v.replace('_', "").parse().unwrap_or_else(|_| panic!("{name} = {v}")),
+        [(_, v)] => v
+            .replace('_', "")
+            .parse()
+            .unwrap_or_else(|_| panic!("{name} = {v}")),
         _ => panic!("`{name}`: declared as {c:?}, not once"),
     }
 }

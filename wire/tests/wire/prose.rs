@@ -334,7 +334,9 @@ fn forms(name: &str, value: &str) -> Vec<String> {
 fn a_value(text: &str) -> bool {
     let (number, unit) = text.split_once(' ').unwrap_or((text, ""));
     number.starts_with(|c: char| c.is_ascii_digit())
-        && number.chars().all(|c| c.is_ascii_digit() || ",._".contains(c))
+        && number
+            .chars()
+            .all(|c| c.is_ascii_digit() || ",._".contains(c))
         && unit.chars().all(|c| c.is_ascii_alphabetic())
 }
 

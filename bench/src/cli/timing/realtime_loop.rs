@@ -61,7 +61,7 @@ pub fn cmd_loop(a: LoopArgs) -> Result<()> {
         algorithm: a.controller,
         scenario: scenario.clone(),
         settings: settings.clone(),
-        controller_args: a.l1.to_args(),
+        l1: a.l1,
         timeout: std::time::Duration::from_secs_f64(a.seconds * 3.0 + 60.0),
     };
     if !a.json {

@@ -171,11 +171,15 @@ impl EchoChild {
     }
 
     fn child(&mut self) -> &mut Child {
-        self.children.get_mut(ECHO_EXE).expect("started in EchoChild::start")
+        self.children
+            .get_mut(ECHO_EXE)
+            .expect("started in EchoChild::start")
     }
 
     pub(super) fn id(&self) -> u32 {
-        self.children.pid(ECHO_EXE).expect("started in EchoChild::start")
+        self.children
+            .pid(ECHO_EXE)
+            .expect("started in EchoChild::start")
     }
 
     /// Waits for the echo's [`ECHO_READY`] line and returns it.
@@ -292,17 +296,39 @@ mod tests {
         };
         assert_eq!(parse(&all), all);
         let each = [
-            EchoArgs { spin: true, ..bare.clone() },
-            EchoArgs { fifo: Some(-1), ..bare.clone() },
-            EchoArgs { cpu: Some(0), ..bare.clone() },
-            EchoArgs { mlockall: true, ..bare.clone() },
-            EchoArgs { idle_timeout: 0.5, ..bare.clone() },
+            EchoArgs {
+                spin: true,
+                ..bare.clone()
+            },
+            EchoArgs {
+                fifo: Some(-1),
+                ..bare.clone()
+            },
+            EchoArgs {
+                cpu: Some(0),
+                ..bare.clone()
+            },
+            EchoArgs {
+                mlockall: true,
+                ..bare.clone()
+            },
+            EchoArgs {
+                idle_timeout: 0.5,
+                ..bare.clone()
+            },
         ];
         for a in each {
             assert_ne!(a, bare);
             assert_eq!(parse(&a), a);
         }
-        assert_eq!(all.placement(), Placement { fifo: Some(80), cpu: Some(1), mlockall: true });
+        assert_eq!(
+            all.placement(),
+            Placement {
+                fifo: Some(80),
+                cpu: Some(1),
+                mlockall: true
+            }
+        );
     }
 
     #[test]
@@ -310,8 +336,14 @@ mod tests {
         // `false` exits 1 before saying it is ready.
         let args = EchoArgs::try_parse_from(["ipc-echo", "--domain", "d"]).unwrap();
         let mut echo = EchoChild::start(Path::new("/bin/false"), &args).unwrap();
-        let e = echo.wait_ready(Duration::from_secs(10)).unwrap_err().to_string();
-        assert!(e.starts_with("ipc-echo exited before it was ready (exit status: 1)"), "{e}");
+        let e = echo
+            .wait_ready(Duration::from_secs(10))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("ipc-echo exited before it was ready (exit status: 1)"),
+            "{e}"
+        );
     }
 
     #[test]

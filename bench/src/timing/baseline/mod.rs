@@ -37,7 +37,6 @@
 //! println!("hybrid timer lateness, us: {}", us_row(&Latency::of(&h)));
 //! ```
 
-
 mod echo;
 mod ping_pong;
 mod placement;

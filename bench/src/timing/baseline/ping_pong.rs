@@ -12,7 +12,9 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use plant::realtime::{WaitStrategy, wait_until};
-use quad_wire::ipc::{self, CommandV1, Domain, NONE, STATE_FINAL, StateV1, check_domain, failed, monotonic_ns};
+use quad_wire::ipc::{
+    self, CommandV1, Domain, NONE, STATE_FINAL, StateV1, check_domain, failed, monotonic_ns,
+};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 

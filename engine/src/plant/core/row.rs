@@ -184,7 +184,10 @@ mod tests {
         let (mut log, mut bench) = (Vec::new(), Vec::new());
         row.write_csv(&mut log).unwrap();
         row.record(Algorithm::L1).write_csv(&mut bench).unwrap();
-        let (log, bench) = (String::from_utf8(log).unwrap(), String::from_utf8(bench).unwrap());
+        let (log, bench) = (
+            String::from_utf8(log).unwrap(),
+            String::from_utf8(bench).unwrap(),
+        );
         assert_eq!(log, format!("{bench},77,0,1234,1,2,7,6,3,4,5,1"));
         let none = LogRow {
             algorithm: None,

@@ -69,9 +69,9 @@ impl L1Range {
             L1Range::Positive | L1Range::PositivePerTick(_) if !positive => {
                 Err(OutOfRange::Requirement("a positive number"))
             }
-            L1Range::PositivePerTick(per_tick) if v * DT > per_tick => Err(OutOfRange::TooHigh {
-                max: per_tick / DT,
-            }),
+            L1Range::PositivePerTick(per_tick) if v * DT > per_tick => {
+                Err(OutOfRange::TooHigh { max: per_tick / DT })
+            }
             L1Range::OpenUnit if !(v > 0.0 && v < 1.0) => Err(OutOfRange::Requirement("in (0, 1)")),
             _ => Ok(()),
         }
@@ -83,7 +83,11 @@ impl fmt::Display for L1Range {
         match self {
             L1Range::Positive => f.write_str("a positive number"),
             L1Range::PositivePerTick(per_tick) => {
-                write!(f, "a positive number, at most {} for a 1 ms step", per_tick / DT)
+                write!(
+                    f,
+                    "a positive number, at most {} for a 1 ms step",
+                    per_tick / DT
+                )
             }
             L1Range::OpenUnit => f.write_str("a number in (0, 1)"),
         }
@@ -421,15 +425,31 @@ mod tests {
     fn bad_values_name_the_option_and_the_value() {
         let mut p = L1Params::default();
         let cases = [
-            (L1Option::K, "fast", "L1 option `k`: must be a number, got 'fast'"),
-            (L1Option::K, "-2", "L1 option `k`: must be a positive number, got -2"),
+            (
+                L1Option::K,
+                "fast",
+                "L1 option `k`: must be a number, got 'fast'",
+            ),
+            (
+                L1Option::K,
+                "-2",
+                "L1 option `k`: must be a positive number, got -2",
+            ),
             (
                 L1Option::K,
                 "900",
                 "L1 option `k`: is too high for a 1 ms step (at most 500), got 900",
             ),
-            (L1Option::Gamma, "NaN", "L1 option `gamma`: must be a positive number, got NaN"),
-            (L1Option::DeltaMin, "1", "L1 option `delta_min`: must be in (0, 1), got 1"),
+            (
+                L1Option::Gamma,
+                "NaN",
+                "L1 option `gamma`: must be a positive number, got NaN",
+            ),
+            (
+                L1Option::DeltaMin,
+                "1",
+                "L1 option `delta_min`: must be in (0, 1), got 1",
+            ),
             (
                 L1Option::Discretisation,
                 "rk4",

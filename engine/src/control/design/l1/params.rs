@@ -116,7 +116,12 @@ macro_rules! named_choice {
     };
 }
 
-named_choice!(Discretisation, "discretisation", Zoh = "zoh", Euler = "euler");
+named_choice!(
+    Discretisation,
+    "discretisation",
+    Zoh = "zoh",
+    Euler = "euler"
+);
 named_choice!(
     Adaptation,
     "adaptation law",
@@ -189,8 +194,6 @@ impl L1Params {
     /// Checks every parameter against its option's range, in the table's order, and names the
     /// first bad one ([`DesignError::L1Parameter`] or [`DesignError::L1GainTooHigh`]).
     pub fn validate(&self) -> Result<(), DesignError> {
-        L1Option::ALL
-            .into_iter()
-            .try_for_each(|o| o.check_in(self))
+        L1Option::ALL.into_iter().try_for_each(|o| o.check_in(self))
     }
 }
