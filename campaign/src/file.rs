@@ -10,7 +10,7 @@ use crate::error::CampaignError;
 use controller::{RawController, controllers};
 use quad_engine::sim::metrics::StabilityCriteria;
 use quad_engine::sim::threshold::Manoeuvre;
-use quad_engine::{DT, Vehicle};
+use quad_engine::{Tick, Vehicle};
 use serde::Deserialize;
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use std::fmt;
@@ -188,7 +188,7 @@ pub fn parse(text: &str, origin: &str) -> Result<Campaign, CampaignError> {
         message: e.message().trim().to_string(),
     })?;
     let duration = src.check(&raw.duration, "duration", "in (0, 3600] s", |d| {
-        d > 0.0 && d <= MAX_DURATION && (d / DT).round() >= 1.0
+        d <= MAX_DURATION && Tick::from_seconds(d).is_ok_and(|t| t.0 >= 1)
     })?;
     let manoeuvre = match &raw.manoeuvre {
         None => Manoeuvre::Hover,
@@ -258,7 +258,8 @@ fn fault(src: &Source, f: &Spanned<RawFault>, duration: f64) -> Result<FaultSpec
     })?;
     let before_end = format!("a time in [0, {duration}) s (before the end of the run)");
     let onset = src.dist(&raw.onset, "onset", &before_end, |t| {
-        (0.0..duration).contains(&t) && (t / DT).round() < (duration / DT).round()
+        let tick = |s| Tick::from_seconds(s).map(|t| t.0);
+        (0.0..duration).contains(&t) && matches!((tick(t), tick(duration)), (Ok(a), Ok(b)) if a < b)
     })?;
     let length = match &raw.length {
         None => None,

@@ -7,7 +7,7 @@ use crate::row::Row;
 use quad_engine::sim::metrics::{StabilityCriteria, Verdict, errors};
 use quad_engine::sim::runner::{RunConfig, run_until};
 use quad_engine::state::ix;
-use quad_engine::{DT, TickRecord};
+use quad_engine::{Tick, TickRecord};
 use std::ops::ControlFlow;
 
 /// What a run showed, read one record at a time. Its verdict and peaks are those of
@@ -49,7 +49,7 @@ impl Monitor {
     /// For a run of `duration_ticks` whose fault strikes at `onset_tick`; `u_max` is the
     /// rotors' limit `v_max^2`.
     pub fn new(c: &StabilityCriteria, duration_ticks: u64, onset_tick: u64, u_max: f64) -> Self {
-        let window = (c.settle_window / DT).round() as u64;
+        let window = c.settle_window_ticks();
         Self {
             criteria: *c,
             settle_from: duration_ticks.saturating_sub(window),
@@ -116,7 +116,7 @@ impl Monitor {
         };
         let recovery_time = verdict.is_stable().then(|| {
             self.last_outside
-                .map_or(0.0, |t| (t + 1 - self.onset_tick) as f64 * DT)
+                .map_or(0.0, |t| Tick(t + 1 - self.onset_tick).seconds())
         });
         Outcome {
             verdict,
@@ -194,7 +194,7 @@ fn row(case: &Case, m: &Monitor) -> Row {
         peak_psi: m.peak_error[3],
         peak_tilt: m.peak_tilt,
         recovery_time: out.recovery_time,
-        saturated_time: m.saturated as f64 * DT,
+        saturated_time: Tick(m.saturated).seconds(),
         peak_voltage: m.peak_u.max(0.0).sqrt(),
         ticks: m.ticks,
     }

@@ -102,7 +102,7 @@ pub fn cosim_config(a: &CosimArgs, scenario: &Scenario) -> Result<CosimConfig> {
         cfg.plant.rate = a.rate;
     }
     cfg.controller.swap = a.swap.clone();
-    cfg.controller.l1 = a.l1.clone();
+    cfg.controller.l1 = a.l1;
     settings.apply_to(&mut cfg);
     cfg.order = a.order;
     cfg.dir = quad_cosim::run_dir(&cosim_base_dir());

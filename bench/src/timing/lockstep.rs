@@ -172,7 +172,10 @@ pub enum LockstepError {
     #[error("the {mode} run failed: {what}")]
     Run { mode: String, what: String },
     #[error("the {mode} ping-pong baseline failed: {source}")]
-    Baseline { mode: String, source: BaselineError },
+    Baseline {
+        mode: String,
+        source: Box<BaselineError>,
+    },
 }
 
 /// Runs the in-process runner and both three-process modes.
@@ -285,7 +288,7 @@ fn mode(
         let pp = ping_pong(&baseline_config(&settings, ticks, &echo)).map_err(|source| {
             LockstepError::Baseline {
                 mode: name.into(),
-                source,
+                source: Box::new(source),
             }
         })?;
         r.add_baseline(&pp);

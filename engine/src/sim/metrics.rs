@@ -2,7 +2,7 @@
 //! absolute error, rise time, overshoot, and a stability verdict.
 
 use crate::state::ix;
-use crate::{DT, TickRecord};
+use crate::{DT, Tick, TickRecord};
 use serde::Serialize;
 
 /// Limits of the stability verdict. A run is *stable* when every state stays finite, the
@@ -16,6 +16,14 @@ pub struct StabilityCriteria {
     pub settle_window: f64,
     pub settle_position: f64,
     pub settle_yaw: f64,
+}
+
+impl StabilityCriteria {
+    /// The settling window in ticks ([`Tick::from_seconds`], the one rule; a window beyond
+    /// any run counts as the whole run).
+    pub fn settle_window_ticks(&self) -> u64 {
+        Tick::from_seconds(self.settle_window).map_or(u64::MAX, |t| t.0)
+    }
 }
 
 impl Default for StabilityCriteria {
@@ -70,7 +78,7 @@ impl std::fmt::Display for Verdict {
 pub fn verdict(records: &[TickRecord], c: &StabilityCriteria) -> Verdict {
     let settle_from = records
         .len()
-        .saturating_sub((c.settle_window / DT).round() as usize);
+        .saturating_sub(usize::try_from(c.settle_window_ticks()).unwrap_or(usize::MAX));
     let mut worst_settle: f64 = 0.0;
     let mut settled = true;
     for (k, rec) in records.iter().enumerate() {
@@ -132,7 +140,7 @@ impl OutputSummary {
         let p = self.peak_error;
         format!(
             "peak |error| from t = {:.3} s: X {:.4} m, Y {:.4} m, Z {:.4} m, psi {:.4} rad; peak voltage {:.2?} V",
-            from_tick as f64 * DT,
+            Tick(from_tick).seconds(),
             p[0],
             p[1],
             p[2],
@@ -214,7 +222,7 @@ pub const RIPPLE_HALF_WIDTH: usize = 25;
 /// largest over the four rotors, V. Subtracting the moving average drops the response's slow
 /// trend and keeps what moves faster than about 20 Hz: the chatter of a command loop.
 pub fn ripple_by_second(records: &[TickRecord]) -> Vec<f64> {
-    let per_second = (1.0 / DT).round() as usize;
+    let per_second = crate::TICKS_PER_SECOND as usize;
     let n = records.len();
     let mut out = vec![0.0f64; n / per_second];
     for rotor in 0..4 {
@@ -267,7 +275,7 @@ mod tests {
     fn delivering(seconds: usize, v: impl Fn(usize, f64) -> f64) -> Vec<TickRecord> {
         (0..seconds * 1000)
             .map(|k| {
-                let t = k as f64 * DT;
+                let t = Tick(k as u64).seconds();
                 TickRecord {
                     tick: k as u64,
                     x: State::zeros(),

@@ -90,7 +90,8 @@ impl ThresholdSearch {
                 max: MAX_RESOLUTION,
             });
         }
-        if !(self.delta_lo < self.delta_hi) {
+        // NaN at either end is refused with the rest.
+        if self.delta_lo.partial_cmp(&self.delta_hi) != Some(std::cmp::Ordering::Less) {
             return Err(ExperimentError::Bracket {
                 resolution: self.resolution,
                 lo: self.delta_lo,

@@ -155,12 +155,21 @@ fn compare_services(
     }
 }
 
+/// One table of `docs/protocol.md`: its heading, the column that names the ports, its
+/// columns, and the settings the processes open it with, per service.
+type DocTable<'a> = (
+    &'a str,
+    &'a str,
+    &'a [&'a str],
+    &'a BTreeMap<String, Vec<String>>,
+);
+
 #[test]
 fn the_service_tables_have_the_settings_the_processes_open_with() {
     let o = open_all("protocol-doc");
     let doc = doc();
     let mut errors = o.header_errors.clone();
-    let tables: [(&str, &str, &[&str], &BTreeMap<String, Vec<String>>); 3] = [
+    let tables: [DocTable; 3] = [
         (
             "### Publish-subscribe services",
             "publishers -> subscribers",

@@ -52,10 +52,10 @@ use std::io;
 use std::process::ExitStatus;
 use std::time::Duration;
 
-/// The loop's period, ns (1 kHz).
-pub const PERIOD_NS: u64 = 1_000_000;
-/// The plant's default hybrid spin margin, ns (`plant --spin-margin-us 300`).
-pub const SPIN_MARGIN_NS: u64 = 300_000;
+/// The loop's period, ns (the tick, 1 kHz).
+pub const PERIOD_NS: u64 = quad_wire::TICK_PERIOD_NS;
+/// The plant's default hybrid spin margin, ns (`plant --spin-margin-us`'s default).
+pub const SPIN_MARGIN_NS: u64 = plant::args::DEFAULT_SPIN_MARGIN_US * 1000;
 /// The name of the echo executable.
 pub const ECHO_EXE: &str = "ipc-echo";
 /// The first line the echo prints once its ports exist and its placement is applied.
