@@ -61,19 +61,7 @@ impl PlantPort for Answering {
         if tick % 100 == 99 {
             return Ok(Reply::Missed);
         }
-        let c = CommandV1 {
-            tick,
-            u: [self.u_hover + s.x[8]; 4],
-            controller_id: 7,
-            state_publish_ns: 0,
-            receive_ns: 0,
-            publish_ns: 0,
-            compute_ns: 0,
-            algorithm: 2,
-            priority: 0,
-            flags: 0,
-            _pad: [0; 5],
-        };
+        let c = CommandV1::unstamped(tick, [self.u_hover + s.x[8]; 4], 7, 2, 0);
         Ok(Reply::Command(c, tick))
     }
     fn notice(&mut self, n: Notice) {
@@ -116,19 +104,8 @@ fn the_plant_tick_allocates_nothing() {
 #[test]
 fn the_standby_arbiter_allocates_nothing() {
     use quad_engine::plant::arbiter::Arbiter;
-    let command = |tick: u64, id: u64, priority: u8| CommandV1 {
-        tick,
-        u: [50.0; 4],
-        controller_id: id,
-        state_publish_ns: 0,
-        receive_ns: 0,
-        publish_ns: 0,
-        compute_ns: 0,
-        algorithm: 1,
-        priority,
-        flags: 0,
-        _pad: [0; 5],
-    };
+    let command =
+        |tick: u64, id: u64, priority: u8| CommandV1::unstamped(tick, [50.0; 4], id, 1, priority);
     let mut a = Arbiter::new(10);
     let mut applied = Vec::with_capacity(3000);
     let before = allocations();

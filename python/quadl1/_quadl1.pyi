@@ -41,6 +41,44 @@ L1_DEFAULTS: dict[str, float | str]
 """The L1 options' defaults by keyword (those of the command line's ``--l1-*`` flags)."""
 
 # <l1-options>
+# The L1 options as keyword arguments, from the engine's table
+# (quad_engine::control::design::L1Option); checked by `cargo test -p quadl1`.
+class _L1Options(TypedDict, total=False):
+    l1_k: float
+    """Filter gain k of K = k I4 in H_D(s) = 1/s (section 4.2), rad/s; not published
+    (docs/paper-notes.md); a positive number, at most 500 for a 1 ms step. Default: ``20``."""
+    l1_gamma: float
+    """Adaptation gain Gamma of the gradient laws, eqs. 31-35 (section 4.2: 1000); a positive
+    number, at most 1000000 for a 1 ms step. Default: ``1000``."""
+    l1_epsilon: float
+    """Projection tolerance epsilon_p (eq. 66); not published; a positive number. Default:
+    ``0.1``."""
+    l1_theta1_max: float
+    """Bound of each element of theta_1 (eq. 53: 40); a positive number. Default: ``40``."""
+    l1_sigma1_max: float
+    """Bound of each element of sigma_1 (eq. 53: 10); a positive number. Default: ``10``."""
+    l1_theta2_max: float
+    """Bound of each element of theta_2 (eq. 54: 2); a positive number. Default: ``2``."""
+    l1_sigma2_max: float
+    """Bound of each element of sigma_2 (eq. 54 prints 10; the text says B_20 = 1); a positive
+    number. Default: ``10``."""
+    l1_delta_min: float
+    """Lower bound of each rotor-effectiveness estimate delta_hat_i (eq. 55: (0, 1]); not
+    published; a number in (0, 1). Default: ``0.1``."""
+    l1_lyapunov_q: float
+    """Weight q of Q = q I12 in the Lyapunov equation for P (section 3.2; section 4.2: 1); a
+    positive number. Default: ``1``."""
+    l1_eta2m: str
+    """Realisation of eta_2m = H_m^-1 H_um eta_2 (eq. 40): its DC gain, that gain behind a
+    first-order low-pass of W rad/s, or none; dc-gain, off or low-pass:W. Default:
+    ``dc-gain``."""
+    l1_discretisation: Literal["zoh", "euler"]
+    """Predictor (eq. 29) over one 1 ms tick: exact zero-order hold or forward Euler; zoh or
+    euler. Default: ``zoh``."""
+    l1_adaptation: Literal["piecewise-constant", "gradient"]
+    """Adaptation law: piecewise constant (sampled-data L1, Hovakimyan and Cao section 3.3) or
+    the gradient laws of eqs. 31-35 as printed (forward Euler); piecewise-constant or gradient.
+    Default: ``piecewise-constant``."""
 # </l1-options>
 
 _Controller = Literal["lqr", "lqri", "l1"]

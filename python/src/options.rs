@@ -219,10 +219,16 @@ mod tests {
         let start = STUB.find(BEGIN).expect("_quadl1.pyi marks its L1 options") + BEGIN.len();
         let len = STUB[start..].find(END).expect("the L1 options' end marker");
         let want = stub_block();
+        if std::env::var_os("UPDATE_DOCS").is_some() {
+            let path = concat!(env!("CARGO_MANIFEST_DIR"), "/quadl1/_quadl1.pyi");
+            let stub = format!("{}{want}{}", &STUB[..start], &STUB[start + len..]);
+            std::fs::write(path, stub).expect("_quadl1.pyi is writable");
+        }
         assert_eq!(
             &STUB[start..start + len],
             want,
-            "python/quadl1/_quadl1.pyi: put this between the markers:\n{want}"
+            "python/quadl1/_quadl1.pyi: put this between the markers (or `UPDATE_DOCS=1 cargo \
+             test -p quadl1 --lib l1_options`, then the test again):\n{want}"
         );
         // Every function takes them as `**l1: Unpack[_L1Options]`, none names one itself.
         let outside = format!("{}{}", &STUB[..start], &STUB[start + len..]);

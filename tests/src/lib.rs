@@ -98,6 +98,30 @@ pub mod own {
         path
     }
 
+    /// Runs `program` with `leading` arguments, then `--design FILE --domain D`, as the only
+    /// controller of a lockstep run of [`fault`] (a session on its own domain under `dir`), and
+    /// checks it flew the in-process LQR run ([`assert_flew_the_in_process_lqr_run`]).
+    pub fn fly_alone_in_lockstep(
+        label: &str,
+        dir: &str,
+        program: PathBuf,
+        leading: &[String],
+    ) -> Outcome {
+        let mut cfg = config(label, dir, ClockKind::Lockstep, Algorithm::Lqr, fault());
+        let design = design_file(&cfg);
+        let mut args = leading.to_vec();
+        args.extend(["--design".into(), design.display().to_string()]);
+        args.extend(["--domain".into(), cfg.domain.clone()]);
+        cfg.own_controller = Some((program, args));
+        let session = quad_cosim::Session::start(cfg).expect("the session starts");
+        let o = session
+            .finish(Duration::from_secs(120))
+            .expect("the run ends");
+        let _ = std::fs::remove_file(design);
+        assert_flew_the_in_process_lqr_run(&o);
+        o
+    }
+
     /// The lockstep run of [`fault`] flew what `bench run --controller lqr` flies: every tick
     /// within 1e-9 in state and command, every command LQR's.
     pub fn assert_flew_the_in_process_lqr_run(o: &Outcome) {

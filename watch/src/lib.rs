@@ -342,17 +342,11 @@ mod tests {
         let mut m = WatchModel::new("d");
         for (k, lat) in [(1u64, 30_000u64), (2, 10_000), (3, 20_000)] {
             m.on_command(CommandV1 {
-                tick: k,
-                u: [0.0; 4],
-                controller_id: 1,
                 state_publish_ns: TICK_PERIOD_NS * k,
                 receive_ns: TICK_PERIOD_NS * k + 1,
                 publish_ns: TICK_PERIOD_NS * k + lat,
                 compute_ns: 5_000,
-                algorithm: 1,
-                priority: 0,
-                flags: 0,
-                _pad: [0; 5],
+                ..CommandV1::unstamped(k, [0.0; 4], 1, 1, 0)
             });
         }
         assert_eq!(m.latency(), Some((20_000, 20_000, 30_000)));

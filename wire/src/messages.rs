@@ -125,6 +125,33 @@ pub struct CommandV1 {
     pub _pad: [u8; 5],
 }
 
+impl CommandV1 {
+    /// The answer `u` to state `tick` from controller `controller_id` running `algorithm`
+    /// (its code) at `priority`, with no time stamps and no flags: what a test or a tool
+    /// builds before it stamps the fields it needs.
+    pub fn unstamped(
+        tick: u64,
+        u: [f64; 4],
+        controller_id: u64,
+        algorithm: u8,
+        priority: u8,
+    ) -> Self {
+        Self {
+            tick,
+            u,
+            controller_id,
+            state_publish_ns: 0,
+            receive_ns: 0,
+            publish_ns: 0,
+            compute_ns: 0,
+            algorithm,
+            priority,
+            flags: 0,
+            _pad: [0; 5],
+        }
+    }
+}
+
 /// `EventV1::kind`: a rotor fault.
 pub const EVENT_FAULT: u32 = 1;
 /// `EventV1::kind`: a reference change.

@@ -414,22 +414,15 @@ mod tests {
     fn row(k: u64, start: u64, [pre, out, ctl, back]: [u64; 4]) -> LogRow {
         LogRow {
             tick: k,
-            x: Default::default(),
-            u: Default::default(),
-            delta: [1.0; 4],
-            reference: Default::default(),
-            algorithm: None,
             controller_id: Some(1),
             command_tick: Some(k),
-            miss: false,
-            failsafe: false,
             tick_start_ns: start,
             state_publish_ns: start + pre,
-            tick_deadline_ns: 0,
             state_receive_ns: start + pre + out,
             command_publish_ns: start + pre + out + ctl,
             command_receive_ns: start + pre + out + ctl + back,
             compute_ns: ctl / 2,
+            ..Default::default()
         }
     }
 

@@ -362,15 +362,9 @@ mod tests {
         let receive = publish + state;
         let mut r = LogRow {
             tick: k,
-            x: Default::default(),
-            u: Default::default(),
-            delta: [1.0; 4],
-            reference: Default::default(),
-            algorithm: None,
             controller_id: Some(1),
             command_tick: Some(k),
             miss,
-            failsafe: false,
             tick_start_ns: publish,
             state_publish_ns: publish,
             tick_deadline_ns: deadline,
@@ -378,6 +372,7 @@ mod tests {
             command_publish_ns: receive + compute,
             command_receive_ns: (receive + compute).saturating_add(command),
             compute_ns: compute,
+            ..Default::default()
         };
         if command == u64::MAX {
             (

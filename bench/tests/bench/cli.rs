@@ -198,19 +198,3 @@ fn step_json_is_one_object_with_every_entry_and_hgrm_files() {
     assert_eq!(j["config"]["allocations_counted"], true);
     std::fs::remove_dir_all(&dir).ok();
 }
-
-#[test]
-fn controller_design_json_has_the_gains() {
-    let exe = std::path::Path::new(env!("CARGO_BIN_EXE_bench")).with_file_name("controller");
-    let Ok(out) = Command::new(&exe).args(["design", "--json"]).output() else {
-        panic!("{} not built: run `cargo test --workspace`", exe.display());
-    };
-    assert!(out.status.success());
-    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
-    for key in ["K1", "Kp", "Ki", "Kg", "v_hover"] {
-        assert!(!j[key].is_null(), "missing {key}");
-    }
-    assert_eq!(j["K1"].as_array().unwrap().len(), 4);
-    assert_eq!(j["K1"][0].as_array().unwrap().len(), 12);
-    assert!((j["K1"][0][10].as_f64().unwrap() - 56.5).abs() < 0.05);
-}

@@ -203,10 +203,16 @@ mod tests {
             + BEGIN.len();
         let len = DOCS[start..].find(END).expect("the L1 table's end marker");
         let want = l1_table();
+        if std::env::var_os("UPDATE_DOCS").is_some() {
+            let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../docs/campaigns.md");
+            let page = format!("{}{want}{}", &DOCS[..start], &DOCS[start + len..]);
+            std::fs::write(path, page).expect("docs/campaigns.md is writable");
+        }
         assert_eq!(
             &DOCS[start..start + len],
             want,
-            "docs/campaigns.md: put this between the markers:\n{want}"
+            "docs/campaigns.md: put this between the markers (or `UPDATE_DOCS=1 cargo test -p \
+             quad-campaign --lib l1_options`, then the test again):\n{want}"
         );
         for key in [ALGORITHM, NAME] {
             let row = format!("| `[[controller]] {key}` |");

@@ -318,19 +318,7 @@ mod tests {
     use super::*;
 
     fn command(tick: u64, id: u64, priority: u8) -> CommandV1 {
-        CommandV1 {
-            tick,
-            u: [id as f64; 4],
-            controller_id: id,
-            state_publish_ns: 0,
-            receive_ns: 0,
-            publish_ns: 0,
-            compute_ns: 0,
-            algorithm: 1,
-            priority,
-            flags: 0,
-            _pad: [0; 5],
-        }
+        CommandV1::unstamped(tick, [id as f64; 4], id, 1, priority)
     }
 
     /// One tick in which `answers` = (id, priority) answer in time; returns the applied id.

@@ -13,19 +13,7 @@ use quad_engine::plant::integrator::StepConfig;
 use quad_engine::{Input, Vehicle};
 
 fn command(tick: u64, u: [f64; 4]) -> CommandV1 {
-    CommandV1 {
-        tick,
-        u,
-        controller_id: 7,
-        state_publish_ns: 0,
-        receive_ns: 0,
-        publish_ns: 0,
-        compute_ns: 0,
-        algorithm: quad_wire::Algorithm::Lqri.code(),
-        priority: 100,
-        flags: 0,
-        _pad: [0; 5],
-    }
+    CommandV1::unstamped(tick, u, 7, quad_wire::Algorithm::Lqri.code(), 100)
 }
 
 fn any_value() -> impl Strategy<Value = f64> {

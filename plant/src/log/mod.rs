@@ -30,26 +30,7 @@ pub(crate) mod tests {
 
     /// A row with a value of its own in every column.
     pub fn sample_row() -> LogLine {
-        use quad_engine::{Input, Reference, State};
-        LogLine {
-            tick: 1234,
-            x: State::from_fn(|i, _| i as f64 * 0.1 + 1e-17),
-            u: Input::new(1.0, 2.5, 3.0, 52.5),
-            delta: [1.0, 0.4, 1.0, 1.0],
-            reference: Reference::new(1.0, 1.0, 0.0, 0.0),
-            algorithm: Some(quad_wire::Algorithm::Lqri),
-            controller_id: Some(77),
-            command_tick: Some(1234),
-            miss: false,
-            failsafe: false,
-            tick_start_ns: 1,
-            state_publish_ns: 2,
-            tick_deadline_ns: 7,
-            state_receive_ns: 6,
-            command_publish_ns: 3,
-            command_receive_ns: 4,
-            compute_ns: 5,
-        }
+        LogLine::example()
     }
 
     /// A temporary file named after the test and this process.

@@ -117,17 +117,14 @@ fn stale_command_flood(domain: &str, stop: &AtomicBool) {
     let publisher = ipc::publisher(&d.command_service().unwrap(), "flood publisher").unwrap();
     let ready = ipc::notifier(&d.command_ready_service().unwrap()).unwrap();
     let c = CommandV1 {
-        tick: 0,
-        u: [52.5; 4],
-        controller_id: u64::from(std::process::id()),
-        state_publish_ns: 0,
-        receive_ns: 0,
         publish_ns: ipc::monotonic_ns(),
-        compute_ns: 0,
-        algorithm: Code::Lqr.code(),
-        priority: 1,
-        flags: 0,
-        _pad: [0; 5],
+        ..CommandV1::unstamped(
+            0,
+            [52.5; 4],
+            u64::from(std::process::id()),
+            Code::Lqr.code(),
+            1,
+        )
     };
     let t0 = Instant::now();
     while !stop.load(Ordering::Relaxed) && t0.elapsed() < Duration::from_secs(10) {

@@ -6,9 +6,7 @@
 //!   takes over at runtime and hands back when it is killed, every tick logged once.
 
 use integration_tests::own;
-use plant::args::ClockKind;
 use quad_cosim::{Binaries, Children, Output, Role, Session};
-use quad_engine::control::Algorithm;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -30,25 +28,8 @@ fn example(bins: &Binaries) -> PathBuf {
 #[test]
 fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
     let _one = crate::one_at_a_time();
-    let mut cfg = own::config(
-        "own-lqr",
-        DIR,
-        ClockKind::Lockstep,
-        Algorithm::Lqr,
-        own::fault(),
-    );
-    let design = own::design_file(&cfg);
-    let args = [
-        "--design",
-        &design.display().to_string(),
-        "--domain",
-        &cfg.domain,
-    ]
-    .map(String::from);
-    cfg.own_controller = Some((example(&cfg.bins), args.to_vec()));
-    let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
-    let _ = std::fs::remove_file(design);
-    own::assert_flew_the_in_process_lqr_run(&o);
+    let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");
+    own::fly_alone_in_lockstep("own-lqr", DIR, example(&bins), &[]);
 }
 
 #[test]
@@ -90,7 +71,7 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     let t = own::assert_took_over_and_handed_back(&o, own_id);
     // A tick the example answers late (this machine stalls now and then; how often depends
     // on its load) applies L1's answer, the settled standby's: allowed, but the example flies
-    // most of its turn. (python_controller.rs checks that each such tick was a late one.)
+    // most of its turn. (python_controller/ checks that each such tick was a late one.)
     let window = &o.rows[t.first..=t.last];
     let standby = window
         .iter()

@@ -146,16 +146,21 @@ fn max_displacement(o: &Outcome, from_tick: u64) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// Live `controller select` lqri -> partner -> lqri on a paced lockstep run.
-fn live_swap(label: &str, scenario: Scenario) -> (Outcome, Vec<String>) {
-    let mut cfg = config(label, Algorithm::Lqri, scenario);
+/// The session of `cfg` paced at real time (`plant --rate 1`), once its controller answers.
+fn paced(mut cfg: CosimConfig) -> Session {
     cfg.plant.rate = 1.0;
-    let domain = cfg.domain.clone();
     let s = Session::start(cfg).unwrap();
     assert!(
         s.wait_output(Role::Controller, Duration::from_secs(30), |o| o
             .contains("answering plant"))
     );
+    s
+}
+
+/// Live `controller select` lqri -> partner -> lqri on a paced lockstep run.
+fn live_swap(label: &str, scenario: Scenario) -> (Outcome, Vec<String>) {
+    let s = paced(config(label, Algorithm::Lqri, scenario));
+    let domain = s.cfg.domain.clone();
     std::thread::sleep(Duration::from_millis(700));
     let mut answers = Vec::new();
     for a in [partner(), Algorithm::Lqri] {
@@ -228,14 +233,8 @@ fn live_swap_during_the_manoeuvre_stays_bounded() {
 
 #[test]
 fn live_fault_and_reference_take_effect_at_a_tick_and_late_joiners_learn_them() {
-    let mut cfg = config("live-fault", Algorithm::Lqri, hover(4.0));
-    cfg.plant.rate = 1.0;
-    let domain = cfg.domain.clone();
-    let s = Session::start(cfg).unwrap();
-    assert!(
-        s.wait_output(Role::Controller, Duration::from_secs(30), |o| o
-            .contains("answering plant"))
-    );
+    let s = paced(config("live-fault", Algorithm::Lqri, hover(4.0)));
+    let domain = s.cfg.domain.clone();
     let (status, out) = s
         .tool(InjectorArgs::new(&domain, InjectorCommand::set(2, 0.5)))
         .unwrap();
@@ -275,14 +274,8 @@ fn live_fault_and_reference_take_effect_at_a_tick_and_late_joiners_learn_them() 
 
 #[test]
 fn sigterm_and_sigint_shut_down_cleanly_and_release_the_services() {
-    let mut cfg = config("shutdown", Algorithm::Lqri, hover(600.0));
-    cfg.plant.rate = 1.0;
-    let domain = cfg.domain.clone();
-    let mut s = Session::start(cfg).unwrap();
-    assert!(
-        s.wait_output(Role::Controller, Duration::from_secs(30), |o| o
-            .contains("answering plant"))
-    );
+    let mut s = paced(config("shutdown", Algorithm::Lqri, hover(600.0)));
+    let domain = s.cfg.domain.clone();
     // The services are visible to iceoryx2's own listing (what `iox2 service list` shows).
     let listed = quad_wire::ipc::list_services(&domain);
     for name in quad_wire::ipc::ServiceNames::new(&domain).all() {
@@ -430,13 +423,7 @@ fn a_normal_start_prints_no_warnings() {
 
 #[test]
 fn a_killed_plant_is_noticed_by_its_peers() {
-    let mut cfg = config("killed", Algorithm::Lqri, hover(600.0));
-    cfg.plant.rate = 1.0;
-    let mut s = Session::start(cfg).unwrap();
-    assert!(
-        s.wait_output(Role::Controller, Duration::from_secs(30), |o| o
-            .contains("answering plant"))
-    );
+    let mut s = paced(config("killed", Algorithm::Lqri, hover(600.0)));
     assert!(s.wait_output(Role::Injector, Duration::from_secs(30), |o| {
         o.contains("running on domain")
     }));

@@ -13,9 +13,7 @@ use fault_injector::args::{InjectorArgs, InjectorCommand};
 use integration_tests::own::fault;
 use plant::args::{ClockKind, Failsafe, PlantArgs};
 use plant::log::read_log;
-use quad_cosim::{
-    Binaries, Children, CosimConfig, Injector, Outcome, Output, Role, Session, unique_domain,
-};
+use quad_cosim::{Children, CosimConfig, Injector, Outcome, Output, Role, Session};
 use quad_engine::control::Algorithm;
 use quad_engine::control::swap::SwapSchedule;
 use quad_engine::plant::core::LogRow;
@@ -33,12 +31,7 @@ fn config(
     algorithm: Algorithm,
     injector: impl Into<Injector>,
 ) -> CosimConfig {
-    let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");
-    let mut cfg = CosimConfig::new(bins, &unique_domain(label), algorithm, injector);
-    cfg.plant.clock = clock;
-    cfg.stagger = Duration::from_millis(100);
-    cfg.dir = std::env::temp_dir().join("quad-failover-tests");
-    cfg
+    integration_tests::own::config(label, "quad-failover-tests", clock, algorithm, injector)
 }
 
 /// `seconds` at hover, no fault.

@@ -101,7 +101,7 @@ const LITERALS: [(&str, &str, &str, &str); 4] = [
     (
         "docs/protocol.md",
         "finds the command after its 5 ms wait times out",
-        "plant/src/process.rs",
+        "plant/src/process/ipc_port.rs",
         "(Clock::Lockstep { .. }, _) => self.wake_ups.wait(l, Duration::from_millis(5))",
     ),
     (
@@ -112,9 +112,9 @@ const LITERALS: [(&str, &str, &str, &str); 4] = [
     ),
     (
         "README.md",
-        "`controller run --priority P` (0-255, higher wins, default 100)",
-        "controller/src/main.rs",
-        "(0-255, higher wins). #[arg(long, default_value_t = 100)] priority: u8,",
+        "`controller run --priority P` (0-255, higher wins, default `DEFAULT_PRIORITY` (100))",
+        "controller/src/args.rs",
+        "(0-255, higher wins). #[arg(long, default_value_t = DEFAULT_PRIORITY)] pub priority: u8,",
     ),
     (
         "docs/protocol.md",
@@ -163,13 +163,13 @@ fn matches_format(line: &str, fmt: &str) -> bool {
 
 #[test]
 fn the_quoted_notice_summary_is_what_the_plant_prints() {
-    let log = flat(&read("plant/src/log.rs"));
+    let log = flat(&read("plant/src/log/notices.rs"));
     let fmt = log
         .split("\"plant: {total} more notices")
         .nth(1)
         .and_then(|f| f.split('"').next())
         .map(|f| format!("plant: {{total}} more notices{f}"))
-        .expect("plant/src/log.rs prints a summary of the notices held");
+        .expect("plant/src/log/notices.rs prints a summary of the notices held");
     let limit = crate::prose::source_consts("CONTROLLER_NOTICES_PER_SECOND");
     let fmt = fmt.replace("{CONTROLLER_NOTICES_PER_SECOND}", &limit[0].1);
     let kinds = log

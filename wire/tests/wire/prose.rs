@@ -13,24 +13,15 @@
 use crate::markdown::{assert_agrees_in, code_spans, flat, read, root};
 use std::path::{Path, PathBuf};
 
-/// Documents of `docs/` whose repository paths are not checked yet: they name files the
-/// restructuring moved, and their owner has yet to follow. Every other Markdown file of
-/// `docs/` is checked, and a listed one that names no missing path any more fails
-/// [`the_documents_not_checked_yet_are_still_stale`] until it is taken off the list.
-const PATHS_NOT_CHECKED_YET: [&str; 1] = ["docs/paper-notes.md"];
-/// The same for the Rust paths (`controller::l1`, modules that moved to `quad_engine`).
-const RUST_PATHS_NOT_CHECKED_YET: [&str; 2] = ["docs/campaigns.md", "docs/paper-notes.md"];
-
-/// The documents checked: the README, the Markdown files of `docs/` but `not_yet`, and the
-/// Python example (its comments name paths too).
-pub fn documents(not_yet: &[&str]) -> Vec<String> {
+/// The documents checked: the README, every Markdown file of `docs/`, and the Python example
+/// (its comments name paths too).
+pub fn documents() -> Vec<String> {
     let mut docs = vec!["README.md".to_string()];
     let mut more: Vec<String> = std::fs::read_dir(root().join("docs"))
         .expect("docs/")
         .filter_map(|e| e.ok()?.file_name().into_string().ok())
         .filter(|n| n.ends_with(".md"))
         .map(|n| format!("docs/{n}"))
-        .filter(|d| !not_yet.contains(&d.as_str()))
         .collect();
     more.sort();
     docs.extend(more);
@@ -66,7 +57,7 @@ fn top_level() -> Vec<String> {
 }
 
 /// Whether `span` is meant as a path of the repository: one word, starting with a top-level
-/// entry and naming something below it (`plant/src/log.rs`, `docs/figures`, `.ci/run`), and
+/// entry and naming something below it (`plant/src/log/notices.rs`, `docs/figures`, `.ci/run`), and
 /// not a service's name (`controller/select`).
 fn repository_path(span: &str, top: &[String]) -> bool {
     let plain = !span.contains(|c: char| c.is_whitespace() || "<>*$:{}()[]'\"".contains(c));
@@ -111,25 +102,8 @@ fn missing_paths(doc: &str) -> Vec<String> {
 
 #[test]
 fn every_path_the_prose_names_exists() {
-    for doc in documents(&PATHS_NOT_CHECKED_YET) {
+    for doc in documents() {
         assert_agrees_in(&doc, "repository paths", &missing_paths(&doc));
-    }
-}
-
-#[test]
-fn the_documents_not_checked_yet_are_still_stale() {
-    for doc in PATHS_NOT_CHECKED_YET {
-        assert!(
-            !missing_paths(doc).is_empty(),
-            "{doc} names no missing path: take it off PATHS_NOT_CHECKED_YET (wire/tests/wire/prose.rs)"
-        );
-    }
-    for doc in RUST_PATHS_NOT_CHECKED_YET {
-        assert!(
-            !rust_path_errors(doc).is_empty(),
-            "{doc} names no unresolved Rust path: take it off RUST_PATHS_NOT_CHECKED_YET \
-             (wire/tests/wire/prose.rs)"
-        );
     }
 }
 
@@ -256,7 +230,7 @@ fn rust_path_errors(doc: &str) -> Vec<String> {
 
 #[test]
 fn every_rust_path_the_prose_names_resolves() {
-    for doc in documents(&RUST_PATHS_NOT_CHECKED_YET) {
+    for doc in documents() {
         assert_agrees_in(&doc, "Rust paths", &rust_path_errors(&doc));
     }
 }
@@ -393,7 +367,7 @@ pub fn constant_errors(text: &str) -> Vec<String> {
 
 #[test]
 fn every_constant_the_prose_names_has_its_value_and_its_place() {
-    for doc in documents(&[]) {
+    for doc in documents() {
         assert_agrees_in(&doc, "constants", &constant_errors(&read(&doc)));
     }
 }
@@ -402,19 +376,21 @@ fn every_constant_the_prose_names_has_its_value_and_its_place() {
 fn a_wrong_value_or_place_of_a_constant_is_caught() {
     let errors = constant_errors(
         "at most `MAX_CONTROLLERS` (9), `MAX_CONTROLLERS` in `wire/src/ipc/open.rs`, \
-         (`plant/src/log.rs`, `no_such_function`), `FLOODED_STEP` (100 us), `NOT_A_CONSTANT_X` (3), `K1` (4x12), `ALL` ()",
+         (`plant/src/log/notices.rs`, `no_such_function`), `FLOODED_STEP` (100 us), `NOT_A_CONSTANT_X` (3), `K1` (4x12), `ALL` ()",
     );
     assert_eq!(
         errors,
         [
             "`MAX_CONTROLLERS` (9): the code has 8 (wire/src/messages.rs)",
             "`MAX_CONTROLLERS` in `wire/src/ipc/open.rs`: wire/src/ipc/open.rs does not declare it",
-            "`plant/src/log.rs`, `no_such_function`: plant/src/log.rs does not declare it",
+            "`plant/src/log/notices.rs`, `no_such_function`: plant/src/log/notices.rs does not declare it",
             "`NOT_A_CONSTANT_X` (3): no such constant in the sources",
         ]
     );
     let top = top_level();
-    assert!(repository_path("plant/src/log.rs", &top) && !repository_path("quad/D/state", &top));
+    assert!(
+        repository_path("plant/src/log/notices.rs", &top) && !repository_path("quad/D/state", &top)
+    );
     assert!(unresolved(&root().join("engine/src"), &["plant", "core", "PlantCore"]).is_none());
     assert!(unresolved(&root().join("plant/src"), &["core"]).is_some());
 }

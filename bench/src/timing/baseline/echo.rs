@@ -99,17 +99,10 @@ pub fn ping_state(plant_id: u64, tick: u64, publish_ns: u64, flags: u8) -> State
 /// receive and publish stamps (as the controller stamps its commands), no computation.
 pub fn echo_command(echo_id: u64, s: &StateV1, receive_ns: u64, publish_ns: u64) -> CommandV1 {
     CommandV1 {
-        tick: s.tick,
-        u: [0.0; 4],
-        controller_id: echo_id,
         state_publish_ns: s.publish_ns,
         receive_ns,
         publish_ns,
-        compute_ns: 0,
-        algorithm: 0,
-        priority: 0,
-        flags: 0,
-        _pad: [0; 5],
+        ..CommandV1::unstamped(s.tick, [0.0; 4], echo_id, 0, 0)
     }
 }
 

@@ -48,6 +48,30 @@ pub struct LogRow {
 }
 
 impl LogRow {
+    /// A row with a value of its own in every column (for the tests of a log's writers and
+    /// readers).
+    pub fn example() -> Self {
+        LogRow {
+            tick: 1234,
+            x: State::from_fn(|i, _| i as f64 * 0.1 + 1e-17),
+            u: Input::new(1.0, 2.5, 3.0, 52.5),
+            delta: [1.0, 0.4, 1.0, 1.0],
+            reference: Reference::new(1.0, 1.0, 0.0, 0.0),
+            algorithm: Some(Algorithm::Lqri),
+            controller_id: Some(77),
+            command_tick: Some(1234),
+            miss: false,
+            failsafe: true,
+            tick_start_ns: 1,
+            state_publish_ns: 2,
+            tick_deadline_ns: 7,
+            state_receive_ns: 6,
+            command_publish_ns: 3,
+            command_receive_ns: 4,
+            compute_ns: 5,
+        }
+    }
+
     /// Records the stamps of `c`, the answer to this row's state, taken by the plant at
     /// `receive_ns`: the applied command's, or after a miss the late one's.
     #[inline]
@@ -144,31 +168,9 @@ impl LogRow {
 mod tests {
     use super::*;
 
-    fn sample() -> LogRow {
-        LogRow {
-            tick: 1234,
-            x: State::from_fn(|i, _| i as f64 * 0.1 + 1e-17),
-            u: Input::new(1.0, 2.5, 3.0, 52.5),
-            delta: [1.0, 0.4, 1.0, 1.0],
-            reference: Reference::new(1.0, 1.0, 0.0, 0.0),
-            algorithm: Some(Algorithm::Lqri),
-            controller_id: Some(77),
-            command_tick: Some(1234),
-            miss: false,
-            failsafe: true,
-            tick_start_ns: 1,
-            state_publish_ns: 2,
-            tick_deadline_ns: 7,
-            state_receive_ns: 6,
-            command_publish_ns: 3,
-            command_receive_ns: 4,
-            compute_ns: 5,
-        }
-    }
-
     #[test]
     fn every_column_reads_back_to_the_value_written() {
-        let row = sample();
+        let row = LogRow::example();
         let mut back = LogRow::default();
         for c in &LOG_COLUMNS {
             let cell = row.cell(c.field);
@@ -180,7 +182,7 @@ mod tests {
 
     #[test]
     fn the_first_columns_are_those_of_bench_run() {
-        let row = sample();
+        let row = LogRow::example();
         let (mut log, mut bench) = (Vec::new(), Vec::new());
         row.write_csv(&mut log).unwrap();
         row.record(Algorithm::L1).write_csv(&mut bench).unwrap();
