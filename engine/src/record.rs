@@ -27,6 +27,19 @@ pub struct TickRecord {
 }
 
 impl TickRecord {
+    /// A record with a value of its own in every column (for the tests of its writers and
+    /// readers): tick 1500, state `i` in element `i`, rotor 2 at 0.4.
+    pub fn example() -> Self {
+        TickRecord {
+            tick: 1500,
+            x: State::from_fn(|i, _| i as f64),
+            u: Input::new(1.0, 2.5, 3.0, 52.5),
+            delta: [1.0, 0.4, 1.0, 1.0],
+            reference: Reference::new(1.0, -1.0, 0.0, 0.25),
+            controller: Algorithm::Lqri,
+        }
+    }
+
     /// Simulated time of the tick, s.
     pub fn t(&self) -> f64 {
         Tick(self.tick).seconds()
@@ -93,14 +106,7 @@ mod tests {
 
     #[test]
     fn a_record_is_written_in_the_columns_order() {
-        let r = TickRecord {
-            tick: 1500,
-            x: State::from_fn(|i, _| i as f64),
-            u: Input::new(1.0, 2.5, 3.0, 52.5),
-            delta: [1.0, 0.4, 1.0, 1.0],
-            reference: Reference::new(1.0, -1.0, 0.0, 0.25),
-            controller: Algorithm::Lqri,
-        };
+        let r = TickRecord::example();
         let mut line = Vec::new();
         r.write_csv(&mut line).unwrap();
         assert_eq!(

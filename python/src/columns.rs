@@ -158,18 +158,10 @@ pub fn run_to_python(py: Python<'_>, job: RunJob, as_arrow: bool) -> PyResult<Bo
 #[cfg(test)]
 mod tests {
     use super::*;
-    use quad_engine::{Input, Reference, State};
 
     #[test]
     fn a_run_s_columns_are_read_back_by_name() {
-        let r = TickRecord {
-            tick: 1500,
-            x: State::from_fn(|i, _| i as f64),
-            u: Input::new(1.0, 2.5, 3.0, 52.5),
-            delta: [1.0, 0.4, 1.0, 1.0],
-            reference: Reference::new(1.0, -1.0, 0.0, 0.25),
-            controller: Algorithm::Lqri,
-        };
+        let r = TickRecord::example();
         let mut cols = Columns::with_capacity(2).unwrap();
         cols.push(&r);
         cols.push(&TickRecord { tick: 1501, ..r });
