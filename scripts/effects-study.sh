@@ -25,7 +25,7 @@ fi
 mkdir -p "$out"
 echo "effects study: $cases cases per campaign; $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs), $(nproc) CPUs, $(date -u +%FT%TZ)"
 results=()
-for name in none noise rotor wind all noise-sweep rotor-sweep; do
+for name in none noise noise-white rotor wind all noise-sweep noise-sweep-white rotor-sweep; do
     file=campaign/examples/effects/$name.toml
     "$bench" campaign "$file" --cases "$cases" --seed 1 --out "$out/$name.parquet"
     results+=("$out/$name.parquet")

@@ -61,6 +61,10 @@ class _Effects(TypedDict, total=False):
     """std. dev. of the white noise on each measured body rate P, Q, R, rad/s. Published: ``0.00195`` (MPU-6000: 0.005 dps/sqrt(Hz) over the 500 Hz band of 1 kHz samples)."""
     noise_rate_bias_walk: float
     """random walk of the rate gyros' bias (per sqrt(s)), rad/s/sqrt(s). Published: ``0.0000388`` (RotorS IMU plugin default (ADIS16448))."""
+    imu_rate: float
+    """sample rate of the attitude and body rates: their noise is drawn at each sample and held to the next, Hz. Published: ``1000`` (MPU-6000: 1 kHz gyro output rate (noise_rate's band))."""
+    gnss_rate: float
+    """fix rate of the position and body velocity: their noise is drawn at each fix and held to the next, Hz. Published: ``10`` (u-blox ZED-F9P: UBX-CFG-RATE measRate 100 ms (10 Hz; at least 25 ms))."""
     rotor_tau: float
     """first-order lag from commanded to delivered squared voltage, all four rotors, s. Published: ``0.0125`` (RotorS and PX4 SITL motor models: timeConstantUp 0.0125 s)."""
     rotor_tau_1: float

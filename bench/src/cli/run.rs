@@ -8,6 +8,8 @@ use quad_cli::l1::L1Args;
 use quad_cosim::log_events;
 use quad_engine::control::Algorithm;
 use quad_engine::control::swap::Swap;
+use quad_engine::plant::effects::Effects;
+use quad_engine::scenario::Scenario;
 use quad_engine::sim::metrics::{StabilityCriteria, settled_command_ripple, summarise, verdict};
 use quad_engine::sim::runner::{RunConfig, run};
 use quad_engine::sim::threshold::{ThresholdSearch, report};
@@ -75,6 +77,10 @@ pub struct SpeedArgs {
     /// Print the timings as JSON (`median_ms`, `rt_factor`, ...).
     #[arg(long)]
     pub json: bool,
+    /// Also time the same scenario with every plant effect off, alternating with the timed runs,
+    /// and report the effects' cost: the ratio of the two medians (`effects_cost`).
+    #[arg(long)]
+    pub versus_off: bool,
     #[command(flatten)]
     pub l1: L1Args,
 }
@@ -180,21 +186,41 @@ pub fn cmd_speed(a: SpeedArgs) -> Result<()> {
     let scenario = a.scenario.build()?;
     let d = design(&a.l1)?;
     let cfg = RunConfig::new(a.controller);
-    let mut ms = Vec::with_capacity(a.runs);
-    let mut sink = 0.0;
-    for _ in 0..a.runs {
+    if a.versus_off && scenario.effects.is_off() {
+        bail!("--versus-off needs plant effects to compare (--effect or --published-effects)");
+    }
+    let off = Scenario {
+        effects: Effects::OFF,
+        ..scenario.clone()
+    };
+    let time = |s: &Scenario, sink: &mut f64| -> Result<f64> {
         let t0 = Instant::now();
-        quad_engine::sim::runner::run_with(&d, &scenario, &cfg, |r| sink += r.x[8])?;
-        ms.push(t0.elapsed().as_secs_f64() * 1e3);
+        quad_engine::sim::runner::run_with(&d, s, &cfg, |r| *sink += r.x[8])?;
+        Ok(t0.elapsed().as_secs_f64() * 1e3)
+    };
+    let (mut ms, mut off_ms) = (Vec::with_capacity(a.runs), Vec::with_capacity(a.runs));
+    let (mut sink, mut off_sink) = (0.0, 0.0);
+    for _ in 0..a.runs {
+        ms.push(time(&scenario, &mut sink)?);
+        if a.versus_off {
+            off_ms.push(time(&off, &mut off_sink)?);
+        }
     }
     let s = Summary::of(&ms).expect("at least one run");
+    let off = Summary::of(&off_ms);
     if a.json {
-        let j = json!({
+        let mut j = json!({
             "controller": a.controller.name(), "scenario": scenario.name,
             "ticks": scenario.duration_ticks, "runs": a.runs, "median_ms": s.median,
             "p90_ms": s.p90, "max_ms": s.max,
             "rt_factor": scenario.duration_ticks as f64 / s.median, "checksum": sink,
         });
+        if let Some(o) = &off {
+            j["off_median_ms"] = json!(o.median);
+            j["off_p90_ms"] = json!(o.p90);
+            j["off_checksum"] = json!(off_sink);
+            j["effects_cost"] = json!(s.median / o.median);
+        }
         println!("{}", serde_json::to_string_pretty(&j)?);
         return Ok(());
     }
@@ -210,5 +236,14 @@ pub fn cmd_speed(a: SpeedArgs) -> Result<()> {
         scenario.duration_ticks as f64 / s.median,
         sink
     );
+    if let Some(o) = off {
+        println!(
+            "with every effect off, alternating: median {:.2} ms, p90 {:.2} ms [checksum {:.3e}]; the effects cost {:.2}x (ratio of the medians)",
+            o.median,
+            o.p90,
+            off_sink,
+            s.median / o.median
+        );
+    }
     Ok(())
 }

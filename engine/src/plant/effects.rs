@@ -10,8 +10,10 @@
 //!   drag on the air-relative velocity.
 //!
 //! Every random draw is [`random::normal`] of (seed, tick, channel), so the in-process runner,
-//! the three processes in lockstep and a campaign worker give the same bits. [`options`] is the
-//! one table of the settings, from which every interface takes its names and ranges.
+//! the three processes in lockstep and a campaign worker give the same bits. A draw is made only
+//! where the model needs a new one: at a sensor's sample, and on the slow clock
+//! ([`SLOW_TICKS`]) of the bias walk and the turbulence. [`options`] is the one table of the
+//! settings, from which every interface takes its names and ranges.
 //!
 //! ```
 //! use quad_engine::plant::effects::Effects;
@@ -37,6 +39,12 @@ pub use rotor::{RotorDynamics, RotorState};
 pub use wind::{Air, Wind, WindState};
 
 use crate::{Input, State};
+
+/// The ticks between two steps of the slow clock (10 ms), on which the gyro bias walk and the
+/// turbulence filters step: their time scales are far longer (Dryden's `L / V`: 0.8 s and more
+/// at the published wind), so each is held over the 10 ms between its steps, and each step is
+/// that of the exact discretisation over 10 ms.
+pub const SLOW_TICKS: u64 = 10;
 
 /// The plant effects of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -178,17 +186,14 @@ pub struct EffectsState {
     noise_on: bool,
     rotor_on: bool,
     wind_on: bool,
-    /// Whether any effect draws random numbers (noise or turbulence).
-    random_on: bool,
-    /// The normal draws of the tick last begun ([`random::draws`]), when one is.
-    now: [f64; random::DRAWS],
+    /// Whether the bias walk or the turbulence steps on the slow clock.
+    slow_on: bool,
 }
 
 impl EffectsState {
     /// The effects before tick 0, the rotors delivering `initial`.
     pub fn new(effects: &Effects, initial: Input) -> Self {
-        let random_on = !effects.noise.is_off() || effects.wind.turbulence > 0.0;
-        if random_on {
+        if !effects.noise.is_off() || effects.wind.turbulence > 0.0 {
             random::prepare();
         }
         Self {
@@ -199,22 +204,21 @@ impl EffectsState {
             noise_on: !effects.noise.is_off(),
             rotor_on: !effects.rotor.is_off(),
             wind_on: !effects.wind.is_off(),
-            random_on,
-            now: [0.0; random::DRAWS],
+            slow_on: effects.noise.rate_bias_walk > 0.0 || effects.wind.turbulence > 0.0,
         }
     }
 
-    /// Moves the noise and the wind on to `tick` (one batch of draws for both).
+    /// Moves the noise and the wind on to `tick` (on a step of the slow clock, one batch for the
+    /// bias walk and the turbulence both).
     #[inline]
     pub fn begin(&mut self, tick: u64) {
-        if self.random_on {
-            self.now = random::draws(self.effects.seed, tick);
-        }
+        let slow = (self.slow_on && tick.is_multiple_of(SLOW_TICKS))
+            .then(|| random::batch(self.effects.seed, tick, random::Batch::Slow));
         if self.noise_on {
-            self.noise.begin_with(tick, &self.now);
+            self.noise.begin(tick, slow.as_ref());
         }
         if self.wind_on {
-            self.wind.begin_with(tick, &self.now);
+            self.wind.begin(tick, slow.as_ref());
         }
     }
 
@@ -222,7 +226,7 @@ impl EffectsState {
     #[inline]
     pub fn measure(&self, x: &State) -> State {
         if self.noise_on {
-            self.noise.measure_with(x, &self.now)
+            self.noise.measure(x)
         } else {
             *x
         }
@@ -282,6 +286,24 @@ mod tests {
             msg(e.set_pair("noise_rate")),
             "plant effect `noise_rate`: expected name=value"
         );
+    }
+
+    #[test]
+    fn the_shared_slow_batch_is_the_one_each_effect_would_draw() {
+        let mut e = Effects::published();
+        e.noise.rate_bias_walk = 0.01;
+        let mut shared = EffectsState::new(&e, Input::zeros());
+        let (mut noise, mut wind) = (
+            NoiseState::new(&e.noise, e.seed),
+            WindState::new(&e.wind, e.seed),
+        );
+        for k in 0..45 {
+            shared.begin(k);
+            noise.begin(k, None);
+            wind.begin(k, None);
+            assert_eq!((shared.noise, shared.wind), (noise, wind), "tick {k}");
+        }
+        assert_ne!(noise.bias, [0.0; 3]);
     }
 
     #[test]

@@ -1,14 +1,27 @@
 //! Sensor noise on the state the controllers are given (never on the plant's own state): white
-//! noise per channel, with a standard deviation per kind of quantity, and a random walk on the
-//! rate gyros' bias. Every draw comes from [`super::random::normal`] keyed by the effects'
-//! seed, the tick and the channel, so the measurement of tick k is a pure function of the seed,
-//! k and the true state `x_k`: [`NoiseState::measure`] regenerates it from a log.
+//! noise per channel, with a standard deviation per kind of quantity, sampled at its sensor's
+//! rate and held between samples, and a random walk on the rate gyros' bias.
+//!
+//! - The IMU ([`SensorNoise::imu_rate`]) samples the Euler angles and the body rates; the GNSS
+//!   receiver ([`SensorNoise::gnss_rate`]) the position and the body velocity. Each sample draws
+//!   a new white noise for its channels, which the controllers are given until the next sample;
+//!   the true state under it is the current one (the error of an estimator that moves with each
+//!   fix, not a stale state). At 1000 Hz a sensor's noise is white at the loop's rate.
+//! - The bias walks on the effects' slow clock ([`super::SLOW_TICKS`]): a step of standard
+//!   deviation `rate_bias_walk * sqrt(10 dt)` every 10 ticks, the walk's variance at each step
+//!   exactly that of a walk stepped every tick.
+//!
+//! Every draw is a [`super::random::batch`] keyed by the effects' seed and the sample's tick, so
+//! the measurement of tick k is a pure function of the seed, k and the true state `x_k`:
+//! [`super::replay`] regenerates it from a log.
 
-use super::random::{DRAWS, draws};
+use super::SLOW_TICKS;
+use super::random::{BATCH, Batch, batch};
 use crate::state::ix;
-use crate::{DT, State};
+use crate::{DT, State, TICKS_PER_SECOND};
 
-/// The noise's settings. Zero everywhere is no noise (the paper's exact state feedback).
+/// The noise's settings. Zero standard deviations and bias walk are no noise (the paper's exact
+/// state feedback), whatever the rates.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SensorNoise {
     /// Standard deviation of each position sample (X, Y, Z), m.
@@ -19,28 +32,35 @@ pub struct SensorNoise {
     pub attitude: f64,
     /// Of each body rate sample (P, Q, R), rad/s.
     pub rate: f64,
-    /// The rate gyros' bias random walk, rad/s per sqrt(s): each tick the bias of each rate
-    /// moves by a normal step of standard deviation `rate_bias_walk * sqrt(dt)`.
+    /// The rate gyros' bias random walk, rad/s per sqrt(s).
     pub rate_bias_walk: f64,
+    /// The IMU's sample rate (attitude and body rates), Hz; its period is rounded to whole ticks.
+    pub imu_rate: f64,
+    /// The GNSS receiver's fix rate (position and body velocity), Hz; rounded as `imu_rate`.
+    pub gnss_rate: f64,
 }
 
-/// The channel of the bias walk's steps of rate `j` (0: P, 1: Q, 2: R); the white noise of
-/// state element `i` is channel `i`.
-const BIAS_CHANNEL: usize = 12;
-
 impl SensorNoise {
-    /// No noise.
+    /// No noise (each sensor sampling every tick, should a noise be set).
     pub const OFF: SensorNoise = SensorNoise {
         position: 0.0,
         velocity: 0.0,
         attitude: 0.0,
         rate: 0.0,
         rate_bias_walk: 0.0,
+        imu_rate: TICKS_PER_SECOND as f64,
+        gnss_rate: TICKS_PER_SECOND as f64,
     };
 
     /// True when the controllers see the exact state.
     pub fn is_off(&self) -> bool {
-        *self == Self::OFF
+        [
+            self.position,
+            self.velocity,
+            self.attitude,
+            self.rate,
+            self.rate_bias_walk,
+        ] == [0.0; 5]
     }
 
     /// The white noise's standard deviation for each state element, in the state's order.
@@ -62,73 +82,134 @@ impl SensorNoise {
     }
 }
 
-/// The noise between ticks: its standard deviations and the gyro bias reached so far.
+/// The ticks between a sensor's samples at `rate` Hz: `1000 / rate` to the nearest whole tick,
+/// at least one.
+pub fn sample_period(rate: f64) -> u64 {
+    ((TICKS_PER_SECOND as f64 / rate).round() as u64).max(1)
+}
+
+/// One sensor between its samples: its standard deviations (the batch's first three draws
+/// and its last three), its period, and the noise held from its last sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Sensor {
+    batch: Batch,
+    sigma: [f64; 2],
+    period: u64,
+    /// Whether any of its channels has noise (else it never draws).
+    on: bool,
+    sampled: Option<u64>,
+    /// The noise of its six channels since `sampled`.
+    noise: [f64; BATCH],
+}
+
+impl Sensor {
+    fn new(batch: Batch, sigma: [f64; 2], rate: f64) -> Self {
+        Self {
+            batch,
+            sigma,
+            period: sample_period(rate),
+            on: sigma != [0.0; 2],
+            sampled: None,
+            noise: [0.0; BATCH],
+        }
+    }
+
+    /// Moves the sensor to `tick`: at a new sample, its channels' noise is drawn again.
+    #[inline]
+    fn begin(&mut self, seed: u64, tick: u64) {
+        if !self.on {
+            return;
+        }
+        // The tick of the sample `tick` is in (a division only off the held ticks).
+        let at = match self.sampled {
+            Some(s) if s <= tick && tick - s < self.period => return,
+            _ if self.period == 1 => tick,
+            _ => tick - tick % self.period,
+        };
+        let d = batch(seed, at, self.batch);
+        let [a, b] = self.sigma;
+        self.noise = [a * d[0], a * d[1], a * d[2], b * d[3], b * d[4], b * d[5]];
+        self.sampled = Some(at);
+    }
+
+    /// Adds the held noise to the elements `first` and `second` (three each) of `y`: those of
+    /// a kind without noise keep their own bits.
+    #[inline(always)]
+    fn add(&self, y: &mut State, first: usize, second: usize) {
+        if self.sigma[0] != 0.0 {
+            for j in 0..3 {
+                y[first + j] += self.noise[j];
+            }
+        }
+        if self.sigma[1] != 0.0 {
+            for j in 0..3 {
+                y[second + j] += self.noise[3 + j];
+            }
+        }
+    }
+}
+
+/// The noise between ticks: the noise held from each sensor's last sample and the gyro bias
+/// reached so far.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct NoiseState {
     seed: u64,
-    sigma: [f64; 12],
+    /// Attitude (phi, theta, psi) and body rates (P, Q, R): the batch's order.
+    imu: Sensor,
+    /// Position (X, Y, Z) and body velocity (U, V, W).
+    gnss: Sensor,
     bias_step: f64,
     /// The rate biases at the tick last begun (P, Q, R), rad/s.
     pub bias: [f64; 3],
-    /// The tick the bias belongs to.
-    tick: u64,
+    /// The slow tick the bias has reached.
+    bias_tick: u64,
 }
 
 impl NoiseState {
-    /// The noise at tick 0 (zero bias).
+    /// The noise before tick 0 (zero bias).
     pub fn new(noise: &SensorNoise, seed: u64) -> Self {
         Self {
             seed,
-            sigma: noise.sigma(),
-            bias_step: noise.rate_bias_walk * DT.sqrt(),
+            imu: Sensor::new(Batch::Imu, [noise.attitude, noise.rate], noise.imu_rate),
+            gnss: Sensor::new(
+                Batch::Gnss,
+                [noise.position, noise.velocity],
+                noise.gnss_rate,
+            ),
+            bias_step: noise.rate_bias_walk * (SLOW_TICKS as f64 * DT).sqrt(),
             bias: [0.0; 3],
-            tick: 0,
+            bias_tick: 0,
         }
     }
 
-    /// Moves the bias walk on to `tick` (one step per tick; the bias at tick 0 is zero).
-    #[cfg(test)]
-    pub fn begin(&mut self, tick: u64) {
-        self.begin_with(tick, &draws(self.seed, tick));
-    }
-
-    /// [`NoiseState::begin`] with `tick`'s draws already made (`random::draws(seed, tick)`).
+    /// Moves the noise on to `tick`: a sensor whose sample falls due draws again, and the bias
+    /// takes every step of the slow clock up to `tick` (the bias at tick 0 is zero). `slow`: as
+    /// for [`super::WindState::begin`].
     #[inline]
-    pub fn begin_with(&mut self, tick: u64, now: &[f64; DRAWS]) {
-        if self.bias_step == 0.0 || tick <= self.tick {
-            self.tick = self.tick.max(tick);
-            return;
-        }
-        while self.tick + 1 < tick {
-            self.tick += 1;
-            self.walk(&draws(self.seed, self.tick));
-        }
-        self.tick = tick;
-        self.walk(now);
-    }
-
-    #[inline]
-    fn walk(&mut self, d: &[f64; DRAWS]) {
-        for (j, b) in self.bias.iter_mut().enumerate() {
-            *b += self.bias_step * d[BIAS_CHANNEL + j];
+    pub fn begin(&mut self, tick: u64, slow: Option<&[f64; BATCH]>) {
+        self.imu.begin(self.seed, tick);
+        self.gnss.begin(self.seed, tick);
+        if self.bias_step != 0.0 {
+            while self.bias_tick + SLOW_TICKS <= tick {
+                self.bias_tick += SLOW_TICKS;
+                let d = match slow {
+                    Some(d) if self.bias_tick == tick => *d,
+                    _ => batch(self.seed, self.bias_tick, Batch::Slow),
+                };
+                for (b, n) in self.bias.iter_mut().zip(d) {
+                    *b += self.bias_step * n;
+                }
+            }
         }
     }
 
     /// What the controllers are given at the tick last begun: `x` plus each channel's white
     /// noise, and the bias on the rates. A channel without noise is `x`'s own bits.
-    pub fn measure(&self, x: &State) -> State {
-        self.measure_with(x, &draws(self.seed, self.tick))
-    }
-
-    /// [`NoiseState::measure`] with the tick's draws already made.
     #[inline]
-    pub fn measure_with(&self, x: &State, now: &[f64; DRAWS]) -> State {
+    pub fn measure(&self, x: &State) -> State {
         let mut y = *x;
-        for (i, (yi, s)) in y.iter_mut().zip(self.sigma).enumerate() {
-            if s != 0.0 {
-                *yi += s * now[i];
-            }
-        }
+        self.imu.add(&mut y, ix::PHI, ix::P);
+        self.gnss.add(&mut y, ix::X, ix::U);
         if self.bias_step != 0.0 {
             for (j, b) in self.bias.iter().enumerate() {
                 y[ix::P + j] += b;
@@ -146,17 +227,15 @@ mod tests {
     fn noise_has_its_standard_deviation_per_channel_and_leaves_quiet_channels_exact() {
         let noise = SensorNoise {
             position: 0.01,
-            velocity: 0.0,
             attitude: 0.002,
-            rate: 0.0,
-            rate_bias_walk: 0.0,
+            ..SensorNoise::OFF
         };
         let x = State::from_fn(|i, _| -(i as f64));
         let mut state = NoiseState::new(&noise, 11);
         let n = 20_000;
         let mut sq = [0.0; 12];
         for k in 0..n {
-            state.begin(k);
+            state.begin(k, None);
             let y = state.measure(&x);
             for i in 0..12 {
                 sq[i] += (y[i] - x[i]).powi(2);
@@ -176,6 +255,46 @@ mod tests {
     }
 
     #[test]
+    fn each_sensor_s_noise_is_drawn_at_its_samples_and_held_between() {
+        let noise = SensorNoise {
+            position: 0.01,
+            velocity: 0.05,
+            attitude: 0.002,
+            rate: 0.001,
+            imu_rate: 250.0,
+            gnss_rate: 10.0,
+            ..SensorNoise::OFF
+        };
+        assert_eq!(
+            [1000.0, 300.0, 250.0, 10.0, 0.5].map(sample_period),
+            [1, 3, 4, 100, 2000]
+        );
+        let x = State::zeros();
+        let mut s = NoiseState::new(&noise, 4);
+        let given: Vec<State> = (0..300)
+            .map(|k| {
+                s.begin(k, None);
+                s.measure(&x)
+            })
+            .collect();
+        for k in 1..300 {
+            let (now, before) = (&given[k], &given[k - 1]);
+            assert_eq!(
+                now[ix::THETA] != before[ix::THETA],
+                k % 4 == 0,
+                "IMU at {k}"
+            );
+            assert_eq!(now[ix::Q] != before[ix::Q], k % 4 == 0, "IMU at {k}");
+            assert_eq!(now[ix::Y] != before[ix::Y], k % 100 == 0, "GNSS at {k}");
+            assert_eq!(now[ix::W] != before[ix::W], k % 100 == 0, "GNSS at {k}");
+        }
+        // A sample regenerates alone: a state that starts mid-hold holds the same noise.
+        let mut late = NoiseState::new(&noise, 4);
+        late.begin(250, None);
+        assert_eq!(late.measure(&x), given[250]);
+    }
+
+    #[test]
     fn the_bias_walks_as_sqrt_of_time() {
         let noise = SensorNoise {
             rate_bias_walk: 0.01,
@@ -186,7 +305,7 @@ mod tests {
         let seeds = 400;
         for seed in 0..seeds {
             let mut s = NoiseState::new(&noise, seed);
-            s.begin(1000);
+            s.begin(1000, None);
             sq += s.bias.iter().map(|b| b * b).sum::<f64>();
         }
         let std = (sq / (3 * seeds) as f64).sqrt();
@@ -194,9 +313,9 @@ mod tests {
         // Stepping one tick at a time reaches the same bias as one jump.
         let (mut a, mut b) = (NoiseState::new(&noise, 3), NoiseState::new(&noise, 3));
         for k in 0..=250 {
-            a.begin(k);
+            a.begin(k, None);
         }
-        b.begin(250);
+        b.begin(250, None);
         assert_eq!(a, b);
     }
 }

@@ -6,6 +6,7 @@
 //! Every value defaults to off ([`Effects::OFF`]).
 
 use super::Effects;
+use crate::TICKS_PER_SECOND;
 use std::fmt;
 
 /// The largest seed: every whole number up to it is exact as a float, as every setting's value is.
@@ -20,6 +21,8 @@ pub enum EffectOption {
     NoiseAttitude,
     NoiseRate,
     NoiseRateBiasWalk,
+    ImuRate,
+    GnssRate,
     RotorTau,
     RotorTau1,
     RotorTau2,
@@ -48,13 +51,15 @@ pub struct EffectError {
 
 impl EffectOption {
     /// Every setting, in the order of the documentation.
-    pub const ALL: [EffectOption; 21] = [
+    pub const ALL: [EffectOption; 23] = [
         Self::Seed,
         Self::NoisePosition,
         Self::NoiseVelocity,
         Self::NoiseAttitude,
         Self::NoiseRate,
         Self::NoiseRateBiasWalk,
+        Self::ImuRate,
+        Self::GnssRate,
         Self::RotorTau,
         Self::RotorTau1,
         Self::RotorTau2,
@@ -81,6 +86,8 @@ impl EffectOption {
             Self::NoiseAttitude => "noise_attitude",
             Self::NoiseRate => "noise_rate",
             Self::NoiseRateBiasWalk => "noise_rate_bias_walk",
+            Self::ImuRate => "imu_rate",
+            Self::GnssRate => "gnss_rate",
             Self::RotorTau => "rotor_tau",
             Self::RotorTau1 => "rotor_tau_1",
             Self::RotorTau2 => "rotor_tau_2",
@@ -108,6 +115,7 @@ impl EffectOption {
             Self::NoiseAttitude => "rad",
             Self::NoiseRate => "rad/s",
             Self::NoiseRateBiasWalk => "rad/s/sqrt(s)",
+            Self::ImuRate | Self::GnssRate => "Hz",
             Self::RotorTau
             | Self::RotorTau1
             | Self::RotorTau2
@@ -135,6 +143,12 @@ impl EffectOption {
             Self::NoiseAttitude => "std. dev. of the white noise on each measured Euler angle",
             Self::NoiseRate => "std. dev. of the white noise on each measured body rate P, Q, R",
             Self::NoiseRateBiasWalk => "random walk of the rate gyros' bias (per sqrt(s))",
+            Self::ImuRate => {
+                "sample rate of the attitude and body rates: their noise is drawn at each sample and held to the next"
+            }
+            Self::GnssRate => {
+                "fix rate of the position and body velocity: their noise is drawn at each fix and held to the next"
+            }
             Self::RotorTau => {
                 "first-order lag from commanded to delivered squared voltage, all four rotors"
             }
@@ -177,6 +191,14 @@ impl EffectOption {
                 "MPU-6000: 0.005 dps/sqrt(Hz) over the 500 Hz band of 1 kHz samples",
             ),
             Self::NoiseRateBiasWalk => (3.88e-5, "RotorS IMU plugin default (ADIS16448)"),
+            Self::ImuRate => (
+                1000.0,
+                "MPU-6000: 1 kHz gyro output rate (noise_rate's band)",
+            ),
+            Self::GnssRate => (
+                10.0,
+                "u-blox ZED-F9P: UBX-CFG-RATE measRate 100 ms (10 Hz; at least 25 ms)",
+            ),
             Self::RotorTau
             | Self::RotorTau1
             | Self::RotorTau2
@@ -219,6 +241,8 @@ impl EffectOption {
             Self::NoiseAttitude => e.noise.attitude,
             Self::NoiseRate => e.noise.rate,
             Self::NoiseRateBiasWalk => e.noise.rate_bias_walk,
+            Self::ImuRate => e.noise.imu_rate,
+            Self::GnssRate => e.noise.gnss_rate,
             Self::RotorTau | Self::RotorTau1 => e.rotor.tau[0],
             Self::RotorTau2 => e.rotor.tau[1],
             Self::RotorTau3 => e.rotor.tau[2],
@@ -244,6 +268,8 @@ impl EffectOption {
             Self::NoiseAttitude => &mut e.noise.attitude,
             Self::NoiseRate => &mut e.noise.rate,
             Self::NoiseRateBiasWalk => &mut e.noise.rate_bias_walk,
+            Self::ImuRate => &mut e.noise.imu_rate,
+            Self::GnssRate => &mut e.noise.gnss_rate,
             Self::RotorTau1 => &mut e.rotor.tau[0],
             Self::RotorTau2 => &mut e.rotor.tau[1],
             Self::RotorTau3 => &mut e.rotor.tau[2],
@@ -280,6 +306,11 @@ impl EffectOption {
             }
             Self::WindFrom if !(v.is_finite() && (0.0..360.0).contains(&v)) => {
                 return Err(self.error(format!("must be in [0, 360) degrees, got {v}")));
+            }
+            Self::ImuRate | Self::GnssRate if !(v > 0.0 && v <= TICKS_PER_SECOND as f64) => {
+                return Err(self.error(format!(
+                    "must be in (0, {TICKS_PER_SECOND}] Hz (a sample at most every tick), got {v}"
+                )));
             }
             Self::Altitude if !(v > 0.0 && v <= 304.8) => {
                 return Err(self.error(format!(

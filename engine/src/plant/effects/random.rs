@@ -2,19 +2,39 @@
 //! those three numbers, so the in-process runner, the plant process in lockstep and a campaign
 //! worker give the same bits whatever order they run in, with no generator state to carry.
 //!
+//! The channels come in [`Batch`]es of six, each drawn only on the ticks that need it (the IMU's
+//! samples, the GNSS fixes, the slow clock of the bias walk and the turbulence): [`batch`].
+//!
 //! Bits: the SplitMix64 finaliser (Steele, Lea and Flood, "Fast splittable pseudorandom number
-//! generators", OOPSLA 2014) hashes (seed, tick) once per tick, then (that key, pair of
-//! channels) once per two draws, and (that key, channel, attempt) for each further attempt. Normal: Doornik's ziggurat (J. A. Doornik, "An Improved Ziggurat
-//! Method to Generate Normal Random Samples", 2005; Marsaglia and Tsang's method with the
-//! layer and the abscissa from independent bits): 128 layers, of which the rectangle under the
-//! curve answers about 98.8 % of the draws with one comparison and one product; the wedges and
-//! the tail beyond 3.44 draw again (with the next `attempt`), so the draws are exactly normal,
-//! up to the resolution of the uniforms (25 bits in a first attempt, 53 after).
+//! generators", OOPSLA 2014) hashes the counter (seed, tick, pair of channels) once per two
+//! draws, and (a key of seed and tick, channel, attempt) for each further attempt.
+//! Normal: Doornik's ziggurat (J. A. Doornik, "An Improved Ziggurat Method to Generate Normal
+//! Random Samples", 2005; Marsaglia and Tsang's method with the layer and the abscissa from
+//! independent bits): 256 layers, of which the rectangle under the curve answers about 99.3 % of
+//! the draws with one comparison and one product; the wedges and the tail beyond 3.65 draw again
+//! (with the next `attempt`), so the draws are exactly normal, up to the resolution of the
+//! uniforms (24 bits in a first attempt, 53 after).
 
 use std::sync::LazyLock;
 
-/// The draws of one tick, every channel at once: [`draws`].
-pub const DRAWS: usize = 20;
+/// The draws of one [`Batch`].
+pub const BATCH: usize = 6;
+
+/// The channels `6 b .. 6 b + 6` of batch `b`, each batch drawn on its own ticks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Batch {
+    /// The IMU's sample: the white noise of the Euler angles (phi, theta, psi) and of the body
+    /// rates (P, Q, R).
+    Imu = 0,
+    /// A GNSS fix: the white noise of the position (X, Y, Z) and of the body velocity (U, V, W).
+    Gnss = 1,
+    /// A step of the slow clock: the gyro bias walk of P, Q, R and the turbulence along, across
+    /// and below the mean wind.
+    Slow = 2,
+}
+
+/// The channels there are: every batch's.
+pub const CHANNELS: u64 = 3 * BATCH as u64;
 
 /// The SplitMix64 finaliser: a bijection of `u64` whose output bits each depend on every input bit.
 #[inline(always)]
@@ -24,10 +44,26 @@ fn mix(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// The key of one tick's draws, from which every draw of `(seed, tick, ...)` is hashed.
+/// The seed spread by an odd multiplier (a bijection), so that nearby seeds differ in every
+/// bit before they meet the tick.
+#[inline(always)]
+fn spread(seed: u64) -> u64 {
+    seed.wrapping_mul(0xd6e8_feb8_6659_fd93)
+}
+
+/// The bits of the first attempt of channels `2 pair` and `2 pair + 1` at `(seed, tick)`: the
+/// SplitMix64 finaliser of the counter `(tick, pair)`, one hash per two draws.
+#[inline(always)]
+fn first_bits(seed: u64, tick: u64, pair: u64) -> u64 {
+    let counter = tick.wrapping_mul(CHANNELS / 2).wrapping_add(pair);
+    mix(spread(seed) ^ counter.wrapping_mul(0x9e37_79b9_7f4a_7c15))
+}
+
+/// The key of a tick's further attempts (off the first attempt's counter: another multiplier),
+/// from which [`layer_bits`] hashes each.
 #[inline(always)]
 fn tick_key(seed: u64, tick: u64) -> u64 {
-    mix(seed ^ mix(tick.wrapping_mul(0x9e37_79b9_7f4a_7c15)))
+    mix(spread(seed) ^ tick.wrapping_mul(0xbf58_476d_1ce4_e5b9))
 }
 
 /// 53 bits of `h` as a uniform in (0, 1) (a half step from either end).
@@ -37,17 +73,20 @@ fn unit(h: u64) -> f64 {
 }
 
 /// Doornik's ziggurat for the standard normal: `x[i]` the right edge of layer i (`x[0]` the
-/// base layer's virtual width `V / f(R)`, `x[1] = R`, `x[128] = 0`) and `ratio[i] = x[i + 1] /
-/// x[i]`, the part of layer i that lies wholly under the curve.
+/// base layer's virtual width `V / f(R)`, `x[1] = R`, `x[256] = 0`), `ratio[i] = x[i + 1] /
+/// x[i]`, the part of layer i that lies wholly under the curve, and `f[i]` the curve at `x[i]`
+/// (`f(x) = e^(-x^2 / 2)`), the layer's bottom.
 struct Ziggurat {
     x: [f64; LAYERS + 1],
     ratio: [f64; LAYERS],
+    f: [f64; LAYERS + 1],
 }
 
-const LAYERS: usize = 128;
-/// The start of the tail, and the area of each layer (Doornik's constants for 128 layers).
-const R: f64 = 3.442_619_855_899;
-const V: f64 = 9.912_563_035_262_17e-3;
+const LAYERS: usize = 256;
+/// The start of the tail, and the area of each layer (Marsaglia and Tsang's constants for 256
+/// layers, "The Ziggurat Method for Generating Random Variables", J. Stat. Softw. 5(8), 2000).
+const R: f64 = 3.654_152_885_361_009;
+const V: f64 = 4.928_673_233_99e-3;
 
 impl Ziggurat {
     fn new() -> Self {
@@ -62,6 +101,7 @@ impl Ziggurat {
         Self {
             x,
             ratio: std::array::from_fn(|i| x[i + 1] / x[i]),
+            f: x.map(|x| (-0.5 * x * x).exp()),
         }
     }
 }
@@ -74,25 +114,24 @@ pub fn prepare() {
     LazyLock::force(&ZIGGURAT);
 }
 
-/// The standard normal draw of `channel` (below 256) of the tick whose key is `key`. The first
-/// attempt takes 32 bits of the hash of the channel's pair (7 for the layer, 25 for the
-/// abscissa), so one hash serves two channels; its rectangle's test is inline, the rest (about
-/// one draw in 80) in [`ziggurat_edge`], whose further attempts take a hash each.
+/// The standard normal draw of `channel` (below 256) of `(seed, tick)`. The first attempt takes
+/// 32 bits of its pair's [`first_bits`] (8 for the layer, 24 for the abscissa), so one hash
+/// serves two channels; its rectangle's test is inline, the rest (about one draw in 150) in
+/// [`ziggurat_edge`], whose further attempts take a hash each.
 #[inline(always)]
-fn ziggurat(z: &Ziggurat, pair_bits: u64, key: u64, channel: u64) -> f64 {
+fn ziggurat(z: &Ziggurat, pair_bits: u64, seed: u64, tick: u64, channel: u64) -> f64 {
     let bits = (pair_bits >> (32 * (channel & 1))) as u32;
-    let i = (bits & 127) as usize;
-    let u = ((f64::from(bits >> 7) + 0.5) * (1.0 / (1u64 << 24) as f64)) - 1.0;
+    let i = (bits & 255) as usize;
+    let u = ((f64::from(bits >> 8) + 0.5) * (1.0 / (1u64 << 23) as f64)) - 1.0;
     if u.abs() < z.ratio[i] {
         u * z.x[i]
     } else {
-        ziggurat_edge(z, key, channel, i, u)
+        ziggurat_edge(z, tick_key(seed, tick), channel, i, u)
     }
 }
 
-/// The hash of `slot` at `attempt`: the first attempt of channels `2 pair` and `2 pair + 1` is
-/// `(pair, 0)`; a channel's edge test of attempt a is `(channel, 2 a + 1)`, its attempt a >= 1
-/// `(channel, 2 a)`.
+/// The hash of a channel's further bits: its edge test of attempt a is `(channel, 2 a + 1)`, its
+/// attempt a >= 1 `(channel, 2 a)`.
 #[inline(always)]
 fn layer_bits(key: u64, slot: u64, attempt: u64) -> u64 {
     mix(key ^ (slot | attempt << 8).wrapping_mul(0xd1b5_4a32_d192_ed03))
@@ -113,17 +152,15 @@ fn ziggurat_edge(z: &Ziggurat, key: u64, channel: u64, mut i: usize, mut u: f64)
             return tail(more, u < 0.0);
         }
         // A wedge: keep x with the probability that the curve lies above a uniform height
-        // between the layer's bottom and top.
+        // between the layer's bottom `f[i]` and top `f[i + 1]`.
         let x = u * z.x[i];
-        let f0 = (-0.5 * (z.x[i] * z.x[i] - x * x)).exp();
-        let f1 = (-0.5 * (z.x[i + 1] * z.x[i + 1] - x * x)).exp();
-        if f1 + unit(more) * (f0 - f1) < 1.0 {
+        if z.f[i] + unit(more) * (z.f[i + 1] - z.f[i]) < (-0.5 * x * x).exp() {
             return x;
         }
         attempt += 1;
         let h = layer_bits(key, channel, 2 * attempt);
-        i = (h & 127) as usize;
-        // u in (-1, 1) from the 53 bits above the layer's 7 (and 4 unused).
+        i = (h & 255) as usize;
+        // u in (-1, 1) from the 53 bits above the layer's 8 (and 3 unused).
         u = 2.0 * unit(h) - 1.0;
     }
 }
@@ -141,25 +178,25 @@ fn tail(mut h: u64, negative: bool) -> f64 {
     }
 }
 
-/// The standard normal draw for `(seed, tick, channel)`, `channel < DRAWS`.
+/// The standard normal draw for `(seed, tick, channel)`, `channel <` [`CHANNELS`].
 #[inline]
 pub fn normal(seed: u64, tick: u64, channel: u64) -> f64 {
-    let key = tick_key(seed, tick);
-    ziggurat(&ZIGGURAT, layer_bits(key, channel / 2, 0), key, channel)
+    let bits = first_bits(seed, tick, channel / 2);
+    ziggurat(&ZIGGURAT, bits, seed, tick, channel)
 }
 
-/// The standard normal draws of every channel `0..DRAWS` of `(seed, tick)`: `draws(s, k)[c]`
-/// is [`normal`]`(s, k, c)`.
+/// The standard normal draws of batch `which` of `(seed, tick)`: `batch(s, k, b)[j]` is
+/// [`normal`]`(s, k, 6 b + j)`.
 #[inline]
-pub fn draws(seed: u64, tick: u64) -> [f64; DRAWS] {
+pub fn batch(seed: u64, tick: u64, which: Batch) -> [f64; BATCH] {
     let z = &*ZIGGURAT;
-    let key = tick_key(seed, tick);
-    let mut out = [0.0; DRAWS];
-    for pair in 0..DRAWS / 2 {
-        let bits = layer_bits(key, pair as u64, 0);
-        for c in [2 * pair, 2 * pair + 1] {
-            out[c] = ziggurat(z, bits, key, c as u64);
-        }
+    let first = (which as usize * BATCH) as u64;
+    let mut out = [0.0; BATCH];
+    for pair in 0..BATCH / 2 {
+        let c = first + 2 * pair as u64;
+        let bits = first_bits(seed, tick, c / 2);
+        out[2 * pair] = ziggurat(z, bits, seed, tick, c);
+        out[2 * pair + 1] = ziggurat(z, bits, seed, tick, c + 1);
     }
     out
 }
@@ -188,7 +225,7 @@ mod tests {
             let area = z.x[i] * (f(z.x[i + 1]) - f(z.x[i]));
             assert!((area - V).abs() < 1e-12, "layer {i}: {area}");
         }
-        // The top layer reaches the curve's peak: its area, with x[128] = 0, is V too.
+        // The top layer reaches the curve's peak: its area, with x[256] = 0, is V too.
         let top = z.x[LAYERS - 1] * (1.0 - f(z.x[LAYERS - 1]));
         assert!((top - V).abs() < 1e-9, "top layer {top}");
     }
@@ -199,15 +236,15 @@ mod tests {
         let mut below = [0u64; PHI.len()];
         let (mut sum, mut sq, mut cross) = (0.0, 0.0, 0.0);
         for k in 0..n / 2 {
-            let d = draws(7, k);
-            for a in [d[3], d[16]] {
+            let (imu, slow) = (batch(7, k, Batch::Imu), batch(7, k, Batch::Slow));
+            for a in [imu[3], slow[4]] {
                 for (j, (z, _)) in PHI.iter().enumerate() {
                     below[j] += u64::from(a < *z);
                 }
                 sum += a;
                 sq += a * a;
             }
-            cross += d[3] * d[4];
+            cross += imu[3] * imu[4];
         }
         let nf = n as f64;
         for (j, (z, p)) in PHI.iter().enumerate() {
@@ -240,13 +277,15 @@ mod tests {
             "the tick changes the draw"
         );
         for k in 0..2000 {
-            let batch = draws(9, k);
-            for (c, z) in batch.iter().enumerate() {
-                assert_eq!(
-                    z.to_bits(),
-                    normal(9, k, c as u64).to_bits(),
-                    "tick {k} channel {c}"
-                );
+            for which in [Batch::Imu, Batch::Gnss, Batch::Slow] {
+                for (j, z) in batch(9, k, which).iter().enumerate() {
+                    let c = (which as usize * BATCH + j) as u64;
+                    assert_eq!(
+                        z.to_bits(),
+                        normal(9, k, c).to_bits(),
+                        "tick {k} channel {c}"
+                    );
+                }
             }
         }
     }

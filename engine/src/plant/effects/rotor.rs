@@ -74,11 +74,8 @@ impl RotorState {
         }
         for i in 0..4 {
             let d = self.delivered[i];
-            let step = if self.gain[i] == 1.0 {
-                u[i] - d
-            } else {
-                self.gain[i] * (u[i] - d)
-            };
+            // A rotor without lag has the gain 1: `1 * (u - d)` is `u - d` to the bit.
+            let step = self.gain[i] * (u[i] - d);
             self.delivered[i] = d + step.clamp(-self.max_step, self.max_step);
         }
         self.delivered

@@ -9,10 +9,11 @@
 //!   `sigma_u = sigma_v = sigma_w / (0.177 + 0.000823 h)^0.4`, along the mean wind, across it
 //!   and vertically. It is frozen turbulence carried past the hovering vehicle by the mean wind
 //!   (Taylor's hypothesis), so its time scales are `L / speed`. Each component is the exact
-//!   discretisation of a first-order shaping filter, `g_k = a g_{k-1} + sigma sqrt(1 - a^2) n_k`
-//!   with `a = e^(-speed dt / L)`: Dryden's longitudinal spectrum exactly, and a first-order
-//!   approximation of its lateral and vertical ones (whose filters are of second order). The
-//!   filters start from their stationary distribution, `g_0 = sigma n_0`.
+//!   discretisation of a first-order shaping filter on the slow clock ([`SLOW_TICKS`], 10 ms),
+//!   `g_j = a g_{j-1} + sigma sqrt(1 - a^2) n_j` with `a = e^(-speed 10 dt / L)`, held between
+//!   its steps: Dryden's longitudinal spectrum exactly, and a first-order approximation of its
+//!   lateral and vertical ones (whose filters are of second order). The filters start from
+//!   their stationary distribution, `g_0 = sigma n_0`.
 //! - Gust: along the mean wind (with none, as a wind from the north would blow), `v = (A / 2) (1 - cos(2 pi (t - t0) /
 //!   T))` for `t0 <= t < t0 + T`, the discrete 1-cosine gust of the same standards.
 //! - Drag: the body-frame acceleration `-D (v_b - S_b w)` with `D = diag(d_xy, d_xy, d_z)`
@@ -22,7 +23,8 @@
 //!
 //! The wind is held over each tick, as the command is.
 
-use super::random::{DRAWS, draws};
+use super::SLOW_TICKS;
+use super::random::{BATCH, Batch, batch};
 use crate::{DT, Tick};
 
 /// The wind's settings.
@@ -51,7 +53,7 @@ pub struct Wind {
 }
 
 /// The wind's channels of the normal generator (turbulence along, across, vertical).
-const TURBULENCE_CHANNEL: usize = 16;
+const TURBULENCE_CHANNEL: usize = 3;
 /// A foot, in metres (Dryden's formulas take the altitude in feet).
 const FOOT: f64 = 0.3048;
 
@@ -114,6 +116,7 @@ pub struct WindState {
     /// Turbulence (along, across, vertical), m/s, at the tick last begun.
     pub turbulence: [f64; 3],
     gust: (f64, f64, f64),
+    /// The slow clock's tick the turbulence has reached.
     tick: Option<u64>,
     /// The air over the tick last begun.
     pub air: Air,
@@ -130,7 +133,8 @@ impl WindState {
             [0.0; 3]
         };
         let scales = wind.length_scales();
-        let a = std::array::from_fn(|i| (-wind.speed * DT / scales[i]).exp());
+        let step = SLOW_TICKS as f64 * DT;
+        let a = std::array::from_fn(|i| (-wind.speed * step / scales[i]).exp());
         Self {
             seed,
             along,
@@ -148,30 +152,30 @@ impl WindState {
         }
     }
 
-    /// Moves the wind on to `tick` (each turbulence filter one step per tick), making the
-    /// draws itself (the plant's core shares one batch with the noise: [`Self::begin_with`]).
-    #[cfg(test)]
-    pub fn begin(&mut self, tick: u64) {
-        self.begin_with(tick, &draws(self.seed, tick));
-    }
-
-    /// [`WindState::begin`] with `tick`'s draws already made (`random::draws(seed, tick)`).
+    /// Moves the wind on to `tick`: each turbulence filter takes every step of the slow clock up
+    /// to `tick`, and the gust is the gust's at `tick`. `slow`: the slow clock's batch of `tick`
+    /// when `tick` is one of its steps and the caller has drawn it (the plant's core shares it
+    /// with the bias walk), else drawn here.
     #[inline]
-    pub fn begin_with(&mut self, tick: u64, now: &[f64; DRAWS]) {
-        if self.sigma != [0.0; 3] && self.tick.is_none_or(|t| t < tick) {
-            loop {
-                let k = self.tick.map_or(0, |t| t + 1);
-                if k == tick {
-                    self.turbulence_step(k, now);
-                    break;
+    pub fn begin(&mut self, tick: u64, slow: Option<&[f64; BATCH]>) {
+        if self.sigma != [0.0; 3] {
+            let due = tick - tick % SLOW_TICKS;
+            while self.tick.is_none_or(|t| t < due) {
+                let k = self.tick.map_or(0, |t| t + SLOW_TICKS);
+                match slow {
+                    Some(d) if k == tick => self.turbulence_step(k, d),
+                    _ => self.turbulence_step(k, &batch(self.seed, k, Batch::Slow)),
                 }
-                self.turbulence_step(k, &draws(self.seed, k));
             }
         }
-        self.tick = Some(tick);
         let (peak, start, length) = self.gust;
-        let t = Tick(tick).seconds();
-        let gust = if peak > 0.0 && t >= start && t < start + length {
+        // Without a gust, a time before any (`gust_start >= 0`): no division per tick.
+        let t = if peak > 0.0 {
+            Tick(tick).seconds()
+        } else {
+            -1.0
+        };
+        let gust = if t >= start && t < start + length {
             0.5 * peak * (1.0 - (std::f64::consts::TAU * (t - start) / length).cos())
         } else {
             0.0
@@ -187,9 +191,9 @@ impl WindState {
         ];
     }
 
-    /// One step of each turbulence filter, to tick `k`.
+    /// One step of each turbulence filter, to the slow clock's tick `k`.
     #[inline]
-    fn turbulence_step(&mut self, k: u64, d: &[f64; DRAWS]) {
+    fn turbulence_step(&mut self, k: u64, d: &[f64; BATCH]) {
         self.tick = Some(k);
         for i in 0..3 {
             let n = d[TURBULENCE_CHANNEL + i];
@@ -240,7 +244,7 @@ mod tests {
             ..breeze()
         };
         let mut s = WindState::new(&w, 5);
-        s.begin(123);
+        s.begin(123, None);
         // From the east: the air moves west.
         let [n, e, d] = s.air.wind;
         assert!(
@@ -261,7 +265,7 @@ mod tests {
             let mut sq = [0.0; 3];
             for seed in 0..seeds {
                 let mut s = WindState::new(&w, seed);
-                s.begin(tick);
+                s.begin(tick, None);
                 for (sq, g) in sq.iter_mut().zip(s.turbulence) {
                     *sq += g * g / seeds as f64;
                 }
@@ -286,15 +290,15 @@ mod tests {
             ..Wind::OFF
         };
         let mut s = WindState::new(&w, 0);
-        s.begin(999);
+        s.begin(999, None);
         assert_eq!(s.air.wind, [0.0; 3]);
-        s.begin(2000);
+        s.begin(2000, None);
         assert!(
             (s.air.wind[0] + 4.0).abs() < 1e-12,
             "peak at mid-gust, from north: {:?}",
             s.air
         );
-        s.begin(3000);
+        s.begin(3000, None);
         assert_eq!(s.air.wind[0], 0.0);
     }
 }
