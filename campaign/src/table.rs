@@ -24,7 +24,7 @@ use std::sync::Arc;
 /// The key of the file metadata entry that marks a campaign results file, and its value: the
 /// schema's version.
 pub const SCHEMA_KEY: &str = "quad_campaign.schema";
-pub const SCHEMA_VERSION: &str = "2";
+pub const SCHEMA_VERSION: &str = "3";
 
 /// What produced a results file, kept in its Parquet key-value metadata: the campaign's
 /// name (`quad_campaign.name`), the seed (`quad_campaign.seed`), the number of cases drawn
