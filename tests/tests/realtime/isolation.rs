@@ -93,13 +93,14 @@ fn run_with(label: &str, client: Option<fn(&str, &AtomicBool)>) -> Figures {
 }
 
 /// The run without the client, then with it: within the baseline. This VM stalls now and
-/// then for tens of ms (README, "Timing"), which can spoil one pair of runs: a second pair is
-/// allowed, and both must fail for the test to fail (each defect this guards against failed
-/// every pair).
+/// then for tens of ms (README, "Timing"), which can spoil a pair of runs (on the AMD EPYC
+/// machine a baseline alone has had 389-758 misses and failsafe ticks in a CI run): up to
+/// three pairs are run, and all must fail for the test to fail (each defect this guards
+/// against failed every pair).
 fn assert_isolated(label: &str, client: fn(&str, &AtomicBool)) {
     let _turn = crate::one_at_a_time();
     let mut tries = Vec::new();
-    for attempt in 1..=2 {
+    for attempt in 1..=3 {
         let base = run_with(&format!("{label}-base-{attempt}"), None);
         let with = run_with(&format!("{label}-{attempt}"), Some(client));
         if with.misses <= base.misses + 10 && with.failsafe == 0 && with.distance < 0.2 {

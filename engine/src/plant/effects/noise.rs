@@ -62,24 +62,6 @@ impl SensorNoise {
             self.rate_bias_walk,
         ] == [0.0; 5]
     }
-
-    /// The white noise's standard deviation for each state element, in the state's order.
-    pub fn sigma(&self) -> [f64; 12] {
-        let mut s = [0.0; 12];
-        for i in [ix::U, ix::V, ix::W] {
-            s[i] = self.velocity;
-        }
-        for i in [ix::P, ix::Q, ix::R] {
-            s[i] = self.rate;
-        }
-        for i in [ix::X, ix::Y, ix::Z] {
-            s[i] = self.position;
-        }
-        for i in [ix::PHI, ix::THETA, ix::PSI] {
-            s[i] = self.attitude;
-        }
-        s
-    }
 }
 
 /// The ticks between a sensor's samples at `rate` Hz: `1000 / rate` to the nearest whole tick,

@@ -52,7 +52,8 @@ pub struct Wind {
     pub gust_length: f64,
 }
 
-/// The wind's channels of the normal generator (turbulence along, across, vertical).
+/// Where the turbulence's draws (along, across, vertical) start in the slow clock's batch (the
+/// bias walk takes the first three).
 const TURBULENCE_CHANNEL: usize = 3;
 /// A foot, in metres (Dryden's formulas take the altitude in feet).
 const FOOT: f64 = 0.3048;
