@@ -189,7 +189,7 @@ pub fn cmd_speed(a: SpeedArgs) -> Result<()> {
     if a.versus_off && scenario.effects.is_off() {
         bail!("--versus-off needs plant effects to compare (--effect or --published-effects)");
     }
-    let off = Scenario {
+    let without = Scenario {
         effects: Effects::OFF,
         ..scenario.clone()
     };
@@ -203,7 +203,7 @@ pub fn cmd_speed(a: SpeedArgs) -> Result<()> {
     for _ in 0..a.runs {
         ms.push(time(&scenario, &mut sink)?);
         if a.versus_off {
-            off_ms.push(time(&off, &mut off_sink)?);
+            off_ms.push(time(&without, &mut off_sink)?);
         }
     }
     let s = Summary::of(&ms).expect("at least one run");

@@ -46,6 +46,21 @@ use crate::{Input, State};
 /// that of the exact discretisation over 10 ms.
 pub const SLOW_TICKS: u64 = 10;
 
+/// The slow clock's batch of its step at tick `k`: `now`, when the caller has drawn it for `k`
+/// (the core draws it once for the bias walk and the turbulence), else drawn here (a step
+/// caught up after a jump in the ticks).
+#[inline]
+fn slow_batch(
+    seed: u64,
+    k: u64,
+    now: Option<(u64, &[f64; random::BATCH])>,
+) -> [f64; random::BATCH] {
+    match now {
+        Some((tick, d)) if tick == k => *d,
+        _ => random::batch(seed, k, random::Batch::Slow),
+    }
+}
+
 /// The plant effects of a run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Effects {
@@ -214,11 +229,12 @@ impl EffectsState {
     pub fn begin(&mut self, tick: u64) {
         let slow = (self.slow_on && tick.is_multiple_of(SLOW_TICKS))
             .then(|| random::batch(self.effects.seed, tick, random::Batch::Slow));
+        let now = slow.as_ref().map(|d| (tick, d));
         if self.noise_on {
-            self.noise.begin(tick, slow.as_ref());
+            self.noise.begin(tick, now);
         }
         if self.wind_on {
-            self.wind.begin(tick, slow.as_ref());
+            self.wind.begin(tick, now);
         }
     }
 

@@ -15,8 +15,8 @@
 //! the measurement of tick k is a pure function of the seed, k and the true state `x_k`:
 //! [`super::replay`] regenerates it from a log.
 
-use super::SLOW_TICKS;
 use super::random::{BATCH, Batch, batch};
+use super::{SLOW_TICKS, slow_batch};
 use crate::state::ix;
 use crate::{DT, State, TICKS_PER_SECOND};
 
@@ -168,16 +168,14 @@ impl NoiseState {
     /// takes every step of the slow clock up to `tick` (the bias at tick 0 is zero). `slow`: as
     /// for [`super::WindState::begin`].
     #[inline]
-    pub fn begin(&mut self, tick: u64, slow: Option<&[f64; BATCH]>) {
+    pub fn begin(&mut self, tick: u64, slow: Option<(u64, &[f64; BATCH])>) {
         self.imu.begin(self.seed, tick);
         self.gnss.begin(self.seed, tick);
         if self.bias_step != 0.0 {
             while self.bias_tick + SLOW_TICKS <= tick {
                 self.bias_tick += SLOW_TICKS;
-                let d = match slow {
-                    Some(d) if self.bias_tick == tick => *d,
-                    _ => batch(self.seed, self.bias_tick, Batch::Slow),
-                };
+                let d = slow_batch(self.seed, self.bias_tick, slow);
+                // The bias walk takes the batch's first three draws (P, Q, R).
                 for (b, n) in self.bias.iter_mut().zip(d) {
                     *b += self.bias_step * n;
                 }

@@ -23,8 +23,8 @@
 //!
 //! The wind is held over each tick, as the command is.
 
-use super::SLOW_TICKS;
-use super::random::{BATCH, Batch, batch};
+use super::random::BATCH;
+use super::{SLOW_TICKS, slow_batch};
 use crate::{DT, Tick};
 
 /// The wind's settings.
@@ -154,19 +154,16 @@ impl WindState {
     }
 
     /// Moves the wind on to `tick`: each turbulence filter takes every step of the slow clock up
-    /// to `tick`, and the gust is the gust's at `tick`. `slow`: the slow clock's batch of `tick`
-    /// when `tick` is one of its steps and the caller has drawn it (the plant's core shares it
-    /// with the bias walk), else drawn here.
+    /// to `tick`, and the gust is the gust's at `tick`. `slow`: the slow clock's batch and the
+    /// tick it was drawn for, when the caller has drawn it (the plant's core shares it with the
+    /// bias walk); a step it does not cover is drawn here.
     #[inline]
-    pub fn begin(&mut self, tick: u64, slow: Option<&[f64; BATCH]>) {
+    pub fn begin(&mut self, tick: u64, slow: Option<(u64, &[f64; BATCH])>) {
         if self.sigma != [0.0; 3] {
             let due = tick - tick % SLOW_TICKS;
             while self.tick.is_none_or(|t| t < due) {
                 let k = self.tick.map_or(0, |t| t + SLOW_TICKS);
-                match slow {
-                    Some(d) if k == tick => self.turbulence_step(k, d),
-                    _ => self.turbulence_step(k, &batch(self.seed, k, Batch::Slow)),
-                }
+                self.turbulence_step(k, &slow_batch(self.seed, k, slow));
             }
         }
         let (peak, start, length) = self.gust;
