@@ -208,9 +208,6 @@ pub struct EffectsState {
 impl EffectsState {
     /// The effects before tick 0, the rotors delivering `initial`.
     pub fn new(effects: &Effects, initial: Input) -> Self {
-        if !effects.noise.is_off() || effects.wind.turbulence > 0.0 {
-            random::prepare();
-        }
         Self {
             effects: *effects,
             noise: NoiseState::new(&effects.noise, effects.seed),

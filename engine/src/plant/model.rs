@@ -29,6 +29,10 @@ pub fn derivative_in(v: &Vehicle, x: &State, gamma: &Wrench, air: Option<&Air>) 
     let sec_t = 1.0 / ct;
     let tt = st * sec_t;
     let g = v.g;
+    // Eq. 8's rotation S_b^T (body to NED), named once for the position rates and the wind.
+    let (r11, r12, r13) = (cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf);
+    let (r21, r22, r23) = (sp * ct, sp * st * sf + cp * cf, sp * st * cf - cp * sf);
+    let (r31, r32, r33) = (st, ct * sf, ct * cf);
 
     // Eq. 5: translational dynamics in the body frame.
     let mut u_dot = -g * st - (q * w - r * vv);
@@ -38,9 +42,9 @@ pub fn derivative_in(v: &Vehicle, x: &State, gamma: &Wrench, air: Option<&Air>) 
         // The wind in the body frame, S_b w (the transpose of eq. 8's rotation), and the drag
         // on the velocity relative to it.
         let [wn, we, wd] = air.wind;
-        let wx = cp * ct * wn + sp * ct * we - st * wd;
-        let wy = (cp * st * sf - sp * cf) * wn + (sp * st * sf + cp * cf) * we + ct * sf * wd;
-        let wz = (cp * st * cf + sp * sf) * wn + (sp * st * cf - cp * sf) * we + ct * cf * wd;
+        let wx = r11 * wn + r21 * we - r31 * wd;
+        let wy = r12 * wn + r22 * we + r32 * wd;
+        let wz = r13 * wn + r23 * we + r33 * wd;
         u_dot -= air.drag[0] * (u - wx);
         v_dot -= air.drag[1] * (vv - wy);
         w_dot -= air.drag[2] * (w - wz);
@@ -52,9 +56,9 @@ pub fn derivative_in(v: &Vehicle, x: &State, gamma: &Wrench, air: Option<&Air>) 
     let r_dot = n / v.iz - (v.iy - v.ix) / v.iz * p * q;
 
     // Eq. 8: NED position rates, S_b^T [U V W].
-    let x_dot = cp * ct * u + (cp * st * sf - sp * cf) * vv + (cp * st * cf + sp * sf) * w;
-    let y_dot = sp * ct * u + (sp * st * sf + cp * cf) * vv + (sp * st * cf - cp * sf) * w;
-    let z_dot = -st * u + ct * sf * vv + ct * cf * w;
+    let x_dot = r11 * u + r12 * vv + r13 * w;
+    let y_dot = r21 * u + r22 * vv + r23 * w;
+    let z_dot = -r31 * u + r32 * vv + r33 * w;
 
     // Eq. 10: Euler angle rates.
     let phi_dot = p + tt * sf * q + tt * cf * r;

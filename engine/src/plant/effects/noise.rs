@@ -71,7 +71,7 @@ pub fn sample_period(rate: f64) -> u64 {
 }
 
 /// One sensor between its samples: its standard deviations (the batch's first three draws
-/// and its last three), its period, and the noise held from its last sample.
+/// and its last three) and its period.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Sensor {
     batch: Batch,
@@ -80,8 +80,6 @@ struct Sensor {
     /// Whether any of its channels has noise (else it never draws).
     on: bool,
     sampled: Option<u64>,
-    /// The noise of its six channels since `sampled`.
-    noise: [f64; BATCH],
 }
 
 impl Sensor {
@@ -92,44 +90,39 @@ impl Sensor {
             period: sample_period(rate),
             on: sigma != [0.0; 2],
             sampled: None,
-            noise: [0.0; BATCH],
         }
     }
 
-    /// Moves the sensor to `tick`: at a new sample, its channels' noise is drawn again.
-    #[inline]
-    fn begin(&mut self, seed: u64, tick: u64) {
+    /// Moves the sensor to `tick`: at a new sample, the new noise of its six channels; a kind
+    /// without noise has -0, which leaves every `x` its own bits (`x + -0 = x`, -0 included).
+    #[inline(always)]
+    fn begin(&mut self, seed: u64, tick: u64) -> Option<[f64; BATCH]> {
         if !self.on {
-            return;
+            return None;
         }
         // The tick of the sample `tick` is in (a division only off the held ticks).
         let at = match self.sampled {
-            Some(s) if s <= tick && tick - s < self.period => return,
+            Some(s) if s <= tick && tick - s < self.period => return None,
             _ if self.period == 1 => tick,
             _ => tick - tick % self.period,
         };
-        let d = batch(seed, at, self.batch);
-        let [a, b] = self.sigma;
-        self.noise = [a * d[0], a * d[1], a * d[2], b * d[3], b * d[4], b * d[5]];
         self.sampled = Some(at);
-    }
-
-    /// Adds the held noise to the elements `first` and `second` (three each) of `y`: those of
-    /// a kind without noise keep their own bits.
-    #[inline(always)]
-    fn add(&self, y: &mut State, first: usize, second: usize) {
-        if self.sigma[0] != 0.0 {
-            for j in 0..3 {
-                y[first + j] += self.noise[j];
-            }
-        }
-        if self.sigma[1] != 0.0 {
-            for j in 0..3 {
-                y[second + j] += self.noise[3 + j];
-            }
-        }
+        let d = batch(seed, at, self.batch);
+        let scale = |sigma: f64, d: f64| if sigma != 0.0 { sigma * d } else { -0.0 };
+        let [a, b] = self.sigma;
+        Some([
+            scale(a, d[0]),
+            scale(a, d[1]),
+            scale(a, d[2]),
+            scale(b, d[3]),
+            scale(b, d[4]),
+            scale(b, d[5]),
+        ])
     }
 }
+
+/// The length of the state.
+const STATE_LEN: usize = 12;
 
 /// The noise between ticks: the noise held from each sensor's last sample and the gyro bias
 /// reached so far.
@@ -140,6 +133,9 @@ pub struct NoiseState {
     imu: Sensor,
     /// Position (X, Y, Z) and body velocity (U, V, W).
     gnss: Sensor,
+    /// Each element's white noise since its sensor's last sample, in the state's order (-0
+    /// where there is none).
+    offset: [f64; STATE_LEN],
     bias_step: f64,
     /// The rate biases at the tick last begun (P, Q, R), rad/s.
     pub bias: [f64; 3],
@@ -158,6 +154,7 @@ impl NoiseState {
                 [noise.position, noise.velocity],
                 noise.gnss_rate,
             ),
+            offset: [-0.0; STATE_LEN],
             bias_step: noise.rate_bias_walk * (SLOW_TICKS as f64 * DT).sqrt(),
             bias: [0.0; 3],
             bias_tick: 0,
@@ -169,8 +166,15 @@ impl NoiseState {
     /// for [`super::WindState::begin`].
     #[inline]
     pub fn begin(&mut self, tick: u64, slow: Option<(u64, &[f64; BATCH])>) {
-        self.imu.begin(self.seed, tick);
-        self.gnss.begin(self.seed, tick);
+        let o = &mut self.offset;
+        if let Some(n) = self.imu.begin(self.seed, tick) {
+            o[ix::PHI..ix::PHI + 3].copy_from_slice(&n[..3]);
+            o[ix::P..ix::P + 3].copy_from_slice(&n[3..]);
+        }
+        if let Some(n) = self.gnss.begin(self.seed, tick) {
+            o[ix::X..ix::X + 3].copy_from_slice(&n[..3]);
+            o[ix::U..ix::U + 3].copy_from_slice(&n[3..]);
+        }
         if self.bias_step != 0.0 {
             while self.bias_tick + SLOW_TICKS <= tick {
                 self.bias_tick += SLOW_TICKS;
@@ -188,8 +192,9 @@ impl NoiseState {
     #[inline]
     pub fn measure(&self, x: &State) -> State {
         let mut y = *x;
-        self.imu.add(&mut y, ix::PHI, ix::P);
-        self.gnss.add(&mut y, ix::X, ix::U);
+        for (y, o) in y.iter_mut().zip(&self.offset) {
+            *y += o;
+        }
         if self.bias_step != 0.0 {
             for (j, b) in self.bias.iter().enumerate() {
                 y[ix::P + j] += b;

@@ -15,8 +15,6 @@
 //! (with the next `attempt`), so the draws are exactly normal, up to the resolution of the
 //! uniforms (24 bits in a first attempt, 53 after).
 
-use std::sync::LazyLock;
-
 /// The draws of one [`Batch`].
 pub const BATCH: usize = 6;
 
@@ -86,9 +84,13 @@ const LAYERS: usize = 256;
 /// The start of the tail, and the area of each layer (Marsaglia and Tsang's constants for 256
 /// layers, "The Ziggurat Method for Generating Random Variables", J. Stat. Softw. 5(8), 2000).
 const R: f64 = 3.654_152_885_361_009;
+#[cfg(test)]
 const V: f64 = 4.928_673_233_99e-3;
 
+#[cfg(test)]
 impl Ziggurat {
+    /// The tables from `R` and `V`: each layer's edge from the one below it, so that every
+    /// layer has the area `V`.
     fn new() -> Self {
         let mut x = [0.0; LAYERS + 1];
         let mut f = (-0.5 * R * R).exp();
@@ -106,13 +108,28 @@ impl Ziggurat {
     }
 }
 
-/// The tables, made once (before the first tick: [`prepare`]).
-static ZIGGURAT: LazyLock<Ziggurat> = LazyLock::new(Ziggurat::new);
+/// The tables, as `Ziggurat::new` (in the tests) computes them from `R` and `V`, written out as
+/// constants (`ziggurat_table.rs`, checked against it by a test): no tick waits on their
+/// making, and no draw checks that they are made.
+static ZIGGURAT: Ziggurat = Ziggurat {
+    x: floats(table::X),
+    ratio: floats(table::RATIO),
+    f: floats(table::F),
+};
 
-/// Makes the ziggurat's tables, so that no tick does (the plant calls it as its effects are set).
-pub fn prepare() {
-    LazyLock::force(&ZIGGURAT);
+/// The `f64`s of `bits`.
+const fn floats<const N: usize>(bits: [u64; N]) -> [f64; N] {
+    let mut out = [0.0; N];
+    let mut i = 0;
+    while i < N {
+        out[i] = f64::from_bits(bits[i]);
+        i += 1;
+    }
+    out
 }
+
+#[path = "ziggurat_table.rs"]
+mod table;
 
 /// The standard normal draw of `channel` (below 256) of `(seed, tick)`. The first attempt takes
 /// 32 bits of its pair's [`first_bits`] (8 for the layer, 24 for the abscissa), so one hash
@@ -122,11 +139,13 @@ pub fn prepare() {
 fn ziggurat(z: &Ziggurat, pair_bits: u64, seed: u64, tick: u64, channel: u64) -> f64 {
     let bits = (pair_bits >> (32 * (channel & 1))) as u32;
     let i = (bits & 255) as usize;
-    let u = ((f64::from(bits >> 8) + 0.5) * (1.0 / (1u64 << 23) as f64)) - 1.0;
+    // u = (b + 1/2) 2^-23 - 1, b the 24 bits above the layer's: b 2^-23 is exact and the
+    // constant 2^-24 - 1 is too, so the one rounding is that of the sum, as in the form.
+    let u = f64::from(bits >> 8) * (1.0 / (1u64 << 23) as f64) + (0.5 / (1u64 << 23) as f64 - 1.0);
     if u.abs() < z.ratio[i] {
         u * z.x[i]
     } else {
-        ziggurat_edge(z, tick_key(seed, tick), channel, i, u)
+        ziggurat_edge(z, seed, tick, channel, i, u)
     }
 }
 
@@ -138,10 +157,18 @@ fn layer_bits(key: u64, slot: u64, attempt: u64) -> u64 {
 }
 
 /// A draw whose first attempt fell outside its layer's rectangle: the wedge's test, the tail,
-/// and further attempts.
+/// and further attempts (the tick's key is hashed here, off the rectangle's path).
 #[cold]
 #[inline(never)]
-fn ziggurat_edge(z: &Ziggurat, key: u64, channel: u64, mut i: usize, mut u: f64) -> f64 {
+fn ziggurat_edge(
+    z: &Ziggurat,
+    seed: u64,
+    tick: u64,
+    channel: u64,
+    mut i: usize,
+    mut u: f64,
+) -> f64 {
+    let key = tick_key(seed, tick);
     let mut attempt = 0u64;
     loop {
         if u.abs() < z.ratio[i] {
@@ -189,7 +216,7 @@ pub fn normal(seed: u64, tick: u64, channel: u64) -> f64 {
 /// [`normal`]`(s, k, 6 b + j)`.
 #[inline]
 pub fn batch(seed: u64, tick: u64, which: Batch) -> [f64; BATCH] {
-    let z = &*ZIGGURAT;
+    let z = &ZIGGURAT;
     let first = (which as usize * BATCH) as u64;
     let mut out = [0.0; BATCH];
     for pair in 0..BATCH / 2 {
@@ -216,6 +243,55 @@ mod tests {
         (1.5, 0.933_192_799),
         (3.5, 0.999_767_371),
     ];
+
+    /// `ziggurat_table.rs`: the tables [`Ziggurat::new`] computes, as exact bits, four a line.
+    fn table_text() -> String {
+        let z = Ziggurat::new();
+        let array = |name: &str, what: &str, v: &[f64]| {
+            let mut t = format!(
+                "/// {what}\n#[rustfmt::skip]\npub(super) const {name}: [u64; {}] = [\n",
+                v.len()
+            );
+            for row in v.chunks(4) {
+                let row: Vec<_> = row
+                    .iter()
+                    .map(|x| format!("0x{:016x},", x.to_bits()))
+                    .collect();
+                t += &format!("    {}\n", row.join(" "));
+            }
+            t + "];\n"
+        };
+        [
+            "//! The ziggurat's tables (`super::Ziggurat`) as the bits of each `f64`, as `Ziggurat::new`\n\
+             //! computes them. Generated: `UPDATE_DOCS=1 cargo test -p quad-engine --lib ziggurat_table`.\n"
+                .to_string(),
+            array("X", "The layers' right edges.", &z.x),
+            array("RATIO", "The part of each layer wholly under the curve.", &z.ratio),
+            array("F", "The curve at each edge.", &z.f),
+        ]
+        .join("\n")
+    }
+
+    #[test]
+    fn the_ziggurat_table_is_the_one_computed() {
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/src/plant/effects/ziggurat_table.rs"
+        );
+        let want = table_text();
+        if std::env::var_os("UPDATE_DOCS").is_some() {
+            std::fs::write(path, &want).unwrap();
+        }
+        let have = std::fs::read_to_string(path).unwrap_or_default();
+        assert!(
+            have == want,
+            "{path} differs from the tables Ziggurat::new computes: rerun with UPDATE_DOCS=1"
+        );
+        assert_eq!(
+            ZIGGURAT.x.map(f64::to_bits),
+            Ziggurat::new().x.map(f64::to_bits)
+        );
+    }
 
     #[test]
     fn the_ziggurat_s_layers_have_equal_areas_and_close_at_the_top() {
