@@ -37,6 +37,8 @@ pub enum CosimError {
     },
     #[error(transparent)]
     Log(#[from] plant::log::LogError),
+    #[error(transparent)]
+    Ipc(#[from] quad_wire::ipc::IpcError),
 }
 
 impl CosimError {

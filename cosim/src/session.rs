@@ -176,6 +176,30 @@ impl Session {
         false
     }
 
+    /// Waits until the plant has published the state of tick `tick` or a later one (or
+    /// `timeout`), watching the state service itself: the plant's own progress, which its log
+    /// is not (the log's writer thread trails the plant by thousands of ticks on a loaded
+    /// machine). Returns the latest tick seen, `None` if `tick` was not reached.
+    pub fn wait_tick(&self, tick: u64, timeout: Duration) -> Result<Option<u64>, CosimError> {
+        let domain = quad_wire::ipc::Domain::join_quietly(&self.cfg.domain, "progress")?;
+        let states = quad_wire::ipc::subscriber(
+            &domain.state_service()?,
+            "cannot create the progress subscriber",
+        )?;
+        let t0 = Instant::now();
+        let mut seen = None;
+        while t0.elapsed() < timeout {
+            while let Ok(Some(state)) = states.receive() {
+                seen = seen.max(Some(state.tick));
+            }
+            if seen >= Some(tick) {
+                return Ok(seen);
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        Ok(None)
+    }
+
     /// Kills the process started under `name` with SIGKILL (it cannot clean up or say
     /// goodbye) and reaps it. Returns whether it was running.
     pub fn kill(&mut self, name: &str) -> bool {

@@ -89,14 +89,15 @@ fn period_p99(rows: &[LogRow]) -> f64 {
 }
 
 /// Kills the active controller (priority 200, L1) of a run of `scenario` with a standby
-/// (priority 100, running `standby`) and returns the outcome and the two process ids; `plant`
-/// sets the plant's options.
+/// (priority 100, running `standby`) once the plant has published tick `kill_at`, and returns
+/// the outcome and the two process ids; `plant` sets the plant's options.
 fn failover(
     label: &str,
     clock: ClockKind,
     plant: &dyn Fn(&mut PlantArgs),
     scenario: Scenario,
     standby: Algorithm,
+    kill_at: u64,
 ) -> (Outcome, u64, u64) {
     let mut cfg = config(label, clock, Algorithm::L1, scenario);
     plant(&mut cfg.plant);
@@ -124,8 +125,10 @@ fn failover(
     }
     let standby = standby_process.pid("standby").unwrap() as u64;
     let mut s = Session::start(cfg).unwrap();
-    assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("running")));
-    std::thread::sleep(Duration::from_millis(1700));
+    // On the plant's own progress, not after a sleep: a loaded machine slows lockstep to half
+    // its pace.
+    let reached = s.wait_tick(kill_at, WAIT).unwrap();
+    assert!(reached.is_some(), "the plant never reached tick {kill_at}");
     let active = s.pid("controller").unwrap() as u64;
     assert!(s.kill("controller"));
     let o = s.finish(FINISH).unwrap();
@@ -175,6 +178,7 @@ fn killing_the_active_controller_hands_over_to_the_standby_in_realtime() {
         &plant,
         hover(4.0),
         Algorithm::Lqri,
+        1700,
     );
     let last = assert_handed_over(&o, active, standby);
     let d = max_distance(&o.rows);
@@ -200,6 +204,7 @@ fn killing_the_active_controller_hands_over_to_the_standby_in_lockstep() {
         &rate,
         fault(),
         Algorithm::L1,
+        1700,
     );
     let last = assert_handed_over(&o, active, standby);
     assert_eq!(o.misses(), 0, "lockstep never misses");
@@ -438,12 +443,14 @@ fn a_lockstep_failover_is_the_in_process_run_bit_for_bit_every_time() {
         quad_cosim::in_process(&design, &fault(), Algorithm::L1, &SwapSchedule::none()).unwrap();
     let mut differed = Vec::new();
     for i in 0..20 {
+        // Killed at another tick each time, early in the fault (from tick 500) to late in it.
         let (o, active, standby) = failover(
             &format!("repeat-{i}"),
             ClockKind::Lockstep,
             &rate,
             fault(),
             Algorithm::L1,
+            1100 + 120 * i,
         );
         let last = assert_handed_over(&o, active, standby);
         if let Some(k) = quad_cosim::first_difference(&o.records(), &reference) {
