@@ -1,0 +1,2 @@
+//! No build step: the build-dependencies only unify features (Cargo.toml).
+fn main() {}
