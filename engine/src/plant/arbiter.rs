@@ -18,11 +18,21 @@
 //!
 //! A controller is *present* from its first answer until it misses one (realtime: no answer
 //! published before the deadline) or is found dead (lockstep: iceoryx2's dead-node detection).
-//! Its first answer must answer the current tick in time; only in lockstep
-//! ([`Arbiter::catch_up`]) does an answer to the tick just left count too, so that a controller
-//! that joins while the plant waits catches up. Never an older tick's answer, and never a late
-//! one in realtime: a client replaying stale commands is not waited for, so it cannot make
-//! the plant spend its ticks waiting. A controller that caught up must answer the current tick
+//! Its first answer must answer the current tick in time, or the tick just left:
+//! - in lockstep ([`Arbiter::catch_up`]) one answer to the tick just left makes it present, so
+//!   that a controller that joins while the plant waits catches up;
+//! - in realtime it *proves itself* first: [`ADMIT_TICKS`] answers in a row to the tick just
+//!   left, each published before that tick's deadline (a controller slower than the plant's
+//!   decision, which the plant makes as soon as every present controller has answered: one on
+//!   the plant's CPU below the active controller's priority answers during the plant's sleep,
+//!   after the decision and before the deadline). Present, it is waited for at each tick and
+//!   answers in time; one that then misses before it has answered a tick in time is dropped
+//!   at once (reported gone), and proves itself again: at most one tick waited for in vain per
+//!   [`ADMIT_TICKS`] + 1.
+//!
+//! Never an older tick's answer, and never one published after its tick's deadline: a client
+//! replaying stale commands is not waited for, so it cannot make the plant spend its ticks
+//! waiting. A controller that caught up must answer the current tick
 //! within [`CATCH_UP_PATIENCE_NS`] of its catch-up answer; one that does not is *behind* (it
 //! answers only the tick just left): dropped ([`Arbiter::drop_behind`]), and its answers to the
 //! tick just left no longer make it present (it joins again by an answer to the current
@@ -69,6 +79,10 @@ pub const DEFAULT_TAKEOVER_TICKS: u64 = 100;
 /// gone.
 pub const REJOIN_GRACE_TICKS: u64 = 10;
 
+/// Answers in a row to the tick just left, each published before that tick's deadline, that
+/// make a realtime newcomer present (see the module doc): 10 ticks (10 ms).
+pub const ADMIT_TICKS: u64 = 10;
+
 /// How long after its catch-up answer (to the tick just left) a controller may take to answer
 /// the current tick before it is found behind ([`Arbiter::drop_behind`]), ns. A controller that
 /// caught up has the current state already: its answer takes one computation.
@@ -104,6 +118,12 @@ pub struct Peer {
     caught_up_ns: Option<u64>,
     /// It was found behind: its answers to the tick just left do not make it present.
     behind: bool,
+    /// Realtime: the answers in a row to the tick just left, published before its deadline,
+    /// and the last tick so answered ([`ADMIT_TICKS`]).
+    proving: (u64, u64),
+    /// Realtime: present by [`Arbiter::late_answer`]'s proof, and no tick answered in time
+    /// since.
+    admitted: bool,
     /// Its answer to the current tick.
     answer: Answer,
 }
@@ -120,6 +140,8 @@ impl Peer {
             reported_gone: true,
             caught_up_ns: None,
             behind: false,
+            proving: (0, 0),
+            admitted: false,
             answer: Answer::Awaited,
         }
     }
@@ -380,7 +402,7 @@ impl Arbiter {
     #[inline]
     fn take(&mut self, c: &CommandV1, in_time: bool, receive_ns: u64, answer: Answer) -> Offer {
         if c.tick < self.tick {
-            return self.late_answer(c, receive_ns);
+            return self.late_answer(c, in_time, receive_ns);
         }
         if c.tick != self.tick {
             return Offer::OtherTick;
@@ -404,7 +426,7 @@ impl Arbiter {
         }
         peer.answer = answer;
         peer.last_answer = c.tick;
-        (peer.caught_up_ns, peer.behind) = (None, false);
+        (peer.caught_up_ns, peer.behind, peer.admitted) = (None, false, false);
         if peer.answers_again(c.priority) {
             Offer::Joined {
                 id: c.controller_id,
@@ -424,23 +446,40 @@ impl Arbiter {
             .map(|p| p.id)
     }
 
-    /// An answer to a past tick: ignored, but with [`Arbiter::catch_up`] an answer to the tick
-    /// just left makes a controller not yet waited for present (a new controller in lockstep
-    /// answers the tick the plant has just left, and would otherwise never catch up).
-    /// A controller found behind is not caught up again.
-    fn late_answer(&mut self, c: &CommandV1, receive_ns: u64) -> Offer {
-        if !self.catch_up || c.tick + 1 != self.tick || self.priority_holder(c).is_some() {
+    /// An answer to a past tick: ignored, but an answer to the tick just left brings a
+    /// controller not yet waited for closer to presence (see the module doc): with
+    /// [`Arbiter::catch_up`] (lockstep) it makes it present at once (a new controller in
+    /// lockstep answers the tick the plant has just left, and would otherwise never catch up);
+    /// without (realtime), published before that tick's deadline (`in_time`), it counts
+    /// towards [`ADMIT_TICKS`]. A controller found behind is not caught up again.
+    fn late_answer(&mut self, c: &CommandV1, in_time: bool, receive_ns: u64) -> Offer {
+        if c.tick + 1 != self.tick || self.priority_holder(c).is_some() {
             return Offer::OtherTick;
         }
+        let catch_up = self.catch_up;
         let Some(slot) = self.slot(c.controller_id) else {
             return Offer::OtherTick;
         };
         let peer = slot.get_or_insert(Peer::first_heard(c));
-        if peer.behind {
+        if peer.behind || peer.present {
             return Offer::OtherTick;
         }
-        if !peer.present && peer.answers_again(c.priority) {
-            peer.caught_up_ns = Some(receive_ns);
+        if !catch_up {
+            let (n, last) = peer.proving;
+            peer.proving = match (in_time, n > 0 && last + 1 == c.tick) {
+                (false, _) => (0, c.tick),
+                (true, true) => (n + 1, c.tick),
+                (true, false) => (1, c.tick),
+            };
+            if peer.proving.0 < ADMIT_TICKS {
+                return Offer::OtherTick;
+            }
+            (peer.proving, peer.admitted) = ((0, 0), true);
+        }
+        if peer.answers_again(c.priority) {
+            if catch_up {
+                peer.caught_up_ns = Some(receive_ns);
+            }
             Offer::Joined {
                 id: c.controller_id,
                 priority: c.priority,
@@ -552,6 +591,14 @@ impl Arbiter {
                 Answer::Awaited => {}
             }
             if p.answered() {
+                continue;
+            }
+            if p.admitted {
+                // Present by its answers after the decision, it did not answer a tick in time
+                // once waited for: dropped at once, to prove itself again.
+                (p.present, p.reported_gone, p.admitted) = (false, true, false);
+                p.proving = (0, 0);
+                gone(p.id);
                 continue;
             }
             // Within the grace it had a hiccup: still waited for (until the deadline), so that

@@ -8,6 +8,7 @@ use crate::log::{LogItem, LogSender};
 use crate::realtime::WaitStrategy;
 use quad_engine::plant::arbiter::{Arbiter, Decision, Offer};
 use quad_engine::plant::core::{LogRow, Notice, PlantCore, PlantPort, Reply, check_command};
+use quad_wire::TICK_PERIOD_NS;
 use quad_wire::ipc::{
     self, CommandV1, NONE, ReferenceV1, StateV1, UpdateConnections, failed, monotonic_ns,
     shutdown_requested,
@@ -132,7 +133,14 @@ impl IpcPort {
             .map_err(failed("receiving commands"))?
         {
             let now = monotonic_ns();
-            let in_time = s.publish_ns < self.deadline_ns;
+            // In time: published before its tick's deadline; an answer to the tick just left
+            // had that tick's, one period before this one's (realtime; lockstep has none).
+            let deadline = if s.tick + 1 == tick {
+                self.deadline_ns.saturating_sub(TICK_PERIOD_NS)
+            } else {
+                self.deadline_ns
+            };
+            let in_time = s.publish_ns < deadline;
             let offer = match (s.tick == tick).then(|| check_command(&s)) {
                 Some(Err(why)) => {
                     self.rejected += 1;

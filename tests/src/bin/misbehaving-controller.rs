@@ -4,10 +4,13 @@
 //! - `--refuse-every N`: the answer to each tick k with `k % N == N - 1` is NaN, which the plant
 //!   refuses (`quad_engine::plant::core::check_command`);
 //! - `--behind`: it answers state k as if it were state k-1 (always one tick behind; state 0 is
-//!   not answered).
+//!   not answered);
+//! - `--delay-us D`: it answers each state D microseconds after it took it (slower than a
+//!   plant that decides as soon as its other controllers have answered);
+//! - `--stop-at K`: from state K on it answers nothing (and stays).
 //!
 //! ```sh
-//! misbehaving-controller --domain D --priority P [--refuse-every N] [--behind]
+//! misbehaving-controller --domain D --priority P [--refuse-every N] [--behind] [--delay-us D] [--stop-at K]
 //! ```
 //!
 //! It leaves after the plant's final state (or on SIGINT / SIGTERM).
@@ -23,6 +26,8 @@ struct Options {
     priority: u8,
     refuse_every: Option<u64>,
     behind: bool,
+    delay: Duration,
+    stop_at: u64,
 }
 
 fn options() -> Result<Options, String> {
@@ -31,6 +36,8 @@ fn options() -> Result<Options, String> {
         priority: 1,
         refuse_every: None,
         behind: false,
+        delay: Duration::ZERO,
+        stop_at: u64::MAX,
     };
     let mut args = std::env::args().skip(1);
     while let Some(flag) = args.next() {
@@ -49,9 +56,22 @@ fn options() -> Result<Options, String> {
                 o.refuse_every = Some(n.ok_or(format!("--refuse-every {v}: not a count >= 1"))?);
             }
             "--behind" => o.behind = true,
+            "--delay-us" => {
+                let v = value()?;
+                let us = v
+                    .parse()
+                    .map_err(|_| format!("--delay-us {v}: not a count of us"))?;
+                o.delay = Duration::from_micros(us);
+            }
+            "--stop-at" => {
+                let v = value()?;
+                o.stop_at = v
+                    .parse()
+                    .map_err(|_| format!("--stop-at {v}: not a tick"))?;
+            }
             _ => {
                 return Err(format!(
-                    "unknown option {flag} (expected --domain, --priority, --refuse-every, --behind)"
+                    "unknown option {flag} (expected --domain, --priority, --refuse-every, --behind, --delay-us, --stop-at)"
                 ));
             }
         }
@@ -98,6 +118,14 @@ fn run(o: &Options) -> Result<(), Box<dyn std::error::Error>> {
                 s.tick
             );
             return Ok(());
+        }
+        if s.tick >= o.stop_at {
+            continue;
+        }
+        if !o.delay.is_zero() {
+            std::thread::sleep(o.delay.saturating_sub(Duration::from_nanos(
+                monotonic_ns().saturating_sub(receive_ns),
+            )));
         }
         let tick = match (o.behind, s.tick) {
             (true, 0) => continue,

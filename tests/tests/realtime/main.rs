@@ -1,9 +1,11 @@
 //! The runs that measure the realtime loop beside other clients, and so must have the machine
-//! to themselves: isolation from misbehaving clients, controllers of one's own (the Rust and
+//! to themselves: isolation from misbehaving clients, a newcomer slower than the plant's
+//! decision, controllers of one's own (the Rust and
 //! the Python example) taking over and handing back, and the soak test. One binary (one link);
 //! every run holds [`one_at_a_time`] for its whole length.
 
 mod isolation;
+mod newcomer;
 mod own_controller;
 mod python_controller;
 mod soak;

@@ -238,4 +238,104 @@ fn a_controller_that_catches_up_and_answers_in_time_is_not_behind() {
     assert!(a.waiting());
 }
 
+/// Realtime: at tick `k` the standby (1, priority 100) answers `k`, and the newcomer (9, 200)
+/// its answer to `k - 1`, published before that tick's deadline (`in_time`), after the plant
+/// decided it; returns the offer of the newcomer's answer and the applied id.
+fn tick_with_newcomer_after_the_decision(
+    a: &mut Arbiter,
+    k: u64,
+    in_time: bool,
+) -> (Offer, Option<u64>) {
+    a.begin(k);
+    a.offer(&command(k, 1, 100), true, 0);
+    let offer = a.offer(&command(k - 1, 9, 200), in_time, 0);
+    let applied = a.choice().map(|(c, _)| c.controller_id);
+    a.end(applied, |_| {});
+    (offer, applied)
+}
+
+#[test]
+fn a_realtime_newcomer_slower_than_the_decision_proves_itself_then_takes_over_and_hands_back() {
+    let mut a = Arbiter::new(5).with_catch_up(false);
+    tick(&mut a, 0, &[(1, 100)]);
+    let joined = Offer::Joined {
+        id: 9,
+        priority: 200,
+    };
+    for k in 1..ADMIT_TICKS {
+        let (offer, applied) = tick_with_newcomer_after_the_decision(&mut a, k, true);
+        assert_eq!((offer, applied), (Offer::OtherTick, Some(1)), "tick {k}");
+        assert!(!a.waiting());
+    }
+    // Its ADMIT_TICKS-th answer in a row makes it present: waited for at once.
+    a.begin(ADMIT_TICKS);
+    a.offer(&command(ADMIT_TICKS, 1, 100), true, 0);
+    assert_eq!(a.offer(&command(ADMIT_TICKS - 1, 9, 200), true, 0), joined);
+    assert!(
+        a.waiting(),
+        "the newcomer is waited for at the tick it joined"
+    );
+    assert_eq!(a.offer(&command(ADMIT_TICKS, 9, 200), true, 0), Offer::Kept);
+    assert_eq!(a.choice().unwrap().0.controller_id, 1, "no streak yet");
+    a.end(Some(1), |id| panic!("{id} gone"));
+    // Waited for, it answers in time; after its streak (5) it takes over, and when it stops
+    // the standby applies at once.
+    let mut applied = Vec::new();
+    for k in ADMIT_TICKS + 1..ADMIT_TICKS + 8 {
+        applied.push(tick(&mut a, k, &[(1, 100), (9, 200)]).unwrap());
+    }
+    assert_eq!(applied, [1, 1, 1, 1, 9, 9, 9]);
+    assert_eq!(tick(&mut a, ADMIT_TICKS + 8, &[(1, 100)]), Some(1));
+}
+
+#[test]
+fn a_realtime_newcomer_is_not_admitted_by_answers_after_their_deadline_or_stale_ones() {
+    let mut a = Arbiter::new(5).with_catch_up(false);
+    tick(&mut a, 0, &[(1, 100)]);
+    for k in 1..10 * ADMIT_TICKS {
+        a.begin(k);
+        a.offer(&command(k, 1, 100), true, 0);
+        // Every other answer to the tick just left was published after its deadline: the
+        // proof starts again each time; and a flood of one stale tick's commands.
+        let late = a.offer(&command(k - 1, 9, 200), k % 2 == 0, 0);
+        for _ in 0..5 {
+            assert_eq!(a.offer(&command(0, 7, 150), true, 0), Offer::OtherTick);
+        }
+        assert_eq!(late, Offer::OtherTick, "tick {k}");
+        assert!(!a.waiting(), "tick {k}");
+        a.end(Some(1), |_| {});
+    }
+}
+
+#[test]
+fn a_realtime_newcomer_that_misses_once_present_is_dropped_at_once_and_proves_itself_again() {
+    let mut a = Arbiter::new(5).with_catch_up(false);
+    tick(&mut a, 0, &[(1, 100)]);
+    for k in 1..ADMIT_TICKS {
+        tick_with_newcomer_after_the_decision(&mut a, k, true);
+    }
+    // It joins at tick k and is waited for, but does not answer k in time: dropped at the
+    // tick's end.
+    let k = ADMIT_TICKS;
+    let mut gone = Vec::new();
+    a.begin(k);
+    a.offer(&command(k, 1, 100), true, 0);
+    assert!(matches!(
+        a.offer(&command(k - 1, 9, 200), true, 0),
+        Offer::Joined { .. }
+    ));
+    assert!(a.waiting());
+    a.end(Some(1), |id| gone.push(id));
+    assert_eq!(gone, [9]);
+    a.begin(k + 1);
+    a.offer(&command(k + 1, 1, 100), true, 0);
+    assert!(!a.waiting(), "not waited for after the drop");
+    a.end(Some(1), |_| {});
+    // It proves itself again from scratch.
+    let joined = (k + 2..k + 2 + ADMIT_TICKS)
+        .map(|t| tick_with_newcomer_after_the_decision(&mut a, t, true).0)
+        .position(|o| matches!(o, Offer::Joined { .. }));
+    assert_eq!(joined, Some(ADMIT_TICKS as usize - 1));
+}
+
 mod decisions;

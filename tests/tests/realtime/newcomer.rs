@@ -1,0 +1,156 @@
+//! A realtime newcomer slower than the plant's decision (`quad_engine::plant::arbiter`: it
+//! proves itself with answers to the tick just left, published before that tick's deadline):
+//! `misbehaving-controller --delay-us 300`, started beside a running `controller run
+//! --algorithm l1` with a higher priority, answers each state 300 us after it took it, long
+//! after the plant has decided on L1's answer and long before the tick's deadline. It joins,
+//! takes over after `--takeover-ticks`, and when it stops answering the plant hands back to
+//! L1; every tick logged once.
+
+use integration_tests::own;
+use quad_cosim::{Children, Output, Role, Session};
+use quad_engine::record::answers::AnswerRow;
+use std::path::PathBuf;
+use std::time::Duration;
+
+const FINISH: Duration = Duration::from_secs(120);
+const WAIT: Duration = Duration::from_secs(30);
+const DIR: &str = "quad-newcomer-tests";
+/// The tick from which the newcomer answers nothing.
+const STOP_AT: u64 = 4000;
+
+fn client_program() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_misbehaving-controller"))
+}
+
+#[test]
+fn a_newcomer_slower_than_the_decision_joins_takes_over_and_hands_back() {
+    let _one = crate::one_at_a_time();
+    let cfg = own::takeover_config("newcomer", DIR);
+    let (domain, out_path) = (cfg.domain.clone(), cfg.output_path("newcomer"));
+    let s = Session::start(cfg).unwrap();
+    assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("running")));
+    let joined_at = s.wait_tick(1000, WAIT).unwrap();
+    assert!(joined_at.is_some(), "the plant never reached tick 1000");
+    let args = [
+        "--domain",
+        &domain,
+        "--priority",
+        "200",
+        "--delay-us",
+        "300",
+        "--stop-at",
+        &STOP_AT.to_string(),
+    ]
+    .map(String::from);
+    let mut client = Children::default();
+    let out = Output::File(out_path.clone());
+    let id = u64::from(
+        client
+            .start("newcomer", &client_program(), &args, out)
+            .unwrap()
+            .id(),
+    );
+    let o = s.finish(FINISH).unwrap();
+    drop(client);
+    let _ = std::fs::remove_file(out_path);
+    if let Some(f) = o.failure() {
+        panic!("{f}");
+    }
+    let rows = &o.rows;
+    assert_eq!(rows.len(), 6000);
+    assert!(rows.iter().enumerate().all(|(i, r)| r.tick == i as u64));
+    let mut runs: Vec<(Option<u64>, usize)> = Vec::new();
+    for r in rows {
+        match runs.last_mut() {
+            Some((who, n)) if *who == r.controller_id => *n += 1,
+            _ => runs.push((r.controller_id, 1)),
+        }
+    }
+    let plant = o.output("plant");
+    let first = rows
+        .iter()
+        .position(|r| r.controller_id == Some(id))
+        .unwrap_or_else(|| panic!("the newcomer never drove a tick: {runs:?}\n{plant}"));
+    let last = rows
+        .iter()
+        .rposition(|r| r.controller_id == Some(id))
+        .unwrap();
+    let l1 = rows[first - 1].controller_id;
+    println!(
+        "newcomer {id}: drove ticks {first}..={last} ({} of them); runs {runs:?}",
+        rows[first..=last]
+            .iter()
+            .filter(|r| r.controller_id == Some(id))
+            .count()
+    );
+    // Started at tick 1000 or later, it proves itself (ADMIT_TICKS) and answers
+    // --takeover-ticks (100) ticks in a row before it drives one; it drives until it stops
+    // (or until it was last dropped before that: its return then needs another proof and
+    // streak).
+    let proof = quad_engine::plant::arbiter::ADMIT_TICKS + 100;
+    assert!(first as u64 >= 1000 + proof, "{first}: {runs:?}");
+    assert!(
+        (last as u64) < STOP_AT && last > first + 1000,
+        "{first}..={last}: {runs:?}"
+    );
+    // Its turn is its own, but for ticks that the plant's answer table explains (a loaded
+    // machine delays its answers now and then): each tick of it that applied L1 names the
+    // newcomer as bypassed, and why (late, absent, a streak begun again); or has no row of the
+    // newcomer's at all but for answers to other ticks (not present: dropped, and proving
+    // itself again), its last row before saying it was waited for in vain (absent or late).
+    let turn = &rows[first..=last];
+    let own = turn.iter().filter(|r| r.controller_id == Some(id)).count();
+    let mut why = std::collections::BTreeMap::<String, usize>::new();
+    for r in turn.iter().filter(|r| r.controller_id != Some(id)) {
+        let at = |a: &&AnswerRow| a.tick == r.tick;
+        let bypassed = o
+            .answers
+            .iter()
+            .find(|a| at(a) && a.bypassed == Some(id) && a.why != "none");
+        // A row of a controller that answered only another tick says nothing of this one.
+        let counts = |a: &AnswerRow| {
+            a.controller == Some(id) && !["other-tick", "priority-taken"].contains(&&*a.answer)
+        };
+        let present = o.answers.iter().any(|a| at(&a) && counts(a));
+        let dropped = || {
+            o.answers
+                .iter()
+                .rfind(|a| a.tick < r.tick && counts(a))
+                .is_some_and(|a| a.answer == "absent" || a.answer == "late")
+        };
+        let reason = match bypassed {
+            Some(a) => a.why.split_whitespace().next().unwrap_or("").to_string(),
+            None if !present && dropped() => "not present".into(),
+            None => {
+                let rows: Vec<_> = o.answers.iter().filter(at).collect();
+                panic!(
+                    "tick {} applied {:?}, unexplained: {rows:?}",
+                    r.tick, r.controller_id
+                )
+            }
+        };
+        *why.entry(reason).or_default() += 1;
+    }
+    println!(
+        "its turn: {own} of {} ticks; the others: {why:?}",
+        turn.len()
+    );
+    assert!(
+        own * 2 > turn.len(),
+        "{own} of {} ticks of its turn: {runs:?}",
+        turn.len()
+    );
+    // Before and after its turn, L1 (and before any answer, the held hover voltage).
+    assert!(
+        rows[..first]
+            .iter()
+            .skip_while(|r| r.controller_id.is_none())
+            .chain(&rows[last + 1..])
+            .all(|r| r.controller_id == l1 && !r.failsafe),
+        "{runs:?}"
+    );
+    assert!(
+        plant.contains(&format!("applied command from controller {id}")),
+        "{plant}"
+    );
+}
