@@ -476,10 +476,7 @@ impl Arbiter {
             }
             (peer.proving, peer.admitted) = ((0, 0), true);
         }
-        // Present from now on, and waited for at this tick already. A realtime one that was
-        // not present but not yet reported gone (the last tick of its grace) joins all the
-        // same; lockstep keeps its own rule for it.
-        if peer.answers_again(c.priority) || !catch_up {
+        if peer.answers_again(c.priority) {
             if catch_up {
                 peer.caught_up_ns = Some(receive_ns);
             }
