@@ -25,10 +25,10 @@
 //!   left, each published before that tick's deadline (a controller slower than the plant's
 //!   decision, which the plant makes as soon as every present controller has answered: one on
 //!   the plant's CPU below the active controller's priority answers during the plant's sleep,
-//!   after the decision and before the deadline). Present, it is waited for at each tick and
-//!   answers in time; one that then misses before it has answered a tick in time is dropped
-//!   at once (reported gone), and proves itself again: at most one tick waited for in vain per
-//!   [`ADMIT_TICKS`] + 1.
+//!   after the decision and before the deadline). Present, it is waited for from the tick its
+//!   proof completes, and answers in time; one that misses before it has answered a tick in
+//!   time is dropped at once (reported gone; the grace below is for controllers that have),
+//!   and proves itself again: at most one tick waited for in vain per [`ADMIT_TICKS`].
 //!
 //! Never an older tick's answer, and never one published after its tick's deadline: a client
 //! replaying stale commands is not waited for, so it cannot make the plant spend its ticks
@@ -457,6 +457,18 @@ impl Arbiter {
             return Offer::OtherTick;
         }
         let catch_up = self.catch_up;
+        if !catch_up && !in_time {
+            // Published after its tick's deadline: no proof, and no slot for a stranger.
+            if let Some(p) = self
+                .peers
+                .iter_mut()
+                .flatten()
+                .find(|p| p.id == c.controller_id)
+            {
+                p.proving = (0, c.tick);
+            }
+            return Offer::OtherTick;
+        }
         let Some(slot) = self.slot(c.controller_id) else {
             return Offer::OtherTick;
         };
@@ -466,15 +478,17 @@ impl Arbiter {
         }
         if !catch_up {
             let (n, last) = peer.proving;
-            peer.proving = match (in_time, n > 0 && last + 1 == c.tick) {
-                (false, _) => (0, c.tick),
-                (true, true) => (n + 1, c.tick),
-                (true, false) => (1, c.tick),
+            peer.proving = match (n > 0 && last == c.tick, n > 0 && last + 1 == c.tick) {
+                // Another answer to the same tick: the proof neither grows nor restarts.
+                (true, _) => (n, last),
+                (_, true) => (n + 1, c.tick),
+                _ => (1, c.tick),
             };
             if peer.proving.0 < ADMIT_TICKS {
                 return Offer::OtherTick;
             }
-            (peer.proving, peer.admitted) = ((0, 0), true);
+            // Its last answer is this one: a miss at the next tick is one tick away.
+            (peer.proving, peer.admitted, peer.last_answer) = ((0, 0), true, c.tick);
         }
         if peer.answers_again(c.priority) {
             if catch_up {

@@ -86,45 +86,47 @@ fn a_newcomer_slower_than_the_decision_joins_takes_over_and_hands_back() {
     // Started at tick 1000 or later, it proves itself (ADMIT_TICKS) and answers
     // --takeover-ticks (100) ticks in a row before it drives one; it drives until it stops
     // (or until it was last dropped before that: its return then needs another proof and
-    // streak).
+    // streak). How much of its turn it drives depends on the machine's load; that each tick it
+    // did not is explained, below, does not.
     let proof = quad_engine::plant::arbiter::ADMIT_TICKS + 100;
     assert!(first as u64 >= 1000 + proof, "{first}: {runs:?}");
-    assert!(
-        (last as u64) < STOP_AT && last > first + 1000,
-        "{first}..={last}: {runs:?}"
-    );
+    assert!((last as u64) < STOP_AT, "{first}..={last}: {runs:?}");
     // Its turn is its own, but for ticks that the plant's answer table explains (a loaded
-    // machine delays its answers now and then): each tick of it that applied L1 names the
-    // newcomer as bypassed, and why (late, absent, a streak begun again); or has no row of the
-    // newcomer's at all but for answers to other ticks (not present: dropped, and proving
-    // itself again), its last row before saying it was waited for in vain (absent or late).
+    // machine delays its answers now and then). Each run of ticks of its turn that applied L1
+    // begins where the newcomer, applied at the tick before and so waited for, failed: its
+    // row says absent, late or refused. The rest of such a run follows from the rules: more
+    // failures, a streak begun again (after it was reported gone), or no row of its own at all
+    // but for answers to other ticks (dropped, proving itself again).
     let turn = &rows[first..=last];
     let own = turn.iter().filter(|r| r.controller_id == Some(id)).count();
+    // Its row at tick t, unless it answered only another tick there.
+    let newcomer = |t: u64| {
+        o.answers.iter().find(|a| {
+            a.tick == t
+                && a.controller == Some(id)
+                && !["other-tick", "priority-taken"].contains(&&*a.answer)
+        })
+    };
+    let failed = |a: &AnswerRow| {
+        a.answer == "absent" || a.answer == "late" || a.answer.starts_with("refused")
+    };
     let mut why = std::collections::BTreeMap::<String, usize>::new();
-    for r in turn.iter().filter(|r| r.controller_id != Some(id)) {
-        let at = |a: &&AnswerRow| a.tick == r.tick;
-        let bypassed = o
-            .answers
-            .iter()
-            .find(|a| at(a) && a.bypassed == Some(id) && a.why != "none");
-        // A row of a controller that answered only another tick says nothing of this one.
-        let counts = |a: &AnswerRow| {
-            a.controller == Some(id) && !["other-tick", "priority-taken"].contains(&&*a.answer)
-        };
-        let present = o.answers.iter().any(|a| at(&a) && counts(a));
-        let dropped = || {
-            o.answers
-                .iter()
-                .rfind(|a| a.tick < r.tick && counts(a))
-                .is_some_and(|a| a.answer == "absent" || a.answer == "late")
-        };
-        let reason = match bypassed {
-            Some(a) => a.why.split_whitespace().next().unwrap_or("").to_string(),
-            None if !present && dropped() => "not present".into(),
-            None => {
-                let rows: Vec<_> = o.answers.iter().filter(at).collect();
+    for (i, r) in turn.iter().enumerate() {
+        if r.controller_id == Some(id) {
+            continue;
+        }
+        let starts_a_run = turn[i - 1].controller_id == Some(id);
+        let row = newcomer(r.tick);
+        let reason = match row {
+            Some(a) if failed(a) => a.answer.clone(),
+            Some(a) if !starts_a_run && a.answer == "not-chosen" && a.why.starts_with("streak") => {
+                "streak".into()
+            }
+            None if !starts_a_run => "not present".into(),
+            _ => {
+                let at: Vec<_> = o.answers.iter().filter(|a| a.tick == r.tick).collect();
                 panic!(
-                    "tick {} applied {:?}, unexplained: {rows:?}",
+                    "tick {} applied {:?}, unexplained (first of its run: {starts_a_run}): {at:?}",
                     r.tick, r.controller_id
                 )
             }
@@ -133,11 +135,6 @@ fn a_newcomer_slower_than_the_decision_joins_takes_over_and_hands_back() {
     }
     println!(
         "its turn: {own} of {} ticks; the others: {why:?}",
-        turn.len()
-    );
-    assert!(
-        own * 2 > turn.len(),
-        "{own} of {} ticks of its turn: {runs:?}",
         turn.len()
     );
     // Before and after its turn, L1 (and before any answer, the held hover voltage).

@@ -308,6 +308,63 @@ fn a_realtime_newcomer_is_not_admitted_by_answers_after_their_deadline_or_stale_
 }
 
 #[test]
+fn a_realtime_newcomer_s_proof_is_of_ticks_in_a_row() {
+    let mut a = Arbiter::new(5).with_catch_up(false);
+    tick(&mut a, 0, &[(1, 100)]);
+    // In time, but to every other tick only: never ten in a row.
+    for k in 1..10 * ADMIT_TICKS {
+        a.begin(k);
+        a.offer(&command(k, 1, 100), true, 0);
+        if k % 2 == 0 {
+            assert_eq!(a.offer(&command(k - 1, 9, 200), true, 0), Offer::OtherTick);
+        }
+        assert!(!a.waiting(), "tick {k}");
+        a.end(Some(1), |_| {});
+    }
+    // Many copies of one answer to the tick just left count once.
+    let k = 10 * ADMIT_TICKS;
+    a.begin(k);
+    a.offer(&command(k, 1, 100), true, 0);
+    for _ in 0..2 * ADMIT_TICKS {
+        assert_eq!(a.offer(&command(k - 1, 9, 200), true, 0), Offer::OtherTick);
+    }
+    assert!(!a.waiting());
+    a.end(Some(1), |_| {});
+    // A proof goes on over a repeated answer: ADMIT_TICKS - 1 more ticks make it present.
+    let joined = (k + 1..k + ADMIT_TICKS)
+        .map(|t| tick_with_newcomer_after_the_decision(&mut a, t, true).0)
+        .position(|o| matches!(o, Offer::Joined { .. }));
+    assert_eq!(joined, Some(ADMIT_TICKS as usize - 2));
+}
+
+#[test]
+fn a_realtime_newcomer_that_has_answered_in_time_keeps_the_grace() {
+    let mut a = Arbiter::new(5).with_catch_up(false);
+    tick(&mut a, 0, &[(1, 100)]);
+    for k in 1..ADMIT_TICKS {
+        tick_with_newcomer_after_the_decision(&mut a, k, true);
+    }
+    // It joins at tick k by its answer to the tick before, and answers k in time too.
+    let k = ADMIT_TICKS;
+    a.begin(k);
+    a.offer(&command(k, 1, 100), true, 0);
+    assert!(matches!(
+        a.offer(&command(k - 1, 9, 200), true, 0),
+        Offer::Joined { .. }
+    ));
+    assert!(a.waiting(), "present after its proof");
+    assert_eq!(a.offer(&command(k, 9, 200), true, 0), Offer::Kept);
+    a.end(Some(1), |id| panic!("{id} gone"));
+    // Now a miss is a hiccup: still waited for, nothing reported.
+    for t in k + 1..k + 3 {
+        a.begin(t);
+        a.offer(&command(t, 1, 100), true, 0);
+        assert!(a.waiting(), "tick {t}: within the grace");
+        a.end(Some(1), |id| panic!("{id} gone at tick {t}"));
+    }
+}
+
+#[test]
 fn a_realtime_newcomer_that_misses_once_present_is_dropped_at_once_and_proves_itself_again() {
     let mut a = Arbiter::new(5).with_catch_up(false);
     tick(&mut a, 0, &[(1, 100)]);
