@@ -40,6 +40,7 @@ pub mod own {
     use quad_cosim::{Binaries, CosimConfig, Injector, Outcome, unique_domain};
     use quad_engine::Vehicle;
     use quad_engine::control::{Algorithm, Design};
+    use quad_engine::record::answers::AnswerRow;
     use quad_engine::scenario::Scenario;
     use quad_engine::sim::runner::{RunConfig, run};
     use std::path::PathBuf;
@@ -182,7 +183,7 @@ pub mod own {
     /// until the example `own_id` has answered --takeover-ticks (100) ticks in a row (the
     /// ticks before any answer hold the hover voltage), the example from after 1 s for at least
     /// 0.5 s until it is killed, L1 to the end; in the example's turn only it or L1 (a tick it
-    /// answers late applies L1's answer: how often is for the caller to bound).
+    /// answers late applies L1's answer: [`explain_turn`] explains each such tick).
     pub fn assert_took_over_and_handed_back(o: &Outcome, own_id: u64) -> Turn {
         let mut runs: Vec<(Option<u64>, bool, usize)> = Vec::new();
         for r in &o.rows {
@@ -235,5 +236,56 @@ pub mod own {
             last,
             runs,
         }
+    }
+
+    /// Explains from the plant's answer table every tick of `id`'s turn (ticks `first..=last`
+    /// of `o`) that applied another controller, and counts the reasons; panics at a tick it
+    /// cannot explain. Each run of such ticks begins where `id`, applied at the tick before
+    /// and so waited for, failed: its row says absent, late or refused. The rest of a run
+    /// follows from the rules: more failures, a streak begun again (after it was reported
+    /// gone), or no row of its own but for answers to other ticks (not present: dropped, and
+    /// joining again).
+    pub fn explain_turn(
+        o: &Outcome,
+        id: u64,
+        first: usize,
+        last: usize,
+    ) -> std::collections::BTreeMap<String, usize> {
+        let turn = &o.rows[first..=last];
+        let row = |t: u64| {
+            o.answers.iter().find(|a| {
+                a.tick == t
+                    && a.controller == Some(id)
+                    && !["other-tick", "priority-taken"].contains(&&*a.answer)
+            })
+        };
+        let failed = |a: &AnswerRow| {
+            a.answer == "absent" || a.answer == "late" || a.answer.starts_with("refused")
+        };
+        let mut why = std::collections::BTreeMap::new();
+        for (i, r) in turn.iter().enumerate() {
+            if r.controller_id == Some(id) {
+                continue;
+            }
+            let starts_a_run = i == 0 || turn[i - 1].controller_id == Some(id);
+            let reason = match row(r.tick) {
+                Some(a) if failed(a) => a.answer.clone(),
+                Some(a)
+                    if !starts_a_run && a.answer == "not-chosen" && a.why.starts_with("streak") =>
+                {
+                    "streak".into()
+                }
+                None if !starts_a_run => "not present".into(),
+                _ => {
+                    let at: Vec<_> = o.answers.iter().filter(|a| a.tick == r.tick).collect();
+                    panic!(
+                        "tick {} applied {:?}, unexplained (the first of its run: {starts_a_run}): {at:?}",
+                        r.tick, r.controller_id
+                    )
+                }
+            };
+            *why.entry(reason).or_default() += 1;
+        }
+        why
     }
 }

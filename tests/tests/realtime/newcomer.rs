@@ -8,7 +8,6 @@
 
 use integration_tests::own;
 use quad_cosim::{Children, Output, Role, Session};
-use quad_engine::record::answers::AnswerRow;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -92,47 +91,10 @@ fn a_newcomer_slower_than_the_decision_joins_takes_over_and_hands_back() {
     assert!(first as u64 >= 1000 + proof, "{first}: {runs:?}");
     assert!((last as u64) < STOP_AT, "{first}..={last}: {runs:?}");
     // Its turn is its own, but for ticks that the plant's answer table explains (a loaded
-    // machine delays its answers now and then). Each run of ticks of its turn that applied L1
-    // begins where the newcomer, applied at the tick before and so waited for, failed: its
-    // row says absent, late or refused. The rest of such a run follows from the rules: more
-    // failures, a streak begun again (after it was reported gone), or no row of its own at all
-    // but for answers to other ticks (dropped, proving itself again).
+    // machine delays its answers now and then).
     let turn = &rows[first..=last];
     let own = turn.iter().filter(|r| r.controller_id == Some(id)).count();
-    // Its row at tick t, unless it answered only another tick there.
-    let newcomer = |t: u64| {
-        o.answers.iter().find(|a| {
-            a.tick == t
-                && a.controller == Some(id)
-                && !["other-tick", "priority-taken"].contains(&&*a.answer)
-        })
-    };
-    let failed = |a: &AnswerRow| {
-        a.answer == "absent" || a.answer == "late" || a.answer.starts_with("refused")
-    };
-    let mut why = std::collections::BTreeMap::<String, usize>::new();
-    for (i, r) in turn.iter().enumerate() {
-        if r.controller_id == Some(id) {
-            continue;
-        }
-        let starts_a_run = turn[i - 1].controller_id == Some(id);
-        let row = newcomer(r.tick);
-        let reason = match row {
-            Some(a) if failed(a) => a.answer.clone(),
-            Some(a) if !starts_a_run && a.answer == "not-chosen" && a.why.starts_with("streak") => {
-                "streak".into()
-            }
-            None if !starts_a_run => "not present".into(),
-            _ => {
-                let at: Vec<_> = o.answers.iter().filter(|a| a.tick == r.tick).collect();
-                panic!(
-                    "tick {} applied {:?}, unexplained (first of its run: {starts_a_run}): {at:?}",
-                    r.tick, r.controller_id
-                )
-            }
-        };
-        *why.entry(reason).or_default() += 1;
-    }
+    let why = own::explain_turn(&o, id, first, last);
     println!(
         "its turn: {own} of {} ticks; the others: {why:?}",
         turn.len()
