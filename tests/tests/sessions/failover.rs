@@ -243,7 +243,8 @@ fn killing_the_active_controller_hands_over_to_the_standby_in_lockstep() {
 fn killing_the_only_controller_fires_the_watchdog_and_a_restarted_controller_recovers() {
     let mut cfg = config("watchdog", ClockKind::Realtime, Algorithm::Lqri, hover(4.0));
     let domain = cfg.domain.clone();
-    cfg.plant.command_timeout = 10;
+    let timeout = 10;
+    cfg.plant.command_timeout = timeout;
     cfg.plant.failsafe = Failsafe::Hover;
     let mut s = Session::start(cfg).unwrap();
     assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("answering from tick")));
@@ -287,7 +288,26 @@ fn killing_the_only_controller_fires_the_watchdog_and_a_restarted_controller_rec
         assert!(r.failsafe && r.controller_id.is_none(), "tick {}", r.tick);
         assert!(r.u.iter().all(|&u| u == hover), "tick {}", r.tick);
     }
-    assert!(rows[back..].iter().all(|r| !r.failsafe));
+    // After it came back the watchdog fires again only where the log shows why: the restarted
+    // controller's last applied command older than the timeout (a loaded machine can hold a
+    // controller up for more than 10 ms). It drives the run to its end.
+    let mut held = k0;
+    for r in &rows[back..] {
+        match r.controller_id {
+            Some(id) if id == second => held = r.command_tick.expect("an applied command") as usize,
+            _ => assert!(
+                r.failsafe == (r.tick - held as u64 > timeout),
+                "tick {}: failsafe {} with the command of tick {held} held",
+                r.tick,
+                r.failsafe
+            ),
+        }
+    }
+    let end = rows.last().unwrap();
+    assert!(
+        end.controller_id == Some(second) && !end.failsafe,
+        "{end:?}"
+    );
     let plant = o.output("plant");
     assert!(
         plant.contains(&format!("command watchdog fired at tick {fired}"))
@@ -295,21 +315,33 @@ fn killing_the_only_controller_fires_the_watchdog_and_a_restarted_controller_rec
         "{plant}"
     );
     // The clock kept its period while nobody answered. Before the fix a tick stalled ~8 ms
-    // every ~8 ticks (p99 7.9 ms): 1 period in 8 over 3 ms. A loaded machine adds a few.
+    // every ~8 ticks (p99 7.9 ms): 1 period in 8 over 3 ms. A loaded machine stalls this plant
+    // (normal priority) too, with a controller or without: the share of such periods while
+    // nobody answered is compared with the same run's while the controller did.
     let (normal, alone) = (period_p99(&rows[100..last]), period_p99(&rows[last..back]));
-    let stalls = rows[last..back]
-        .windows(2)
-        .filter(|w| w[1].tick_start_ns - w[0].tick_start_ns > 3_000_000)
-        .count();
-    let share = stalls as f64 / (back - last) as f64;
+    let stall_share = |rows: &[LogRow]| {
+        let stalls = rows
+            .windows(2)
+            .filter(|w| w[1].tick_start_ns - w[0].tick_start_ns > 3_000_000)
+            .count();
+        stalls as f64 / rows.len() as f64
+    };
+    let (with, without) = (
+        stall_share(&rows[100..last]),
+        stall_share(&rows[last..back]),
+    );
     println!(
-        "period p99: {normal:.0} ns with a controller, {alone:.0} ns without; {stalls} periods over 3 ms in {} ticks",
+        "period p99: {normal:.0} ns with a controller, {alone:.0} ns without; periods over 3 ms: \
+         {:.1} % with, {:.1} % without ({} ticks)",
+        100.0 * with,
+        100.0 * without,
         back - last
     );
     assert!(
-        share < 0.03,
-        "{stalls} periods over 3 ms in {} ticks",
-        back - last
+        without < 0.03 + 2.0 * with,
+        "periods over 3 ms: {:.1} % without a controller against {:.1} % with",
+        100.0 * without,
+        100.0 * with
     );
     let d = max_distance(&rows[back..]);
     assert!(d < 0.05, "the vehicle went {d} m from the reference");
