@@ -63,8 +63,11 @@
 //! Pure bookkeeping, no I/O, no allocation: the 1 kHz tick calls it.
 
 mod decision;
+mod peer;
 
 pub use decision::{Decision, Entry, Fate, Rule, Why};
+use peer::Answer;
+pub use peer::Peer;
 
 use crate::messages::CommandV1;
 use crate::plant::core::CommandRefusal;
@@ -87,89 +90,6 @@ pub const ADMIT_TICKS: u64 = 10;
 /// the current tick before it is found behind ([`Arbiter::drop_behind`]), ns. A controller that
 /// caught up has the current state already: its answer takes one computation.
 pub const CATCH_UP_PATIENCE_NS: u64 = 100_000_000;
-
-/// A controller's answer to the current tick.
-#[derive(Clone, Copy, Debug, PartialEq)]
-enum Answer {
-    /// None yet.
-    Awaited,
-    /// A command the plant may apply, and when the plant took it (monotonic ns).
-    Valid(CommandV1, u64),
-    /// A command the plant refused: it answers the tick but is never applied.
-    Refused(CommandRefusal),
-}
-
-/// One controller the plant has heard from.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Peer {
-    /// `CommandV1::controller_id` (its process id).
-    pub id: u64,
-    pub priority: u8,
-    /// Answering: the plant waits for its answer each tick.
-    pub present: bool,
-    /// Ticks answered since it (re)joined, hiccups included.
-    pub streak: u64,
-    /// The last tick it answered in time.
-    pub last_answer: u64,
-    /// It was reported gone (or never seen): its next answer is reported as a join.
-    reported_gone: bool,
-    /// When it became present by an answer to the tick just left (monotonic ns), until it
-    /// answers the current tick.
-    caught_up_ns: Option<u64>,
-    /// It was found behind: its answers to the tick just left do not make it present.
-    behind: bool,
-    /// Realtime: the answers in a row to the tick just left, published before its deadline,
-    /// and the last tick so answered ([`ADMIT_TICKS`]).
-    proving: (u64, u64),
-    /// Realtime: present by [`Arbiter::late_answer`]'s proof, and no tick answered in time
-    /// since.
-    admitted: bool,
-    /// Its answer to the current tick.
-    answer: Answer,
-}
-
-impl Peer {
-    /// A controller heard from for the first time, by its command `c`: not yet waited for.
-    fn first_heard(c: &CommandV1) -> Self {
-        Self {
-            id: c.controller_id,
-            priority: c.priority,
-            present: false,
-            streak: 0,
-            last_answer: c.tick,
-            reported_gone: true,
-            caught_up_ns: None,
-            behind: false,
-            proving: (0, 0),
-            admitted: false,
-            answer: Answer::Awaited,
-        }
-    }
-
-    fn answered(&self) -> bool {
-        self.answer != Answer::Awaited
-    }
-
-    fn valid_answer(&self) -> Option<(CommandV1, u64)> {
-        match self.answer {
-            Answer::Valid(c, at) => Some((c, at)),
-            _ => None,
-        }
-    }
-
-    /// It answers (again): waited for from now on. True if it comes back after it was reported
-    /// gone (or is new): then it starts a new streak.
-    fn answers_again(&mut self, priority: u8) -> bool {
-        self.present = true;
-        self.priority = priority;
-        if !self.reported_gone {
-            return false;
-        }
-        self.reported_gone = false;
-        self.streak = 0;
-        true
-    }
-}
 
 /// What became of one command offered to the [`Arbiter`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
