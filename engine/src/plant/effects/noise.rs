@@ -121,9 +121,6 @@ impl Sensor {
     }
 }
 
-/// The length of the state.
-const STATE_LEN: usize = 12;
-
 /// The noise between ticks: the noise held from each sensor's last sample and the gyro bias
 /// reached so far.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -135,7 +132,7 @@ pub struct NoiseState {
     gnss: Sensor,
     /// Each element's white noise since its sensor's last sample, in the state's order (-0
     /// where there is none).
-    offset: [f64; STATE_LEN],
+    offset: State,
     bias_step: f64,
     /// The rate biases at the tick last begun (P, Q, R), rad/s.
     pub bias: [f64; 3],
@@ -154,7 +151,7 @@ impl NoiseState {
                 [noise.position, noise.velocity],
                 noise.gnss_rate,
             ),
-            offset: [-0.0; STATE_LEN],
+            offset: State::repeat(-0.0),
             bias_step: noise.rate_bias_walk * (SLOW_TICKS as f64 * DT).sqrt(),
             bias: [0.0; 3],
             bias_tick: 0,
@@ -168,12 +165,12 @@ impl NoiseState {
     pub fn begin(&mut self, tick: u64, slow: Option<(u64, &[f64; BATCH])>) {
         let o = &mut self.offset;
         if let Some(n) = self.imu.begin(self.seed, tick) {
-            o[ix::PHI..ix::PHI + 3].copy_from_slice(&n[..3]);
-            o[ix::P..ix::P + 3].copy_from_slice(&n[3..]);
+            o.fixed_rows_mut::<3>(ix::PHI).copy_from_slice(&n[..3]);
+            o.fixed_rows_mut::<3>(ix::P).copy_from_slice(&n[3..]);
         }
         if let Some(n) = self.gnss.begin(self.seed, tick) {
-            o[ix::X..ix::X + 3].copy_from_slice(&n[..3]);
-            o[ix::U..ix::U + 3].copy_from_slice(&n[3..]);
+            o.fixed_rows_mut::<3>(ix::X).copy_from_slice(&n[..3]);
+            o.fixed_rows_mut::<3>(ix::U).copy_from_slice(&n[3..]);
         }
         if self.bias_step != 0.0 {
             while self.bias_tick + SLOW_TICKS <= tick {
@@ -191,10 +188,7 @@ impl NoiseState {
     /// noise, and the bias on the rates. A channel without noise is `x`'s own bits.
     #[inline]
     pub fn measure(&self, x: &State) -> State {
-        let mut y = *x;
-        for (y, o) in y.iter_mut().zip(&self.offset) {
-            *y += o;
-        }
+        let mut y = x + self.offset;
         if self.bias_step != 0.0 {
             for (j, b) in self.bias.iter().enumerate() {
                 y[ix::P + j] += b;
