@@ -413,6 +413,7 @@ impl PlantCore {
         // The rotors deliver the command through their dynamics, and the wind acts through
         // the drag (`crate::plant::effects`); with both off, the paper's step.
         let delivered = self.effects.deliver(&self.last_u);
+        self.effects.draw_ahead(self.tick + 1);
         self.x = match self.effects.air() {
             None => step(&self.vehicle, &self.x, &delivered, &self.delta, &self.step),
             Some(air) => step_in_air(

@@ -235,6 +235,16 @@ impl EffectsState {
         }
     }
 
+    /// Makes the noise's draws for `tick` ahead of [`EffectsState::begin`]: the core calls it
+    /// before it integrates the tick before, so that the draws' latency overlaps the
+    /// integration's (the same draws either way).
+    #[inline]
+    pub fn draw_ahead(&mut self, tick: u64) {
+        if self.noise_on {
+            self.noise.draw_ahead(tick);
+        }
+    }
+
     /// What the controllers are given for the true state `x` at the tick last begun.
     #[inline]
     pub fn measure(&self, x: &State) -> State {

@@ -80,6 +80,8 @@ struct Sensor {
     /// Whether any of its channels has noise (else it never draws).
     on: bool,
     sampled: Option<u64>,
+    /// The draws of the sample at `ahead.0`, made a tick early ([`Sensor::draw_ahead`]).
+    ahead: (u64, [f64; BATCH]),
 }
 
 impl Sensor {
@@ -90,6 +92,18 @@ impl Sensor {
             period: sample_period(rate),
             on: sigma != [0.0; 2],
             sampled: None,
+            ahead: (u64::MAX, [0.0; BATCH]),
+        }
+    }
+
+    /// Draws the sample at `tick` now, if `tick` is the sample after the last one: the draws
+    /// depend on nothing but the seed and the tick, so the plant's core makes them before it
+    /// integrates the tick before, where their latency overlaps the integration's.
+    #[inline(always)]
+    fn draw_ahead(&mut self, seed: u64, tick: u64) {
+        let next = self.sampled.map_or(0, |s| s + self.period);
+        if self.on && tick == next {
+            self.ahead = (tick, batch(seed, tick, self.batch));
         }
     }
 
@@ -107,7 +121,11 @@ impl Sensor {
             _ => tick - tick % self.period,
         };
         self.sampled = Some(at);
-        let d = batch(seed, at, self.batch);
+        let d = if self.ahead.0 == at {
+            self.ahead.1
+        } else {
+            batch(seed, at, self.batch)
+        };
         let scale = |sigma: f64, d: f64| if sigma != 0.0 { sigma * d } else { -0.0 };
         let [a, b] = self.sigma;
         Some([
@@ -182,6 +200,13 @@ impl NoiseState {
                 }
             }
         }
+    }
+
+    /// Makes the sensors' draws for `tick` ahead of its [`NoiseState::begin`] (the same draws).
+    #[inline]
+    pub fn draw_ahead(&mut self, tick: u64) {
+        self.imu.draw_ahead(self.seed, tick);
+        self.gnss.draw_ahead(self.seed, tick);
     }
 
     /// What the controllers are given at the tick last begun: `x` plus each channel's white

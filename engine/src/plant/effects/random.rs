@@ -213,8 +213,9 @@ pub fn normal(seed: u64, tick: u64, channel: u64) -> f64 {
 }
 
 /// The standard normal draws of batch `which` of `(seed, tick)`: `batch(s, k, b)[j]` is
-/// [`normal`]`(s, k, 6 b + j)`.
-#[inline]
+/// [`normal`]`(s, k, 6 b + j)`. Inlined into each sensor's sample, so that the hashes'
+/// latency overlaps the tick's other work.
+#[inline(always)]
 pub fn batch(seed: u64, tick: u64, which: Batch) -> [f64; BATCH] {
     let z = &ZIGGURAT;
     let first = (which as usize * BATCH) as u64;
