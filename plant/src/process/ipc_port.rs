@@ -6,9 +6,13 @@ use super::ports::Ports;
 use super::{Clock, PlantConfig, PlantError};
 use crate::log::{LogItem, LogSender};
 use crate::realtime::WaitStrategy;
+use iceoryx2::port::ReceiveError;
+use iceoryx2::prelude::PortFactory;
+use iceoryx2::sample::Sample;
 use quad_engine::plant::arbiter::{Arbiter, Decision, Offer};
 use quad_engine::plant::core::{LogRow, Notice, PlantCore, PlantPort, Reply, check_command};
 use quad_wire::TICK_PERIOD_NS;
+use quad_wire::ipc::Ipc;
 use quad_wire::ipc::{
     self, CommandV1, NONE, ReferenceV1, StateV1, UpdateConnections, failed, monotonic_ns,
     shutdown_requested,
@@ -43,6 +47,22 @@ pub(super) struct IpcPort {
     /// The tick of the last row logged, and whether the failsafe was applied over it (for the
     /// arbiter's record of that tick, finished one tick later).
     last_failsafe: (u64, bool),
+    /// The command samples of one pass of `take_answers`, held to its end. iceoryx2 lends a
+    /// subscriber at most `subscriber_max_borrowed_samples` samples of one publisher at a time
+    /// and passes that publisher by while they are out, so a pass reads at most that many of
+    /// each publisher's queue and reaches every controller's answer, whatever the others
+    /// publish and whatever the order of their queues. Read to its end, the queue of a client
+    /// that publishes as fast as it can refills as fast as the plant reads it, and the plant
+    /// (FIFO 80) keeps its CPU from the controller beside it (docs/protocol.md, "Limits and
+    /// surprises"). Its capacity (every publisher's limit) is set before the run.
+    held: Vec<Sample<Ipc, CommandV1, ()>>,
+}
+
+/// Samples one pass of `take_answers` can hold: every publisher's borrow limit, as the
+/// service (whoever created it) states both, and the connections of publishers that left.
+fn held_capacity(ports: &Ports) -> usize {
+    let c = ports.command_service.static_config();
+    (c.max_publishers() + 1) * c.subscriber_max_borrowed_samples()
 }
 
 /// Spinning lockstep: how long the plant busy-polls for a command before it blocks.
@@ -61,7 +81,6 @@ const STANDBY_PATIENCE_NS: u64 = 1_000_000_000;
 impl IpcPort {
     pub(super) fn new(cfg: &PlantConfig, ports: Ports, log: LogSender) -> Self {
         Self {
-            ports,
             log,
             clock: cfg.clock,
             wait: cfg.wait,
@@ -76,6 +95,8 @@ impl IpcPort {
             rejected: 0,
             clash_said: NONE,
             last_failsafe: (NONE, false),
+            held: Vec::with_capacity(held_capacity(&ports)),
+            ports,
         }
     }
 
@@ -119,19 +140,21 @@ impl IpcPort {
         }
     }
 
-    /// Offers every command received to the arbiter. In time means published
-    /// (CLOCK_MONOTONIC, system-wide) before tick k+1 starts, even if this loop was descheduled
-    /// and sees it later. Invalid answers to this tick are refused here, counted and reported,
+    /// Offers every command received in this pass to the arbiter, at most
+    /// `subscriber_max_borrowed_samples` of each publisher (see `IpcPort::held`). In time means
+    /// published (CLOCK_MONOTONIC, system-wide) before tick k+1 starts, even if this loop was
+    /// descheduled and sees it later. Invalid answers to this tick are refused here, counted and reported,
     /// and offered as refused: their controller has answered (it is not waited for again), a
     /// standby's valid answer is applied instead (`Arbiter::refuse`). A late answer to a held
     /// missed row gives that row its stamps.
     fn take_answers(&mut self, tick: u64) -> Result<(), PlantError> {
-        while let Some(s) = self
-            .ports
-            .command
-            .receive()
-            .map_err(failed("receiving commands"))?
-        {
+        while self.held.len() < self.held.capacity() {
+            let s = match self.ports.command.receive() {
+                Ok(Some(s)) => s,
+                // Nothing more, or each publisher with more at its borrow limit: this pass's.
+                Ok(None) | Err(ReceiveError::ExceedsMaxBorrows) => break,
+                Err(e) => return Err(failed("receiving commands")(e).into()),
+            };
             let now = monotonic_ns();
             // In time: published before its tick's deadline; an answer to the tick just left
             // had that tick's, one period before this one's (realtime; lockstep has none).
@@ -164,7 +187,9 @@ impl IpcPort {
             {
                 row.answer_stamps(&s, now);
             }
+            self.held.push(s);
         }
+        self.held.clear();
         Ok(())
     }
 

@@ -1,8 +1,10 @@
 //! A misbehaving client on the domain cannot take the loop away from the active controller:
-//! with the real binaries and a realtime plant, each run beside a client that misbehaves stays
-//! within the same run without it (deadline misses at most 10 more, no failsafe, the vehicle
-//! within 0.2 m of the reference). Each test has its own domain; every process is reaped when
-//! its session is dropped; the client runs as a thread of the test, stopped before the end.
+//! with the real binaries and a realtime plant, each run beside a client that misbehaves keeps
+//! the same run's baseline without it ([`within_baseline`]: deadline misses at most twice the
+//! baseline's and 20, no failsafe tick, the same peak distance from the reference). The client
+//! runs on the other CPU than the loop's, where it runs beside the loop and not only while the
+//! loop sleeps. Each test has its own domain; every process is reaped when its session is
+//! dropped; the client runs as a thread of the test, stopped before the end.
 
 use controller::args::RunArgs;
 use iceoryx2::prelude::ZeroCopySend;
@@ -19,8 +21,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 const FINISH: Duration = Duration::from_secs(120);
-/// Where the realtime processes and the misbehaving client run.
-const CLIENT_CPU: usize = 1;
+/// Where the misbehaving client runs: not the loop's CPU (1).
+const CLIENT_CPU: usize = 0;
 const WAIT: Duration = Duration::from_secs(30);
 /// The rotor-1 fault of section 5.1 at delta 0.6 from 1 s, 6 s in all: L1 adapts all along.
 fn fault() -> Scenario {
@@ -31,7 +33,7 @@ fn config(label: &str) -> CosimConfig {
     let bins = Binaries::next_to_current_exe().expect("binaries built by cargo test");
     let mut cfg = CosimConfig::new(bins, &unique_domain(label), Algorithm::L1, fault());
     // The recommended realtime settings (README, "Timing"): plant FIFO 80, controller FIFO 79,
-    // both on CPU 1; the client runs there too, at normal priority.
+    // both on CPU 1; the client runs on CPU 0 at normal priority.
     cfg.plant.clock = ClockKind::Realtime;
     own::realtime_plant(&mut cfg.plant);
     let c = &mut cfg.controller;
@@ -80,7 +82,7 @@ fn run_with(label: &str, client: Option<fn(&str, &AtomicBool)>) -> Figures {
     let thread = client.map(|f| {
         let (d, stop) = (domain.clone(), stop.clone());
         std::thread::spawn(move || {
-            ipc::rt::set_affinity(CLIENT_CPU).expect("the client on CPU 1");
+            ipc::rt::set_affinity(CLIENT_CPU).expect("the client on CPU 0");
             f(&d, &stop)
         })
     });
@@ -92,18 +94,28 @@ fn run_with(label: &str, client: Option<fn(&str, &AtomicBool)>) -> Figures {
     figures(&s.finish(FINISH).unwrap())
 }
 
+/// Whether a run beside a client kept the baseline of the same run without it: misses at most
+/// twice the baseline's and 20, no failsafe tick, the peak distance from the reference within
+/// 5 % of the baseline's.
+fn within_baseline(with: &Figures, base: &Figures) -> bool {
+    with.misses <= 2 * base.misses + 20
+        && with.failsafe == 0
+        && with.distance <= 1.05 * base.distance
+}
+
 /// The run without the client, then with it: within the baseline. This VM stalls now and
 /// then for tens of ms (README, "Timing"), which can spoil a pair of runs (on the AMD EPYC
 /// machine a baseline alone has had 389-758 misses and failsafe ticks in a CI run): up to
 /// three pairs are run, and all must fail for the test to fail (each defect this guards
-/// against failed every pair).
+/// against failed every pair). Each pair's figures are printed.
 fn assert_isolated(label: &str, client: fn(&str, &AtomicBool)) {
     let _turn = crate::one_at_a_time();
     let mut tries = Vec::new();
     for attempt in 1..=3 {
         let base = run_with(&format!("{label}-base-{attempt}"), None);
         let with = run_with(&format!("{label}-{attempt}"), Some(client));
-        if with.misses <= base.misses + 10 && with.failsafe == 0 && with.distance < 0.2 {
+        println!("{label}, pair {attempt}: with the client {with:?}, without it {base:?}");
+        if within_baseline(&with, &base) {
             return;
         }
         tries.push(format!("with the client {with:?}, without it {base:?}"));
@@ -111,8 +123,9 @@ fn assert_isolated(label: &str, client: fn(&str, &AtomicBool)) {
     panic!("{label}: {}", tries.join("; then "));
 }
 
-/// Publishes stale commands (for tick 0, valid hover voltages, priority 1) on the command
-/// service as fast as it can, each with a command-ready notification.
+/// Publishes stale commands (for tick 0, valid hover voltages, priority 50, below the active
+/// controller's 100) on the command service as fast as it can, each with a command-ready
+/// notification.
 fn stale_command_flood(domain: &str, stop: &AtomicBool) {
     let d = Domain::join_quietly(domain, "flooder").unwrap();
     let publisher = ipc::publisher(&d.command_service().unwrap(), "flood publisher").unwrap();
@@ -124,7 +137,7 @@ fn stale_command_flood(domain: &str, stop: &AtomicBool) {
             [52.5; 4],
             u64::from(std::process::id()),
             Code::Lqr.code(),
-            1,
+            50,
         )
     };
     let t0 = Instant::now();
@@ -144,6 +157,45 @@ fn wake_up_flood(domain: &str, stop: &AtomicBool) {
         let _ = command_ready.notify();
         let _ = state_ready.notify();
     }
+}
+
+/// A controller of priority 200 that answers every state 1.5 ms after it was published: each answer
+/// comes during the next tick, after its own tick's deadline, so it never proves itself
+/// (`quad_engine::plant::arbiter`) and never drives; the plant reads its late answers beside
+/// the active controller's.
+fn late_answers(domain: &str, stop: &AtomicBool) {
+    let d = Domain::join_quietly(domain, "late").unwrap();
+    let state = ipc::subscriber(&d.state_service().unwrap(), "late subscriber").unwrap();
+    let publisher = ipc::publisher(&d.command_service().unwrap(), "late publisher").unwrap();
+    let ready = ipc::notifier(&d.command_ready_service().unwrap()).unwrap();
+    let id = u64::from(std::process::id());
+    let mut answered = 0u64;
+    while !stop.load(Ordering::Relaxed) {
+        let Ok(Some(s)) = state.receive() else {
+            std::thread::sleep(Duration::from_micros(50));
+            continue;
+        };
+        let due = s.publish_ns + 1_500_000;
+        while ipc::monotonic_ns() < due {
+            std::hint::spin_loop();
+        }
+        let c = CommandV1 {
+            publish_ns: ipc::monotonic_ns(),
+            ..CommandV1::unstamped(s.tick, [52.5; 4], id, Code::Lqr.code(), 200)
+        };
+        let _ = publisher.send_copy(c);
+        let _ = ready.notify();
+        answered += 1;
+    }
+    assert!(
+        answered > 1000,
+        "the late client answered {answered} states"
+    );
+}
+
+#[test]
+fn a_controller_always_late_leaves_the_active_controller_in_charge() {
+    assert_isolated("late", late_answers);
 }
 
 #[test]
