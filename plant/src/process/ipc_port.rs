@@ -147,12 +147,18 @@ impl IpcPort {
     /// and offered as refused: their controller has answered (it is not waited for again), a
     /// standby's valid answer is applied instead (`Arbiter::refuse`). A late answer to a held
     /// missed row gives that row its stamps.
-    fn take_answers(&mut self, tick: u64) -> Result<(), PlantError> {
+    /// Returns whether samples wait beyond the pass (a publisher with more than its limit).
+    fn take_answers(&mut self, tick: u64) -> Result<bool, PlantError> {
+        let mut more = true;
         while self.held.len() < self.held.capacity() {
             let s = match self.ports.command.receive() {
                 Ok(Some(s)) => s,
-                // Nothing more, or each publisher with more at its borrow limit: this pass's.
-                Ok(None) | Err(ReceiveError::ExceedsMaxBorrows) => break,
+                Ok(None) => {
+                    more = false;
+                    break;
+                }
+                // Each publisher with more is at its borrow limit: the rest is the next pass's.
+                Err(ReceiveError::ExceedsMaxBorrows) => break,
                 Err(e) => return Err(failed("receiving commands")(e).into()),
             };
             let now = monotonic_ns();
@@ -190,7 +196,7 @@ impl IpcPort {
             self.held.push(s);
         }
         self.held.clear();
-        Ok(())
+        Ok(more)
     }
 
     /// Logs a controller joining, or a priority clash (once per controller).
@@ -319,6 +325,16 @@ impl IpcPort {
         }
     }
 
+    /// A pass left samples for the next (a publisher sent more than its borrow limit since the
+    /// last): a step of [`ipc::FLOODED_STEP`] at most, to the deadline, before the next pass.
+    /// A pause, not a spin, so that the controllers below the plant's priority on its CPU run
+    /// (a client that floods the service keeps the plant in these steps: a few samples per
+    /// step); not the wake-up wait, whose notifications an earlier wait may have taken.
+    fn pause_for_more(&self, now: u64) {
+        let left = Duration::from_nanos(self.deadline_ns.saturating_sub(now));
+        std::thread::sleep(left.min(ipc::FLOODED_STEP));
+    }
+
     /// Lockstep bookkeeping while waiting: presence messages, and dead controllers.
     fn lockstep_checks(&mut self, tick: u64, waited: u64, checks: &mut (u64, u64)) {
         if waited > checks.0 + PRESENCE_CHECK_NS {
@@ -377,7 +393,7 @@ impl PlantPort for IpcPort {
         let started = monotonic_ns();
         let mut checks = (0, 0);
         loop {
-            self.take_answers(tick)?;
+            let more = self.take_answers(tick)?;
             let answered = self.arbiter.any_answer();
             if !self.arbiter.waiting() && answered {
                 break;
@@ -392,7 +408,12 @@ impl PlantPort for IpcPort {
             if self.clock != Clock::Realtime {
                 self.lockstep_checks(tick, now - started, &mut checks);
             }
-            self.wait_for_command(now);
+            if more {
+                // Their notifications may all have been taken: a short pause, not the wait.
+                self.pause_for_more(now);
+            } else {
+                self.wait_for_command(now);
+            }
         }
         self.arbiter.set_times(self.deadline_ns, monotonic_ns());
         Ok(match self.decide(tick) {
