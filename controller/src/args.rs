@@ -91,6 +91,12 @@ pub struct RunArgs {
     /// Busy-poll for states instead of blocking (lower latency, one core busy).
     #[arg(long)]
     pub spin: bool,
+    /// Against a plant that ticks once a period (realtime, or paced lockstep): after each
+    /// answer, sleep until this many microseconds before the next state is due, then
+    /// busy-poll for it (for at most a period past due); without it, block on the plant's
+    /// wake-up event.
+    #[arg(long)]
+    pub wake_before_us: Option<u64>,
     /// Run the answer loop at this SCHED_FIFO priority (1-99), where permitted.
     #[arg(long, allow_negative_numbers = true)]
     pub fifo: Option<i32>,
@@ -139,12 +145,14 @@ impl PartialEq for RunArgs {
             priority,
             persist,
             spin,
+            wake_before_us,
             fifo,
             cpu,
             l1,
         } = self;
         (domain, algorithm, swap, priority) == (&o.domain, &o.algorithm, &o.swap, &o.priority)
-            && (persist, spin, fifo, cpu) == (&o.persist, &o.spin, &o.fifo, &o.cpu)
+            && (persist, spin, wake_before_us) == (&o.persist, &o.spin, &o.wake_before_us)
+            && (fifo, cpu) == (&o.fifo, &o.cpu)
             && same_l1(l1, &o.l1)
     }
 }
@@ -180,6 +188,7 @@ impl RunArgs {
             priority: DEFAULT_PRIORITY,
             persist: false,
             spin: false,
+            wake_before_us: None,
             fifo: None,
             cpu: None,
             l1: L1Args::default(),
@@ -200,6 +209,10 @@ impl RunArgs {
         }
         a.extend(self.persist.then(|| "--persist".to_string()));
         a.extend(self.spin.then(|| "--spin".to_string()));
+        a.extend(
+            self.wake_before_us
+                .map(|us| format!("--wake-before-us={us}")),
+        );
         a.extend(self.fifo.map(|p| format!("--fifo={p}")));
         a.extend(self.cpu.map(|c| format!("--cpu={c}")));
         a.extend(self.l1.to_args());
@@ -218,6 +231,7 @@ impl RunArgs {
         cfg.priority = self.priority;
         cfg.persist = self.persist;
         cfg.spin = self.spin;
+        cfg.wake_before_ns = self.wake_before_us.map(|us| us.saturating_mul(1000));
         cfg.fifo_priority = self.fifo;
         cfg.cpu = self.cpu;
         cfg.l1 = self.l1.params();
@@ -286,6 +300,7 @@ mod tests {
             priority: 7,
             persist: true,
             spin: true,
+            wake_before_us: Some(40),
             fifo: Some(79),
             cpu: Some(3),
             l1: l1_away_from_defaults(),
@@ -304,6 +319,7 @@ mod tests {
         each.push(with(&|a| a.priority = 200));
         each.push(with(&|a| a.persist = true));
         each.push(with(&|a| a.spin = true));
+        each.push(with(&|a| a.wake_before_us = Some(0)));
         each.push(with(&|a| a.fifo = Some(80)));
         each.push(with(&|a| a.cpu = Some(0)));
         each.push(with(&|a| a.l1 = l1_away_from_defaults()));

@@ -9,11 +9,11 @@ use quad_engine::Vehicle;
 use quad_engine::control::core::{Answer, ControllerCore, Granted, MAX_REQUESTS, Stamps, Switch};
 use quad_engine::control::design::{Design, L1Params};
 use quad_engine::control::swap::SwapSchedule;
-use quad_wire::Algorithm;
 use quad_wire::ipc::{
     self, ASAP, ActiveSelect, ClockMode, CommandV1, Domain, Ipc, NONE, PubSub, ReferenceV1,
     STATE_FINAL, SelectResponseV1, SelectStatus, StateV1, failed, monotonic_ns, shutdown_requested,
 };
+use quad_wire::{Algorithm, TICK_PERIOD_NS};
 use std::time::{Duration, Instant};
 
 /// How to run the controller process.
@@ -32,6 +32,9 @@ pub struct ControllerConfig {
     /// Busy-poll for states instead of blocking on the plant's wake-up event (lower latency,
     /// one core busy).
     pub spin: bool,
+    /// Sleep until this long before the next state is due, then busy-poll for it
+    /// ([`AnswerLoop::idle`]), ns; `None`: block on the plant's event.
+    pub wake_before_ns: Option<u64>,
     /// SCHED_FIFO priority for the answer loop, where permitted.
     pub fifo_priority: Option<i32>,
     /// Pin the answer loop to this CPU.
@@ -49,6 +52,7 @@ impl ControllerConfig {
             priority: 100,
             persist: false,
             spin: false,
+            wake_before_ns: None,
             fifo_priority: None,
             cpu: None,
             l1: L1Params::default(),
@@ -91,6 +95,10 @@ const REFERENCE_POLL: Duration = Duration::from_micros(50);
 /// `--spin`: how long after the last state the loop busy-polls before it blocks (more than a
 /// realtime period, so a 1 kHz plant keeps it spinning).
 const SPIN_BUDGET: Duration = Duration::from_millis(2);
+
+/// `--wake-before-us`: states this far apart (nine tenths of a period) come from a plant that
+/// ticks once a period.
+const PACED: u64 = TICK_PERIOD_NS * 9 / 10;
 
 /// The one-line report of a switch.
 pub fn describe_switch(s: &Switch) -> String {
@@ -188,6 +196,10 @@ struct AnswerLoop<'a> {
     switches: Vec<Switch>,
     /// The state-ready wait, with its budget against a client that floods the event.
     wake_ups: ipc::WakeUps,
+    /// The last state's publish stamp, and when the next is due (one period later) if the
+    /// plant ticks once a period: the last two states came at least [`PACED`] apart.
+    last_publish_ns: u64,
+    due_ns: Option<u64>,
 }
 
 /// What to do after the run of one plant ended.
@@ -218,6 +230,8 @@ pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, ProcessError> {
         last_state: Instant::now(),
         switches: Vec::new(),
         wake_ups: ipc::WakeUps::default(),
+        last_publish_ns: 0,
+        due_ns: None,
     };
     l.run()?;
     Ok(l.switches)
@@ -285,6 +299,9 @@ impl AnswerLoop<'_> {
             self.follow_plant(&s);
             self.drop_abandoned();
             self.answer(&s, receive_ns)?;
+            if self.cfg.wake_before_ns.is_some() {
+                self.expect_next(&s);
+            }
         }
     }
 
@@ -302,6 +319,19 @@ impl AnswerLoop<'_> {
                 return Ok(self.next_run());
             }
         }
+        if let (Some(before), Some(due)) = (self.cfg.wake_before_ns, self.due_ns) {
+            let now = monotonic_ns();
+            if now + before < due {
+                ipc::rt::sleep_until(due - before);
+                return Ok(Next::Continue);
+            }
+            if now < due + TICK_PERIOD_NS {
+                std::hint::spin_loop();
+                return Ok(Next::Continue);
+            }
+            // A period past due: the plant is late, stalled or gone; its event wakes this loop.
+            self.due_ns = None;
+        }
         // Busy-polling stops while the plant is quiet (stalled, descheduled, between runs),
         // leaving the CPU to it; its next state's event wakes this loop.
         if self.cfg.spin && self.last_state.elapsed() < SPIN_BUDGET {
@@ -311,6 +341,17 @@ impl AnswerLoop<'_> {
                 .wait(&self.ports.state_ready, Duration::from_millis(20));
         }
         Ok(Next::Continue)
+    }
+
+    /// `--wake-before-us`: when the state after `s` is due, if the plant ticks once a period
+    /// (realtime, paced lockstep; unpaced lockstep answers at once and is never slept for).
+    /// The state's notification is taken here, after the answer: the loop busy-polls instead
+    /// of waiting on the event, which would otherwise hold a stale wake-up.
+    fn expect_next(&mut self, s: &StateV1) {
+        let paced = s.publish_ns.saturating_sub(self.last_publish_ns) >= PACED;
+        self.last_publish_ns = s.publish_ns;
+        self.due_ns = paced.then_some(s.publish_ns + TICK_PERIOD_NS);
+        let _ = ipc::wait_for(&self.ports.state_ready, Duration::ZERO);
     }
 
     /// The plant's end-of-run state.

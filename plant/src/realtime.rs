@@ -33,32 +33,6 @@ impl std::fmt::Display for WaitStrategy {
     }
 }
 
-/// Sleeps until the absolute monotonic time `deadline_ns` (returns early on a signal).
-pub fn sleep_until(deadline_ns: u64) {
-    let ts = libc::timespec {
-        tv_sec: (deadline_ns / 1_000_000_000) as libc::time_t,
-        tv_nsec: (deadline_ns % 1_000_000_000) as libc::c_long,
-    };
-    // SAFETY: `ts` is a valid, initialised timespec that outlives the call; with
-    // TIMER_ABSTIME the remaining-time pointer is unused, so null is allowed. The result (early
-    // return on a signal) is deliberately ignored: callers re-check the clock.
-    unsafe {
-        libc::clock_nanosleep(
-            libc::CLOCK_MONOTONIC,
-            libc::TIMER_ABSTIME,
-            &ts,
-            std::ptr::null_mut(),
-        );
-    }
-}
-
-/// Spins until `deadline_ns`.
-pub fn spin_until(deadline_ns: u64) {
-    while monotonic_ns() < deadline_ns {
-        std::hint::spin_loop();
-    }
-}
-
 /// Waits until `deadline_ns` with `strategy`; `margin_ns` is the hybrid spin margin.
 pub fn wait_until(deadline_ns: u64, strategy: WaitStrategy, margin_ns: u64) {
     match strategy {
@@ -74,7 +48,9 @@ pub fn wait_until(deadline_ns: u64, strategy: WaitStrategy, margin_ns: u64) {
     }
 }
 
-pub use quad_wire::ipc::rt::{lock_memory, set_affinity, set_fifo_priority};
+pub use quad_wire::ipc::rt::{
+    lock_memory, set_affinity, set_fifo_priority, sleep_until, spin_until,
+};
 
 use quad_engine::stats::Summary;
 

@@ -101,6 +101,10 @@ pub struct RtArgs {
     /// The controller busy-polls for states instead of blocking.
     #[arg(long)]
     pub spin_controller: bool,
+    /// The controller sleeps until this many microseconds before each state is due, then
+    /// busy-polls for it (`controller run --wake-before-us`).
+    #[arg(long)]
+    pub controller_wake_before_us: Option<u64>,
     /// Realtime: SCHED_FIFO priority of the plant (1-99); the controller gets one less unless
     /// --controller-fifo says otherwise.
     #[arg(long)]
@@ -125,6 +129,7 @@ impl RtArgs {
             plant_wait: self.wait.parse().map_err(anyhow::Error::msg)?,
             spin_margin_us: self.spin_margin_us.min(1000),
             controller_spin: self.spin_controller,
+            controller_wake_before_us: self.controller_wake_before_us,
             plant_fifo: self.fifo,
             controller_fifo: self.controller_fifo.or(self.fifo.map(|p| (p - 1).max(1))),
             plant_cpu: self.plant_cpu,

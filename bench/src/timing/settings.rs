@@ -38,6 +38,9 @@ pub struct LoopSettings {
     pub spin_margin_us: u64,
     /// The controller busy-polls for states instead of blocking on the plant's event.
     pub controller_spin: bool,
+    /// The controller sleeps until this long before each state is due, then busy-polls for it
+    /// (`controller run --wake-before-us`), us.
+    pub controller_wake_before_us: Option<u64>,
     /// SCHED_FIFO priorities (realtime clock only; the plant applies none in lockstep).
     pub plant_fifo: Option<i32>,
     pub controller_fifo: Option<i32>,
@@ -57,6 +60,7 @@ impl Default for LoopSettings {
             plant_wait: DEFAULT_WAIT,
             spin_margin_us: DEFAULT_SPIN_MARGIN_US,
             controller_spin: false,
+            controller_wake_before_us: None,
             plant_fifo: None,
             controller_fifo: None,
             plant_cpu: None,
@@ -95,6 +99,7 @@ impl LoopSettings {
             plant.mlockall = self.mlockall;
         }
         controller.spin = self.controller_spin;
+        controller.wake_before_us = self.controller_wake_before_us;
         controller.fifo = self.controller_fifo;
         controller.cpu = self.controller_cpu;
     }
@@ -150,10 +155,10 @@ impl LoopSettings {
             (false, WaitStrategy::Spin) => "busy-polls for commands".to_string(),
             (false, _) => "blocks for commands".to_string(),
         };
-        let controller_wait = if self.controller_spin {
-            "busy-polls"
-        } else {
-            "blocks"
+        let controller_wait = match (self.controller_spin, self.controller_wake_before_us) {
+            (true, _) => "busy-polls".to_string(),
+            (false, Some(us)) => format!("wakes {us} us before each state"),
+            (false, None) => "blocks".to_string(),
         };
         let (pf, cf) = if realtime {
             (fifo(self.plant_fifo), fifo(self.controller_fifo))
@@ -178,6 +183,7 @@ mod tests {
         let s = LoopSettings {
             plant_wait: WaitStrategy::Sleep,
             controller_spin: true,
+            controller_wake_before_us: Some(40),
             plant_fifo: Some(80),
             controller_fifo: None,
             plant_cpu: Some(1),
@@ -199,6 +205,7 @@ mod tests {
             assert_eq!(plant, want, "{clock}");
             let (spin, fifo, cpu) = (controller.spin, controller.fifo, controller.cpu);
             assert_eq!((spin, fifo, cpu), (true, None, Some(0)));
+            assert_eq!(controller.wake_before_us, Some(40));
         }
     }
 

@@ -87,6 +87,30 @@ fn lockstep_is_bit_identical_to_the_in_process_runner_for_every_controller() {
     }
 }
 
+/// `controller run --wake-before-us`: against a paced plant it sleeps to just before each
+/// state and busy-polls for it, against an unpaced one it never sleeps; either way every state
+/// is answered, in order, and lockstep gives the in-process bits.
+#[test]
+fn a_controller_that_wakes_before_each_state_flies_the_in_process_run() {
+    let scenario = hover_fault(2.0);
+    let a = Algorithm::L1;
+    let reference = in_process(&design(), &scenario, a, &SwapSchedule::none()).unwrap();
+    for rate in [1.0, 0.0] {
+        let mut cfg = config(&format!("wake-before-{rate}"), a, scenario.clone());
+        cfg.controller.wake_before_us = Some(40);
+        if rate > 0.0 {
+            cfg.plant.rate = rate;
+        }
+        let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+        assert_all_succeeded(&o);
+        assert_eq!(
+            first_difference(&o.records(), &reference),
+            None,
+            "waking before each state, plant rate {rate}"
+        );
+    }
+}
+
 #[test]
 fn every_start_order_gives_the_same_bits() {
     let scenario = hover_fault(3.0);

@@ -1,5 +1,5 @@
 //! Process settings for a real-time loop, shared by the plant and the controller: SCHED_FIFO
-//! priority, CPU affinity and mlockall. Each returns a one-line description of what it did, or
+//! priority, CPU affinity and mlockall, and the waits to an absolute time. Each returns a one-line description of what it did, or
 //! an [`IpcError`] whose message says why it could not (and what the process does instead).
 
 use super::error::IpcError;
@@ -164,6 +164,32 @@ pub fn check_fifo_priority(priority: i32) -> Result<(), IpcError> {
         Ok(())
     } else {
         Err(IpcError::FifoPriorityRange { priority })
+    }
+}
+
+/// Sleeps until the absolute monotonic time `deadline_ns` (returns early on a signal).
+pub fn sleep_until(deadline_ns: u64) {
+    let ts = libc::timespec {
+        tv_sec: (deadline_ns / 1_000_000_000) as libc::time_t,
+        tv_nsec: (deadline_ns % 1_000_000_000) as libc::c_long,
+    };
+    // SAFETY: `ts` is a valid, initialised timespec that outlives the call; with
+    // TIMER_ABSTIME the remaining-time pointer is unused, so null is allowed. The result (early
+    // return on a signal) is deliberately ignored: callers re-check the clock.
+    unsafe {
+        libc::clock_nanosleep(
+            libc::CLOCK_MONOTONIC,
+            libc::TIMER_ABSTIME,
+            &ts,
+            std::ptr::null_mut(),
+        );
+    }
+}
+
+/// Spins until `deadline_ns`.
+pub fn spin_until(deadline_ns: u64) {
+    while super::monotonic_ns() < deadline_ns {
+        std::hint::spin_loop();
     }
 }
 
