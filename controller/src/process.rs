@@ -196,8 +196,9 @@ struct AnswerLoop<'a> {
     switches: Vec<Switch>,
     /// The state-ready wait, with its budget against a client that floods the event.
     wake_ups: ipc::WakeUps,
-    /// The last state's publish stamp, and when the next is due (one period later) if the
-    /// plant ticks once a period: the last two states came at least [`PACED`] apart.
+    /// The last state's publish stamp (`u64::MAX` before the first, which is not taken as
+    /// paced), and when the next is due (one period later) if the plant ticks once a period:
+    /// the last two states came at least [`PACED`] apart.
     last_publish_ns: u64,
     due_ns: Option<u64>,
 }
@@ -230,7 +231,7 @@ pub fn run(cfg: &ControllerConfig) -> Result<Vec<Switch>, ProcessError> {
         last_state: Instant::now(),
         switches: Vec::new(),
         wake_ups: ipc::WakeUps::default(),
-        last_publish_ns: 0,
+        last_publish_ns: u64::MAX,
         due_ns: None,
     };
     l.run()?;
