@@ -12,9 +12,8 @@ use iceoryx2::sample::Sample;
 use quad_engine::plant::arbiter::{Arbiter, Decision, Offer};
 use quad_engine::plant::core::{LogRow, Notice, PlantCore, PlantPort, Reply, check_command};
 use quad_wire::TICK_PERIOD_NS;
-use quad_wire::ipc::Ipc;
 use quad_wire::ipc::{
-    self, CommandV1, NONE, ReferenceV1, StateV1, UpdateConnections, failed, monotonic_ns,
+    self, CommandV1, Ipc, NONE, ReferenceV1, StateV1, UpdateConnections, failed, monotonic_ns,
     shutdown_requested,
 };
 use std::time::Duration;
@@ -143,11 +142,11 @@ impl IpcPort {
     /// Offers every command received in this pass to the arbiter, at most
     /// `subscriber_max_borrowed_samples` of each publisher (see `IpcPort::held`). In time means
     /// published (CLOCK_MONOTONIC, system-wide) before tick k+1 starts, even if this loop was
-    /// descheduled and sees it later. Invalid answers to this tick are refused here, counted and reported,
-    /// and offered as refused: their controller has answered (it is not waited for again), a
-    /// standby's valid answer is applied instead (`Arbiter::refuse`). A late answer to a held
-    /// missed row gives that row its stamps.
-    /// Returns whether samples wait beyond the pass (a publisher with more than its limit).
+    /// descheduled and sees it later. Invalid answers to this tick are refused here, counted
+    /// and reported, and offered as refused: their controller has answered (it is not waited
+    /// for again), a standby's valid answer is applied instead (`Arbiter::refuse`). A late
+    /// answer to a held missed row gives that row its stamps. Returns whether samples wait
+    /// beyond the pass (a publisher with more than its limit).
     fn take_answers(&mut self, tick: u64) -> Result<bool, PlantError> {
         let mut more = true;
         while self.held.len() < self.held.capacity() {

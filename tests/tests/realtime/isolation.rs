@@ -54,6 +54,8 @@ struct Figures {
     misses: usize,
     failsafe: usize,
     distance: f64,
+    /// Ticks that applied another law than the session's L1 (a client drove them).
+    other_law: usize,
 }
 
 fn figures(o: &Outcome) -> Figures {
@@ -73,6 +75,11 @@ fn figures(o: &Outcome) -> Figures {
         misses: o.misses(),
         failsafe: o.rows.iter().filter(|r| r.failsafe).count(),
         distance,
+        other_law: o
+            .rows
+            .iter()
+            .filter(|r| r.algorithm.is_some_and(|a| a != Algorithm::L1))
+            .count(),
     }
 }
 
@@ -104,11 +111,13 @@ fn run_with(label: &str, client: Option<Client>) -> Figures {
 
 /// Whether a run beside a client kept the baseline of the same run without it: misses at most
 /// twice the baseline's and 20, no failsafe tick, the peak distance from the reference within
-/// 5 % of the baseline's.
+/// 5 % of the baseline's, and no tick driven by another law than L1 (the clients answer as
+/// `lqr`).
 fn within_baseline(with: &Figures, base: &Figures) -> bool {
     with.misses <= 2 * base.misses + 20
         && with.failsafe == 0
         && with.distance <= 1.05 * base.distance
+        && with.other_law == 0
 }
 
 /// The run without the client, then with it: within the baseline. This VM stalls now and
@@ -167,8 +176,8 @@ fn wake_up_flood(domain: &str, stop: &AtomicBool) {
     }
 }
 
-/// A controller of priority 200 that answers every state 1.5 ms after it was published: each answer
-/// comes during the next tick, after its own tick's deadline, so it never proves itself
+/// A controller of priority 200 that answers every state 1.5 ms after it was published: each
+/// answer comes during the next tick, after its own tick's deadline, so it never proves itself
 /// (`quad_engine::plant::arbiter`) and never drives; the plant reads its late answers beside
 /// the active controller's.
 fn late_answers(domain: &str, stop: &AtomicBool) {
@@ -183,10 +192,7 @@ fn late_answers(domain: &str, stop: &AtomicBool) {
             std::thread::sleep(Duration::from_micros(50));
             continue;
         };
-        let due = s.publish_ns + 1_500_000;
-        while ipc::monotonic_ns() < due {
-            std::hint::spin_loop();
-        }
+        ipc::rt::spin_until(s.publish_ns + 1_500_000);
         let c = CommandV1 {
             publish_ns: ipc::monotonic_ns(),
             ..CommandV1::unstamped(s.tick, [52.5; 4], id, Code::Lqr.code(), 200)
