@@ -116,12 +116,28 @@ fn check(o: &quad_cosim::Outcome, id: u64) {
             .count()
     );
     // Started at tick 1000 or later, it proves itself (ADMIT_TICKS) and answers
-    // --takeover-ticks (100) ticks in a row before it drives one; it drives until it stops
+    // --takeover-ticks (100) ticks in a row before it takes over; it drives until it stops
     // (or until it was last dropped before that: its return then needs another proof and
     // streak). How much of its turn it drives depends on the machine's load; that each tick it
-    // did not is explained, below, does not.
+    // did not is explained, below, does not. Before its proof and streak can be complete it
+    // drives only ticks L1 failed, where its answer came in time and was the only valid one
+    // (`only`, `highest`, then `kept`), never by the takeover rule.
     let proof = quad_engine::plant::arbiter::ADMIT_TICKS + 100;
-    assert!(first as u64 >= 1000 + proof, "{first}: {runs:?}");
+    assert!(first >= 1000, "{first}: {runs:?}");
+    let rule_at = |t: usize| {
+        o.answers
+            .iter()
+            .find(|a| a.tick == t as u64 && a.applied == Some(id))
+            .map(|a| a.rule.as_str())
+    };
+    let before_takeover = first..(1000 + proof as usize).min(last + 1);
+    for t in before_takeover.filter(|&t| rows[t].controller_id == Some(id)) {
+        let rule = rule_at(t);
+        assert!(
+            matches!(rule, Some("only" | "highest" | "kept")),
+            "tick {t}, before its proof and streak, applied it by {rule:?}: {runs:?}"
+        );
+    }
     assert!((last as u64) < STOP_AT, "{first}..={last}: {runs:?}");
     // Its turn is its own, but for ticks that the plant's answer table explains (a loaded
     // machine delays its answers now and then).
