@@ -4,10 +4,17 @@
 //! domain; a controller refuses to start with a priority already taken). Per tick the
 //! [`Arbiter`] collects the answers to that tick and picks the one to apply:
 //! - among the controllers that answered this tick, the highest priority among the *settled*
-//!   ones: the controller applied at the previous tick, and any that has answered
-//!   [`Arbiter::takeover_ticks`] ticks in a row (a returning higher-priority controller first
-//!   tracks the applied command for that long, then takes over);
+//!   ones: the *source*, and any that has answered [`Arbiter::takeover_ticks`] ticks in a row
+//!   (a returning higher-priority controller first tracks the applied command for that long,
+//!   then takes over);
 //! - if none of those answered, the highest priority that did.
+//!
+//! The *source* is the controller applied last: the one applied at the previous tick, or, over
+//! ticks without a valid answer (the plant holds its command, or applies the watchdog's
+//! failsafe), the one applied before them, while it is present (within [`REJOIN_GRACE_TICKS`]
+//! of its last answer) and its answers are not refused. A tick or two in which no controller
+//! answered (a stall of the machine) thus hands nothing over: the controller flying before it
+//! flies after it, whatever the streaks.
 //!
 //! A *refused* answer (one the plant may not apply: `crate::plant::core::check_command`) is
 //! that controller's answer to the tick all the same ([`Arbiter::refuse`]): the plant does not
@@ -44,7 +51,7 @@
 //! longer is reported as gone, and when it comes back it is *returning*: a new streak.
 //!
 //! Each tick's choice is recorded ([`Decision`], in `decision`), naming its rule ([`Rule`]):
-//! - `kept`: the controller applied at the previous tick answered validly;
+//! - `kept`: the source answered validly;
 //! - `settled`: another settled controller took over (the highest priority among the settled
 //!   valid answers: the previous source did not answer validly, or a higher-priority
 //!   controller completed its streak of [`Arbiter::takeover_ticks`]);
@@ -115,8 +122,8 @@ pub enum Offer {
 pub struct Arbiter {
     peers: [Option<Peer>; MAX_CONTROLLERS],
     tick: u64,
-    /// The controller whose command was applied at the previous tick, if any.
-    applied: Option<u64>,
+    /// The source (see the module doc): the controller applied last, if any.
+    source: Option<u64>,
     /// Ticks in a row a controller answers before it may take over from another one.
     pub takeover_ticks: u64,
     /// Whether an answer to the tick just left makes a controller present (lockstep: a
@@ -142,7 +149,7 @@ impl Arbiter {
         Self {
             peers: [None; MAX_CONTROLLERS],
             tick: 0,
-            applied: None,
+            source: None,
             takeover_ticks,
             catch_up: true,
             decision: Decision::new(0, takeover_ticks),
@@ -195,7 +202,7 @@ impl Arbiter {
         let Some(id) = applied else {
             return Rule::None;
         };
-        if self.applied == Some(id) {
+        if self.source == Some(id) {
             return Rule::Kept;
         }
         if self
@@ -498,16 +505,16 @@ impl Arbiter {
                 .filter(|p| p.valid_answer().is_some())
         };
         let settled = valid()
-            .filter(|p| Some(p.id) == self.applied || p.streak >= self.takeover_ticks)
+            .filter(|p| Some(p.id) == self.source || p.streak >= self.takeover_ticks)
             .max_by_key(|p| p.priority);
         settled
             .or_else(|| valid().max_by_key(|p| p.priority))
             .and_then(Peer::valid_answer)
     }
 
-    /// Ends the tick: `applied` is the controller whose command was applied, if any.
-    /// Controllers that answered validly extend their streak, those refused start again from
-    /// none; present ones that did not answer stay waited
+    /// Ends the tick: `applied` is the controller whose command was applied, if any (none: the
+    /// source stays the source while it is present and not refused). Controllers that answered validly extend their streak, those refused start
+    /// again from none; present ones that did not answer stay waited
     /// for until [`REJOIN_GRACE_TICKS`] ticks have passed since their last answer (a hiccup:
     /// a faster standby must not lock a settled controller out), then are not; `gone` is
     /// called for each one absent that long (once).
@@ -516,7 +523,6 @@ impl Arbiter {
         self.decision.rule = self.rule(applied);
         self.decision.mark_applied(applied);
         self.finished = self.decided.replace(self.decision);
-        self.applied = applied;
         let tick = self.tick;
         for p in self.peers.iter_mut().flatten() {
             match p.answer {
@@ -544,6 +550,11 @@ impl Arbiter {
                 gone(p.id);
             }
         }
+        let holds = |id: &u64| {
+            self.peer(*id)
+                .is_some_and(|p| p.present && !matches!(p.answer, Answer::Refused(_)))
+        };
+        self.source = applied.or(self.source.filter(holds));
     }
 
     /// Controller `id` is gone (found dead): not present, not waited for, and returning if
@@ -557,9 +568,9 @@ impl Arbiter {
         }
     }
 
-    /// The controller whose command was applied at the previous tick, if any.
-    pub fn applied(&self) -> Option<u64> {
-        self.applied
+    /// The source (see the module doc): the controller applied last, if any.
+    pub fn source(&self) -> Option<u64> {
+        self.source
     }
 }
 

@@ -197,13 +197,14 @@ pub const RULES: [(Rule, bool, &str); 7] = [
     (
         Rule::Kept,
         false,
-        "the controller applied at the previous tick answered validly",
+        "the source answered validly: the controller applied at the previous tick, or before \
+         ticks without a valid answer (still present, not refused)",
     ),
     (
         Rule::Settled,
         false,
         "another settled controller took over: the highest priority among those that have \
-         answered `--takeover-ticks` ticks in a row (or were applied at the previous tick)",
+         answered `--takeover-ticks` ticks in a row (or are the source)",
     ),
     (
         Rule::Grace,

@@ -274,7 +274,7 @@ impl IpcPort {
     /// controllers that stopped answering.
     fn decide(&mut self, tick: u64) -> Option<(CommandV1, u64)> {
         let choice = self.arbiter.choice();
-        let before = self.arbiter.applied();
+        let before = self.arbiter.source();
         let applied = choice.map(|(c, _)| c.controller_id);
         let log = &mut self.log;
         self.arbiter.end(applied, |id| {

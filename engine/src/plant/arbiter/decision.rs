@@ -10,7 +10,8 @@ use crate::plant::core::CommandRefusal;
 /// Which rule of the module doc chose the applied answer of a tick.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Rule {
-    /// The controller applied at the previous tick answered validly: kept.
+    /// The source (the controller applied at the previous tick, or before ticks without a
+    /// valid answer) answered validly: kept.
     Kept,
     /// A settled controller (one that has answered `takeover_ticks` ticks in a row) of the
     /// highest priority among the settled valid answers took over.

@@ -175,6 +175,58 @@ fn a_refused_answer_ends_the_streak_and_the_standby_keeps_control() {
     assert_eq!(after, [2, 2, 2, 1, 1].map(Some));
 }
 
+/// A higher-priority newcomer (3) applied by `only` while its streak is short; `(2, 100)` is
+/// the controller it took over from, settled (22 answers in a row, `takeover_ticks` 20).
+fn newcomer_applied_alone(a: &mut Arbiter) {
+    for k in 0..20 {
+        tick(a, k, &[(2, 100)]);
+    }
+    for k in 20..22 {
+        tick(a, k, &[(2, 100), (3, 200)]);
+    }
+    // 2 misses tick 22: 3 is the only answer, and the source from there on.
+    assert_eq!(tick(a, 22, &[(3, 200)]), Some(3));
+    assert_eq!(a.source(), Some(3));
+}
+
+#[test]
+fn a_stall_without_any_answer_hands_nothing_over() {
+    let mut a = Arbiter::new(20);
+    newcomer_applied_alone(&mut a);
+    // Ticks 23 and 24: no controller answers (the machine stalled); the plant holds 3's
+    // command, and 3 stays the source although its streak (3) is short of 20.
+    for k in 23..25 {
+        assert_eq!(tick(&mut a, k, &[]), None);
+        assert_eq!(a.source(), Some(3), "tick {k}");
+    }
+    // Both back: 3 is kept, not the settled 2 by its grace.
+    let d = {
+        tick(&mut a, 25, &[(2, 100), (3, 200)]);
+        *a.decided().unwrap()
+    };
+    assert_eq!((d.rule, d.applied), (Rule::Kept, Some(3)));
+}
+
+#[test]
+fn a_source_refused_or_away_past_the_grace_is_no_longer_the_source() {
+    let mut a = Arbiter::new(20);
+    newcomer_applied_alone(&mut a);
+    // 3's answer to tick 23 is refused and 2 is silent: held, and 3 is no longer the source.
+    a.begin(23);
+    a.refuse(&command(23, 3, 200), NAN, true, 0);
+    a.end(None, |_| {});
+    assert_eq!(a.source(), None);
+    assert_eq!(tick(&mut a, 24, &[(2, 100), (3, 200)]), Some(2));
+
+    let mut a = Arbiter::new(20);
+    newcomer_applied_alone(&mut a);
+    // No answer for the rejoin grace: 3 is gone, and so is its claim to the source.
+    for k in 23..23 + REJOIN_GRACE_TICKS {
+        tick(&mut a, k, &[]);
+    }
+    assert_eq!(a.source(), None);
+}
+
 #[test]
 fn a_late_refused_answer_is_late() {
     let mut a = Arbiter::new(0).with_catch_up(false);
