@@ -241,10 +241,11 @@ pub mod own {
     /// Explains from the plant's answer table every tick of `id`'s turn (ticks `first..=last`
     /// of `o`) that applied another controller, and counts the reasons; panics at a tick it
     /// cannot explain. Each run of such ticks begins where `id`, applied at the tick before
-    /// and so waited for, failed: its row says absent, late or refused. The rest of a run
-    /// follows from the rules: more failures, a streak begun again (after it was reported
-    /// gone), or no row of its own but for answers to other ticks (not present: dropped, and
-    /// joining again).
+    /// and so waited for, failed: its row says absent, late or refused; or after a stall in
+    /// which no answer came for the rejoin grace (every tick since held, a miss), so that `id`
+    /// was reported gone and is not the source any more. The rest of a run follows from the
+    /// rules: more failures, a streak begun again (after it was reported gone), or no row of
+    /// its own but for answers to other ticks (not present: dropped, and joining again).
     pub fn explain_turn(
         o: &Outcome,
         id: u64,
@@ -268,8 +269,12 @@ pub mod own {
                 continue;
             }
             let starts_a_run = i == 0 || turn[i - 1].controller_id == Some(id);
+            let grace = quad_engine::plant::arbiter::REJOIN_GRACE_TICKS as usize;
+            let k = first + i;
+            let after_a_stall = k >= grace && o.rows[k - grace..k].iter().all(|r| r.miss);
             let reason = match row(r.tick) {
                 Some(a) if failed(a) => a.answer.clone(),
+                None if starts_a_run && after_a_stall => "gone in a stall".into(),
                 Some(a)
                     if !starts_a_run && a.answer == "not-chosen" && a.why.starts_with("streak") =>
                 {
