@@ -513,11 +513,11 @@ impl Arbiter {
     }
 
     /// Ends the tick: `applied` is the controller whose command was applied, if any (none: the
-    /// source stays the source while it is present and not refused). Controllers that answered validly extend their streak, those refused start
-    /// again from none; present ones that did not answer stay waited
-    /// for until [`REJOIN_GRACE_TICKS`] ticks have passed since their last answer (a hiccup:
-    /// a faster standby must not lock a settled controller out), then are not; `gone` is
-    /// called for each one absent that long (once).
+    /// source stays the source while it is present and not refused). Controllers that
+    /// answered validly extend their streak, those refused start again from none; present ones
+    /// that did not answer stay waited for until [`REJOIN_GRACE_TICKS`] ticks have passed
+    /// since their last answer (a hiccup: a faster standby must not lock a settled controller
+    /// out), then are not; `gone` is called for each one absent that long (once).
     #[inline]
     pub fn end(&mut self, applied: Option<u64>, mut gone: impl FnMut(u64)) {
         self.decision.rule = self.rule(applied);
