@@ -3,9 +3,9 @@
 //!
 //! * a second schedule sender is refused while `set` still works;
 //! * after `kill -9` of all three processes at once, the next run cleans up what they left
-//!   without any iceoryx2 warning: no "No config file was loaded" (iceoryx2's global-config lookup,
-//!   reached when it removes a dead node whose details file is gone, as a concurrent cleanup
-//!   leaves it) and no "[W]" line at all.
+//!   without any iceoryx2 warning: no "No config file was loaded" (iceoryx2's global-config
+//!   lookup, reached when it removes a dead node whose details file is gone, as a concurrent
+//!   cleanup leaves it) and no "[W]" line at all.
 //!
 //! Run `cargo build` first: the binaries are found next to the test executable.
 
@@ -110,11 +110,10 @@ fn after_kill_9_of_all_three_the_next_run_cleans_up_without_warnings() {
     started(&s);
     // All three stopped first (SIGSTOP), then SIGKILL, reaped here: the session's guard then
     // has nothing to clean up, so what the three left stays for the next run. Stopped, none of
-    // them sees another die: killed one after the other, the survivors begin to clean up
-    // after the first (each process does when its peer is found dead), and a cleanup killed
+    // them sees another die. Killed one after the other, the survivors would begin to clean
+    // up after the first (each process does when it finds a peer dead), and a cleanup killed
     // half-way leaves a node's tag for a service it has removed, which the next run's cleanup
-    // rightly warns about ("Trying to remove node ... from non-existing service"; 5 of 90
-    // runs with three of this test running at once).
+    // rightly warns about ("Trying to remove node ... from non-existing service").
     for role in Role::ALL {
         let pid = s.pid(role.name()).expect("started") as libc::pid_t;
         // SAFETY: kill(2) on the pid of a child this test started and has not reaped.
