@@ -100,15 +100,20 @@ impl Drop for Injector {
 fn one_shot_commands_give_up_without_a_plant() {
     let d = domain("noplant");
     let started = Instant::now();
-    let mut runs = [
-        Injector::start(
-            &d,
-            &["set", "--rotor", "1", "--delta", "0.5", "--timeout", "2"],
-        ),
-        Injector::start(&d, &["reference", "--x", "1", "--timeout", "2"]),
+    let commands: [&[&str]; 3] = [
+        &["set", "--rotor", "1", "--delta", "0.5", "--timeout", "2"],
+        &["reference", "--x", "1", "--timeout", "2"],
         // `status` waits 2 s by default.
-        Injector::start(&d, &["status"]),
+        &["status"],
     ];
+    // Started 100 ms apart, so that they also give up 100 ms apart: processes that open and
+    // leave the same services at the same instants race inside iceoryx2, and one of them may
+    // warn "The static storage was already removed" (a service's static config removed
+    // twice), a line this test would count.
+    let mut runs = commands.map(|args| {
+        std::thread::sleep(Duration::from_millis(100));
+        Injector::start(&d, args)
+    });
     for run in runs.iter_mut() {
         let status = run.exit_within(Duration::from_secs(20));
         let err = run.stderr();
