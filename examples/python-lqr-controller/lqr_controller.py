@@ -15,8 +15,9 @@ A copy elsewhere takes `--protocol PATH/wire/protocol.json`.
 
 Per tick: wait for the state-ready event, take the next state, compute, publish a CommandV1
 that answers that tick, notify command-ready. It claims its priority first, and leaves after
-the plant's final state or on SIGINT / SIGTERM. `--print-layout` prints the message layouts as
-JSON (no iceoryx2 needed).
+the plant's final state or on SIGINT / SIGTERM, saying how many states it answered and how many
+were overwritten in its queue before it read them (it fell behind the plant). `--print-layout`
+prints the message layouts as JSON (no iceoryx2 needed).
 """
 
 import argparse, ctypes, json, os, re, signal, sys, time
@@ -254,7 +255,14 @@ def run(o):
     pid = os.getpid()
     print(f"{NAME}: priority {o.priority} on domain {o.domain}, waiting for the plant",
           flush=True)
-    answered, wait = 0, iox2.Duration.from_millis(20)
+    # States that never reached it: a gap in the ticks of the states it read (its queue of
+    # states overflowed while it was slower than the plant, e.g. before it first caught up).
+    answered, unread, last_unread, next_tick = 0, 0, None, None
+    def ended_with():
+        gap = "" if not unread else (f"; {unread} states overwritten before it read them, "
+                                     f"the last of tick {last_unread}")
+        return f"answered {answered} states{gap}"
+    wait = iox2.Duration.from_millis(20)
     while not stop:
         take_references()
         sample = state.receive()
@@ -267,9 +275,11 @@ def run(o):
         receive_ns = time.monotonic_ns()
         s = take(sample, StateV1)
         del sample
+        if next_tick is not None and s.tick > next_tick:
+            unread, last_unread = unread + s.tick - next_tick, s.tick - 1
+        next_tick = s.tick + 1
         if s.flags & state_final:
-            print(f"{NAME}: the run ended at tick {s.tick}; answered {answered} states",
-                  flush=True)
+            print(f"{NAME}: the run ended at tick {s.tick}; {ended_with()}", flush=True)
             return
         # The reference the state names may still be on its way: wait for it a little, then
         # keep the newest one.
@@ -291,7 +301,7 @@ def run(o):
         except iox2.NotifierNotifyError:
             pass
         answered += 1
-    print(f"{NAME}: {stop[0]}; answered {answered} states", flush=True)
+    print(f"{NAME}: {stop[0]}; {ended_with()}", flush=True)
 
 
 if __name__ == "__main__":

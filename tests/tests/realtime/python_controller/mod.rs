@@ -313,13 +313,45 @@ fn started_before_the_plant_it_flies_as_if_the_plant_had_come_first() {
     if let Some(f) = o.failure() {
         panic!("{f}\nthe example: {said}");
     }
-    let ticks = hover().duration_ticks;
-    let ended = format!("the run ended at tick {ticks}; answered {ticks} states");
+    assert!(status.is_some_and(|s| s.success()), "{status:?}: {said}");
+    let join_tick =
+        assert_flew_as_if_the_plant_had_come_first(&o, u64::from(example.pid(EXAMPLE).unwrap()));
+    assert_answered_every_state_it_read(&said, hover().duration_ticks, join_tick);
+}
+
+/// The example's last line: it answered every state it read, and the states it never read
+/// (overwritten in its queue while it was slower than L1 alone, which paces a lockstep run
+/// until the example has caught up) all precede `join_tick`, the tick it joined at: from
+/// then on the plant waited for it.
+fn assert_answered_every_state_it_read(said: &str, ticks: u64, join_tick: u64) {
+    let ended = format!("the run ended at tick {ticks}; answered ");
+    let line = said
+        .split(&ended)
+        .nth(1)
+        .and_then(|rest| rest.lines().next())
+        .unwrap_or_else(|| panic!("the example did not see the run end at tick {ticks}: {said}"));
+    let number_after = |word: &str| -> Option<u64> {
+        let rest = line.split(word).nth(1)?;
+        rest.trim_start()
+            .split([' ', ',', ';'])
+            .next()?
+            .parse()
+            .ok()
+    };
+    let answered: u64 = line
+        .split(' ')
+        .next()
+        .and_then(|n| n.parse().ok())
+        .unwrap_or(0);
+    let (unread, last_unread) = match number_after("; ") {
+        Some(n) => (n, number_after("the last of tick")),
+        None => (0, None),
+    };
     assert!(
-        status.is_some_and(|s| s.success()) && said.contains(&ended),
-        "{status:?}: {said}"
+        answered + unread == ticks && last_unread.is_none_or(|t| t < join_tick),
+        "answered {answered}, {unread} never read, the last of tick {last_unread:?}, of {ticks} \
+         states; it joined at tick {join_tick}: {said}"
     );
-    assert_flew_as_if_the_plant_had_come_first(&o, u64::from(example.pid(EXAMPLE).unwrap()));
 }
 
 /// The lockstep run of [`hover`] with the example (priority 200) and L1 (100) on the
@@ -334,7 +366,11 @@ fn started_before_the_plant_it_flies_as_if_the_plant_had_come_first() {
 /// a lockstep plant waits for the controllers that answer, so while the example (Python, its
 /// first wake-ups slow) has not yet answered a tick in time, L1 alone paces the run, tens of
 /// microseconds a tick, and the example's first answers are to ticks already decided.
-fn assert_flew_as_if_the_plant_had_come_first(o: &quad_cosim::session::Outcome, own_id: u64) {
+/// Returns that tick.
+fn assert_flew_as_if_the_plant_had_come_first(
+    o: &quad_cosim::session::Outcome,
+    own_id: u64,
+) -> u64 {
     let scenario = hover();
     let mut runs: Vec<(Option<u64>, usize)> = Vec::new();
     for r in &o.rows {
@@ -401,4 +437,5 @@ fn assert_flew_as_if_the_plant_had_come_first(o: &quad_cosim::session::Outcome, 
             w.controller
         );
     }
+    join_tick
 }
