@@ -7,13 +7,25 @@
 //! consumer" rule enforced by the types: [`LogSender`] and [`LogReceiver`] are `Send` but not
 //! `Clone`, and pushing or popping takes `&mut self`, so safe code cannot race two producers.
 //!
-//! The ring is sized for the whole run when its length is known, so it cannot fill; if it ever
-//! does, the tick loop waits for room rather than dropping a row, and counts the wait.
+//! The ring is sized for the whole run's rows when its length is known, so rows cannot fill it;
+//! if it ever fills, the tick loop waits for room rather than dropping a row, and counts the
+//! wait. It waits in short sleeps ([`FULL_WAIT`]), not yields: at SCHED_FIFO a yield lets no
+//! thread of lower priority run on its CPU, so a writer there (SCHED_IDLE) would never drain
+//! the ring and the loop would spin until the kernel's RT throttling (a controller below it on
+//! that CPU starved too: hundreds of failsafe ticks). Notices come as fast as clients send
+//! events, so they are kept to half the ring ([`LogSender::push`]): a notice that finds the
+//! ring more than half full is dropped and counted, never waited for, so a flood of events
+//! (a client on another CPU sending them as fast as it can while the writer gets no CPU time)
+//! cannot make the loop wait or take the rows' room.
 
 use quad_engine::plant::arbiter::Decision;
 use quad_engine::plant::core::{LogRow, Notice};
 use rtrb::{Consumer, Producer, RingBuffer};
 use std::sync::atomic::{Ordering, fence};
+use std::time::Duration;
+
+/// How long [`LogSender::push`] sleeps while the ring is full, before it looks again.
+pub const FULL_WAIT: Duration = Duration::from_micros(50);
 
 /// One item of the log. Rows and the arbiter's records (one each per tick) are by far the most
 /// items, and the ring is preallocated: boxing them to shrink the enum would allocate on the
@@ -31,7 +43,12 @@ pub enum LogItem {
 /// loop's end and the writer thread's end.
 pub fn channel(capacity: usize) -> (LogSender, LogReceiver) {
     let (tx, rx) = RingBuffer::new(capacity.max(2));
-    (LogSender { tx, stalls: 0 }, LogReceiver { rx })
+    let sender = LogSender {
+        tx,
+        stalls: 0,
+        dropped_notices: 0,
+    };
+    (sender, LogReceiver { rx })
 }
 
 /// The producer end of the log ring (the tick loop). Dropping it, or [`LogSender::close`],
@@ -39,6 +56,7 @@ pub fn channel(capacity: usize) -> (LogSender, LogReceiver) {
 pub struct LogSender {
     tx: Producer<LogItem>,
     stalls: u64,
+    dropped_notices: u64,
 }
 
 impl LogSender {
@@ -49,13 +67,24 @@ impl LogSender {
         self.tx.push(item).is_ok()
     }
 
-    /// Pushes `item`, waiting (yielding) while the ring is full: never drops an item and never
-    /// allocates. Each wait is counted in [`LogSender::stalls`].
+    /// Pushes `item`, waiting ([`FULL_WAIT`] at a time) while the ring is full: never drops
+    /// a row or an arbiter's record, and never allocates. Each wait is counted in
+    /// [`LogSender::stalls`]. A notice that finds the ring more than half full is dropped
+    /// instead, and counted in [`LogSender::dropped_notices`] (see the module doc).
     pub fn push(&mut self, item: LogItem) {
+        if matches!(item, LogItem::Notice(_)) && self.tx.slots() * 2 < self.tx.buffer().capacity() {
+            self.dropped_notices += 1;
+            return;
+        }
         while !self.try_push(item) {
             self.stalls += 1;
-            std::thread::yield_now();
+            std::thread::sleep(FULL_WAIT);
         }
+    }
+
+    /// Notices dropped because the ring was more than half full (0: none was).
+    pub fn dropped_notices(&self) -> u64 {
+        self.dropped_notices
     }
 
     /// Times [`LogSender::push`] found the ring full and waited (0: it never did).
@@ -141,7 +170,29 @@ pub(super) mod tests {
     }
 
     #[test]
-    fn ring_across_threads_loses_nothing_and_counts_stalls() {
+    fn notices_take_half_the_ring_at_most_and_rows_wait_for_room() {
+        let (mut tx, mut rx) = channel(8);
+        for i in 0..10 {
+            tx.push(refused(i));
+        }
+        // Notices fill the ring to one past half; the other five are dropped, not waited for.
+        assert_eq!((tx.dropped_notices(), tx.stalls()), (5, 0));
+        assert_eq!(seq_of(rx.pop()), Some(0));
+        tx.push(refused(10));
+        assert_eq!(tx.dropped_notices(), 5, "half full again: kept");
+        tx.push(refused(11));
+        assert_eq!(tx.dropped_notices(), 6, "more than half full: dropped");
+        let row = LogItem::Row(LogRow::example());
+        for _ in 0..3 {
+            tx.push(row);
+        }
+        assert!(!tx.try_push(row), "rows take the rest of the ring");
+        tx.push(refused(12));
+        assert_eq!((tx.dropped_notices(), tx.stalls()), (7, 0));
+    }
+
+    #[test]
+    fn ring_across_threads_loses_no_row_and_counts_stalls() {
         let n = 10_000u64;
         // Far smaller than what is pushed, so the producer must wait for the consumer.
         let (mut tx, mut rx) = channel(16);
@@ -149,8 +200,11 @@ pub(super) mod tests {
             let mut next = 0u64;
             loop {
                 let closed = rx.is_abandoned();
-                while let Some(seq) = seq_of(rx.pop()) {
-                    assert_eq!(seq, next, "out of order");
+                while let Some(item) = rx.pop() {
+                    let LogItem::Row(r) = item else {
+                        panic!("unexpected item {item:?}")
+                    };
+                    assert_eq!(r.tick, next, "out of order");
                     next += 1;
                 }
                 if closed {
@@ -159,8 +213,11 @@ pub(super) mod tests {
                 std::thread::yield_now();
             }
         });
-        for i in 0..n {
-            tx.push(refused(i));
+        for tick in 0..n {
+            tx.push(LogItem::Row(LogRow {
+                tick,
+                ..LogRow::example()
+            }));
         }
         let stalls = tx.stalls();
         drop(tx);

@@ -212,12 +212,14 @@ mod tests {
         let out = Shared::default();
         let (mut tx, rx) = channel(4);
         let writer = spawn_writer(rx, Some(Box::new(out.clone())), None);
+        // The notice first, into the empty ring: one that finds it more than half full is
+        // dropped (ring.rs).
+        tx.push(refused(1));
         let mut row = sample_row();
         for k in 0..100 {
             row.tick = k;
             tx.push(LogItem::Row(row));
         }
-        tx.push(refused(1));
         tx.close();
         let stats = writer.join().unwrap().unwrap();
         assert_eq!((stats.rows, stats.notices), (100, 1));

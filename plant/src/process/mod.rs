@@ -106,6 +106,8 @@ pub struct PlantSummary {
     pub log_rows: u64,
     /// Times the tick loop had to wait for room in the log ring (0: it never did).
     pub log_stalls: u64,
+    /// Notices dropped because the log ring was more than half full (`log::ring`).
+    pub dropped_notices: u64,
     /// Achieved tick period, ns.
     pub period_ns: Option<quad_engine::stats::Summary>,
     /// How late each tick started after its deadline `t0 + k * period`, ns.
@@ -196,7 +198,7 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, PlantError> {
         rejected,
         ..
     } = port;
-    let log_stalls = log.stalls();
+    let (log_stalls, dropped_notices) = (log.stalls(), log.dropped_notices());
     log.close();
     let stats = writer
         .join()
@@ -211,6 +213,7 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, PlantError> {
         unapplied_events: unapplied,
         log_rows: stats.rows,
         log_stalls,
+        dropped_notices,
         period_ns: realtime::period_stats(&ticks.starts),
         start_lateness_ns: (cfg.clock == Clock::Realtime)
             .then(|| realtime::lateness_stats(&ticks.starts, ticks.t0, ticks.period_ns))
@@ -374,11 +377,19 @@ pub fn report(s: &PlantSummary) -> String {
         ),
         _ => String::new(),
     };
-    let stalls = if s.log_stalls > 0 {
-        format!(" (log ring full {} times; no row lost)", s.log_stalls)
-    } else {
-        String::new()
-    };
+    let mut stalls = String::new();
+    if s.log_stalls > 0 {
+        stalls.push_str(&format!(
+            " (log ring full {} times; no row lost)",
+            s.log_stalls
+        ));
+    }
+    if s.dropped_notices > 0 {
+        stalls.push_str(&format!(
+            ", {} notices dropped (the log ring was more than half full)",
+            s.dropped_notices
+        ));
+    }
     let mut faults = String::new();
     if s.failsafes > 0 {
         faults.push_str(&format!(", command watchdog fired {} times", s.failsafes));
