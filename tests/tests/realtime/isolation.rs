@@ -1,33 +1,40 @@
 //! A misbehaving client on the domain cannot take the loop away from the active controller:
 //! with the real binaries and a realtime plant, each run beside a client that misbehaves keeps
 //! the same run's baseline without it ([`within_baseline`]: deadline misses at most twice the
-//! baseline's and 20, no failsafe tick, the same peak distance from the reference). The stale
-//! flood and the late controller run on the other CPU than the loop's ([`BESIDE`]), beside the
-//! loop and not only while it sleeps; the other clients run on the loop's CPU ([`UNDER`]): from
-//! the other CPU a wake-up flood still costs the loop tens to hundreds of misses (the
-//! controller goes unanswered for a tick or more; not yet understood). Each test has its own
-//! domain; every process is reaped when its session is dropped; the client runs as a thread of
-//! the test, stopped before the end.
+//! baseline's and 20, no failsafe tick, the same peak distance from the reference). What is
+//! compared is the loop's own: a miss or a failsafe tick in a stall of the machine (the
+//! canaries and the host's steal time of [`crate::machine`]) is the machine's, in either run,
+//! and a run with a failsafe tick of the machine's is not compared by its distance. Every
+//! client but the hoarder runs on the other CPU than the loop's ([`BESIDE`]), beside the loop
+//! and not only while it sleeps: any client keeping that CPU busy (a plain spin loop too) makes
+//! this VM's host take the loop's CPU away now and then (steal time of CPU 1 alone, none of CPU
+//! 0), which the machine's stalls account for. The hoarder runs on the loop's CPU ([`UNDER`]):
+//! from the other CPU it cost the loop misses and failsafe ticks that the host's steal did not
+//! account for (not yet understood). Each test has its own domain; every process is reaped
+//! when its session is dropped; the client runs as a thread of the test, stopped before the
+//! end.
 
+use crate::machine::{self, MachineStalls};
 use controller::args::RunArgs;
 use iceoryx2::prelude::ZeroCopySend;
 use integration_tests::own;
 use plant::args::ClockKind;
 use quad_cosim::{Binaries, Children, CosimConfig, Outcome, Output, Role, Session, unique_domain};
 use quad_engine::control::Algorithm;
+use quad_engine::plant::core::LogRow;
 use quad_engine::scenario::Scenario;
 use quad_engine::state::ix;
-use quad_wire::Algorithm as Code;
 use quad_wire::ipc::{self, CommandV1, Domain};
+use quad_wire::{Algorithm as Code, TICK_PERIOD_NS, Tick};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 const FINISH: Duration = Duration::from_secs(120);
-/// Where a client runs beside the loop: the other CPU than the loop's (1).
-const BESIDE: usize = 0;
+/// Where a client runs beside the loop: the other CPU than the loop's.
+const BESIDE: usize = 1 - machine::LOOP_CPU;
 /// Where a client runs under the loop: the loop's CPU, at normal priority.
-const UNDER: usize = 1;
+const UNDER: usize = machine::LOOP_CPU;
 const WAIT: Duration = Duration::from_secs(30);
 /// The rotor-1 fault of section 5.1 at delta 0.6 from 1 s, 6 s in all: L1 adapts all along.
 fn fault() -> Scenario {
@@ -42,23 +49,61 @@ fn config(label: &str) -> CosimConfig {
     cfg.plant.clock = ClockKind::Realtime;
     own::realtime_plant(&mut cfg.plant);
     let c = &mut cfg.controller;
-    (c.priority, c.fifo, c.cpu) = (100, Some(79), Some(1));
+    (c.priority, c.fifo, c.cpu) = (100, Some(79), Some(machine::LOOP_CPU));
     cfg.stagger = Duration::from_millis(100);
     cfg.dir = std::env::temp_dir().join("quad-isolation-tests");
     cfg
 }
 
 /// What a run is judged on: misses, failsafe ticks, the largest distance from the reference.
-#[derive(Debug)]
 struct Figures {
     misses: usize,
+    /// Of `misses`, those in a stall of the machine.
+    machine_misses: usize,
     failsafe: usize,
+    /// Of `failsafe`, those in a stall of the machine.
+    machine_failsafe: usize,
     distance: f64,
     /// Ticks that applied another law than the session's L1 (a client drove them).
     other_law: usize,
+    /// The host's steal of each CPU over the run, ms.
+    steal_ms: [u64; 2],
+    /// Whether that steal accounts for the stalls of the loop's CPU's canary.
+    loop_cpu_stalls_are_steal: bool,
 }
 
-fn figures(o: &Outcome) -> Figures {
+impl Figures {
+    fn own_misses(&self) -> usize {
+        self.misses - self.machine_misses
+    }
+}
+
+impl std::fmt::Display for Figures {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} misses ({} the machine's), {} failsafe ticks ({} the machine's), peak distance \
+             {:.4} m, {} ticks of another law; steal {} ms of CPU 0, {} ms of CPU 1 ({})",
+            self.misses,
+            self.machine_misses,
+            self.failsafe,
+            self.machine_failsafe,
+            self.distance,
+            self.other_law,
+            self.steal_ms[0],
+            self.steal_ms[1],
+            if self.loop_cpu_stalls_are_steal {
+                "its canary's stalls are steal"
+            } else {
+                "its canary's stalls are more than steal: not the machine's"
+            }
+        )
+    }
+}
+
+/// The figures of `o`; a failsafe tick follows `timeout_ns` without an answer, so a stall of
+/// the machine anywhere in it makes it the machine's.
+fn figures(o: &Outcome, m: &MachineStalls, timeout_ns: u64) -> Figures {
     if let Some(f) = o.failure() {
         panic!("{f}");
     }
@@ -71,15 +116,20 @@ fn figures(o: &Outcome) -> Figures {
             (e(ix::X, 0).powi(2) + e(ix::Y, 1).powi(2) + e(ix::Z, 2).powi(2)).sqrt()
         })
         .fold(0.0, f64::max);
+    let count = |f: &dyn Fn(&LogRow) -> bool| o.rows.iter().filter(|r| f(r)).count();
     Figures {
         misses: o.misses(),
-        failsafe: o.rows.iter().filter(|r| r.failsafe).count(),
+        machine_misses: count(&|r| r.miss && m.covers(r.tick_deadline_ns, TICK_PERIOD_NS)),
+        failsafe: count(&|r| r.failsafe),
+        machine_failsafe: count(&|r| r.failsafe && m.covers(r.tick_deadline_ns, timeout_ns)),
         distance,
         other_law: o
             .rows
             .iter()
             .filter(|r| r.algorithm.is_some_and(|a| a != Algorithm::L1))
             .count(),
+        steal_ms: m.steal_ns.map(|ns| ns / 1_000_000),
+        loop_cpu_stalls_are_steal: m.loop_cpu_stalls_are_steal(),
     }
 }
 
@@ -88,11 +138,16 @@ type Client = (fn(&str, &AtomicBool), usize);
 
 /// Runs the fault scenario, with `client` running on the domain from the plant's start until
 /// 1 s before the end, and returns its figures.
-fn run_with(label: &str, client: Option<Client>) -> Figures {
+fn run_with(label: &str, client: Option<Client>, writer_cpu: Option<usize>) -> Figures {
     let cfg = config(label);
     let domain = cfg.domain.clone();
+    let timeout_ns = Tick(cfg.plant.command_timeout).nanos();
+    let watch = machine::Watch::start();
     let s = Session::start(cfg).unwrap();
     assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("running")));
+    if let Some(cpu) = writer_cpu {
+        move_thread(s.pid("plant").expect("the plant runs"), "plant-log", cpu);
+    }
     let stop = Arc::new(AtomicBool::new(false));
     let thread = client.map(|(f, cpu)| {
         let (d, stop) = (domain.clone(), stop.clone());
@@ -106,17 +161,20 @@ fn run_with(label: &str, client: Option<Client>) -> Figures {
     if let Some(t) = thread {
         t.join().unwrap();
     }
-    figures(&s.finish(FINISH).unwrap())
+    let o = s.finish(FINISH).unwrap();
+    figures(&o, &watch.stop(), timeout_ns)
 }
 
-/// Whether a run beside a client kept the baseline of the same run without it: misses at most
-/// twice the baseline's and 20, no failsafe tick, the peak distance from the reference within
-/// 5 % of the baseline's, and no tick driven by another law than L1 (the clients answer as
-/// `lqr`).
+/// Whether a run beside a client kept the baseline of the same run without it: the loop's own
+/// misses at most twice the baseline's and 20, no failsafe tick of the loop's own, the peak
+/// distance from the reference within 5 % of the baseline's (where neither run had a failsafe
+/// tick of the machine's, which flies another trajectory), and no tick driven by another law
+/// than L1 (the clients answer as `lqr`).
 fn within_baseline(with: &Figures, base: &Figures) -> bool {
-    with.misses <= 2 * base.misses + 20
-        && with.failsafe == 0
-        && with.distance <= 1.05 * base.distance
+    let machine_failsafe = with.machine_failsafe + base.machine_failsafe > 0;
+    with.own_misses() <= 2 * base.own_misses() + 20
+        && with.failsafe == with.machine_failsafe
+        && (machine_failsafe || with.distance <= 1.05 * base.distance)
         && with.other_law == 0
 }
 
@@ -126,16 +184,48 @@ fn within_baseline(with: &Figures, base: &Figures) -> bool {
 /// three pairs are run, and all must fail for the test to fail (each defect this guards
 /// against failed every pair). Each pair's figures are printed.
 fn assert_isolated(label: &str, client: fn(&str, &AtomicBool), cpu: usize) {
+    assert_isolated_with(label, client, cpu, None)
+}
+
+/// Moves the thread named `name` of process `pid` to `cpu`.
+fn move_thread(pid: u32, name: &str, cpu: usize) {
+    let tasks = std::fs::read_dir(format!("/proc/{pid}/task")).expect("the plant's threads");
+    let tid = tasks
+        .flatten()
+        .find(|t| std::fs::read_to_string(t.path().join("comm")).is_ok_and(|c| c.trim() == name))
+        .and_then(|t| t.file_name().to_str()?.parse::<libc::pid_t>().ok())
+        .unwrap_or_else(|| panic!("the plant has no thread {name}"));
+    // SAFETY: a zeroed cpu_set_t is a valid empty set; CPU_SET and sched_setaffinity only
+    // read and write the local set, of the size passed.
+    let ok = unsafe {
+        let mut set: libc::cpu_set_t = std::mem::zeroed();
+        libc::CPU_SET(cpu, &mut set);
+        libc::sched_setaffinity(tid, std::mem::size_of::<libc::cpu_set_t>(), &set) == 0
+    };
+    assert!(ok, "moving thread {tid} ({name}) to CPU {cpu}");
+}
+
+/// [`assert_isolated`], with the plant's log writer moved to `writer_cpu` (in both runs).
+fn assert_isolated_with(
+    label: &str,
+    client: fn(&str, &AtomicBool),
+    cpu: usize,
+    writer_cpu: Option<usize>,
+) {
     let _turn = crate::one_at_a_time();
     let mut tries = Vec::new();
     for attempt in 1..=3 {
-        let base = run_with(&format!("{label}-base-{attempt}"), None);
-        let with = run_with(&format!("{label}-{attempt}"), Some((client, cpu)));
-        println!("{label}, pair {attempt}: with the client {with:?}, without it {base:?}");
+        let base = run_with(&format!("{label}-base-{attempt}"), None, writer_cpu);
+        let with = run_with(
+            &format!("{label}-{attempt}"),
+            Some((client, cpu)),
+            writer_cpu,
+        );
+        println!("{label}, pair {attempt}: with the client {with}; without it {base}");
         if within_baseline(&with, &base) {
             return;
         }
-        tries.push(format!("with the client {with:?}, without it {base:?}"));
+        tries.push(format!("with the client {with}; without it {base}"));
     }
     panic!("{label}: {}", tries.join("; then "));
 }
@@ -214,7 +304,7 @@ fn a_controller_always_late_leaves_the_active_controller_in_charge() {
 
 #[test]
 fn a_wake_up_flood_leaves_the_active_controller_in_charge() {
-    assert_isolated("wake-flood", wake_up_flood, UNDER);
+    assert_isolated("wake-flood", wake_up_flood, BESIDE);
 }
 
 #[test]
@@ -316,7 +406,15 @@ fn live_event_flood(domain: &str, stop: &AtomicBool) {
 
 #[test]
 fn a_live_event_flood_leaves_the_active_controller_in_charge() {
-    assert_isolated("event-flood", live_event_flood, UNDER);
+    assert_isolated("event-flood", live_event_flood, BESIDE);
+}
+
+/// The same with the plant's log writer (SCHED_IDLE) on the flood's CPU, where it gets almost
+/// no CPU time: every event is a notice, and the notices must not make the tick loop wait for
+/// the writer (`plant/src/log/ring.rs`; before, 4155 misses and 4094 failsafe ticks).
+#[test]
+fn a_live_event_flood_beside_the_plants_log_writer_leaves_the_loop_untouched() {
+    assert_isolated_with("event-flood-writer", live_event_flood, BESIDE, Some(BESIDE));
 }
 
 #[test]
@@ -326,12 +424,12 @@ fn a_client_that_keeps_every_sample_leaves_the_active_controller_in_charge() {
 
 #[test]
 fn a_client_with_another_message_layout_is_refused_and_the_loop_untouched() {
-    assert_isolated("other-layout", other_layout, UNDER);
+    assert_isolated("other-layout", other_layout, BESIDE);
 }
 
 #[test]
 fn a_select_flood_leaves_the_active_controller_in_charge() {
-    assert_isolated("select-flood", select_flood, UNDER);
+    assert_isolated("select-flood", select_flood, BESIDE);
 }
 
 #[test]

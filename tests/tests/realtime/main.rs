@@ -5,6 +5,7 @@
 //! every run holds [`one_at_a_time`] for its whole length.
 
 mod isolation;
+mod machine;
 mod newcomer;
 mod own_controller;
 mod python_controller;
