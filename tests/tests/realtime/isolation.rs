@@ -5,14 +5,12 @@
 //! compared is the loop's own: a miss or a failsafe tick in a stall of the machine (the
 //! canaries and the host's steal time of [`crate::machine`]) is the machine's, in either run,
 //! and a run with a failsafe tick of the machine's is not compared by its distance. Every
-//! client but the hoarder runs on the other CPU than the loop's ([`BESIDE`]), beside the loop
-//! and not only while it sleeps: any client keeping that CPU busy (a plain spin loop too) makes
-//! this VM's host take the loop's CPU away now and then (steal time of CPU 1 alone, none of CPU
-//! 0), which the machine's stalls account for. The hoarder runs on the loop's CPU ([`UNDER`]):
-//! from the other CPU it cost the loop misses and failsafe ticks that the host's steal did not
-//! account for (not yet understood). Each test has its own domain; every process is reaped
-//! when its session is dropped; the client runs as a thread of the test, stopped before the
-//! end.
+//! client runs on the other CPU than the loop's ([`BESIDE`]), beside the loop and not only
+//! while it sleeps: any client keeping that CPU busy (a plain spin loop too) makes this VM's
+//! host take the loop's CPU away now and then (steal time of CPU 1 alone, none of CPU 0),
+//! which the machine's stalls account for. Each test has its own domain; every process is
+//! reaped when its session is dropped; the client runs as a thread of the test, stopped before
+//! the end.
 
 use crate::machine::{self, MachineStalls};
 use controller::args::RunArgs;
@@ -33,8 +31,6 @@ use std::time::{Duration, Instant};
 const FINISH: Duration = Duration::from_secs(120);
 /// Where a client runs beside the loop: the other CPU than the loop's.
 const BESIDE: usize = 1 - machine::LOOP_CPU;
-/// Where a client runs under the loop: the loop's CPU, at normal priority.
-const UNDER: usize = machine::LOOP_CPU;
 const WAIT: Duration = Duration::from_secs(30);
 /// The rotor-1 fault of section 5.1 at delta 0.6 from 1 s, 6 s in all: L1 adapts all along.
 fn fault() -> Scenario {
@@ -419,7 +415,7 @@ fn a_live_event_flood_beside_the_plants_log_writer_leaves_the_loop_untouched() {
 
 #[test]
 fn a_client_that_keeps_every_sample_leaves_the_active_controller_in_charge() {
-    assert_isolated("hoarder", sample_hoarder, UNDER);
+    assert_isolated("hoarder", sample_hoarder, BESIDE);
 }
 
 #[test]
@@ -454,9 +450,11 @@ fn eight_controllers_run_at_once_and_a_ninth_is_refused_with_the_limit() {
     std::fs::create_dir_all(&cfg.dir).unwrap();
     // Seven more before the session's own (priority 10) starts the plant.
     let mut others = Children::default();
+    let mut outputs = Vec::new();
     for p in 1..=7u8 {
         let name = format!("c{p}");
         let (program, args) = run(p);
+        outputs.push(cfg.output_path(&name));
         let out = Output::File(cfg.output_path(&name));
         others.start(&name, &program, &args, out).unwrap();
     }
@@ -487,4 +485,8 @@ fn eight_controllers_run_at_once_and_a_ninth_is_refused_with_the_limit() {
             .iter()
             .all(|r| r.algorithm == Some(Algorithm::Lqri))
     );
+    // Passed: the seven controllers' outputs are not needed (a failure keeps them).
+    for path in outputs {
+        let _ = std::fs::remove_file(path);
+    }
 }
