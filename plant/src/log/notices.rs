@@ -155,6 +155,12 @@ const LIMITED: [&str; 8] = [
     "refused events",
 ];
 
+/// Whether [`CONTROLLER_NOTICES_PER_SECOND`] limits `n`: the kinds a client can cause as
+/// fast as it sends (all but the watchdog's).
+pub fn is_rate_limited(n: &Notice) -> bool {
+    limited_kind(n, 0).is_some()
+}
+
 /// Which limited kind a notice is, and its tick (a refused event carries none: it counts in
 /// the current second).
 fn limited_kind(n: &Notice, second: u64) -> Option<(usize, u64)> {

@@ -12,12 +12,15 @@
 //! wait. It waits in short sleeps ([`FULL_WAIT`]), not yields: at SCHED_FIFO a yield lets no
 //! thread of lower priority run on its CPU, so a writer there (SCHED_IDLE) would never drain
 //! the ring and the loop would spin until the kernel's RT throttling (a controller below it on
-//! that CPU starved too: hundreds of failsafe ticks). Notices come as fast as clients send
-//! events, so they are kept to half the ring ([`LogSender::push`]): a notice that finds the
-//! ring more than half full is dropped and counted, never waited for, so a flood of events
-//! (a client on another CPU sending them as fast as it can while the writer gets no CPU time)
-//! cannot make the loop wait or take the rows' room.
+//! that CPU starved too: hundreds of failsafe ticks). The rate-limited notices
+//! ([`is_rate_limited`]: refused events and commands, controllers coming and going, faults and
+//! references taking effect) come as fast as clients send, so they are kept to half the ring
+//! ([`LogSender::push`]): one that finds the ring more than half full is dropped and counted,
+//! never waited for, so a flood of events (a client on another CPU sending them as fast as it
+//! can while the writer gets no CPU time) cannot make the loop wait or take the rows' room.
+//! The watchdog's notices are kept as rows are.
 
+use super::notices::is_rate_limited;
 use quad_engine::plant::arbiter::Decision;
 use quad_engine::plant::core::{LogRow, Notice};
 use rtrb::{Consumer, Producer, RingBuffer};
@@ -69,10 +72,11 @@ impl LogSender {
 
     /// Pushes `item`, waiting ([`FULL_WAIT`] at a time) while the ring is full: never drops
     /// a row or an arbiter's record, and never allocates. Each wait is counted in
-    /// [`LogSender::stalls`]. A notice that finds the ring more than half full is dropped
-    /// instead, and counted in [`LogSender::dropped_notices`] (see the module doc).
+    /// [`LogSender::stalls`]. A rate-limited notice that finds the ring more than half full
+    /// is dropped instead, and counted in [`LogSender::dropped_notices`] (see the module doc).
     pub fn push(&mut self, item: LogItem) {
-        if matches!(item, LogItem::Notice(_)) && self.tx.slots() * 2 < self.tx.buffer().capacity() {
+        let droppable = matches!(item, LogItem::Notice(n) if is_rate_limited(&n));
+        if droppable && self.tx.slots() * 2 < self.tx.buffer().capacity() {
             self.dropped_notices += 1;
             return;
         }
@@ -82,7 +86,7 @@ impl LogSender {
         }
     }
 
-    /// Notices dropped because the ring was more than half full (0: none was).
+    /// Rate-limited notices dropped because the ring was more than half full (0: none was).
     pub fn dropped_notices(&self) -> u64 {
         self.dropped_notices
     }
@@ -182,8 +186,15 @@ pub(super) mod tests {
         assert_eq!(tx.dropped_notices(), 5, "half full again: kept");
         tx.push(refused(11));
         assert_eq!(tx.dropped_notices(), 6, "more than half full: dropped");
+        let watchdog = LogItem::Notice(Notice::Failsafe {
+            tick: 3,
+            command_tick: None,
+            action: quad_engine::plant::core::FailsafeAction::Hover,
+        });
+        tx.push(watchdog);
+        assert_eq!(tx.dropped_notices(), 6, "the watchdog's notice is kept");
         let row = LogItem::Row(LogRow::example());
-        for _ in 0..3 {
+        for _ in 0..2 {
             tx.push(row);
         }
         assert!(!tx.try_push(row), "rows take the rest of the ring");

@@ -106,7 +106,7 @@ pub struct PlantSummary {
     pub log_rows: u64,
     /// Times the tick loop had to wait for room in the log ring (0: it never did).
     pub log_stalls: u64,
-    /// Notices dropped because the log ring was more than half full (`log::ring`).
+    /// Rate-limited notices dropped because the log ring was more than half full (`log::ring`).
     pub dropped_notices: u64,
     /// Achieved tick period, ns.
     pub period_ns: Option<quad_engine::stats::Summary>,
