@@ -125,7 +125,7 @@ fn figures(o: &Outcome, m: &MachineStalls, timeout_ns: u64) -> Figures {
             .filter(|r| r.algorithm.is_some_and(|a| a != Algorithm::L1))
             .count(),
         steal_ms: m.steal_ns.map(|ns| ns / 1_000_000),
-        loop_cpu_stalls_are_steal: m.loop_cpu_stalls_are_steal(),
+        loop_cpu_stalls_are_steal: m.loop_cpu_stalls_are_steal,
     }
 }
 
@@ -191,14 +191,9 @@ fn move_thread(pid: u32, name: &str, cpu: usize) {
         .find(|t| std::fs::read_to_string(t.path().join("comm")).is_ok_and(|c| c.trim() == name))
         .and_then(|t| t.file_name().to_str()?.parse::<libc::pid_t>().ok())
         .unwrap_or_else(|| panic!("the plant has no thread {name}"));
-    // SAFETY: a zeroed cpu_set_t is a valid empty set; CPU_SET and sched_setaffinity only
-    // read and write the local set, of the size passed.
-    let ok = unsafe {
-        let mut set: libc::cpu_set_t = std::mem::zeroed();
-        libc::CPU_SET(cpu, &mut set);
-        libc::sched_setaffinity(tid, std::mem::size_of::<libc::cpu_set_t>(), &set) == 0
-    };
-    assert!(ok, "moving thread {tid} ({name}) to CPU {cpu}");
+    if let Err(e) = ipc::rt::set_thread_affinity(tid, cpu) {
+        panic!("moving thread {tid} ({name}): {e}");
+    }
 }
 
 /// [`assert_isolated`], with the plant's log writer moved to `writer_cpu` (in both runs).
@@ -454,9 +449,11 @@ fn eight_controllers_run_at_once_and_a_ninth_is_refused_with_the_limit() {
     for p in 1..=7u8 {
         let name = format!("c{p}");
         let (program, args) = run(p);
-        outputs.push(cfg.output_path(&name));
-        let out = Output::File(cfg.output_path(&name));
-        others.start(&name, &program, &args, out).unwrap();
+        let path = cfg.output_path(&name);
+        others
+            .start(&name, &program, &args, Output::File(path.clone()))
+            .unwrap();
+        outputs.push(path);
     }
     let (program, ninth_args) = run(20);
     let s = Session::start(cfg).unwrap();

@@ -32,6 +32,8 @@ pub struct MachineStalls {
     stalls: [Stalls; 2],
     /// The host's steal of each CPU over the run, ns.
     pub steal_ns: [u64; 2],
+    /// Whether that steal accounts for the stalls of the loop's CPU alone (module doc).
+    pub loop_cpu_stalls_are_steal: bool,
 }
 
 impl Watch {
@@ -56,14 +58,23 @@ impl Watch {
     pub fn stop(self) -> MachineStalls {
         let after = steal_ns();
         let [a, b] = self.canaries;
-        MachineStalls {
-            stalls: [a.stop(), b.stop()],
-            steal_ns: [0, 1].map(|cpu| after[cpu].saturating_sub(self.steal_ns[cpu])),
-        }
+        let steal_ns = [0, 1].map(|cpu| after[cpu].saturating_sub(self.steal_ns[cpu]));
+        MachineStalls::new([a.stop(), b.stop()], steal_ns)
     }
 }
 
 impl MachineStalls {
+    fn new(stalls: [Stalls; 2], steal_ns: [u64; 2]) -> Self {
+        let mut m = Self {
+            stalls,
+            steal_ns,
+            loop_cpu_stalls_are_steal: false,
+        };
+        m.loop_cpu_stalls_are_steal =
+            m.loop_cpu_alone_stalled_ns() <= steal_ns[LOOP_CPU] + STEAL_READ_SLACK_NS;
+        m
+    }
+
     /// How long the canary on the loop's CPU was stalled while the other one was not (the
     /// loop's CPU alone stopped), ns.
     pub fn loop_cpu_alone_stalled_ns(&self) -> u64 {
@@ -76,16 +87,11 @@ impl MachineStalls {
             .sum()
     }
 
-    /// Whether the host's steal of the loop's CPU accounts for the stalls of that CPU alone.
-    pub fn loop_cpu_stalls_are_steal(&self) -> bool {
-        self.loop_cpu_alone_stalled_ns() <= self.steal_ns[LOOP_CPU] + STEAL_READ_SLACK_NS
-    }
-
     /// Whether the instant `t_ns` lies within `slack_ns` of a stall the machine caused (see
     /// the module doc).
     pub fn covers(&self, t_ns: u64, slack_ns: u64) -> bool {
         self.stalls[1 - LOOP_CPU].covers(t_ns, slack_ns)
-            || (self.loop_cpu_stalls_are_steal() && self.stalls[LOOP_CPU].covers(t_ns, slack_ns))
+            || (self.loop_cpu_stalls_are_steal && self.stalls[LOOP_CPU].covers(t_ns, slack_ns))
     }
 }
 
@@ -118,18 +124,16 @@ fn a_stall_of_the_loops_cpu_alone_is_the_machines_only_where_steal_accounts_for_
         ..Stalls::default()
     };
     let with_steal = |steal_ms: u64| {
-        let mut m = MachineStalls {
-            stalls: [stalls(vec![]), stalls(vec![])],
-            steal_ns: [0, 0],
-        };
+        let (mut by_cpu, mut steal_ns) = ([stalls(vec![]), stalls(vec![])], [0, 0]);
         // The whole VM's stall at 10-12 ms; then the loop's CPU alone, 30 ms.
-        m.stalls[1 - LOOP_CPU] = stalls(vec![(10 * MS, 12 * MS)]);
-        m.stalls[LOOP_CPU] = stalls(vec![(10 * MS, 12 * MS), (50 * MS, 80 * MS)]);
-        m.steal_ns[LOOP_CPU] = steal_ms * MS;
-        m
+        by_cpu[1 - LOOP_CPU] = stalls(vec![(10 * MS, 12 * MS)]);
+        by_cpu[LOOP_CPU] = stalls(vec![(10 * MS, 12 * MS), (50 * MS, 80 * MS)]);
+        steal_ns[LOOP_CPU] = steal_ms * MS;
+        MachineStalls::new(by_cpu, steal_ns)
     };
     let (short, enough) = (with_steal(5), with_steal(10));
     assert_eq!(short.loop_cpu_alone_stalled_ns(), 30 * MS);
+    assert!(!short.loop_cpu_stalls_are_steal && enough.loop_cpu_stalls_are_steal);
     // The whole VM's stall is the machine's either way.
     assert!(short.covers(11 * MS, 0) && enough.covers(11 * MS, 0));
     // 30 ms of the loop's CPU alone: steal of 5 ms (and 20 of slack) does not account for it,

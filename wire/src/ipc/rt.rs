@@ -27,6 +27,12 @@ pub fn set_fifo_priority(priority: i32) -> Result<String, IpcError> {
 
 /// Pins the calling thread to CPU `cpu`.
 pub fn set_affinity(cpu: usize) -> Result<String, IpcError> {
+    set_thread_affinity(0, cpu)
+}
+
+/// Pins thread `tid` (of any process this one may schedule; 0: the calling thread) to CPU
+/// `cpu`.
+pub fn set_thread_affinity(tid: libc::pid_t, cpu: usize) -> Result<String, IpcError> {
     if cpu >= libc::CPU_SETSIZE as usize {
         return Err(IpcError::CpuOutOfRange { cpu });
     }
@@ -37,8 +43,8 @@ pub fn set_affinity(cpu: usize) -> Result<String, IpcError> {
     // keeps the index inside it (it would panic, not overrun, otherwise).
     unsafe { libc::CPU_SET(cpu, &mut set) };
     // SAFETY: `set` is a valid, initialised `cpu_set_t` that outlives the call, and the size
-    // passed is its size, so the kernel reads only that struct; pid 0 is the calling thread.
-    if unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) } == 0 {
+    // passed is its size, so the kernel reads only that struct; a bad `tid` is an error.
+    if unsafe { libc::sched_setaffinity(tid, std::mem::size_of::<libc::cpu_set_t>(), &set) } == 0 {
         Ok(format!("pinned to CPU {cpu}"))
     } else {
         Err(IpcError::Affinity {
