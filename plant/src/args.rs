@@ -137,6 +137,10 @@ pub struct PlantArgs {
     /// Realtime: lock memory (mlockall), where permitted.
     #[arg(long)]
     pub mlockall: bool,
+    /// Hold the CPU latency limit (/dev/cpu_dma_latency) at 0 us while the plant runs, where
+    /// permitted: idle CPUs poll instead of halting, every CPU of the machine.
+    #[arg(long)]
+    pub poll_idle: bool,
     /// The command watchdog fires when the applied command is older than this many
     /// milliseconds (ticks): realtime, late or missing answers; either clock, refused ones.
     /// Then --failsafe is applied until a controller answers again.
@@ -193,6 +197,7 @@ impl PlantArgs {
             fifo: None,
             cpu: None,
             mlockall: false,
+            poll_idle: false,
             command_timeout: DEFAULT_COMMAND_TIMEOUT_TICKS,
             failsafe: Watchdog::default().action.into(),
             takeover_ticks: DEFAULT_TAKEOVER_TICKS,
@@ -226,6 +231,7 @@ impl PlantArgs {
         a.extend(self.fifo.map(|p| format!("--fifo={p}")));
         a.extend(self.cpu.map(|c| format!("--cpu={c}")));
         a.extend(self.mlockall.then(|| "--mlockall".to_string()));
+        a.extend(self.poll_idle.then(|| "--poll-idle".to_string()));
         if self.command_timeout != d.command_timeout {
             a.push(format!("--command-timeout={}", self.command_timeout));
         }
@@ -273,6 +279,7 @@ impl PlantArgs {
             fifo_priority: self.fifo,
             cpu: self.cpu,
             mlockall: self.mlockall,
+            poll_idle: self.poll_idle,
             step: StepConfig {
                 substeps: self.substeps,
                 ..StepConfig::default()
@@ -321,6 +328,7 @@ mod tests {
             fifo: Some(80),
             cpu: Some(1),
             mlockall: true,
+            poll_idle: true,
             command_timeout: 100,
             failsafe: Failsafe::MotorsOff,
             takeover_ticks: 7,
@@ -434,8 +442,14 @@ mod tests {
             (WaitStrategy::Spin, 50_000, Some(1500))
         );
         assert_eq!(
-            (c.fifo_priority, c.cpu, c.mlockall, c.step.substeps),
-            (Some(80), Some(1), true, 4)
+            (
+                c.fifo_priority,
+                c.cpu,
+                c.mlockall,
+                c.poll_idle,
+                c.step.substeps
+            ),
+            (Some(80), Some(1), true, true, 4)
         );
         assert_eq!(c.watchdog.action, FailsafeAction::MotorsOff);
         assert_eq!(
@@ -480,6 +494,7 @@ mod tests {
         let flags = (
             any::<bool>(),
             any::<bool>(),
+            any::<bool>(),
             proptest::option::of("[a-z/._ -]{1,12}"),
         );
         // Any of the published settings, in any order, from the published values or not.
@@ -494,7 +509,10 @@ mod tests {
             });
         let args = ("[a-z0-9-]{1,12}", clock, wait, failsafe, numbers, flags);
         (args, effects).prop_map(
-            |((domain, clock, wait, failsafe, n, (mlockall, no_injector, log)), effects)| {
+            |(
+                (domain, clock, wait, failsafe, n, (mlockall, poll_idle, no_injector, log)),
+                effects,
+            )| {
                 PlantArgs {
                     domain,
                     clock,
@@ -506,6 +524,7 @@ mod tests {
                     fifo: n.3,
                     cpu: n.4,
                     mlockall,
+                    poll_idle,
                     command_timeout: n.5,
                     failsafe,
                     takeover_ticks: n.6,

@@ -49,7 +49,7 @@ pub fn wait_until(deadline_ns: u64, strategy: WaitStrategy, margin_ns: u64) {
 }
 
 pub use quad_wire::ipc::rt::{
-    lock_memory, set_affinity, set_fifo_priority, sleep_until, spin_until,
+    IdlePolling, lock_memory, poll_idle, set_affinity, set_fifo_priority, sleep_until, spin_until,
 };
 
 use quad_engine::stats::Summary;

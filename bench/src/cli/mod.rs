@@ -121,6 +121,10 @@ pub struct RtArgs {
     /// Realtime: lock the plant's memory (mlockall).
     #[arg(long)]
     pub mlockall: bool,
+    /// Hold the CPU latency limit (/dev/cpu_dma_latency) at 0 us: idle CPUs poll instead of
+    /// halting (`plant --poll-idle`; `bench loop` holds it for its baselines too).
+    #[arg(long)]
+    pub poll_idle: bool,
 }
 
 impl RtArgs {
@@ -135,6 +139,7 @@ impl RtArgs {
             plant_cpu: self.plant_cpu,
             controller_cpu: self.controller_cpu,
             mlockall: self.mlockall,
+            poll_idle: self.poll_idle,
         })
     }
 }

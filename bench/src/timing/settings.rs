@@ -48,6 +48,9 @@ pub struct LoopSettings {
     pub controller_cpu: Option<usize>,
     /// Lock the plant's memory (mlockall).
     pub mlockall: bool,
+    /// Idle CPUs poll: the plant holds the CPU latency limit at 0 us for its run
+    /// (`plant --poll-idle`, either clock).
+    pub poll_idle: bool,
 }
 
 fn display<T: std::fmt::Display, S: serde::Serializer>(v: &T, s: S) -> Result<S::Ok, S::Error> {
@@ -66,6 +69,7 @@ impl Default for LoopSettings {
             plant_cpu: None,
             controller_cpu: None,
             mlockall: false,
+            poll_idle: false,
         }
     }
 }
@@ -93,6 +97,7 @@ impl LoopSettings {
     pub fn apply(&self, plant: &mut PlantArgs, controller: &mut RunArgs) {
         plant.wait = self.plant_wait;
         plant.cpu = self.plant_cpu;
+        plant.poll_idle = self.poll_idle;
         if plant.clock == ClockKind::Realtime {
             plant.spin_margin_us = self.spin_margin_us;
             plant.fifo = self.plant_fifo;
@@ -165,8 +170,13 @@ impl LoopSettings {
         } else {
             ("SCHED_OTHER".to_string(), fifo(self.controller_fifo))
         };
+        let idle = if self.poll_idle {
+            "idle CPUs poll; "
+        } else {
+            ""
+        };
         format!(
-            "plant {plant_wait}, {pf}, {}; controller {controller_wait}, {cf}, {}; CLOCK_MONOTONIC",
+            "plant {plant_wait}, {pf}, {}; controller {controller_wait}, {cf}, {}; {idle}CLOCK_MONOTONIC",
             cpu(self.plant_cpu),
             cpu(self.controller_cpu)
         )
@@ -189,6 +199,7 @@ mod tests {
             plant_cpu: Some(1),
             controller_cpu: Some(0),
             mlockall: true,
+            poll_idle: true,
             spin_margin_us: 50,
         };
         for clock in [ClockKind::Realtime, ClockKind::Lockstep] {
@@ -199,6 +210,7 @@ mod tests {
             let mut want = PlantArgs::new("d", clock);
             want.wait = WaitStrategy::Sleep;
             want.cpu = Some(1);
+            want.poll_idle = true;
             if realtime {
                 (want.fifo, want.mlockall, want.spin_margin_us) = (Some(80), true, 50);
             }
@@ -207,6 +219,12 @@ mod tests {
             assert_eq!((spin, fifo, cpu), (true, None, Some(0)));
             assert_eq!(controller.wake_before_us, Some(40));
         }
+        assert!(
+            s.describe(true)
+                .ends_with("CPU 0; idle CPUs poll; CLOCK_MONOTONIC")
+        );
+        let halting = LoopSettings::default().describe(true);
+        assert!(halting.ends_with("any CPU; CLOCK_MONOTONIC"), "{halting}");
     }
 
     #[test]

@@ -289,7 +289,11 @@ fn lockstep_json_puts_each_modes_round_trip_beside_its_ticks() {
 #[test]
 fn loop_json_says_what_loop_latency_excludes_and_how_the_timer_ran() {
     let _one = serial();
-    let j = bench_json(&["loop", "--seconds", "0.5", "--at", "0.2"]);
+    let j = bench_json(&["loop", "--seconds", "0.5", "--at", "0.2", "--poll-idle"]);
+    // Idle polling, asked for, is named with the settings every figure was taken in.
+    assert_eq!(j["config"]["settings"]["poll_idle"], true);
+    let described = j["config"]["described"].as_str().unwrap();
+    assert!(described.contains("; idle CPUs poll; "), "{described}");
     let x = &j["loop_latency_excluded"];
     let excluded = x["missed_ticks"].as_u64().unwrap() + x["unanswered_ticks"].as_u64().unwrap();
     // Every tick is either in loop latency or counted as excluded.

@@ -16,7 +16,7 @@ mod ports;
 mod ticks;
 
 use crate::log::{LogItem, channel, spawn_writer};
-use crate::realtime::{self, WaitStrategy};
+use crate::realtime::{self, IdlePolling, WaitStrategy};
 use ipc_port::IpcPort;
 use ports::Ports;
 use quad_engine::Vehicle;
@@ -56,6 +56,9 @@ pub struct PlantConfig {
     pub fifo_priority: Option<i32>,
     pub cpu: Option<usize>,
     pub mlockall: bool,
+    /// Hold the CPU latency limit at 0 us for the run: idle CPUs poll
+    /// ([`quad_wire::ipc::rt::poll_idle`]).
+    pub poll_idle: bool,
     pub step: StepConfig,
     /// The command watchdog: ticks without a valid answer (realtime: a dead or late
     /// controller; either clock: refused answers; lockstep waits for a missing answer).
@@ -180,7 +183,7 @@ pub fn run(cfg: &PlantConfig) -> Result<PlantSummary, PlantError> {
     for n in early {
         log.push(LogItem::Notice(n));
     }
-    announce(cfg, &core, ports.name());
+    let _idle_polling = announce(cfg, &core, ports.name());
     let mut port = IpcPort::new(cfg, ports, log);
     let ticks = ticks::tick_loop(cfg, &mut core, &mut port)?;
     // The last state (after the last tick) tells the peers the run is over.
@@ -301,10 +304,18 @@ fn wait_for_peers(
     }
 }
 
-/// Applies the realtime settings and says what the run will be.
-fn announce(cfg: &PlantConfig, core: &PlantCore, domain: &str) {
+/// Applies the realtime settings and says what the run will be; returns the hold on idle
+/// polling, which lasts while the caller keeps it.
+fn announce(cfg: &PlantConfig, core: &PlantCore, domain: &str) -> Option<IdlePolling> {
     let mut settings = Vec::new();
     settings.extend(cfg.cpu.map(realtime::set_affinity));
+    let mut idle_polling = None;
+    if cfg.poll_idle {
+        settings.push(realtime::poll_idle().map(|(held, said)| {
+            idle_polling = Some(held);
+            said
+        }));
+    }
     if cfg.clock == Clock::Realtime {
         if cfg.mlockall {
             settings.push(realtime::lock_memory());
@@ -345,6 +356,7 @@ fn announce(cfg: &PlantConfig, core: &PlantCore, domain: &str) {
         cfg.clock_text(),
         effects_text(core.effects()),
     );
+    idle_polling
 }
 
 /// The plant effects in force, for the start-up line: `plant effects off (the paper's plant)`

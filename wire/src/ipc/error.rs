@@ -124,6 +124,15 @@ pub enum IpcError {
     )]
     LockMemory { source: io::Error },
 
+    /// The CPU latency limit could not be held (`--poll-idle`).
+    #[error(
+        "cannot hold {path} at 0 us ({source}); idle CPUs keep halting (needs root, or write access to {path})"
+    )]
+    PollIdle {
+        path: &'static str,
+        source: io::Error,
+    },
+
     /// A message field carried a code this binary does not know.
     #[error(transparent)]
     UnknownCode(#[from] UnknownCode),

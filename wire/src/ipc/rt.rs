@@ -1,5 +1,5 @@
 //! Process settings for a real-time loop, shared by the plant and the controller: SCHED_FIFO
-//! priority, CPU affinity and mlockall, and the waits to an absolute time. Each returns a one-line description of what it did, or
+//! priority, CPU affinity, mlockall and idle polling, and the waits to an absolute time. Each returns a one-line description of what it did, or
 //! an [`IpcError`] whose message says why it could not (and what the process does instead).
 
 use super::error::IpcError;
@@ -65,6 +65,44 @@ pub fn lock_memory() -> Result<String, IpcError> {
             source: io::Error::last_os_error(),
         })
     }
+}
+
+/// The kernel's PM QoS CPU latency limit: while a process holds this file open with a limit
+/// written to it, no CPU enters an idle state that takes longer than the limit to leave.
+pub const CPU_LATENCY_QOS: &str = "/dev/cpu_dma_latency";
+
+/// Idle CPUs poll while this is held ([`poll_idle`]). Dropping it, or the process ending in any
+/// way (the kernel closes the file), lifts the limit.
+#[derive(Debug)]
+pub struct IdlePolling {
+    _qos: std::fs::File,
+}
+
+/// Holds the CPU latency limit ([`CPU_LATENCY_QOS`]) at 0 us while the returned guard lives, so
+/// idle CPUs poll instead of halting: a thread woken on an idle CPU (the controller by the
+/// state, the plant by its timer) starts without the exit from a halt, which on a VM is a trip
+/// through the host. The limit holds for every CPU of the machine, each kept busy for the host
+/// while idle; `cyclictest` holds the same limit by default.
+pub fn poll_idle() -> Result<(IdlePolling, String), IpcError> {
+    use std::io::{Read, Write};
+    let failed = |source| IpcError::PollIdle {
+        path: CPU_LATENCY_QOS,
+        source,
+    };
+    let mut qos = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(CPU_LATENCY_QOS)
+        .map_err(failed)?;
+    qos.write_all(&0i32.to_ne_bytes()).map_err(failed)?;
+    // The file reads back the limit in force (the least any holder asks for).
+    let mut held = [0u8; 4];
+    qos.read_exact(&mut held).map_err(failed)?;
+    let limit_us = i32::from_ne_bytes(held);
+    Ok((
+        IdlePolling { _qos: qos },
+        format!("idle CPUs polling ({CPU_LATENCY_QOS}: {limit_us} us)"),
+    ))
 }
 
 /// The kernel's real-time throttling: SCHED_FIFO threads of a CPU may run `runtime_us` of
@@ -226,6 +264,20 @@ mod tests {
             set_affinity(cpu).unwrap_err().to_string(),
             format!("CPU {cpu} out of range")
         );
+    }
+
+    #[test]
+    fn idle_polling_holds_the_cpu_latency_limit_at_zero_while_its_guard_lives() {
+        let read = || {
+            let mut v = [0u8; 4];
+            std::io::Read::read_exact(&mut std::fs::File::open(CPU_LATENCY_QOS).unwrap(), &mut v)
+                .unwrap();
+            i32::from_ne_bytes(v)
+        };
+        let (guard, said) = poll_idle().expect("root may hold the CPU latency limit");
+        assert_eq!(read(), 0);
+        assert_eq!(said, "idle CPUs polling (/dev/cpu_dma_latency: 0 us)");
+        drop(guard);
     }
 
     #[test]

@@ -55,6 +55,14 @@ pub fn cmd_loop(a: LoopArgs) -> Result<()> {
     }
     let settings = a.rt.settings()?;
     crate::cli::checked(&settings, true)?;
+    // Held for the whole invocation, so the timer and ping-pong baselines idle as the loop does.
+    let _idle_polling = if settings.poll_idle {
+        let (held, said) = quad_wire::ipc::rt::poll_idle()?;
+        eprintln!("bench loop: {said}, baselines included");
+        Some(held)
+    } else {
+        None
+    };
     let scenario = quad_engine::scenario::Scenario::hover_fault(a.rotor, a.delta, a.at, a.seconds)?;
     let cfg = LoopConfig {
         bins: Binaries::next_to_current_exe()?,
