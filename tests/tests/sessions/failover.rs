@@ -454,14 +454,22 @@ fn a_plant_without_an_injector_flies_with_a_controller_alone() {
         "no-injector",
         ClockKind::Lockstep,
         Algorithm::Lqri,
-        // No schedule: the injector only waits for the plant and prints its status.
-        InjectorCommand::status(20.0),
+        // No schedule: the injector only reads the running plant's state and prints it.
+        InjectorCommand::status(10.0),
     );
     cfg.plant.no_injector = true;
     cfg.plant.duration = Some(1.5);
+    // Paced, so the plant is still running when the injector, started last, looks.
+    cfg.plant.rate = 1.0;
     let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
     assert_contiguous(&o.rows, 1500);
-    assert!(o.output("plant").contains("no fault injector"));
+    let plant = o.output("plant");
+    assert!(plant.contains("no fault injector"), "{plant}");
+    let status = o.output("fault-injector");
+    assert!(
+        status.contains("no rotor fault (delta = [1.0, 1.0, 1.0, 1.0]), 0 events applied"),
+        "{status}"
+    );
     assert!(max_distance(&o.rows) < 1e-9);
 }
 
@@ -473,23 +481,41 @@ fn a_lockstep_failover_is_the_in_process_run_bit_for_bit_every_time() {
     let design = quad_engine::control::Design::new(&quad_engine::Vehicle::DRAGANFLY_X_PRO).unwrap();
     let reference =
         quad_cosim::in_process(&design, &fault(), Algorithm::L1, &SwapSchedule::none()).unwrap();
-    let mut differed = Vec::new();
-    for i in 0..20 {
-        // Killed at another tick each time, early in the fault (from tick 500) to late in it.
-        let (o, active, standby) = failover(
-            &format!("repeat-{i}"),
-            ClockKind::Lockstep,
-            &rate,
-            fault(),
-            Algorithm::L1,
-            1100 + 120 * i,
-        );
-        let last = assert_handed_over(&o, active, standby);
-        if let Some(k) = quad_cosim::first_difference(&o.records(), &reference) {
-            differed.push(format!(
-                "run {i}: failover after tick {last}, differs from tick {k}"
-            ));
-        }
-    }
+    // Killed at another tick each time, early in the fault (from tick 500) to late in it. Each
+    // run has its own domain and waits on its plant's progress, so four go at once (a paced
+    // lockstep run is mostly waiting); a failed assertion in any of them fails the test.
+    let runs: Vec<u64> = (0..20).collect();
+    let differed: Vec<String> = std::thread::scope(|scope| {
+        let lanes: Vec<_> = runs
+            .chunks(5)
+            .map(|lane| {
+                let (rate, reference) = (&rate, &reference);
+                scope.spawn(move || {
+                    let mut differed = Vec::new();
+                    for &i in lane {
+                        let (o, active, standby) = failover(
+                            &format!("repeat-{i}"),
+                            ClockKind::Lockstep,
+                            rate,
+                            fault(),
+                            Algorithm::L1,
+                            1100 + 120 * i,
+                        );
+                        let last = assert_handed_over(&o, active, standby);
+                        if let Some(k) = quad_cosim::first_difference(&o.records(), reference) {
+                            differed.push(format!(
+                                "run {i}: failover after tick {last}, differs from tick {k}"
+                            ));
+                        }
+                    }
+                    differed
+                })
+            })
+            .collect();
+        lanes
+            .into_iter()
+            .flat_map(|lane| lane.join().expect("a failover run failed (above)"))
+            .collect()
+    });
     assert!(differed.is_empty(), "{differed:#?}");
 }
