@@ -23,6 +23,8 @@ pub struct Session {
     roles: Vec<Role>,
     /// The scenario files written for fault injectors, removed with the run's other files.
     files: Vec<PathBuf>,
+    /// The processes [`Session::kill`] killed, by name.
+    killed: Vec<String>,
 }
 
 /// Writes `scenario` to `path` as the fault injector reads it (`quad_engine::scenario::file::write`:
@@ -46,6 +48,8 @@ pub struct Outcome {
     pub initial: Algorithm,
     /// Exit status and output of each process, by name.
     pub processes: Vec<(String, Option<ExitStatus>, String)>,
+    /// The processes the session killed with SIGKILL ([`Session::kill`]), by name.
+    pub killed: Vec<String>,
 }
 
 impl Outcome {
@@ -60,10 +64,14 @@ impl Outcome {
         self.rows.iter().map(|r| r.record(self.initial)).collect()
     }
     /// The first process that did not exit successfully, in one line: name, how it ended, and
-    /// its output.
+    /// its output. A process ended by the SIGKILL the session sent it ([`Outcome::killed`]) did
+    /// not fail; one started again under the same name and failing on its own did.
     pub fn failure(&self) -> Option<String> {
+        use std::os::unix::process::ExitStatusExt;
         self.processes.iter().find_map(|(name, status, out)| {
-            if status.is_some_and(|s| s.success()) {
+            let killed_here = self.killed.contains(name)
+                && status.is_some_and(|s| s.signal() == Some(libc::SIGKILL));
+            if status.is_some_and(|s| s.success()) || killed_here {
                 return None;
             }
             let how = status.map_or("did not exit".to_string(), |s| s.to_string());
@@ -92,6 +100,7 @@ impl Session {
             children: Children::default(),
             roles: Vec::new(),
             files: Vec::new(),
+            killed: Vec::new(),
         };
         if let Injector::Scenario(scenario) = &s.cfg.injector {
             let path = s.cfg.scenario_path(Role::Injector.name());
@@ -203,7 +212,11 @@ impl Session {
     /// Kills the process started under `name` with SIGKILL (it cannot clean up or say
     /// goodbye) and reaps it. Returns whether it was running.
     pub fn kill(&mut self, name: &str) -> bool {
-        self.children.kill(name)
+        let running = self.children.kill(name);
+        if running {
+            self.killed.push(name.to_string());
+        }
+        running
     }
 
     /// The process id of the process started under `name`.
@@ -343,6 +356,57 @@ impl Session {
             effects,
             initial: self.cfg.algorithm(),
             processes,
+            killed: std::mem::take(&mut self.killed),
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::os::unix::process::ExitStatusExt;
+
+    fn outcome(processes: &[(&str, i32)], killed: &[&str]) -> Outcome {
+        Outcome {
+            rows: Vec::new(),
+            answers: Vec::new(),
+            effects: Effects::OFF,
+            initial: Algorithm::Lqri,
+            // A raw wait status: the exit code in the second byte, or the signal in the first.
+            processes: processes
+                .iter()
+                .map(|(n, raw)| {
+                    (
+                        n.to_string(),
+                        Some(ExitStatus::from_raw(*raw)),
+                        String::new(),
+                    )
+                })
+                .collect(),
+            killed: killed.iter().map(|n| n.to_string()).collect(),
+        }
+    }
+
+    #[test]
+    fn only_a_process_that_failed_on_its_own_is_a_failure() {
+        let sigkill = libc::SIGKILL;
+        let ok = outcome(&[("plant", 0), ("controller", sigkill)], &["controller"]);
+        assert_eq!(ok.failure(), None);
+        // Killed by someone else than the session.
+        let other = outcome(&[("plant", 0), ("controller", sigkill)], &[]);
+        assert!(
+            other
+                .failure()
+                .unwrap()
+                .starts_with("controller failed (signal: 9")
+        );
+        // Killed by the session, started again under the same name, failing on its own.
+        let again = outcome(&[("controller", 1 << 8)], &["controller"]);
+        assert!(
+            again
+                .failure()
+                .unwrap()
+                .starts_with("controller failed (exit status: 1)")
+        );
     }
 }

@@ -10,6 +10,24 @@
 //! the test executable. `cargo test --workspace` builds them first; `cargo test -p
 //! integration-tests` alone does not rebuild them, so run `cargo build` before it.
 
+/// How a test ends a session: [`quad_cosim::Session::finish`], then the test fails if a process
+/// failed on its own ([`quad_cosim::Outcome::failure`]: it did not exit 0, and the session did
+/// not kill it), naming it with its output. A run whose fault injector gave up waiting, say,
+/// no longer passes for one that flew without it.
+pub trait Finished {
+    fn finished(self, timeout: std::time::Duration) -> quad_cosim::Outcome;
+}
+
+impl Finished for quad_cosim::Session {
+    fn finished(self, timeout: std::time::Duration) -> quad_cosim::Outcome {
+        let o = self.finish(timeout).expect("the session ends");
+        if let Some(f) = o.failure() {
+            panic!("{f}");
+        }
+        o
+    }
+}
+
 /// A small deterministic generator for the tests' random cases (xorshift64*): a fixed seed
 /// replays a failing case.
 pub struct Rng(pub u64);

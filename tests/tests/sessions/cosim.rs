@@ -8,7 +8,7 @@
 
 use controller::args::{RunArgs, SelectArgs};
 use fault_injector::args::{InjectorArgs, InjectorCommand};
-use integration_tests::Rng;
+use integration_tests::{Finished, Rng};
 use plant::args::ClockKind;
 use quad_cosim::{
     Binaries, Children, CosimConfig, Injector, Outcome, Output, Role, Session, first_difference,
@@ -66,7 +66,7 @@ fn lockstep_is_bit_identical_to_the_in_process_runner_for_every_controller() {
     let scenario = hover_fault(20.0);
     for a in Algorithm::LAWS {
         let cfg = config(&format!("det-{a}"), a, scenario.clone());
-        let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+        let o = Session::start(cfg).unwrap().finished(FINISH);
         assert_all_succeeded(&o);
         assert_eq!(
             o.effects,
@@ -101,7 +101,7 @@ fn a_controller_that_wakes_before_each_state_flies_the_in_process_run() {
         if rate > 0.0 {
             cfg.plant.rate = rate;
         }
-        let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+        let o = Session::start(cfg).unwrap().finished(FINISH);
         assert_all_succeeded(&o);
         assert_eq!(
             first_difference(&o.records(), &reference),
@@ -128,7 +128,7 @@ fn every_start_order_gives_the_same_bits() {
             let label = format!("order-{a}-{}", order.map(|r| &r.name()[..1]).concat());
             let mut cfg = config(&label, a, scenario.clone());
             cfg.order = order;
-            let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+            let o = Session::start(cfg).unwrap().finished(FINISH);
             assert_all_succeeded(&o);
             assert_eq!(
                 first_difference(&o.records(), &reference),
@@ -149,7 +149,7 @@ fn scheduled_swaps_match_the_runner_swaps() {
     let swaps = SwapSchedule::from_ticks(&[(4000, Algorithm::Lqri), (2000, p)]).unwrap();
     let mut cfg = config("sched-swap", Algorithm::Lqri, scenario.clone());
     cfg.controller.swap = swaps.swaps().to_vec();
-    let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+    let o = Session::start(cfg).unwrap().finished(FINISH);
     assert_all_succeeded(&o);
     let reference = in_process(&design(), &scenario, Algorithm::Lqri, &swaps).unwrap();
     assert_eq!(first_difference(&o.records(), &reference), None);
@@ -211,7 +211,7 @@ fn live_swap(label: &str, scenario: Scenario) -> (Outcome, Vec<String>) {
         answers.push(out.trim().to_string());
         std::thread::sleep(Duration::from_millis(700));
     }
-    let o = s.finish(FINISH).unwrap();
+    let o = s.finished(FINISH);
     assert_all_succeeded(&o);
     (o, answers)
 }
@@ -295,7 +295,7 @@ fn live_fault_and_reference_take_effect_at_a_tick_and_late_joiners_learn_them() 
         ))
         .unwrap();
     assert!(status.success(), "{rf}");
-    let o = s.finish(FINISH).unwrap();
+    let o = s.finished(FINISH);
     assert_all_succeeded(&o);
     assert!(
         o.output("plant")
@@ -321,7 +321,7 @@ fn sigterm_and_sigint_shut_down_cleanly_and_release_the_services() {
     }
     std::thread::sleep(Duration::from_millis(300));
     s.terminate(Role::Plant);
-    let o = s.finish(Duration::from_secs(30)).unwrap();
+    let o = s.finished(Duration::from_secs(30));
     assert_all_succeeded(&o);
     let plant = o.output("plant");
     assert!(plant.contains("plant: stopped after"), "{plant}");
@@ -442,8 +442,7 @@ fn bad_input_gets_a_one_line_error() {
 fn a_normal_start_prints_no_warnings() {
     let o = Session::start(config("quiet", Algorithm::Lqri, hover(0.5)))
         .unwrap()
-        .finish(FINISH)
-        .unwrap();
+        .finished(FINISH);
     assert_all_succeeded(&o);
     for (name, _, out) in &o.processes {
         assert!(
@@ -467,7 +466,7 @@ fn a_killed_plant_is_noticed_by_its_peers() {
     }));
     // SIGKILL: the plant cannot release anything or say goodbye.
     assert!(s.kill("plant"));
-    let o = s.finish(Duration::from_secs(60)).unwrap();
+    let o = s.finished(Duration::from_secs(60));
     for name in ["controller", "fault-injector"] {
         let p = o.processes.iter().find(|p| p.0 == name).unwrap();
         assert!(
@@ -494,7 +493,7 @@ fn a_scenario_file_runs_as_the_in_process_runner_runs_it() {
         quad_engine::scenario::file::parse(&file, "sent").unwrap(),
         scenario
     );
-    let o = s.finish(FINISH).unwrap();
+    let o = s.finished(FINISH);
     assert!(
         !sent.exists(),
         "the session removes the scenario file it wrote"
@@ -526,7 +525,7 @@ fn a_lockstep_plant_waits_for_a_replacement_controller() {
     }));
     s.add("controller2", RunArgs::new(&domain, Algorithm::Lqri))
         .unwrap();
-    let o = s.finish(FINISH).unwrap();
+    let o = s.finished(FINISH);
     assert_eq!(o.rows.len(), 2000, "every tick ran");
     let second = o.output("controller2");
     assert!(
@@ -585,7 +584,7 @@ fn random_cases_are_bit_identical_through_the_three_processes() {
         let mut cfg = config(&format!("random-{seed}"), initial, scenario.clone());
         cfg.controller.swap = swaps;
         let schedule = cfg.controller.swaps().unwrap();
-        let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+        let o = Session::start(cfg).unwrap().finished(FINISH);
         assert_all_succeeded(&o);
         let reference = in_process(&design(), &scenario, initial, &schedule).unwrap();
         assert_eq!(

@@ -10,6 +10,7 @@
 
 use controller::args::{RunArgs, SelectArgs};
 use fault_injector::args::{InjectorArgs, InjectorCommand};
+use integration_tests::Finished;
 use integration_tests::own::fault;
 use plant::args::{ClockKind, Failsafe, PlantArgs};
 use plant::log::read_log;
@@ -131,7 +132,7 @@ fn failover(
     assert!(reached.is_some(), "the plant never reached tick {kill_at}");
     let active = s.pid("controller").unwrap() as u64;
     assert!(s.kill("controller"));
-    let o = s.finish(FINISH).unwrap();
+    let o = s.finished(FINISH);
     drop(standby_process);
     let _ = std::fs::remove_file(out);
     let plant = o.output("plant");
@@ -255,7 +256,7 @@ fn killing_the_only_controller_fires_the_watchdog_and_a_restarted_controller_rec
     s.add("restarted", controller(&domain, Algorithm::Lqri, 100))
         .unwrap();
     let second = s.pid("restarted").unwrap() as u64;
-    let o = s.finish(FINISH).unwrap();
+    let o = s.finished(FINISH);
     assert_contiguous(&o.rows, 4000);
     let rows = &o.rows;
     let last = rows
@@ -383,7 +384,7 @@ fn a_killed_plant_leaves_a_readable_log_and_a_restarted_plant_runs() {
     s.kill("fault-injector");
     let log2 = second_run(&mut s);
     s.terminate(Role::Controller);
-    let o = s.finish(FINISH).unwrap();
+    let o = s.finished(FINISH);
     assert_contiguous(&read_log(&log2).unwrap(), 1000);
     assert!(!o.output("plant2").contains("another plant"));
     let _ = std::fs::remove_file(log2);
@@ -411,7 +412,7 @@ fn a_killed_injector_is_replaced_by_live_events() {
     let (status, out) = s.tool(InjectorArgs::new(&domain, set)).unwrap();
     assert!(status.success(), "{out}");
     s.terminate(Role::Plant);
-    let o = s.finish(FINISH).unwrap();
+    let o = s.finished(FINISH);
     assert!(
         o.rows.last().unwrap().delta[1] == 0.7,
         "the live fault was not applied"
@@ -438,7 +439,7 @@ fn a_select_that_gave_up_is_never_carried_out_later() {
     assert!(!status.success(), "{out}");
     let log2 = second_run(&mut s);
     s.terminate(Role::Controller);
-    let o = s.finish(FINISH).unwrap();
+    let o = s.finished(FINISH);
     let rows = read_log(&log2).unwrap();
     assert!(
         rows.iter().all(|r| r.algorithm == Some(Algorithm::Lqri)),
@@ -461,7 +462,7 @@ fn a_plant_without_an_injector_flies_with_a_controller_alone() {
     cfg.plant.duration = Some(1.5);
     // Paced, so the plant is still running when the injector, started last, looks.
     cfg.plant.rate = 1.0;
-    let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+    let o = Session::start(cfg).unwrap().finished(FINISH);
     assert_contiguous(&o.rows, 1500);
     let plant = o.output("plant");
     assert!(plant.contains("no fault injector"), "{plant}");

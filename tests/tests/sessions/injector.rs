@@ -10,6 +10,7 @@
 //! Run `cargo build` first: the binaries are found next to the test executable.
 
 use fault_injector::args::{InjectorArgs, InjectorCommand};
+use integration_tests::Finished;
 use quad_cli::preset::PresetCommand;
 use quad_cosim::{Binaries, CosimConfig, Outcome, Role, Session, unique_domain};
 use quad_engine::control::Algorithm;
@@ -74,8 +75,7 @@ fn a_second_schedule_sender_is_refused_while_set_still_works() {
     );
     // Stopping the plant ends the run for all three; finishing removes the run's files.
     s.terminate(Role::Plant);
-    let o = s.finish(Duration::from_secs(30)).unwrap();
-    assert!(o.failure().is_none(), "{:?}", o.failure());
+    s.finished(Duration::from_secs(30));
 }
 
 /// Removes the details file of the (dead) node `node_name`, as a cleanup that another process
@@ -130,8 +130,7 @@ fn after_kill_9_of_all_three_the_next_run_cleans_up_without_warnings() {
     );
     let o = Session::start(paced(&d, 0.3))
         .unwrap()
-        .finish(Duration::from_secs(60))
-        .unwrap();
+        .finished(Duration::from_secs(60));
     assert_quiet(&o);
     assert_eq!(o.rows.len(), 300);
 }

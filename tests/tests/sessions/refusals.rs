@@ -7,7 +7,7 @@
 //!
 //! Timing is asserted only with wide margins (this runs on shared, noisy machines).
 
-use integration_tests::own;
+use integration_tests::{Finished, own};
 use plant::args::ClockKind;
 use quad_cosim::{Children, CosimConfig, Outcome, Output, Role, Session};
 use quad_engine::control::Algorithm;
@@ -105,11 +105,8 @@ fn a_refused_answer_in_lockstep_is_a_miss_at_once_and_every_tick_is_logged() {
     let args = ["--refuse-every", "7", "--domain", &cfg.domain];
     cfg.own_controller = Some((client_program(), args.map(String::from).to_vec()));
     let started = Instant::now();
-    let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+    let o = Session::start(cfg).unwrap().finished(FINISH);
     let wall = started.elapsed();
-    if let Some(f) = o.failure() {
-        panic!("{f}");
-    }
     assert_contiguous(&o.rows, 1000);
     let refused: Vec<usize> = (0..1000).filter(|k| k % 7 == 6).collect();
     let client = o.rows[0]
@@ -151,10 +148,7 @@ fn answers_refused_at_every_tick_bring_in_the_watchdog_in_lockstep() {
     let args = ["--refuse-every", "1", "--domain", &cfg.domain];
     cfg.own_controller = Some((client_program(), args.map(String::from).to_vec()));
     let timeout = cfg.plant.command_timeout as usize;
-    let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
-    if let Some(f) = o.failure() {
-        panic!("{f}");
-    }
+    let o = Session::start(cfg).unwrap().finished(FINISH);
     assert_contiguous(&o.rows, 100);
     // No command has ever come: the hover voltage (eq. 49) is held, and the failsafe (hover)
     // applied from tick `timeout` on (docs/protocol.md, section 6).
@@ -180,12 +174,9 @@ fn a_refused_primary_hands_the_tick_to_the_standby_at_once() {
     cfg.order = [Role::Controller, Role::Injector, Role::Plant];
     let (children, client, out) =
         start_client(&cfg, &["--priority", "200", "--refuse-every", "50"]);
-    let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+    let o = Session::start(cfg).unwrap().finished(FINISH);
     let said = std::fs::read_to_string(&out).unwrap_or_default();
     drop(children);
-    if let Some(f) = o.failure() {
-        panic!("{f}");
-    }
     assert!(
         said.contains("the run ended at tick 2000; 40 answers NaN"),
         "{said}"
@@ -218,11 +209,8 @@ fn a_controller_one_tick_behind_is_waited_for_once_not_at_every_tick() {
     cfg.controller.priority = 100;
     cfg.order = [Role::Controller, Role::Injector, Role::Plant];
     let (children, client, _) = start_client(&cfg, &["--priority", "50", "--behind"]);
-    let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+    let o = Session::start(cfg).unwrap().finished(FINISH);
     drop(children);
-    if let Some(f) = o.failure() {
-        panic!("{f}");
-    }
     assert_contiguous(&o.rows, 1000);
     let standby = o.rows[0].controller_id;
     assert!(o.rows.iter().all(|r| r.controller_id == standby && !r.miss));
@@ -266,11 +254,8 @@ fn the_answer_table_says_which_controller_drove_each_tick_and_why() {
     cfg.controller.priority = 100;
     cfg.order = [Role::Controller, Role::Injector, Role::Plant];
     let (children, client, _) = start_client(&cfg, &["--priority", "200", "--refuse-every", "50"]);
-    let o = Session::start(cfg).unwrap().finish(FINISH).unwrap();
+    let o = Session::start(cfg).unwrap().finished(FINISH);
     drop(children);
-    if let Some(f) = o.failure() {
-        panic!("{f}");
-    }
     assert_contiguous(&o.rows, 1000);
     // One (tick, rule, applied) per tick, the same on each of the tick's rows.
     let mut ticks: Vec<(u64, &str, Option<u64>)> = Vec::new();
