@@ -15,7 +15,7 @@
 use crate::machine::{self, MachineStalls};
 use controller::args::RunArgs;
 use iceoryx2::prelude::ZeroCopySend;
-use integration_tests::own;
+use integration_tests::{Finished, own};
 use plant::args::ClockKind;
 use quad_cosim::{Binaries, Children, CosimConfig, Outcome, Output, Role, Session, unique_domain};
 use quad_engine::control::Algorithm;
@@ -100,9 +100,6 @@ impl std::fmt::Display for Figures {
 /// The figures of `o`; a failsafe tick follows `timeout_ns` without an answer, so a stall of
 /// the machine anywhere in it makes it the machine's.
 fn figures(o: &Outcome, m: &MachineStalls, timeout_ns: u64) -> Figures {
-    if let Some(f) = o.failure() {
-        panic!("{f}");
-    }
     assert_eq!(o.rows.len(), 6000, "every tick logged once");
     let distance = o
         .rows
@@ -157,7 +154,7 @@ fn run_with(label: &str, client: Option<Client>, writer_cpu: Option<usize>) -> F
     if let Some(t) = thread {
         t.join().unwrap();
     }
-    let o = s.finish(FINISH).unwrap();
+    let o = s.finished(FINISH);
     figures(&o, &watch.stop(), timeout_ns)
 }
 
@@ -468,7 +465,7 @@ fn eight_controllers_run_at_once_and_a_ninth_is_refused_with_the_limit() {
         err.contains(&format!("domain {domain} already has 8 controllers")),
         "{err}"
     );
-    let o = s.finish(FINISH).unwrap();
+    let o = s.finished(FINISH);
     drop(others);
     assert_eq!(o.rows.len(), 2000, "every tick logged once");
     // The highest priority (the session's LQR+I at 10) flies once settled.

@@ -6,7 +6,7 @@
 //! takes over after `--takeover-ticks`, and when it stops answering the plant hands back to
 //! L1; every tick logged once.
 
-use integration_tests::own;
+use integration_tests::{Finished, own};
 use quad_cosim::{Children, Output, Role, Session};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -77,7 +77,7 @@ fn run(attempt: usize) -> (quad_cosim::Outcome, u64) {
             .unwrap()
             .id(),
     );
-    let o = s.finish(FINISH).unwrap();
+    let o = s.finished(FINISH);
     drop(client);
     let _ = std::fs::remove_file(out_path);
     (o, id)
@@ -85,9 +85,6 @@ fn run(attempt: usize) -> (quad_cosim::Outcome, u64) {
 
 /// What every run must show, whatever the machine's load.
 fn check(o: &quad_cosim::Outcome, id: u64) {
-    if let Some(f) = o.failure() {
-        panic!("{f}");
-    }
     let rows = &o.rows;
     assert_eq!(rows.len(), 6000);
     assert!(rows.iter().enumerate().all(|(i, r)| r.tick == i as u64));

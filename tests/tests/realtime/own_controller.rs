@@ -5,7 +5,7 @@
 //! - beside a running `controller run --algorithm l1`, started later with a higher priority, it
 //!   takes over at runtime and hands back when it is killed, every tick logged once.
 
-use integration_tests::own;
+use integration_tests::{Finished, own};
 use quad_cosim::{Binaries, Children, Output, Role, Session};
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
@@ -65,7 +65,7 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
         std::thread::sleep(Duration::from_millis(10));
     }
     drop(own);
-    let o = s.finish(FINISH).unwrap();
+    let o = s.finished(FINISH);
     let _ = std::fs::remove_file(design);
     let _ = std::fs::remove_file(out_path);
     let t = own::assert_took_over_and_handed_back(&o, own_id);

@@ -7,7 +7,7 @@
 
 use controller::args::RunArgs;
 use fault_injector::args::{InjectorArgs, InjectorCommand};
-use integration_tests::Rng;
+use integration_tests::{Finished, Rng};
 use plant::args::ClockKind;
 use quad_cosim::{Binaries, CosimConfig, Role, Session, unique_domain};
 use quad_engine::control::Algorithm;
@@ -115,7 +115,7 @@ fn soak_once(seconds: u64) -> Held {
             _ => soak.injector(&mut rng),
         }
     }
-    let o = soak.s.finish(Duration::from_secs(seconds + 120)).unwrap();
+    let o = soak.s.finished(Duration::from_secs(seconds + 120));
     let rows = &o.rows;
     assert_eq!(rows.len() as u64, (seconds + 2) * 1000, "rows");
     assert!(

@@ -14,7 +14,7 @@
 //! without them they fail, saying so.
 
 use fault_injector::args::InjectorCommand;
-use integration_tests::own;
+use integration_tests::{Finished, own};
 use plant::args::ClockKind;
 use quad_cli::preset::PresetCommand;
 use quad_cosim::{Children, Output, Role, Session};
@@ -137,7 +137,7 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
         std::thread::sleep(Duration::from_millis(10));
     }
     drop(own);
-    let o = s.finish(FINISH).unwrap();
+    let o = s.finished(FINISH);
     let commands = watch.finish();
     let _ = std::fs::remove_file(design);
     let _ = std::fs::remove_file(out_path);
