@@ -260,8 +260,9 @@ pub mod own {
     /// of `o`) that applied another controller, and counts the reasons; panics at a tick it
     /// cannot explain. Each run of such ticks begins where `id`, applied at the tick before
     /// and so waited for, failed: its row says absent, late or refused; or after a stall in
-    /// which no answer came for the rejoin grace (every tick since held, a miss), so that `id`
-    /// was reported gone and is not the source any more. The rest of a run follows from the
+    /// which no answer came for the rejoin grace (the `REJOIN_GRACE_TICKS - 1` ticks before
+    /// all held, a miss, so that this tick is the grace's since its last answer), so that `id`
+    /// is not waited for any more and has no row. The rest of a run follows from the
     /// rules: more failures, a streak begun again (after it was reported gone), or no row of
     /// its own but for answers to other ticks (not present: dropped, and joining again).
     pub fn explain_turn(
@@ -289,7 +290,7 @@ pub mod own {
             let starts_a_run = i == 0 || turn[i - 1].controller_id == Some(id);
             let grace = quad_engine::plant::arbiter::REJOIN_GRACE_TICKS as usize;
             let k = first + i;
-            let after_a_stall = k >= grace && o.rows[k - grace..k].iter().all(|r| r.miss);
+            let after_a_stall = k + 1 >= grace && o.rows[k + 1 - grace..k].iter().all(|r| r.miss);
             let reason = match row(r.tick) {
                 Some(a) if failed(a) => a.answer.clone(),
                 None if starts_a_run && after_a_stall => "gone in a stall".into(),
@@ -310,5 +311,71 @@ pub mod own {
             *why.entry(reason).or_default() += 1;
         }
         why
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::*;
+        use quad_engine::plant::arbiter::REJOIN_GRACE_TICKS;
+        use quad_engine::plant::core::LogRow;
+        use quad_engine::plant::effects::Effects;
+
+        /// Ticks `0..n` applied to `own`, each answered in time, with a stall of `stall` ticks
+        /// (neither controller answers: held, a miss) from tick 10, after which the standby
+        /// 2 answers alone at the next tick.
+        fn stalled(own: u64, stall: u64) -> Outcome {
+            let row = |tick, controller_id, miss| LogRow {
+                tick,
+                controller_id: Some(controller_id),
+                miss,
+                ..LogRow::example()
+            };
+            let answer = |tick, controller, answer: &str| AnswerRow {
+                tick,
+                controller: Some(controller),
+                answer: answer.into(),
+                ..AnswerRow::default()
+            };
+            let mut rows: Vec<LogRow> = (0..10).map(|t| row(t, own, false)).collect();
+            let mut answers: Vec<AnswerRow> = (0..10).map(|t| answer(t, own, "applied")).collect();
+            for t in 10..10 + stall {
+                rows.push(row(t, own, true));
+                answers.push(answer(t, own, "absent"));
+            }
+            let back = 10 + stall;
+            rows.push(row(back, 2, false));
+            answers.push(answer(back, 2, "applied"));
+            rows.push(row(back + 1, own, false));
+            answers.push(answer(back + 1, own, "applied"));
+            Outcome {
+                rows,
+                answers,
+                effects: Effects::OFF,
+                initial: Algorithm::Lqr,
+                processes: Vec::new(),
+                killed: Vec::new(),
+            }
+        }
+
+        #[test]
+        fn a_stall_as_long_as_the_grace_explains_the_tick_after_it() {
+            // Silent for the grace: not waited for at the tick after, so it has no row there.
+            let mut o = stalled(1, REJOIN_GRACE_TICKS - 1);
+            let k = o.rows.len() - 2;
+            o.answers
+                .retain(|a| !(a.tick == k as u64 && a.controller == Some(1)));
+            let why = explain_turn(&o, 1, 0, o.rows.len() - 1);
+            assert_eq!(why.get("gone in a stall"), Some(&1), "{why:?}");
+        }
+
+        #[test]
+        #[should_panic(expected = "unexplained")]
+        fn a_shorter_stall_leaves_a_missing_row_unexplained() {
+            let mut o = stalled(1, REJOIN_GRACE_TICKS - 2);
+            let k = o.rows.len() - 2;
+            o.answers
+                .retain(|a| !(a.tick == k as u64 && a.controller == Some(1)));
+            explain_turn(&o, 1, 0, o.rows.len() - 1);
+        }
     }
 }
