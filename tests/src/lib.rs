@@ -1,7 +1,8 @@
 //! `integration-tests` owns the checks that cross crate boundaries: the plant model against the
 //! controller's linearisation, and (with the co-simulation) the real binaries started as
-//! separate processes. The library holds [`Rng`], the tests' random-case generator, and
-//! [`own`], what the tests of controllers that are not this project's share: the process
+//! separate processes. The library holds [`Rng`], the tests' random-case generator,
+//! [`Finished`], how every test ends a session (a process that failed on its own fails the
+//! test), and [`own`], what the tests of controllers that are not this project's share: the process
 //! harness (the one supervisor of child processes, `quad_cosim::Children`, and the processes'
 //! command lines as their crates' types) lives in `quad_cosim`, the counting allocator in
 //! `quad_wire::alloc_counter`.
