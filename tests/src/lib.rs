@@ -321,10 +321,14 @@ pub mod own {
         use quad_engine::plant::core::LogRow;
         use quad_engine::plant::effects::Effects;
 
-        /// Ticks `0..n` applied to `own`, each answered in time, with a stall of `stall` ticks
-        /// (neither controller answers: held, a miss) from tick 10, after which the standby
-        /// 2 answers alone at the next tick.
-        fn stalled(own: u64, stall: u64) -> Outcome {
+        /// The controller whose turn is explained.
+        const OWN: u64 = 1;
+
+        /// Ticks 0-9 applied to [`OWN`], each answered in time; then `stall` ticks in which
+        /// neither controller answers (held, a miss; `OWN` absent); then a tick that standby 2
+        /// answers alone, with no row of `OWN`'s (not waited for any more); then `OWN` again.
+        fn stalled(stall: u64) -> Outcome {
+            let own = OWN;
             let row = |tick, controller_id, miss| LogRow {
                 tick,
                 controller_id: Some(controller_id),
@@ -361,22 +365,16 @@ pub mod own {
         #[test]
         fn a_stall_as_long_as_the_grace_explains_the_tick_after_it() {
             // Silent for the grace: not waited for at the tick after, so it has no row there.
-            let mut o = stalled(1, REJOIN_GRACE_TICKS - 1);
-            let k = o.rows.len() - 2;
-            o.answers
-                .retain(|a| !(a.tick == k as u64 && a.controller == Some(1)));
-            let why = explain_turn(&o, 1, 0, o.rows.len() - 1);
+            let o = stalled(REJOIN_GRACE_TICKS - 1);
+            let why = explain_turn(&o, OWN, 0, o.rows.len() - 1);
             assert_eq!(why.get("gone in a stall"), Some(&1), "{why:?}");
         }
 
         #[test]
         #[should_panic(expected = "unexplained")]
         fn a_shorter_stall_leaves_a_missing_row_unexplained() {
-            let mut o = stalled(1, REJOIN_GRACE_TICKS - 2);
-            let k = o.rows.len() - 2;
-            o.answers
-                .retain(|a| !(a.tick == k as u64 && a.controller == Some(1)));
-            explain_turn(&o, 1, 0, o.rows.len() - 1);
+            let o = stalled(REJOIN_GRACE_TICKS - 2);
+            explain_turn(&o, OWN, 0, o.rows.len() - 1);
         }
     }
 }

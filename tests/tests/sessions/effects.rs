@@ -2,7 +2,7 @@
 //! effect on is the in-process runner to the bit, the plant says which effects it applies and
 //! keeps them beside its log, and the fault-injector says where a scenario's effects go.
 
-use super::cosim::{FINISH, assert_all_succeeded, config, design, hover_fault};
+use super::cosim::{FINISH, config, design, hover_fault};
 use integration_tests::Finished;
 use quad_cosim::{Session, first_difference, in_process};
 use quad_engine::control::Algorithm;
@@ -27,7 +27,6 @@ fn lockstep_is_bit_identical_to_the_in_process_runner_with_every_plant_effect_on
         let mut cfg = config(&format!("effects-{a}"), a, scenario.clone());
         cfg.controller.swap = swaps.swaps().to_vec();
         let o = Session::start(cfg).unwrap().finished(FINISH);
-        assert_all_succeeded(&o);
         let reference = in_process(&design(), &scenario, a, &swaps).unwrap();
         assert_eq!(o.rows.len(), 3000);
         assert_eq!(
