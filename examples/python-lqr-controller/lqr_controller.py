@@ -255,13 +255,18 @@ def run(o):
     pid = os.getpid()
     print(f"{NAME}: priority {o.priority} on domain {o.domain}, waiting for the plant",
           flush=True)
-    # States that never reached it: a gap in the ticks of the states it read (its queue of
-    # states overflowed while it was slower than the plant, e.g. before it first caught up).
-    answered, unread, last_unread, next_tick = 0, 0, None, None
+    # The first state it read, and the states that never reached it after that: a gap in the
+    # ticks of the states it read (its queue of states overflowed while it was slower than the
+    # plant, e.g. before it first caught up). The states before the first one it read were
+    # published before it subscribed, or, with the example started first, overwritten before
+    # its first read; it cannot tell which, so it names the first tick and counts only gaps.
+    answered, unread, last_unread, first_tick, next_tick = 0, 0, None, None, None
     def ended_with():
+        if first_tick is None:
+            return "answered 0 states, read none"
         gap = "" if not unread else (f"; {unread} states overwritten before it read them, "
                                      f"the last of tick {last_unread}")
-        return f"answered {answered} states{gap}"
+        return f"answered {answered} states from tick {first_tick}{gap}"
     wait = iox2.Duration.from_millis(20)
     while not stop:
         take_references()
@@ -277,6 +282,7 @@ def run(o):
         del sample
         if next_tick is not None and s.tick > next_tick:
             unread, last_unread = unread + s.tick - next_tick, s.tick - 1
+        first_tick = s.tick if first_tick is None else first_tick
         next_tick = s.tick + 1
         if s.flags & state_final:
             print(f"{NAME}: the run ended at tick {s.tick}; {ended_with()}", flush=True)

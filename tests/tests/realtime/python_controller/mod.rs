@@ -105,7 +105,7 @@ fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
     let o = own::fly_alone_in_lockstep("py-lqr", DIR, PathBuf::from("python3"), &script);
     assert!(
         o.output("controller")
-            .contains("the run ended at tick 4000; answered 4000 states"),
+            .contains("the run ended at tick 4000; answered 4000 states from tick 0"),
         "{}",
         o.output("controller")
     );
@@ -320,9 +320,11 @@ fn started_before_the_plant_it_flies_as_if_the_plant_had_come_first() {
 }
 
 /// The example's last line: it answered every state it read, and the states it never read
-/// (overwritten in its queue while it was slower than L1 alone, which paces a lockstep run
-/// until the example has caught up) all precede `join_tick`, the tick it joined at: from
-/// then on the plant waited for it.
+/// all precede `join_tick`, the tick it joined at: from then on the plant waited for it. It
+/// never read the states before its first one (`from tick F`: published while its first
+/// wake-up was still on its way, 64 of them queued and the older ones overwritten) and those
+/// in gaps after it (overwritten in its queue while it was slower than L1 alone, which paces
+/// a lockstep run until the example has caught up).
 fn assert_answered_every_state_it_read(said: &str, ticks: u64, join_tick: u64) {
     let ended = format!("the run ended at tick {ticks}; answered ");
     let line = said
@@ -343,15 +345,36 @@ fn assert_answered_every_state_it_read(said: &str, ticks: u64, join_tick: u64) {
         .next()
         .and_then(|n| n.parse().ok())
         .unwrap_or(0);
-    let (unread, last_unread) = match number_after("; ") {
+    let first = number_after("states from tick")
+        .unwrap_or_else(|| panic!("the example did not name its first tick: {said}"));
+    let (gaps, last_in_gap) = match number_after("; ") {
         Some(n) => (n, number_after("the last of tick")),
         None => (0, None),
     };
+    let last_unread = last_in_gap.or(first.checked_sub(1));
     assert!(
-        answered + unread == ticks && last_unread.is_none_or(|t| t < join_tick),
-        "answered {answered}, {unread} never read, the last of tick {last_unread:?}, of {ticks} \
-         states; it joined at tick {join_tick}: {said}"
+        first + answered + gaps == ticks && last_unread.is_none_or(|t| t < join_tick),
+        "answered {answered} from tick {first}, {gaps} never read after it, the last unread \
+         of tick {last_unread:?}, of {ticks} states; it joined at tick {join_tick}: {said}"
     );
+}
+
+#[test]
+fn the_states_it_never_read_are_those_before_its_first_and_those_in_gaps() {
+    // A CI run's line: 64 states queued at its first read, ticks 0-6 overwritten before it.
+    let said = |first: u64| {
+        format!(
+            "python-lqr-controller: the run ended at tick 4000; answered 3838 states from tick \
+             {first}; 155 states overwritten before it read them, the last of tick 290\n"
+        )
+    };
+    assert_answered_every_state_it_read(&said(7), 4000, 374);
+    for (said, join_tick) in [(said(8), 374), (said(7), 290)] {
+        let check = std::panic::catch_unwind(|| {
+            assert_answered_every_state_it_read(&said, 4000, join_tick)
+        });
+        assert!(check.is_err(), "{said} passed with join tick {join_tick}");
+    }
 }
 
 /// The lockstep run of [`hover`] with the example (priority 200) and L1 (100) on the
