@@ -3,12 +3,12 @@
 //! the same run's baseline without it ([`within_baseline`]: deadline misses at most twice the
 //! baseline's and 20, no failsafe tick, the same peak distance from the reference). What is
 //! compared is the loop's own: a miss or a failsafe tick in a stall of the machine (the
-//! canaries and the host's steal time of [`crate::machine`]) is the machine's, in either run,
-//! and a run with a failsafe tick of the machine's is not compared by its distance. Every
-//! client runs on the other CPU than the loop's ([`BESIDE`]), beside the loop and not only
-//! while it sleeps: any client keeping that CPU busy (a plain spin loop too) makes this VM's
-//! host take the loop's CPU away now and then (steal time of CPU 1 alone, none of CPU 0),
-//! which the machine's stalls account for. Each test has its own domain; every process is
+//! canaries of [`crate::machine`]: the whole VM stopped, or the host took the loop's CPU) is
+//! the machine's, in either run, and a run with a failsafe tick of the machine's is not
+//! compared by its distance. Every client runs on the other CPU than the loop's ([`BESIDE`]),
+//! beside the loop and not only while it sleeps: any client keeping that CPU busy (a plain spin
+//! loop too) makes this VM's host take the loop's CPU away now and then, which the machine's
+//! stalls account for. Each test has its own domain; every process is
 //! reaped when its session is dropped; the client runs as a thread of the test, stopped before
 //! the end.
 
@@ -62,10 +62,8 @@ struct Figures {
     distance: f64,
     /// Ticks that applied another law than the session's L1 (a client drove them).
     other_law: usize,
-    /// The host's steal of each CPU over the run, ms.
-    steal_ms: [u64; 2],
-    /// Whether that steal accounts for the stalls of the loop's CPU's canary.
-    loop_cpu_stalls_are_steal: bool,
+    /// The machine's stalls over the run, in words ([`MachineStalls`]).
+    machine: String,
 }
 
 impl Figures {
@@ -79,20 +77,14 @@ impl std::fmt::Display for Figures {
         write!(
             f,
             "{} misses ({} the machine's), {} failsafe ticks ({} the machine's), peak distance \
-             {:.4} m, {} ticks of another law; steal {} ms of CPU 0, {} ms of CPU 1 ({})",
+             {:.4} m, {} ticks of another law; {}",
             self.misses,
             self.machine_misses,
             self.failsafe,
             self.machine_failsafe,
             self.distance,
             self.other_law,
-            self.steal_ms[0],
-            self.steal_ms[1],
-            if self.loop_cpu_stalls_are_steal {
-                "its canary's stalls are steal"
-            } else {
-                "its canary's stalls are more than steal: not the machine's"
-            }
+            self.machine
         )
     }
 }
@@ -121,8 +113,7 @@ fn figures(o: &Outcome, m: &MachineStalls, timeout_ns: u64) -> Figures {
             .iter()
             .filter(|r| r.algorithm.is_some_and(|a| a != Algorithm::L1))
             .count(),
-        steal_ms: m.steal_ns.map(|ns| ns / 1_000_000),
-        loop_cpu_stalls_are_steal: m.loop_cpu_stalls_are_steal,
+        machine: m.to_string(),
     }
 }
 

@@ -1,23 +1,22 @@
 //! The machine's own stalls over a realtime run, to tell them from the loop's: a FIFO 99 canary
-//! on each of the two CPUs (bench's `timing::canary`, as `bench loop` runs them) and the time
-//! the VM's host took each CPU away (its steal time, `/proc/stat`).
+//! on each of the two CPUs (bench's `timing::canary`, as `bench loop` runs them), and the time
+//! the VM's host took each CPU away by its own count (its steal time, `/proc/stat`).
 //!
 //! A stall of the canary on the other CPU than the loop's is the whole VM stopping. A stall of
-//! the canary on the loop's CPU alone is the machine's only where the host's steal of that CPU
-//! over the run accounts for it: on this VM the host takes the loop's CPU away for up to 20 ms
-//! while the other CPU runs (seen with a client keeping CPU 0 busy: 290 ms of steal of CPU 1 in
-//! 4.5 s, none of CPU 0). A stall of the loop's CPU that the host did not take (RT throttling,
-//! the kernel) stays the loop's.
+//! the canary on the loop's CPU alone is the machine's only where the host caused it: the
+//! canary waited in this kernel's run queue less than a stall's threshold
+//! ([`bench::timing::canary::Stall::is_the_hosts`]), its wake-up itself came late. A stall this
+//! kernel held it back for (RT throttling, another task's non-preemptible kernel code) stays
+//! the loop's. On this VM the host takes the loop's CPU away while the other CPU runs (a
+//! client keeping CPU 0 busy, a plain spin loop too): with no loop at all, 441 stalls of CPU 1
+//! alone in 6 s, 366 ms in all, of which the host's steal time counted 290 ms; in another run
+//! 80 stalls, 50 ms, and no steal counted. Steal time undercounts it, so it is shown, not used.
 
 use bench::timing::baseline::Placement;
 use bench::timing::canary::{Canary, CanaryConfig, Stalls};
 
 /// The CPU the loop runs on; the other one is `1 - LOOP_CPU`.
 pub const LOOP_CPU: usize = 1;
-
-/// How much the steal read from `/proc/stat` (whole clock ticks, read twice) may fall short
-/// of the stalls it accounts for, ns.
-const STEAL_READ_SLACK_NS: u64 = 20_000_000;
 
 /// Canaries running on both CPUs, and the steal counters at their start.
 pub struct Watch {
@@ -30,10 +29,8 @@ pub struct Watch {
 pub struct MachineStalls {
     /// By CPU.
     stalls: [Stalls; 2],
-    /// The host's steal of each CPU over the run, ns.
+    /// The host's steal of each CPU over the run by its own count, ns.
     pub steal_ns: [u64; 2],
-    /// Whether that steal accounts for the stalls of the loop's CPU alone (module doc).
-    pub loop_cpu_stalls_are_steal: bool,
 }
 
 impl Watch {
@@ -65,33 +62,65 @@ impl Watch {
 
 impl MachineStalls {
     fn new(stalls: [Stalls; 2], steal_ns: [u64; 2]) -> Self {
-        let mut m = Self {
-            stalls,
-            steal_ns,
-            loop_cpu_stalls_are_steal: false,
-        };
-        m.loop_cpu_stalls_are_steal =
-            m.loop_cpu_alone_stalled_ns() <= steal_ns[LOOP_CPU] + STEAL_READ_SLACK_NS;
-        m
+        Self { stalls, steal_ns }
     }
 
-    /// How long the canary on the loop's CPU was stalled while the other one was not (the
-    /// loop's CPU alone stopped), ns.
-    pub fn loop_cpu_alone_stalled_ns(&self) -> u64 {
+    /// The stalls of the canary on the loop's CPU while the other one was not stalled (the
+    /// loop's CPU alone stopped).
+    fn loop_cpu_alone(&self) -> impl Iterator<Item = &bench::timing::canary::Stall> {
         let other = &self.stalls[1 - LOOP_CPU];
-        self.stalls[LOOP_CPU]
-            .windows
-            .iter()
-            .filter(|&&(from, to)| !other.covers(from / 2 + to / 2, (to - from) / 2))
-            .map(|w| w.1 - w.0)
-            .sum()
+        self.stalls[LOOP_CPU].windows.iter().filter(|w| {
+            let (from, to) = (w.deadline_ns, w.wake_ns);
+            !other.covers(from / 2 + to / 2, (to - from) / 2)
+        })
+    }
+
+    /// How long the loop's CPU alone was stalled, and of that how long in stalls this kernel
+    /// held the canary back for (not the host's: the loop's), ns.
+    pub fn loop_cpu_alone_stalled_ns(&self) -> (u64, u64) {
+        let threshold = self.stalls[LOOP_CPU].stall_ns;
+        self.loop_cpu_alone().fold((0, 0), |(all, kernels), w| {
+            let held = if w.is_the_hosts(threshold) {
+                0
+            } else {
+                w.late_ns()
+            };
+            (all + w.late_ns(), kernels + held)
+        })
     }
 
     /// Whether the instant `t_ns` lies within `slack_ns` of a stall the machine caused (see
     /// the module doc).
     pub fn covers(&self, t_ns: u64, slack_ns: u64) -> bool {
         self.stalls[1 - LOOP_CPU].covers(t_ns, slack_ns)
-            || (self.loop_cpu_stalls_are_steal && self.stalls[LOOP_CPU].covers(t_ns, slack_ns))
+            || self.stalls[LOOP_CPU].covers_the_hosts(t_ns, slack_ns)
+    }
+}
+
+/// The canaries' stalls by CPU (count and total), those of the loop's CPU alone and how much
+/// of them this kernel held, and the host's count of steal.
+impl std::fmt::Display for MachineStalls {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let ms = |ns: u64| ns / 1_000_000;
+        for (cpu, s) in self.stalls.iter().enumerate() {
+            let total: u64 = s.windows.iter().map(|w| w.late_ns()).sum();
+            write!(
+                f,
+                "CPU {cpu}'s canary {} stalls, {} ms; ",
+                s.windows.len(),
+                ms(total)
+            )?;
+        }
+        let (alone, held) = self.loop_cpu_alone_stalled_ns();
+        write!(
+            f,
+            "CPU {LOOP_CPU} alone {} ms, {} ms of it held by this kernel (the loop's); steal {} \
+             ms of CPU 0, {} ms of CPU 1",
+            ms(alone),
+            ms(held),
+            ms(self.steal_ns[0]),
+            ms(self.steal_ns[1])
+        )
     }
 }
 
@@ -117,27 +146,35 @@ fn steal_ns() -> [u64; 2] {
 }
 
 #[test]
-fn a_stall_of_the_loops_cpu_alone_is_the_machines_only_where_steal_accounts_for_it() {
+fn a_stall_of_the_loops_cpu_alone_is_the_machines_only_where_the_host_caused_it() {
+    use bench::timing::canary::Stall;
     const MS: u64 = 1_000_000;
+    let stall = |from: u64, to: u64, queued_ms: u64| Stall {
+        deadline_ns: from * MS,
+        wake_ns: to * MS,
+        queued_ns: Some(queued_ms * MS),
+    };
     let stalls = |windows| Stalls {
         windows,
+        stall_ns: 200_000,
         ..Stalls::default()
     };
-    let with_steal = |steal_ms: u64| {
-        let (mut by_cpu, mut steal_ns) = ([stalls(vec![]), stalls(vec![])], [0, 0]);
-        // The whole VM's stall at 10-12 ms; then the loop's CPU alone, 30 ms.
-        by_cpu[1 - LOOP_CPU] = stalls(vec![(10 * MS, 12 * MS)]);
-        by_cpu[LOOP_CPU] = stalls(vec![(10 * MS, 12 * MS), (50 * MS, 80 * MS)]);
-        steal_ns[LOOP_CPU] = steal_ms * MS;
-        MachineStalls::new(by_cpu, steal_ns)
-    };
-    let (short, enough) = (with_steal(5), with_steal(10));
-    assert_eq!(short.loop_cpu_alone_stalled_ns(), 30 * MS);
-    assert!(!short.loop_cpu_stalls_are_steal && enough.loop_cpu_stalls_are_steal);
-    // The whole VM's stall is the machine's either way.
-    assert!(short.covers(11 * MS, 0) && enough.covers(11 * MS, 0));
-    // 30 ms of the loop's CPU alone: steal of 5 ms (and 20 of slack) does not account for it,
-    // 10 ms does.
-    assert!(!short.covers(60 * MS, MS) && enough.covers(60 * MS, MS));
-    assert!(!enough.covers(100 * MS, MS));
+    // The whole VM's stall at 10-12 ms; then the loop's CPU alone: 30 ms the host's, 20 ms this
+    // kernel's (the canary runnable but held back 18 of them).
+    let m = MachineStalls::new(
+        [
+            stalls(vec![stall(10, 12, 0)]),
+            stalls(vec![
+                stall(10, 12, 2),
+                stall(50, 80, 0),
+                stall(100, 120, 18),
+            ]),
+        ],
+        [0, 0],
+    );
+    assert_eq!(m.loop_cpu_alone_stalled_ns(), (50 * MS, 20 * MS));
+    // The whole VM's stall is the machine's whatever the loop's canary waited for.
+    assert!(m.covers(11 * MS, 0));
+    assert!(m.covers(60 * MS, MS));
+    assert!(!m.covers(110 * MS, MS) && !m.covers(200 * MS, MS));
 }

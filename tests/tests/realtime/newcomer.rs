@@ -6,8 +6,10 @@
 //! takes over after `--takeover-ticks`, and when it stops answering the plant hands back to
 //! L1; every tick logged once.
 
+use crate::machine::{self, MachineStalls};
 use integration_tests::{Finished, own};
 use quad_cosim::{Children, Output, Role, Session};
+use quad_wire::Tick;
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -30,8 +32,8 @@ const ATTEMPTS: usize = 3;
 fn a_newcomer_slower_than_the_decision_joins_takes_over_and_hands_back() {
     let _one = crate::one_at_a_time();
     for attempt in 1..=ATTEMPTS {
-        let (o, id) = run(attempt);
-        check(&o, id);
+        let (o, id, machine, timeout_ns) = run(attempt);
+        check(&o, id, &machine, timeout_ns);
         // Taken over by the rule, not only applied where L1 had no answer.
         if o.answers
             .iter()
@@ -49,11 +51,13 @@ fn a_newcomer_slower_than_the_decision_joins_takes_over_and_hands_back() {
     panic!("the newcomer took over by its streak in none of {ATTEMPTS} runs");
 }
 
-/// One run: the session, and the newcomer started at tick 1000; its outcome and the
-/// newcomer's id.
-fn run(attempt: usize) -> (quad_cosim::Outcome, u64) {
+/// One run: the session, and the newcomer started at tick 1000; its outcome, the newcomer's
+/// id, the machine's stalls over the run, and the plant's command timeout, ns.
+fn run(attempt: usize) -> (quad_cosim::Outcome, u64, MachineStalls, u64) {
     let cfg = own::takeover_config(&format!("newcomer-{attempt}"), DIR);
     let (domain, out_path) = (cfg.domain.clone(), cfg.output_path("newcomer"));
+    let timeout_ns = Tick(cfg.plant.command_timeout).nanos();
+    let watch = machine::Watch::start();
     let s = Session::start(cfg).unwrap();
     assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("running")));
     let joined_at = s.wait_tick(1000, WAIT).unwrap();
@@ -80,11 +84,13 @@ fn run(attempt: usize) -> (quad_cosim::Outcome, u64) {
     let o = s.finished(FINISH);
     drop(client);
     let _ = std::fs::remove_file(out_path);
-    (o, id)
+    (o, id, watch.stop(), timeout_ns)
 }
 
-/// What every run must show, whatever the machine's load.
-fn check(o: &quad_cosim::Outcome, id: u64) {
+/// What every run must show, whatever the machine's load: `machine`'s stalls explain a
+/// failsafe tick outside the newcomer's turn (a stall of the machine within the command
+/// timeout `timeout_ns` before it), and nothing else.
+fn check(o: &quad_cosim::Outcome, id: u64, machine: &MachineStalls, timeout_ns: u64) {
     let rows = &o.rows;
     assert_eq!(rows.len(), 6000);
     assert!(rows.iter().enumerate().all(|(i, r)| r.tick == i as u64));
@@ -145,13 +151,22 @@ fn check(o: &quad_cosim::Outcome, id: u64) {
         "its turn: {own} of {} ticks; the others: {why:?}",
         turn.len()
     );
-    // Before and after its turn, L1 (and before any answer, the held hover voltage).
-    assert!(
-        rows[..first]
-            .iter()
-            .skip_while(|r| r.controller_id.is_none())
-            .chain(&rows[last + 1..])
-            .all(|r| r.controller_id == l1 && !r.failsafe),
-        "{runs:?}"
-    );
+    // Before and after its turn, L1 (and before any answer, the held hover voltage), or the
+    // failsafe in a stall of the machine (one CI run here: 14 failsafe ticks 1956 ticks after
+    // the newcomer's last, L1 silent for 100 ms).
+    let outside = rows[..first]
+        .iter()
+        .skip_while(|r| r.controller_id.is_none())
+        .chain(&rows[last + 1..]);
+    for r in outside {
+        let machines = r.failsafe && machine.covers(r.tick_deadline_ns, timeout_ns);
+        assert!(
+            (r.controller_id == l1 && !r.failsafe) || machines,
+            "tick {}: source {:?}, failsafe {}, outside the newcomer's turn (L1 {l1:?}); the \
+             machine: {machine}; {runs:?}",
+            r.tick,
+            r.controller_id,
+            r.failsafe,
+        );
+    }
 }

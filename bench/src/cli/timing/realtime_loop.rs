@@ -155,8 +155,9 @@ fn measure_under_canaries(cfg: &LoopConfig, s: &LoopSettings, ticks: u64) -> Res
 }
 
 /// One canary per CPU, at SCHED_FIFO 99: it sleeps almost all the time, and nothing of the loop
-/// (at most FIFO 80) can delay its wake-up, so a late one means the CPU itself was taken away
-/// (the VM's host, or the kernel), not the loop.
+/// (at most FIFO 80) can preempt it, so a late wake-up is the CPU taken away by the VM's host,
+/// or held by this kernel (RT throttling, non-preemptible kernel code: each stall says which,
+/// `timing::canary`).
 fn canary_configs() -> Vec<CanaryConfig> {
     quad_wire::ipc::rt::allowed_cpus()
         .into_iter()

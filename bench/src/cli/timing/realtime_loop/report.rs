@@ -48,10 +48,15 @@ struct MachineStalls {
     canary_ticks: u64,
     /// Canary wake-ups later than 200 us while the loop ran.
     stalls: u64,
+    /// Of `stalls`, those this kernel held the canary back for 200 us or more in its run
+    /// queue (RT throttling, non-preemptible kernel code, interrupts: `timing::canary`), not
+    /// the host.
+    queued_stalls: u64,
     longest_ns: u64,
     /// The same while the timer baseline ran (as long as the loop): the conditions compared.
     timer_stalls: u64,
-    /// Misses within 1 ms of a stall of this CPU: the CPU was taken away, not held by the loop.
+    /// Misses within 1 ms of a stall of this CPU that the host caused: the CPU was taken away,
+    /// not held by the loop.
     misses_during_stalls: u64,
 }
 
@@ -81,7 +86,7 @@ fn machine_stalls(m: &LoopMeasured, stalls: &Stalls) -> MachineStalls {
     let during = f
         .misses
         .iter()
-        .filter(|(k, _)| stalls.covers(deadline(*k), TICK_PERIOD_NS))
+        .filter(|(k, _)| stalls.covers_the_hosts(deadline(*k), TICK_PERIOD_NS))
         .count() as u64;
     let first = f.deadlines.iter().copied().find(|&d| d > 0).unwrap_or(0);
     let last = f.deadlines.last().copied().unwrap_or(0) + TICK_PERIOD_NS;
@@ -89,13 +94,19 @@ fn machine_stalls(m: &LoopMeasured, stalls: &Stalls) -> MachineStalls {
         stalls
             .windows
             .iter()
-            .filter(move |w| w.0 >= from && w.0 < to)
+            .filter(move |w| w.deadline_ns >= from && w.deadline_ns < to)
     };
     MachineStalls {
         canary: stalls.placement.clone(),
         canary_ticks: stalls.ticks,
         stalls: in_span((first, last)).count() as u64,
-        longest_ns: in_span((first, last)).map(|w| w.1 - w.0).max().unwrap_or(0),
+        queued_stalls: in_span((first, last))
+            .filter(|w| !w.is_the_hosts(stalls.stall_ns))
+            .count() as u64,
+        longest_ns: in_span((first, last))
+            .map(|w| w.late_ns())
+            .max()
+            .unwrap_or(0),
         timer_stalls: m
             .timer_spans
             .iter()
@@ -270,9 +281,10 @@ fn loop_markdown_misses(r: &LoopReport) -> String {
     );
     for s in &r.machine_stalls {
         out += &format!(
-            " Canary {}: {} stalls over 200 us during the loop (longest {:.2} ms), {} during the timer baseline; {} misses within 1 ms of one.",
+            " Canary {}: {} stalls over 200 us during the loop ({} held in this kernel's run queue, the rest the host's; longest {:.2} ms), {} during the timer baseline; {} misses within 1 ms of one of the host's.",
             s.canary,
             s.stalls,
+            s.queued_stalls,
             s.longest_ns as f64 / 1e6,
             s.timer_stalls,
             s.misses_during_stalls
