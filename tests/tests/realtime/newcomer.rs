@@ -9,6 +9,7 @@
 use crate::machine::{self, MachineStalls};
 use integration_tests::{Finished, own};
 use quad_cosim::{Children, Output, Role, Session};
+use quad_engine::plant::core::LogRow;
 use quad_wire::Tick;
 use std::path::PathBuf;
 use std::time::Duration;
@@ -25,7 +26,8 @@ fn client_program() -> PathBuf {
 
 /// Runs it that many times at most until it takes over by its streak: a run in which this VM
 /// stalls the loop itself (one CI run here: 1270 of 6000 deadlines missed, L1 late every few
-/// ticks) leaves no streak to complete. Every run must hold every other check.
+/// ticks) leaves no streak to complete, or no answer of the newcomer in time at all. Every run
+/// must hold every other check.
 const ATTEMPTS: usize = 3;
 
 #[test]
@@ -42,8 +44,8 @@ fn a_newcomer_slower_than_the_decision_joins_takes_over_and_hands_back() {
             return;
         }
         eprintln!(
-            "attempt {attempt}: the newcomer never completed its streak; the loop missed {} of \
-             {} deadlines",
+            "attempt {attempt}: the newcomer never completed its streak (or drove no tick); the \
+             loop missed {} of {} deadlines",
             o.misses(),
             o.rows.len()
         );
@@ -101,16 +103,24 @@ fn check(o: &quad_cosim::Outcome, id: u64, machine: &MachineStalls, timeout_ns: 
             _ => runs.push((r.controller_id, 1)),
         }
     }
-    let plant = o.output("plant");
-    let first = rows
-        .iter()
-        .position(|r| r.controller_id == Some(id))
-        .unwrap_or_else(|| panic!("the newcomer never drove a tick: {runs:?}\n{plant}"));
+    let l1 = rows.iter().find_map(|r| r.controller_id);
+    assert!(
+        l1.is_some_and(|l1| l1 != id),
+        "L1 drove no tick first: {runs:?}"
+    );
+    let outside_is_l1 = |rows: &mut dyn Iterator<Item = &LogRow>| {
+        assert_l1_or_the_machines(rows, l1, (machine, timeout_ns), &runs)
+    };
+    let Some(first) = rows.iter().position(|r| r.controller_id == Some(id)) else {
+        // Never in time (the machine's load: the caller runs it again), L1 all along.
+        outside_is_l1(&mut rows.iter().skip_while(|r| r.controller_id.is_none()));
+        println!("newcomer {id}: drove no tick; runs {runs:?}");
+        return;
+    };
     let last = rows
         .iter()
         .rposition(|r| r.controller_id == Some(id))
         .unwrap();
-    let l1 = rows[first - 1].controller_id;
     println!(
         "newcomer {id}: drove ticks {first}..={last} ({} of them); runs {runs:?}",
         rows[first..=last]
@@ -151,14 +161,25 @@ fn check(o: &quad_cosim::Outcome, id: u64, machine: &MachineStalls, timeout_ns: 
         "its turn: {own} of {} ticks; the others: {why:?}",
         turn.len()
     );
-    // Before and after its turn, L1 (and before any answer, the held hover voltage), or the
-    // failsafe in a stall of the machine (one CI run here: 14 failsafe ticks 1956 ticks after
-    // the newcomer's last, L1 silent for 100 ms).
-    let outside = rows[..first]
-        .iter()
-        .skip_while(|r| r.controller_id.is_none())
-        .chain(&rows[last + 1..]);
-    for r in outside {
+    // Before and after its turn, L1 (and before any answer, the held hover voltage).
+    outside_is_l1(
+        &mut rows[..first]
+            .iter()
+            .skip_while(|r| r.controller_id.is_none())
+            .chain(&rows[last + 1..]),
+    );
+}
+
+/// Each of `rows` applied L1's answer (or held it), or the failsafe in a stall of the machine
+/// within the command timeout before it (one CI run here: 14 failsafe ticks 1956 ticks after
+/// the newcomer's last, L1 silent for 100 ms).
+fn assert_l1_or_the_machines(
+    rows: &mut dyn Iterator<Item = &LogRow>,
+    l1: Option<u64>,
+    (machine, timeout_ns): (&MachineStalls, u64),
+    runs: &[(Option<u64>, usize)],
+) {
+    for r in rows {
         let machines = r.failsafe && machine.covers(r.tick_deadline_ns, timeout_ns);
         assert!(
             (r.controller_id == l1 && !r.failsafe) || machines,
