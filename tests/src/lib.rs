@@ -59,6 +59,7 @@ pub mod own {
     use quad_cosim::{Binaries, CosimConfig, Injector, Outcome, unique_domain};
     use quad_engine::Vehicle;
     use quad_engine::control::{Algorithm, Design};
+    use quad_engine::plant::core::LogRow;
     use quad_engine::record::answers::AnswerRow;
     use quad_engine::scenario::Scenario;
     use quad_engine::sim::runner::{RunConfig, run};
@@ -198,12 +199,17 @@ pub mod own {
         pub runs: Vec<(Option<u64>, bool, usize)>,
     }
 
-    /// The takeover run of 6000 ticks: every tick logged once and in order, no failsafe; L1
-    /// until the example `own_id` has answered --takeover-ticks (100) ticks in a row (the
-    /// ticks before any answer hold the hover voltage), the example from after 1 s for at least
-    /// 0.5 s until it is killed, L1 to the end; in the example's turn only it or L1 (a tick it
-    /// answers late applies L1's answer: [`explain_turn`] explains each such tick).
-    pub fn assert_took_over_and_handed_back(o: &Outcome, own_id: u64) -> Turn {
+    /// The takeover run of 6000 ticks: every tick logged once and in order; L1 until the
+    /// example `own_id` has answered --takeover-ticks (100) ticks in a row (the ticks before
+    /// any answer hold the hover voltage), the example from after 1 s for at least 0.5 s until
+    /// it is killed, L1 to the end; in the example's turn only it or L1 (a tick it answers late
+    /// applies L1's answer: [`explain_turn`] explains each such tick). No failsafe tick but,
+    /// outside the example's turn, one that `machines` says a stall of the machine caused.
+    pub fn assert_took_over_and_handed_back(
+        o: &Outcome,
+        own_id: u64,
+        machines: &dyn Fn(&LogRow) -> bool,
+    ) -> Turn {
         let mut runs: Vec<(Option<u64>, bool, usize)> = Vec::new();
         for r in &o.rows {
             match runs.last_mut() {
@@ -219,7 +225,6 @@ pub mod own {
             .expect("L1 flew first");
         assert_eq!(o.rows.len(), 6000);
         assert!(o.rows.iter().enumerate().all(|(i, r)| r.tick == i as u64));
-        assert!(o.rows.iter().all(|r| !r.failsafe), "{runs:?}");
         let first = o
             .rows
             .iter()
@@ -234,20 +239,24 @@ pub mod own {
             first > 1000 && last > first + 500 && last < 5900,
             "{first}..{last}: {runs:?}"
         );
+        let l1_or_the_machines = |r: &LogRow| {
+            (r.controller_id == Some(l1) && !r.failsafe) || (r.failsafe && machines(r))
+        };
         assert!(
             o.rows[..first]
                 .iter()
-                .skip_while(|r| r.controller_id.is_none())
+                .skip_while(|r| r.controller_id.is_none() && !r.failsafe)
                 .chain(&o.rows[last + 1..])
-                .all(|r| r.controller_id == Some(l1)),
+                .all(l1_or_the_machines),
             "{runs:?}\n{}",
             o.output("plant")
         );
         assert!(
             o.rows[first..=last]
                 .iter()
-                .all(|r| r.controller_id == Some(own_id) || r.controller_id == Some(l1)),
-            "{runs:?}"
+                .all(|r| !r.failsafe
+                    && (r.controller_id == Some(own_id) || r.controller_id == Some(l1))),
+            "a failsafe tick or another controller in the example's turn: {runs:?}"
         );
         Turn {
             l1,
@@ -360,6 +369,53 @@ pub mod own {
                 processes: Vec::new(),
                 killed: Vec::new(),
             }
+        }
+
+        /// A takeover run: L1 (id 7) to tick 1099, [`OWN`] 1100-1700, L1 to the end, with
+        /// 14 failsafe ticks from tick `failsafe_at`.
+        fn taken_over_with_failsafe_at(failsafe_at: u64) -> Outcome {
+            let rows = (0..6000)
+                .map(|tick| {
+                    let (id, algorithm) = match tick {
+                        1100..=1700 => (OWN, Algorithm::Lqr),
+                        _ => (7, Algorithm::L1),
+                    };
+                    let failsafe = (failsafe_at..failsafe_at + 14).contains(&tick);
+                    LogRow {
+                        tick,
+                        controller_id: (!failsafe).then_some(id),
+                        algorithm: (!failsafe).then_some(algorithm),
+                        failsafe,
+                        ..LogRow::example()
+                    }
+                })
+                .collect();
+            Outcome {
+                rows,
+                answers: Vec::new(),
+                effects: Effects::OFF,
+                initial: Algorithm::L1,
+                processes: Vec::new(),
+                killed: Vec::new(),
+            }
+        }
+
+        #[test]
+        fn a_failsafe_outside_the_turn_passes_only_as_the_machines() {
+            let o = taken_over_with_failsafe_at(3000);
+            let t = assert_took_over_and_handed_back(&o, OWN, &|_| true);
+            assert_eq!((t.l1, t.first, t.last), (7, 1100, 1700));
+            let own_doing = std::panic::catch_unwind(|| {
+                assert_took_over_and_handed_back(&o, OWN, &|_| false);
+            });
+            assert!(own_doing.is_err());
+        }
+
+        #[test]
+        #[should_panic(expected = "a failsafe tick or another controller in the example's turn")]
+        fn a_failsafe_in_the_turn_fails_even_as_the_machines() {
+            let o = taken_over_with_failsafe_at(1400);
+            assert_took_over_and_handed_back(&o, OWN, &|_| true);
         }
 
         #[test]

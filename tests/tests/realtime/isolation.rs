@@ -106,7 +106,7 @@ fn figures(o: &Outcome, m: &MachineStalls, timeout_ns: u64) -> Figures {
         misses: o.misses(),
         machine_misses: count(&|r| r.miss && m.covers(r.tick_deadline_ns, TICK_PERIOD_NS)),
         failsafe: count(&|r| r.failsafe),
-        machine_failsafe: count(&|r| r.failsafe && m.covers(r.tick_deadline_ns, timeout_ns)),
+        machine_failsafe: count(&|r| m.caused_failsafe(r, timeout_ns)),
         distance,
         other_law: o
             .rows

@@ -14,6 +14,7 @@
 
 use bench::timing::baseline::Placement;
 use bench::timing::canary::{Canary, CanaryConfig, Stalls};
+use quad_engine::plant::core::LogRow;
 
 /// The CPU the loop runs on; the other one is `1 - LOOP_CPU`.
 pub const LOOP_CPU: usize = 1;
@@ -94,6 +95,12 @@ impl MachineStalls {
     pub fn covers(&self, t_ns: u64, slack_ns: u64) -> bool {
         self.stalls[1 - LOOP_CPU].covers(t_ns, slack_ns)
             || self.stalls[LOOP_CPU].covers_the_hosts(t_ns, slack_ns)
+    }
+
+    /// Whether `r` is a failsafe tick that a stall of the machine caused: the failsafe follows
+    /// `timeout_ns` without an answer, so a stall anywhere in that time before it.
+    pub fn caused_failsafe(&self, r: &LogRow, timeout_ns: u64) -> bool {
+        r.failsafe && self.covers(r.tick_deadline_ns, timeout_ns)
     }
 }
 

@@ -180,7 +180,7 @@ fn assert_l1_or_the_machines(
     runs: &[(Option<u64>, usize)],
 ) {
     for r in rows {
-        let machines = r.failsafe && machine.covers(r.tick_deadline_ns, timeout_ns);
+        let machines = machine.caused_failsafe(r, timeout_ns);
         assert!(
             (r.controller_id == l1 && !r.failsafe) || machines,
             "tick {}: source {:?}, failsafe {}, outside the newcomer's turn (L1 {l1:?}); the \

@@ -5,8 +5,11 @@
 //! - beside a running `controller run --algorithm l1`, started later with a higher priority, it
 //!   takes over at runtime and hands back when it is killed, every tick logged once.
 
+use crate::machine;
 use integration_tests::{Finished, own};
 use quad_cosim::{Binaries, Children, Output, Role, Session};
+use quad_engine::plant::core::LogRow;
+use quad_wire::Tick;
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
@@ -36,9 +39,11 @@ fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
 fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed() {
     let _one = crate::one_at_a_time();
     let cfg = own::takeover_config("own-takeover", DIR);
+    let timeout_ns = Tick(cfg.plant.command_timeout).nanos();
     let design = own::design_file(&cfg);
     let (program, domain) = (example(&cfg.bins), cfg.domain.clone());
     let out_path = cfg.output_path("own");
+    let machine = machine::Watch::start();
     let s = Session::start(cfg).unwrap();
     assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("running")));
     std::thread::sleep(Duration::from_millis(1000));
@@ -66,9 +71,11 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     }
     drop(own);
     let o = s.finished(FINISH);
+    let machine = machine.stop();
     let _ = std::fs::remove_file(design);
     let _ = std::fs::remove_file(out_path);
-    let t = own::assert_took_over_and_handed_back(&o, own_id);
+    let machines = |r: &LogRow| machine.caused_failsafe(r, timeout_ns);
+    let t = own::assert_took_over_and_handed_back(&o, own_id, &machines);
     // A tick the example answers late (this machine stalls now and then; how often depends
     // on its load) applies L1's answer, the settled standby's: each such tick is explained by
     // the plant's answer table.

@@ -13,6 +13,7 @@
 //! These tests need `python3` with `iceoryx2` 0.10 (`python3 -m pip install iceoryx2==0.10.0`):
 //! without them they fail, saying so.
 
+use crate::machine;
 use fault_injector::args::InjectorCommand;
 use integration_tests::{Finished, own};
 use plant::args::ClockKind;
@@ -21,7 +22,9 @@ use quad_cosim::{Children, Output, Role, Session};
 use quad_engine::Vehicle;
 use quad_engine::control::swap::SwapSchedule;
 use quad_engine::control::{Algorithm, Design};
+use quad_engine::plant::core::LogRow;
 use quad_engine::scenario::preset::{Params, Preset};
+use quad_wire::Tick;
 use quad_wire::ipc::{self, Domain};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -116,9 +119,11 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     require_iceoryx2();
     let _one = crate::one_at_a_time();
     let cfg = own::takeover_config("py-takeover", DIR);
+    let timeout_ns = Tick(cfg.plant.command_timeout).nanos();
     let design = own::design_file(&cfg);
     let domain = cfg.domain.clone();
     let out_path = cfg.output_path("python");
+    let machine = machine::Watch::start();
     let s = Session::start(cfg).unwrap();
     assert!(s.wait_output(Role::Plant, WAIT, |o| o.contains("running")));
     let watch = CommandWatch::start(&domain);
@@ -138,12 +143,14 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     }
     drop(own);
     let o = s.finished(FINISH);
+    let machine = machine.stop();
     let commands = watch.finish();
     let _ = std::fs::remove_file(design);
     let _ = std::fs::remove_file(out_path);
+    let machines = |r: &LogRow| machine.caused_failsafe(r, timeout_ns);
     let own::Turn {
         l1, first, last, ..
-    } = own::assert_took_over_and_handed_back(&o, own_id);
+    } = own::assert_took_over_and_handed_back(&o, own_id, &machines);
     let window = &o.rows[first..=last];
     // The example's own answers (the watcher's): one to every tick from its first answer on,
     // each in time when published before the tick's deadline, the start of the next tick.
