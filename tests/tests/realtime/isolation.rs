@@ -2,15 +2,15 @@
 //! with the real binaries and a realtime plant, each run beside a client that misbehaves keeps
 //! the same run's baseline without it ([`within_baseline`]: deadline misses at most twice the
 //! baseline's and 20, no failsafe tick, the same peak distance from the reference). What is
-//! compared is the loop's own: a miss or a failsafe tick in a stall of the machine (the
-//! canaries of [`crate::machine`]: the whole VM stopped, or the host took the loop's CPU) is
-//! the machine's, in either run, and a run with a failsafe tick of the machine's is not
-//! compared by its distance. Every client runs on the other CPU than the loop's ([`BESIDE`]),
-//! beside the loop and not only while it sleeps: any client keeping that CPU busy (a plain spin
-//! loop too) makes this VM's host take the loop's CPU away now and then, which the machine's
-//! stalls account for. Each test has its own domain; every process is
-//! reaped when its session is dropped; the client runs as a thread of the test, stopped before
-//! the end.
+//! compared is the loop's own: a miss or a failsafe tick in a stall of the machine (a stall of
+//! a canary of [`crate::machine`] that the host caused: the whole VM stopped, or the host took
+//! a CPU) is the machine's, in either run, and a run with a failsafe tick of the machine's is
+//! not compared by its distance. Every client runs on the other CPU than the loop's
+//! ([`BESIDE`]), beside the loop and not only while it sleeps: any client keeping that CPU busy
+//! (a plain spin loop too) makes this VM's host take the loop's CPU away now and then, which
+//! the machine's stalls account for. Each test has its own domain; every process is reaped
+//! when its session is dropped; the client runs as a thread of the test, stopped before the
+//! end.
 
 use crate::machine::{self, MachineStalls};
 use controller::args::RunArgs;

@@ -2,15 +2,21 @@
 //! on each of the two CPUs (bench's `timing::canary`, as `bench loop` runs them), and the time
 //! the VM's host took each CPU away by its own count (its steal time, `/proc/stat`).
 //!
-//! A stall of the canary on the other CPU than the loop's is the whole VM stopping. A stall of
-//! the canary on the loop's CPU alone is the machine's only where the host caused it: the
-//! canary waited in this kernel's run queue less than a stall's threshold
-//! ([`bench::timing::canary::Stall::is_the_hosts`]), its wake-up itself came late. A stall this
-//! kernel held it back for (RT throttling, another task's non-preemptible kernel code) stays
-//! the loop's. On this VM the host takes the loop's CPU away while the other CPU runs (a
-//! client keeping CPU 0 busy, a plain spin loop too): with no loop at all, 441 stalls of CPU 1
-//! alone in 6 s, 366 ms in all, of which the host's steal time counted 290 ms; in another run
-//! 80 stalls, 50 ms, and no steal counted. Steal time undercounts it, so it is shown, not used.
+//! A stall of either canary is the machine's only where the host caused it: the canary waited
+//! in this kernel's run queue less than a stall's threshold
+//! ([`bench::timing::canary::Stall::is_the_hosts`]), its wake-up itself came late (the whole
+//! VM stopped, or the host took that CPU away). A stall this kernel held it back for stays
+//! the loop's, or the client's: RT throttling on the loop's CPU, another task's
+//! non-preemptible kernel code on either (this kernel runs `preempt=none`; a client's system
+//! calls on the other CPU). On this VM the host takes the loop's CPU away while the other CPU
+//! runs (a client keeping CPU 0 busy, a plain spin loop too): with no loop at all, 441 stalls
+//! of CPU 1 alone in 6 s, 366 ms in all, of which the host's steal time counted 290 ms; in
+//! another run 80 stalls, 50 ms, and no steal counted. Steal time undercounts it, so it is
+//! shown, not used.
+//!
+//! What this cannot tell apart: time the host spends running the virtual CPU's own exits on
+//! the guest's behalf (a storm of them would read as the host's); the loop makes none per
+//! tick beyond its timer and its wake-ups.
 
 use bench::timing::baseline::Placement;
 use bench::timing::canary::{Canary, CanaryConfig, Stalls};
@@ -66,35 +72,12 @@ impl MachineStalls {
         Self { stalls, steal_ns }
     }
 
-    /// The stalls of the canary on the loop's CPU while the other one was not stalled (the
-    /// loop's CPU alone stopped).
-    fn loop_cpu_alone(&self) -> impl Iterator<Item = &bench::timing::canary::Stall> {
-        let other = &self.stalls[1 - LOOP_CPU];
-        self.stalls[LOOP_CPU].windows.iter().filter(|w| {
-            let (from, to) = (w.deadline_ns, w.wake_ns);
-            !other.covers(from / 2 + to / 2, (to - from) / 2)
-        })
-    }
-
-    /// How long the loop's CPU alone was stalled, and of that how long in stalls this kernel
-    /// held the canary back for (not the host's: the loop's), ns.
-    pub fn loop_cpu_alone_stalled_ns(&self) -> (u64, u64) {
-        let threshold = self.stalls[LOOP_CPU].stall_ns;
-        self.loop_cpu_alone().fold((0, 0), |(all, kernels), w| {
-            let held = if w.is_the_hosts(threshold) {
-                0
-            } else {
-                w.late_ns()
-            };
-            (all + w.late_ns(), kernels + held)
-        })
-    }
-
     /// Whether the instant `t_ns` lies within `slack_ns` of a stall the machine caused (see
     /// the module doc).
     pub fn covers(&self, t_ns: u64, slack_ns: u64) -> bool {
-        self.stalls[1 - LOOP_CPU].covers(t_ns, slack_ns)
-            || self.stalls[LOOP_CPU].covers_the_hosts(t_ns, slack_ns)
+        self.stalls
+            .iter()
+            .any(|s| s.covers_the_hosts(t_ns, slack_ns))
     }
 
     /// Whether `r` is a failsafe tick that a stall of the machine caused: the failsafe follows
@@ -104,27 +87,25 @@ impl MachineStalls {
     }
 }
 
-/// The canaries' stalls by CPU (count and total), those of the loop's CPU alone and how much
-/// of them this kernel held, and the host's count of steal.
+/// Each canary's stalls (count and total) and how much of them this kernel held it back for,
+/// and the host's count of steal.
 impl std::fmt::Display for MachineStalls {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let ms = |ns: u64| ns / 1_000_000;
         for (cpu, s) in self.stalls.iter().enumerate() {
             let total: u64 = s.windows.iter().map(|w| w.late_ns()).sum();
+            let hosts: u64 = s.the_hosts().map(|w| w.late_ns()).sum();
             write!(
                 f,
-                "CPU {cpu}'s canary {} stalls, {} ms; ",
+                "CPU {cpu}'s canary {} stalls, {} ms, {} ms of them held by this kernel; ",
                 s.windows.len(),
-                ms(total)
+                ms(total),
+                ms(total - hosts)
             )?;
         }
-        let (alone, held) = self.loop_cpu_alone_stalled_ns();
         write!(
             f,
-            "CPU {LOOP_CPU} alone {} ms, {} ms of it held by this kernel (the loop's); steal {} \
-             ms of CPU 0, {} ms of CPU 1",
-            ms(alone),
-            ms(held),
+            "steal {} ms of CPU 0, {} ms of CPU 1",
             ms(self.steal_ns[0]),
             ms(self.steal_ns[1])
         )
@@ -153,7 +134,7 @@ fn steal_ns() -> [u64; 2] {
 }
 
 #[test]
-fn a_stall_of_the_loops_cpu_alone_is_the_machines_only_where_the_host_caused_it() {
+fn a_stall_is_the_machines_only_where_the_host_caused_it() {
     use bench::timing::canary::Stall;
     const MS: u64 = 1_000_000;
     let stall = |from: u64, to: u64, queued_ms: u64| Stall {
@@ -166,11 +147,12 @@ fn a_stall_of_the_loops_cpu_alone_is_the_machines_only_where_the_host_caused_it(
         stall_ns: 200_000,
         ..Stalls::default()
     };
-    // The whole VM's stall at 10-12 ms; then the loop's CPU alone: 30 ms the host's, 20 ms this
-    // kernel's (the canary runnable but held back 18 of them).
+    // The whole VM at 10-12 ms (CPU 1's canary woken, then held 2 ms: the host's on CPU 0);
+    // the loop's CPU taken away at 50-80 ms; held by this kernel on the loop's CPU at 100-120
+    // ms and on the other CPU at 150-160 ms.
     let m = MachineStalls::new(
         [
-            stalls(vec![stall(10, 12, 0)]),
+            stalls(vec![stall(10, 12, 0), stall(150, 160, 9)]),
             stalls(vec![
                 stall(10, 12, 2),
                 stall(50, 80, 0),
@@ -179,9 +161,11 @@ fn a_stall_of_the_loops_cpu_alone_is_the_machines_only_where_the_host_caused_it(
         ],
         [0, 0],
     );
-    assert_eq!(m.loop_cpu_alone_stalled_ns(), (50 * MS, 20 * MS));
-    // The whole VM's stall is the machine's whatever the loop's canary waited for.
-    assert!(m.covers(11 * MS, 0));
-    assert!(m.covers(60 * MS, MS));
-    assert!(!m.covers(110 * MS, MS) && !m.covers(200 * MS, MS));
+    assert!(m.covers(11 * MS, 0) && m.covers(60 * MS, MS));
+    assert!(!m.covers(110 * MS, MS) && !m.covers(155 * MS, MS));
+    assert!(!m.covers(200 * MS, MS));
+    assert!(m.to_string().starts_with(
+        "CPU 0's canary 2 stalls, 12 ms, 10 ms of them held by this kernel; CPU 1's canary 3 \
+         stalls, 52 ms, 22 ms of them held by this kernel"
+    ));
 }
