@@ -316,4 +316,19 @@ fn loop_json_says_what_loop_latency_excludes_and_how_the_timer_ran() {
     let stalls = j["machine_stalls"].as_array().unwrap();
     assert_eq!(stalls.len(), allowed_cpus().len().min(8));
     assert!(stalls.iter().all(|s| s["timer_stalls"].is_u64()));
+    // A stall is the host's or this kernel's; a miss is the machine's only near one of the
+    // host's, on some CPU: no more than the misses, and at least each canary's count.
+    let count = |s: &serde_json::Value, k: &str| s[k].as_u64().unwrap();
+    assert!(
+        stalls
+            .iter()
+            .all(|s| count(s, "queued_stalls") <= count(s, "stalls"))
+    );
+    let machine = j["machine_misses"].as_u64().unwrap();
+    assert!(machine <= j["deadline_misses"].as_u64().unwrap());
+    assert!(
+        stalls
+            .iter()
+            .all(|s| count(s, "misses_during_stalls") <= machine)
+    );
 }

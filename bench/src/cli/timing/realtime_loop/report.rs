@@ -13,6 +13,9 @@ use quad_wire::TICK_PERIOD_NS;
 pub(super) struct LoopReport {
     ticks: u64,
     deadline_misses: u64,
+    /// Of `deadline_misses`, those within 1 ms of a stall the host caused on any CPU
+    /// (`timing::canary`): the machine's, not the loop's.
+    machine_misses: u64,
     misses_by_stage: MissesByStage,
     /// Timer-baseline wake-ups later than 1 ms - loop latency p99, over an equal run.
     timer_excursions: u64,
@@ -127,9 +130,20 @@ pub(super) fn loop_report(
     let (timer_l, ipc_l) = (Latency::of(&m.timer), Latency::of(&ipc.round_trip));
     let loop_latency = Latency::of(&h.loop_latency);
     let budget = TICK_PERIOD_NS.saturating_sub(loop_latency.p99_ns);
+    let deadline = |tick: u64| f.deadlines.get(tick as usize).copied().unwrap_or_default();
+    let machine_misses = f
+        .misses
+        .iter()
+        .filter(|(k, _)| {
+            m.stalls
+                .iter()
+                .any(|s| s.covers_the_hosts(deadline(*k), TICK_PERIOD_NS))
+        })
+        .count() as u64;
     LoopReport {
         ticks: f.ticks,
         deadline_misses: f.deadline_misses,
+        machine_misses,
         misses_by_stage: f.misses_by_stage,
         timer_excursions: excursions(&m.timer, budget),
         tick_lateness: Latency::of(&h.tick_lateness),
@@ -264,7 +278,7 @@ fn loop_markdown_rows(r: &LoopReport) -> Vec<Vec<String>> {
 fn loop_markdown_misses(r: &LoopReport) -> String {
     let m = &r.misses_by_stage;
     let mut out = format!(
-        "{} deadline misses in {} ticks (tick start {}, state delivery {}, compute {}, command delivery {}, no answer {}); the timer baseline woke later than 1 ms - loop latency p99 {} times over an equal run (target: misses no more than that, {}).",
+        "{} deadline misses in {} ticks (tick start {}, state delivery {}, compute {}, command delivery {}, no answer {}), {} of them within 1 ms of a stall the host caused; the timer baseline woke later than 1 ms - loop latency p99 {} times over an equal run (target: misses no more than that, {}).",
         r.deadline_misses,
         r.ticks,
         m.tick_start,
@@ -272,6 +286,7 @@ fn loop_markdown_misses(r: &LoopReport) -> String {
         m.compute,
         m.command_delivery,
         m.no_answer,
+        r.machine_misses,
         r.timer_excursions,
         if r.deadline_misses <= r.timer_excursions {
             "met"
