@@ -247,8 +247,41 @@ fn a_controller_one_tick_behind_is_waited_for_once_not_at_every_tick() {
 /// the tick, and the primary takes back over after `--takeover-ticks` valid answers. Every
 /// tick of the table has a rule and applies the log's source; the refusals and the streaks are
 /// the reasons in `bench cosim`'s summary.
+///
+/// Both controllers wait for the plant, but a lockstep plant waits only for the controllers
+/// that have answered: on a loaded machine one's first wake-up can come after the other has
+/// flown past tick 49 alone, and the story below starts later (seen in CI: the standby absent,
+/// the primary's refusal at tick 49 held; with three CPU hogs here: the primary absent, the
+/// standby kept at 49). Such a run is checked for what holds in any run and run again,
+/// [`ATTEMPTS`] at most.
 #[test]
 fn the_answer_table_says_which_controller_drove_each_tick_and_why() {
+    for attempt in 1..=ATTEMPTS {
+        let (o, client) = answer_table_run();
+        let drove = o.rows[..49].iter().any(|r| r.controller_id == Some(client));
+        let standby_answered = o.answers.iter().any(|a| {
+            a.tick < 49
+                && a.controller.is_some_and(|c| c != client)
+                && ["applied", "not-chosen"].contains(&a.answer.as_str())
+        });
+        if drove && standby_answered {
+            return assert_handed_over_at_each_refusal(&o, client);
+        }
+        eprintln!(
+            "attempt {attempt}: before tick 49 the primary drove a tick: {drove}, the standby \
+             answered one: {standby_answered}; again"
+        );
+    }
+    panic!("both controllers were in before the first refusal in none of {ATTEMPTS} runs");
+}
+
+/// Runs of [`the_answer_table_says_which_controller_drove_each_tick_and_why`] at most.
+const ATTEMPTS: usize = 3;
+
+/// One run of the takeover: its outcome, checked for what holds whenever the controllers
+/// joined (every tick logged once, one decision per tick with a rule, and the log's source
+/// applied), and the primary's id.
+fn answer_table_run() -> (Outcome, u64) {
     let mut cfg = config("answers", 1.0);
     cfg.plant.takeover_ticks = 10;
     cfg.controller.priority = 100;
@@ -257,7 +290,21 @@ fn the_answer_table_says_which_controller_drove_each_tick_and_why() {
     let o = Session::start(cfg).unwrap().finished(FINISH);
     drop(children);
     assert_contiguous(&o.rows, 1000);
-    // One (tick, rule, applied) per tick, the same on each of the tick's rows.
+    let ticks = decisions(&o);
+    assert_eq!(ticks.len(), 1000, "ticks in the answer table");
+    for ((tick, rule, applied), row) in ticks.iter().zip(&o.rows) {
+        assert_eq!(*tick, row.tick);
+        assert!(!rule.is_empty(), "tick {tick}: no rule");
+        assert_eq!(
+            *applied, row.controller_id,
+            "tick {tick}: applied, against the log"
+        );
+    }
+    (o, client)
+}
+
+/// One (tick, rule, applied) per tick of the answer table, the same on each of the tick's rows.
+fn decisions(o: &Outcome) -> Vec<(u64, &str, Option<u64>)> {
     let mut ticks: Vec<(u64, &str, Option<u64>)> = Vec::new();
     for r in &o.answers {
         let this = (r.tick, r.rule.as_str(), r.applied);
@@ -266,14 +313,16 @@ fn the_answer_table_says_which_controller_drove_each_tick_and_why() {
             _ => ticks.push(this),
         }
     }
-    assert_eq!(ticks.len(), 1000, "ticks in the answer table");
-    for ((tick, rule, applied), row) in ticks.iter().zip(&o.rows) {
-        assert_eq!(*tick, row.tick);
-        assert!(!rule.is_empty() && *rule != "held", "tick {tick}: {rule}");
-        assert_eq!(
-            *applied, row.controller_id,
-            "tick {tick}: applied, against the log"
-        );
+    ticks
+}
+
+/// With the primary in charge and the standby answering before tick 49: no tick holds the last
+/// command, each of the primary's 20 refusals (ticks 49, 99, ...) hands the tick to the standby
+/// by the settled rule, and it takes back over 11 ticks later.
+fn assert_handed_over_at_each_refusal(o: &Outcome, client: u64) {
+    let ticks = decisions(o);
+    if let Some(t) = ticks.iter().find(|t| t.1 == "held") {
+        panic!("tick {}: held", t.0);
     }
     let standby = o.rows[49].controller_id.expect("tick 49 applied");
     assert_ne!(standby, client);
