@@ -166,22 +166,34 @@ fn answers_refused_at_every_tick_bring_in_the_watchdog_in_lockstep() {
     );
 }
 
+/// Both controllers wait for the plant; a run in which one joined after tick 49 on a loaded
+/// machine (see [`both_in_before`]) is run again, [`ATTEMPTS`] at most.
 #[test]
 fn a_refused_primary_hands_the_tick_to_the_standby_at_once() {
-    let mut cfg = config("refused-primary", 2.0);
-    cfg.plant.takeover_ticks = 10;
-    cfg.controller.priority = 100;
-    cfg.order = [Role::Controller, Role::Injector, Role::Plant];
-    let (children, client, out) =
-        start_client(&cfg, &["--priority", "200", "--refuse-every", "50"]);
-    let o = Session::start(cfg).unwrap().finished(FINISH);
-    let said = std::fs::read_to_string(&out).unwrap_or_default();
-    drop(children);
+    for attempt in 1..=ATTEMPTS {
+        let mut cfg = config("refused-primary", 2.0);
+        cfg.plant.takeover_ticks = 10;
+        cfg.controller.priority = 100;
+        cfg.order = [Role::Controller, Role::Injector, Role::Plant];
+        let (children, client, out) =
+            start_client(&cfg, &["--priority", "200", "--refuse-every", "50"]);
+        let o = Session::start(cfg).unwrap().finished(FINISH);
+        let said = std::fs::read_to_string(&out).unwrap_or_default();
+        drop(children);
+        assert_contiguous(&o.rows, 2000);
+        if both_in_before(&o, client, 49, attempt) {
+            return assert_refusals_handed_to_the_standby(&o, client, &said);
+        }
+    }
+    panic!("both controllers were in before the first refusal in none of {ATTEMPTS} runs");
+}
+
+/// Each of the primary's 40 refusals hands its tick to the standby at once.
+fn assert_refusals_handed_to_the_standby(o: &Outcome, client: u64, said: &str) {
     assert!(
         said.contains("the run ended at tick 2000; 40 answers NaN"),
         "{said}"
     );
-    assert_contiguous(&o.rows, 2000);
     let standby = o
         .rows
         .iter()
@@ -200,8 +212,35 @@ fn a_refused_primary_hands_the_tick_to_the_standby_at_once() {
         );
     }
     assert!(o.rows.iter().all(|r| !r.miss && !r.failsafe));
-    assert_counted(&o, 0, 40);
+    assert_counted(o, 0, 40);
 }
+
+/// Whether, before `tick`, the primary `client` drove a tick and the standby answered one.
+/// Both wait for the plant, but a lockstep plant waits only for the controllers that have
+/// answered: on a loaded machine one's first wake-up can come after the other has flown past
+/// the first refusal alone (seen in CI: the standby absent, the primary's refusal at tick 49
+/// held; with three CPU hogs here: the primary absent, the standby kept at 49). Says so for
+/// attempt `attempt` where not.
+fn both_in_before(o: &Outcome, client: u64, tick: u64, attempt: usize) -> bool {
+    let drove = o.rows[..tick as usize]
+        .iter()
+        .any(|r| r.controller_id == Some(client));
+    let standby_answered = o.answers.iter().any(|a| {
+        a.tick < tick
+            && a.controller.is_some_and(|c| c != client)
+            && ["applied", "not-chosen"].contains(&a.answer.as_str())
+    });
+    if !(drove && standby_answered) {
+        eprintln!(
+            "attempt {attempt}: before tick {tick} the primary drove a tick: {drove}, the \
+             standby answered one: {standby_answered}; again"
+        );
+    }
+    drove && standby_answered
+}
+
+/// Runs at most of a test whose controllers must both be in before the first refusal.
+const ATTEMPTS: usize = 3;
 
 #[test]
 fn a_controller_one_tick_behind_is_waited_for_once_not_at_every_tick() {
@@ -248,35 +287,19 @@ fn a_controller_one_tick_behind_is_waited_for_once_not_at_every_tick() {
 /// tick of the table has a rule and applies the log's source; the refusals and the streaks are
 /// the reasons in `bench cosim`'s summary.
 ///
-/// Both controllers wait for the plant, but a lockstep plant waits only for the controllers
-/// that have answered: on a loaded machine one's first wake-up can come after the other has
-/// flown past tick 49 alone, and the story below starts later (seen in CI: the standby absent,
-/// the primary's refusal at tick 49 held; with three CPU hogs here: the primary absent, the
-/// standby kept at 49). Such a run is checked for what holds in any run and run again,
+/// Both controllers wait for the plant; a run in which one joined after tick 49 on a loaded
+/// machine (see [`both_in_before`]) is checked for what holds in any run and run again,
 /// [`ATTEMPTS`] at most.
 #[test]
 fn the_answer_table_says_which_controller_drove_each_tick_and_why() {
     for attempt in 1..=ATTEMPTS {
         let (o, client) = answer_table_run();
-        let drove = o.rows[..49].iter().any(|r| r.controller_id == Some(client));
-        let standby_answered = o.answers.iter().any(|a| {
-            a.tick < 49
-                && a.controller.is_some_and(|c| c != client)
-                && ["applied", "not-chosen"].contains(&a.answer.as_str())
-        });
-        if drove && standby_answered {
+        if both_in_before(&o, client, 49, attempt) {
             return assert_handed_over_at_each_refusal(&o, client);
         }
-        eprintln!(
-            "attempt {attempt}: before tick 49 the primary drove a tick: {drove}, the standby \
-             answered one: {standby_answered}; again"
-        );
     }
     panic!("both controllers were in before the first refusal in none of {ATTEMPTS} runs");
 }
-
-/// Runs of [`the_answer_table_says_which_controller_drove_each_tick_and_why`] at most.
-const ATTEMPTS: usize = 3;
 
 /// One run of the takeover: its outcome, checked for what holds whenever the controllers
 /// joined (every tick logged once, one decision per tick with a rule, and the log's source
