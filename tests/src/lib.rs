@@ -188,6 +188,10 @@ pub mod own {
         cfg
     }
 
+    /// Runs of a takeover test at most: a run the machine spoiled (the loop itself stalled
+    /// for a quarter of its deadlines, so that the example never took over) is run again.
+    pub const TAKEOVER_ATTEMPTS: usize = 3;
+
     /// Who flew a takeover run, as [`assert_took_over_and_handed_back`] found it.
     pub struct Turn {
         /// `controller run`'s id (L1).

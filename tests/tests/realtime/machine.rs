@@ -20,7 +20,9 @@
 
 use bench::timing::baseline::Placement;
 use bench::timing::canary::{Canary, CanaryConfig, Stalls};
+use quad_cosim::Outcome;
 use quad_engine::plant::core::LogRow;
+use quad_wire::TICK_PERIOD_NS;
 
 /// The CPU the loop runs on; the other one is `1 - LOOP_CPU`.
 pub const LOOP_CPU: usize = 1;
@@ -78,6 +80,20 @@ impl MachineStalls {
         self.stalls
             .iter()
             .any(|s| s.covers_the_hosts(t_ns, slack_ns))
+    }
+
+    /// The deadlines of `o` missed in a stall of the machine, and whether they are more than a
+    /// quarter of its ticks: the machine stalled the loop itself, and a run of a takeover or a
+    /// newcomer cannot be judged by it (one CI run here: 4486 of 6000 deadlines missed, tick
+    /// starts late by a median of 2.5 ms, the Python example's first read 2.5 s after its
+    /// start).
+    pub fn spoiled(&self, o: &Outcome) -> (usize, bool) {
+        let missed = o
+            .rows
+            .iter()
+            .filter(|r| r.miss && self.covers(r.tick_deadline_ns, TICK_PERIOD_NS))
+            .count();
+        (missed, missed * 4 > o.rows.len())
     }
 
     /// Whether `r` is a failsafe tick that a stall of the machine caused: the failsafe follows
@@ -168,4 +184,50 @@ fn a_stall_is_the_machines_only_where_the_host_caused_it() {
         "CPU 0's canary 2 stalls, 12 ms, 10 ms of them held by this kernel; CPU 1's canary 3 \
          stalls, 52 ms, 22 ms of them held by this kernel"
     ));
+}
+
+#[test]
+fn a_run_is_spoiled_where_more_than_a_quarter_of_its_deadlines_were_missed_in_stalls() {
+    use bench::timing::canary::Stall;
+    use quad_engine::control::Algorithm;
+    use quad_engine::plant::effects::Effects;
+    const MS: u64 = 1_000_000;
+    // The host stopped CPU 1 from 10 to 40 ms; 100 ticks, those from `from` missed.
+    let m = MachineStalls::new(
+        [
+            Stalls::default(),
+            Stalls {
+                windows: vec![Stall {
+                    deadline_ns: 10 * MS,
+                    wake_ns: 40 * MS,
+                    queued_ns: Some(0),
+                }],
+                stall_ns: 200_000,
+                ..Stalls::default()
+            },
+        ],
+        [0, 0],
+    );
+    let run = |from: u64| Outcome {
+        rows: (0..100)
+            .map(|tick| LogRow {
+                tick,
+                tick_deadline_ns: (tick + 1) * MS,
+                miss: tick >= from,
+                ..LogRow::default()
+            })
+            .collect(),
+        answers: Vec::new(),
+        effects: Effects::OFF,
+        initial: Algorithm::L1,
+        processes: Vec::new(),
+        killed: Vec::new(),
+    };
+    // Ticks 8-40 (deadlines 9-41 ms) lie within a tick of the stall: 33 of 100 missed there
+    // spoil the run, 26 still do, 21 do not.
+    assert_eq!(m.spoiled(&run(0)), (33, true));
+    assert_eq!(m.spoiled(&run(15)), (26, true));
+    assert_eq!(m.spoiled(&run(20)), (21, false));
+    // Misses outside the machine's stalls do not spoil a run.
+    assert_eq!(m.spoiled(&run(41)), (0, false));
 }

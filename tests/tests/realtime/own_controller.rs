@@ -38,6 +38,18 @@ fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
 #[test]
 fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed() {
     let _one = crate::one_at_a_time();
+    for attempt in 1..=own::TAKEOVER_ATTEMPTS {
+        if take_over_and_hand_back(attempt) {
+            return;
+        }
+    }
+    panic!("the machine spoiled all {} runs", own::TAKEOVER_ATTEMPTS);
+}
+
+/// One run of [`started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed`]:
+/// false where the example never took over in a run the machine spoiled
+/// ([`machine::MachineStalls::spoiled`]), which is run again.
+fn take_over_and_hand_back(attempt: usize) -> bool {
     let cfg = own::takeover_config("own-takeover", DIR);
     let timeout_ns = Tick(cfg.plant.command_timeout).nanos();
     let design = own::design_file(&cfg);
@@ -60,11 +72,19 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     let out = Output::File(out_path.clone());
     let own_id = u64::from(own.start("own", &program, &args, out).unwrap().id());
     let applied = format!("applied command from controller {own_id}");
-    assert!(
-        s.wait_output(Role::Plant, WAIT, |o| o.contains(&applied)),
-        "never took over: {}",
-        s.output(Role::Plant)
-    );
+    if !s.wait_output(Role::Plant, WAIT, |o| o.contains(&applied)) {
+        drop(own);
+        let o = s.finished(FINISH);
+        let (missed, spoiled) = machine.stop().spoiled(&o);
+        let _ = (std::fs::remove_file(design), std::fs::remove_file(out_path));
+        assert!(spoiled, "never took over: {}", o.output("plant"));
+        eprintln!(
+            "attempt {attempt}: never took over in a run with {missed} of {} deadlines missed in \
+             the machine's stalls; again",
+            o.rows.len()
+        );
+        return false;
+    }
     let t0 = Instant::now();
     while t0.elapsed() < Duration::from_millis(1000) {
         std::thread::sleep(Duration::from_millis(10));
@@ -89,4 +109,5 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
         "the example's turn: {own} of {} ticks; the others: {why:?}",
         window.len()
     );
+    true
 }

@@ -118,6 +118,18 @@ fn alone_in_lockstep_it_flies_the_in_process_lqr_run() {
 fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed() {
     require_iceoryx2();
     let _one = crate::one_at_a_time();
+    for attempt in 1..=own::TAKEOVER_ATTEMPTS {
+        if take_over_and_hand_back(attempt) {
+            return;
+        }
+    }
+    panic!("the machine spoiled all {} runs", own::TAKEOVER_ATTEMPTS);
+}
+
+/// One run of [`started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed`]:
+/// false where the example never took over in a run the machine spoiled
+/// ([`machine::MachineStalls::spoiled`]), which is run again.
+fn take_over_and_hand_back(attempt: usize) -> bool {
     let cfg = own::takeover_config("py-takeover", DIR);
     let timeout_ns = Tick(cfg.plant.command_timeout).nanos();
     let design = own::design_file(&cfg);
@@ -131,12 +143,25 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
     let own = start_example(&design, &domain, &out_path);
     let own_id = u64::from(own.pid(EXAMPLE).unwrap());
     let applied = format!("applied command from controller {own_id}");
-    assert!(
-        s.wait_output(Role::Plant, WAIT, |o| o.contains(&applied)),
-        "never took over: {}\npython: {}",
-        s.output(Role::Plant),
-        std::fs::read_to_string(&out_path).unwrap_or_default()
-    );
+    if !s.wait_output(Role::Plant, WAIT, |o| o.contains(&applied)) {
+        drop(own);
+        let said = std::fs::read_to_string(&out_path).unwrap_or_default();
+        let o = s.finished(FINISH);
+        let _ = watch.finish();
+        let (missed, spoiled) = machine.stop().spoiled(&o);
+        let _ = (std::fs::remove_file(design), std::fs::remove_file(out_path));
+        assert!(
+            spoiled,
+            "never took over: {}\npython: {said}",
+            o.output("plant")
+        );
+        eprintln!(
+            "attempt {attempt}: never took over in a run with {missed} of {} deadlines missed in \
+             the machine's stalls; again",
+            o.rows.len()
+        );
+        return false;
+    }
     let t0 = Instant::now();
     while t0.elapsed() < Duration::from_millis(1000) {
         std::thread::sleep(Duration::from_millis(10));
@@ -237,6 +262,7 @@ fn started_later_with_a_higher_priority_it_takes_over_and_hands_back_when_killed
         quantile_us(&mut answer_ns, 1.0),
         quantile_us(&mut l1_answer_ns, 0.5)
     );
+    true
 }
 
 /// The example's name among its supervisor's children.
