@@ -85,11 +85,6 @@ pub struct Stalls {
 }
 
 impl Stalls {
-    /// Whether the instant `t_ns` lies in a stall (within `slack_ns` of one).
-    pub fn covers(&self, t_ns: u64, slack_ns: u64) -> bool {
-        self.covering(t_ns, slack_ns).next().is_some()
-    }
-
     /// Whether the instant `t_ns` lies in (within `slack_ns` of) a stall the host caused
     /// ([`Stall::is_the_hosts`]).
     pub fn covers_the_hosts(&self, t_ns: u64, slack_ns: u64) -> bool {
@@ -224,9 +219,10 @@ mod tests {
             windows: vec![stall(1_000, 2_000, None), stall(10_000, 15_000, None)],
             ..Default::default()
         };
-        assert!(s.covers(1_500, 0) && s.covers(12_000, 0));
-        assert!(!s.covers(5_000, 0) && !s.covers(20_000, 0));
-        assert!(s.covers(2_500, 1_000) && !s.covers(2_500, 100));
+        let covers = |t, slack| s.covering(t, slack).next().is_some();
+        assert!(covers(1_500, 0) && covers(12_000, 0));
+        assert!(!covers(5_000, 0) && !covers(20_000, 0));
+        assert!(covers(2_500, 1_000) && !covers(2_500, 100));
     }
 
     #[test]
@@ -241,9 +237,10 @@ mod tests {
             stall_ns: 200_000,
             ..Default::default()
         };
-        assert!(s.covers(3_000_000, 0) && !s.covers_the_hosts(3_000_000, 0));
+        let covers = |t| s.covering(t, 0).next().is_some();
+        assert!(covers(3_000_000) && !s.covers_the_hosts(3_000_000, 0));
         assert!(s.covers_the_hosts(11_000_000, 0));
-        assert!(s.covers(20_500_000, 0) && !s.covers_the_hosts(20_500_000, 0));
+        assert!(covers(20_500_000) && !s.covers_the_hosts(20_500_000, 0));
         // Within the slack of both the kernel's stall and the host's: the host's.
         assert!(s.covers_the_hosts(8_000_000, 2_000_000));
         assert_eq!(s.the_hosts().count(), 1);
