@@ -117,10 +117,12 @@ fn check(o: &quad_cosim::Outcome, id: u64, machine: &MachineStalls, timeout_ns: 
         println!("newcomer {id}: drove no tick; runs {runs:?}");
         return;
     };
+    // Its last answer applied to its own tick; the ticks after it that held that command (no
+    // answer in time, L1's neither) are not its answers.
     let last = rows
         .iter()
-        .rposition(|r| r.controller_id == Some(id))
-        .unwrap();
+        .rposition(|r| r.controller_id == Some(id) && r.command_tick == Some(r.tick))
+        .expect("its first tick is its answer");
     println!(
         "newcomer {id}: drove ticks {first}..={last} ({} of them); runs {runs:?}",
         rows[first..=last]
@@ -144,7 +146,9 @@ fn check(o: &quad_cosim::Outcome, id: u64, machine: &MachineStalls, timeout_ns: 
             .map(|a| a.rule.as_str())
     };
     let before_takeover = first..(1000 + proof as usize).min(last + 1);
-    for t in before_takeover.filter(|&t| rows[t].controller_id == Some(id)) {
+    let its_answer =
+        |t: usize| rows[t].controller_id == Some(id) && rows[t].command_tick == Some(t as u64);
+    for t in before_takeover.filter(|&t| its_answer(t)) {
         let rule = rule_at(t);
         assert!(
             matches!(rule, Some("only" | "highest" | "kept")),
@@ -170,9 +174,10 @@ fn check(o: &quad_cosim::Outcome, id: u64, machine: &MachineStalls, timeout_ns: 
     );
 }
 
-/// Each of `rows` applied L1's answer (or held it), or the failsafe in a stall of the machine
-/// within the command timeout before it (one CI run here: 14 failsafe ticks 1956 ticks after
-/// the newcomer's last, L1 silent for 100 ms).
+/// Each of `rows` applied L1's answer, or held the last command (a miss: no answer in time;
+/// one CI run here held the newcomer's last for ticks 4000-4001, just after it stopped), or
+/// applied the failsafe in a stall of the machine within the command timeout before it (one CI
+/// run here: 14 failsafe ticks 1956 ticks after the newcomer's last, L1 silent for 100 ms).
 fn assert_l1_or_the_machines(
     rows: &mut dyn Iterator<Item = &LogRow>,
     l1: Option<u64>,
@@ -181,12 +186,15 @@ fn assert_l1_or_the_machines(
 ) {
     for r in rows {
         let machines = machine.caused_failsafe(r, timeout_ns);
+        let held = r.miss && !r.failsafe && r.command_tick.is_some_and(|k| k < r.tick);
         assert!(
-            (r.controller_id == l1 && !r.failsafe) || machines,
-            "tick {}: source {:?}, failsafe {}, outside the newcomer's turn (L1 {l1:?}); the \
-             machine: {machine}; {runs:?}",
+            (r.controller_id == l1 && !r.failsafe) || held || machines,
+            "tick {}: source {:?}, command of tick {:?}, miss {}, failsafe {}, outside the \
+             newcomer's turn (L1 {l1:?}); the machine: {machine}; {runs:?}",
             r.tick,
             r.controller_id,
+            r.command_tick,
+            r.miss,
             r.failsafe,
         );
     }
