@@ -96,6 +96,23 @@ impl MachineStalls {
         (missed, missed * 4 > o.rows.len())
     }
 
+    /// For a takeover run `o` in which the example never took over: passes, saying so for
+    /// attempt `attempt`, where the machine spoiled the run ([`Self::spoiled`], to be run
+    /// again); fails with `said` (the example's output) otherwise.
+    pub fn assert_spoiled_takeover(&self, o: &Outcome, attempt: usize, said: &str) {
+        let (missed, spoiled) = self.spoiled(o);
+        assert!(
+            spoiled,
+            "never took over: {}\nthe example: {said}",
+            o.output("plant")
+        );
+        eprintln!(
+            "attempt {attempt}: never took over in a run with {missed} of {} deadlines missed in \
+             the machine's stalls; again",
+            o.rows.len()
+        );
+    }
+
     /// Whether `r` is a failsafe tick that a stall of the machine caused: the failsafe follows
     /// `timeout_ns` without an answer, so a stall anywhere in that time before it.
     pub fn caused_failsafe(&self, r: &LogRow, timeout_ns: u64) -> bool {

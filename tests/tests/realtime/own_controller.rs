@@ -74,15 +74,10 @@ fn take_over_and_hand_back(attempt: usize) -> bool {
     let applied = format!("applied command from controller {own_id}");
     if !s.wait_output(Role::Plant, WAIT, |o| o.contains(&applied)) {
         drop(own);
+        let said = std::fs::read_to_string(&out_path).unwrap_or_default();
         let o = s.finished(FINISH);
-        let (missed, spoiled) = machine.stop().spoiled(&o);
         let _ = (std::fs::remove_file(design), std::fs::remove_file(out_path));
-        assert!(spoiled, "never took over: {}", o.output("plant"));
-        eprintln!(
-            "attempt {attempt}: never took over in a run with {missed} of {} deadlines missed in \
-             the machine's stalls; again",
-            o.rows.len()
-        );
+        machine.stop().assert_spoiled_takeover(&o, attempt, &said);
         return false;
     }
     let t0 = Instant::now();

@@ -171,15 +171,7 @@ fn answers_refused_at_every_tick_bring_in_the_watchdog_in_lockstep() {
 #[test]
 fn a_refused_primary_hands_the_tick_to_the_standby_at_once() {
     for attempt in 1..=ATTEMPTS {
-        let mut cfg = config("refused-primary", 2.0);
-        cfg.plant.takeover_ticks = 10;
-        cfg.controller.priority = 100;
-        cfg.order = [Role::Controller, Role::Injector, Role::Plant];
-        let (children, client, out) =
-            start_client(&cfg, &["--priority", "200", "--refuse-every", "50"]);
-        let o = Session::start(cfg).unwrap().finished(FINISH);
-        let said = std::fs::read_to_string(&out).unwrap_or_default();
-        drop(children);
+        let (o, client, said) = refusing_primary_run("refused-primary", 2.0);
         assert_contiguous(&o.rows, 2000);
         if both_in_before(&o, client, 49, attempt) {
             return assert_refusals_handed_to_the_standby(&o, client, &said);
@@ -213,6 +205,22 @@ fn assert_refusals_handed_to_the_standby(o: &Outcome, client: u64, said: &str) {
     }
     assert!(o.rows.iter().all(|r| !r.miss && !r.failsafe));
     assert_counted(o, 0, 40);
+}
+
+/// A lockstep run of `seconds` with a primary (priority 200) that refuses every 50th answer,
+/// started first, and the session's standby (`controller run`, 100) before the plant,
+/// `--takeover-ticks 10`: its outcome, the primary's id and what the primary said.
+fn refusing_primary_run(label: &str, seconds: f64) -> (Outcome, u64, String) {
+    let mut cfg = config(label, seconds);
+    cfg.plant.takeover_ticks = 10;
+    cfg.controller.priority = 100;
+    cfg.order = [Role::Controller, Role::Injector, Role::Plant];
+    let (children, client, out) =
+        start_client(&cfg, &["--priority", "200", "--refuse-every", "50"]);
+    let o = Session::start(cfg).unwrap().finished(FINISH);
+    let said = std::fs::read_to_string(&out).unwrap_or_default();
+    drop(children);
+    (o, client, said)
 }
 
 /// Whether, before `tick`, the primary `client` drove a tick and the standby answered one.
@@ -305,13 +313,7 @@ fn the_answer_table_says_which_controller_drove_each_tick_and_why() {
 /// joined (every tick logged once, one decision per tick with a rule, and the log's source
 /// applied), and the primary's id.
 fn answer_table_run() -> (Outcome, u64) {
-    let mut cfg = config("answers", 1.0);
-    cfg.plant.takeover_ticks = 10;
-    cfg.controller.priority = 100;
-    cfg.order = [Role::Controller, Role::Injector, Role::Plant];
-    let (children, client, _) = start_client(&cfg, &["--priority", "200", "--refuse-every", "50"]);
-    let o = Session::start(cfg).unwrap().finished(FINISH);
-    drop(children);
+    let (o, client, _) = refusing_primary_run("answers", 1.0);
     assert_contiguous(&o.rows, 1000);
     let ticks = decisions(&o);
     assert_eq!(ticks.len(), 1000, "ticks in the answer table");
